@@ -1,0 +1,5 @@
+"""The Gymnasium layer: a thin environment over the world model (SPEC §4)."""
+
+from windscout.env.survey import TERMINATIONS, SurveyEnv
+
+__all__ = ["SurveyEnv", "TERMINATIONS"]

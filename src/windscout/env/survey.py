@@ -1,0 +1,301 @@
+"""The survey environment: the paper's world behind the Gymnasium API (SPEC §4)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, load_scenario
+from windscout.errors import InvalidActionError, WindscoutError
+from windscout.physics import ConstantWind, make_wind
+from windscout.world.grid import ACTION_NAMES
+from windscout.world.labels import LabelSet
+from windscout.world.model import SurveyModel, wind_index
+
+TERMINATIONS = ("all_found", "battery_empty", "left_domain", "no_valid_actions")
+
+
+class SurveyEnv(gym.Env):
+    """
+    ## Description
+    A drone with a downward camera surveys a field on one battery, in a wind that makes some
+    headings cheap and others ruinous, looking for orange balls. It moves between the cells of
+    a grid; every move costs battery according to the drag the wind causes; along every move
+    the camera takes frames that a colour-segmentation detector reads; each newly detected ball
+    is rewarded. This is the world of Niaraki, Roghair & Jannesari, "Visual Exploration and
+    Energy-aware Path Planning via Reinforcement Learning" (sections 3 and 4), with windscout's
+    own renderer standing in for Unreal Engine + AirSim.
+
+    Axes: x east, y north, z up. Cell (i, j, k) has its centre at ((i + 0.5)·cell_x,
+    (j + 0.5)·cell_y, altitudes[k]).
+
+    ## Action Space
+    `Discrete(8)` on planar scenarios, `Discrete(10)` on 3-D ones:
+
+    | action | move | action | move |
+    |--------|------|--------|------|
+    | 0 | east (+x) | 5 | south-west |
+    | 1 | north-east | 6 | south (−y) |
+    | 2 | north (+y) | 7 | south-east |
+    | 3 | north-west | 8 | up one layer (3-D) |
+    | 4 | west (−x) | 9 | down one layer (3-D) |
+
+    Pruning (paper §3.1): once a (cell, action) pair has been taken it leaves the valid
+    actions for the rest of the episode. `info["action_mask"]` (int8, one per action) shows
+    what is valid; `step` raises `InvalidActionError` for a masked action. Actions that leave
+    the grid are valid (the paper allows them and punishes them) unless the scenario sets
+    `world.mask_leaving`.
+
+    ## Observation Space
+    `MultiDiscrete([nx, ny, nz, 101, 5])`: cell i, j, k; battery percent rounded up to an
+    integer 0…100 (0 only when empty); wind level index 0…4, the nearest of the paper's
+    levels w/Wmax ∈ {−1, −0.5, 0, 0.5, 1}.
+
+    ## Rewards
+    r_t = −cost + C_r · new_detections (C_r = 50), where cost is the move's battery percent
+    from the scenario's power model, plus on the step that ends the episode: all goals found
+    +100; battery at or below 0 −100; leaving the domain −100 (the drone does not move and no
+    cost is charged); no valid action left in the new cell −200. Entering the charging spot
+    refills the battery to 100 and adds −30. All values are in the scenario's `reward` section.
+
+    Detections are what the camera pipeline reports, never ground truth: frames are taken
+    along each move (default 3: start, middle, end), rendered, segmented by colour,
+    connected components of at least `detector.min_area_px` pixels are located on the ground
+    with the paper's formula, and a location farther than `detector.match_radius_m` from every
+    label found so far is a new detection. Small balls vanish at high altitude because they
+    cover too few pixels.
+
+    ## Starting State
+    The scenario's start cell (default (0, 0, 0)) with a full battery. The wind is
+    `options["wind"]` (a normalised level) if given, else the scenario's `wind.level`, else a
+    level drawn from `wind.levels` with the environment's generator. The goal layout is
+    `options["layout"]` if given, else layout ⌊episode / goals.relocate_every⌋.
+
+    ## Episode End
+    Termination: `info["termination"]` is one of "all_found", "battery_empty", "left_domain",
+    "no_valid_actions". Truncation: after `world.max_steps` steps, if set.
+
+    ## Info
+    action_mask, battery (percent), energy (this step's cost, battery percent), new_detections,
+    detected (labels so far), goals (balls in the layout), position_m (x, y, z), wind (m/s,
+    at the drone), wind_level (normalised), recharged, termination, flight_time_s, layout.
+
+    ## Arguments
+    `gymnasium.make("windscout/Survey-v0", scenario="planar-5x5", overrides={...})`, or one
+    registered id per preset (`windscout/planar-5x5-v0`, …). `scenario` is a preset name or a
+    YAML path; `overrides` are dotted keys (`{"world.start": [2, 2, 0]}`); `config` takes a
+    ready `ScenarioConfig`; `perception_cache` overrides `perception.cache` (True reuses what
+    each move detects per layout, False renders and detects live; episodes are identical).
+    `render_mode="rgb_array"` draws a top-down map with the camera frame inset.
+
+    ## Model
+    `env.unwrapped.model` is the `SurveyModel`: cost tables per wind level, the next-cell
+    table and what each move detects, so a planner can solve the MDP exactly.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        scenario: str = "planar-5x5",
+        overrides: dict[str, Any] | None = None,
+        render_mode: str | None = None,
+        config: ScenarioConfig | None = None,
+        perception_cache: bool | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise WindscoutError(f"render_mode {render_mode!r}: allowed are 'rgb_array' or None")
+        self.cfg = config if config is not None else load_scenario(scenario, overrides)
+        self.model = SurveyModel(self.cfg)
+        self.render_mode = render_mode
+        self.perception_cache = (self.cfg.perception.cache if perception_cache is None
+                                 else perception_cache)
+        g = self.model.grid
+        nx, ny, nz = g.shape
+        self.n_actions = g.n_actions
+        self.action_space = spaces.Discrete(self.n_actions)
+        self.observation_space = spaces.MultiDiscrete([nx, ny, nz, 101, len(PAPER_WIND_LEVELS)])
+
+        # Hot-path tables as Python lists: indexing them is several times faster than numpy.
+        self._next = g.next_cell.tolist()
+        self._cells = [tuple(c) for c in g.cells.tolist()]
+        self._centres = [tuple(c) for c in g.centres_m.tolist()]
+        self._distance = np.linalg.norm(g.move_vectors_m, axis=2).tolist()
+        base = np.ones((g.n_cells, self.n_actions), np.int8)
+        if self.cfg.world.mask_leaving:
+            base[g.next_cell < 0] = 0
+        self._base_mask = base
+        self._base_remaining = base.sum(axis=1).tolist()
+        self._start = g.index(self.cfg.world.start)
+        charger = self.cfg.world.charger
+        self._charger = g.index(charger) if charger is not None else -1
+        r = self.cfg.reward
+        self._rewards = (r.detection, r.all_found, r.battery_empty, r.left_domain,
+                         r.no_valid_actions, r.recharge)
+        self._cost_tables: dict[float, list[list[float]]] = {}
+        self.episode = -1
+        self.labels = LabelSet(self.cfg.detector.match_radius_m)
+        self._mask = base.copy()
+        self._remaining = list(self._base_remaining)
+        self.path: list[int] = []
+
+    # -- episode ---------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"wind", "layout"}
+        if unknown:
+            raise WindscoutError(f"reset options {sorted(unknown)}: allowed are 'wind', 'layout'")
+        self.episode += 1
+        level = options.get("wind", self.cfg.wind.level)
+        if level is None:
+            levels = self.cfg.wind.levels
+            level = levels[int(self.np_random.integers(len(levels)))]
+        level = float(level)
+        if not math.isfinite(level):
+            raise WindscoutError(f"options['wind'] must be a finite normalised level, got {level}")
+        self.wind_level = level
+        self.wind_idx = wind_index(level)
+        self.wind = make_wind(self.cfg.wind, level, np.random.default_rng(
+            int(self.np_random.integers(2**63))))
+        if self.wind.steady:
+            table = self._cost_tables.get(level)
+            if table is None:
+                table = self.model.move_costs(self.wind).tolist()
+                self._cost_tables[level] = table
+            self._costs = table
+        else:
+            self._costs = None
+        layout = options.get("layout", self.model.layout_index(self.episode))
+        if not isinstance(layout, int | np.integer) or layout < 0:
+            raise WindscoutError(f"options['layout'] must be an integer >= 0, got {layout!r}")
+        self.layout = int(layout)
+        self.perception = self.model.perception(self.layout, cache=self.perception_cache)
+        self.n_goals = len(self.perception.balls)
+
+        self.cell = self._start
+        self.battery = 100.0
+        self.flight_time_s = 0.0
+        self.steps = 0
+        self.labels.clear()
+        self._mask = self._base_mask.copy()
+        self._remaining = list(self._base_remaining)
+        self.path = [self.cell]
+        self._last_energy = 0.0
+        return self._obs(), self._info(0.0, 0, False, None)
+
+    def step(self, action):
+        a = int(action)
+        cell = self.cell
+        if not 0 <= a < self.n_actions or not self._mask[cell, a]:
+            raise InvalidActionError(self._invalid_message(a))
+        self._mask[cell, a] = 0
+        self._remaining[cell] -= 1
+        self.steps += 1
+        detection, all_found, empty, left, stuck, recharge = self._rewards
+        dst = self._next[cell][a]
+        termination = None
+        cost = 0.0
+        new = 0
+        recharged = False
+        if dst < 0:
+            reward = left
+            termination = "left_domain"
+        else:
+            if self._costs is not None:
+                cost = self._costs[cell][a]
+            else:
+                cost = float(self.model.move_costs(self.wind, self.flight_time_s,
+                                                   np.array([cell]), np.array([a]))[0])
+            self.flight_time_s += self._distance[cell][a] / self.cfg.uav.ground_speed_mps
+            self.battery -= cost
+            found = self.perception.move(cell, a)
+            new = self.labels.add(found) if len(found) else 0
+            reward = -cost + detection * new
+            self.cell = dst
+            self.path.append(dst)
+            if self.battery <= 0.0:
+                self.battery = 0.0
+                reward += empty
+                termination = "battery_empty"
+            elif len(self.labels) >= self.n_goals:
+                reward += all_found
+                termination = "all_found"
+            else:
+                if dst == self._charger:
+                    self.battery = 100.0
+                    reward += recharge
+                    recharged = True
+                if self._remaining[dst] == 0:
+                    reward += stuck
+                    termination = "no_valid_actions"
+        truncated = termination is None and (
+            self.cfg.world.max_steps is not None and self.steps >= self.cfg.world.max_steps)
+        self._last_energy = cost
+        return (self._obs(), float(reward), termination is not None, truncated,
+                self._info(cost, new, recharged, termination))
+
+    # -- helpers ---------------------------------------------------------------------------
+
+    def _obs(self) -> np.ndarray:
+        i, j, k = self._cells[self.cell]
+        return np.array([i, j, k, min(100, math.ceil(self.battery)), self.wind_idx], np.int64)
+
+    def _info(self, cost: float, new: int, recharged: bool, termination: str | None) -> dict:
+        position = self._centres[self.cell]
+        return {
+            "action_mask": self._mask[self.cell].copy(),
+            "battery": self.battery,
+            "energy": cost,
+            "new_detections": new,
+            "detected": len(self.labels),
+            "goals": self.n_goals,
+            "position_m": position,
+            "wind": self._wind_here(position),
+            "wind_level": self.wind_level,
+            "recharged": recharged,
+            "termination": termination,
+            "flight_time_s": self.flight_time_s,
+            "layout": self.layout,
+        }
+
+    def _wind_here(self, position) -> tuple[float, float]:
+        if isinstance(self.wind, ConstantWind):
+            return self.wind.vector_mps
+        w = self.wind.velocity(np.array([position]), self.flight_time_s)[0]
+        return (float(w[0]), float(w[1]))
+
+    def _invalid_message(self, a: int) -> str:
+        valid = [f"{i} ({ACTION_NAMES[i]})" for i in np.flatnonzero(self._mask[self.cell])]
+        if not 0 <= a < self.n_actions:
+            return f"action {a} is outside Discrete({self.n_actions}); valid now: {valid}"
+        return (f"action {a} ({ACTION_NAMES[a]}) was already taken from cell "
+                f"{self._cells[self.cell]} this episode (pruned); valid now: {valid}")
+
+    def action_masks(self) -> np.ndarray:
+        """Valid actions now, as bools (the convention of sb3-contrib's MaskablePPO)."""
+        return self._mask[self.cell].astype(bool)
+
+    def geolocation_errors_m(self) -> np.ndarray:
+        """Distance from each label to the nearest true ball (m): the geolocation error."""
+        labels = self.labels.as_array()
+        balls = self.perception.balls.positions_m
+        if not len(labels) or not len(balls):
+            return np.zeros(0)
+        d = np.linalg.norm(labels[:, None, :] - balls[None, :, :], axis=2)
+        return d.min(axis=1)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from windscout.env.render_map import draw_map
+
+        return draw_map(self)

@@ -1,0 +1,23 @@
+"""Errors that tell the user what to change.
+
+Every error raised at a boundary (config files, CLI arguments, data files, save files) is a
+`WindscoutError`: the CLI prints its one-line message and exits with code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+
+class WindscoutError(ValueError):
+    """A problem with the user's input; the message names the field and what is allowed."""
+
+
+class ConfigError(WindscoutError):
+    """A scenario or experiment config is malformed, wrong-typed or inconsistent."""
+
+
+class DataFileError(WindscoutError):
+    """A data file (drag table, wind grid, save file) is missing, malformed or truncated."""
+
+
+class InvalidActionError(WindscoutError):
+    """`step` was called with an action the action mask forbids."""

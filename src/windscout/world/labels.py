@@ -1,0 +1,34 @@
+"""Label matching (SPEC §3): the paper's segmentation process labels each detection with its
+ground position; a detection within `radius_m` of an existing label is the same object,
+otherwise it is a new label and earns the detection reward."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class LabelSet:
+    """The labels found so far in an episode, in the order they were found."""
+
+    def __init__(self, radius_m: float) -> None:
+        self.radius_m = radius_m
+        self._r2 = radius_m * radius_m
+        self.positions: list[tuple[float, float]] = []
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def clear(self) -> None:
+        self.positions.clear()
+
+    def add(self, detections_m: np.ndarray) -> int:
+        """Match (m, 2) detected ground positions in order; return how many are new labels."""
+        new = 0
+        for x, y in detections_m.tolist():
+            if all((x - lx) ** 2 + (y - ly) ** 2 > self._r2 for lx, ly in self.positions):
+                self.positions.append((x, y))
+                new += 1
+        return new
+
+    def as_array(self) -> np.ndarray:
+        return np.array(self.positions, float).reshape(-1, 2)
