@@ -228,6 +228,8 @@ class GoalsConfig(_Model):
     cells: tuple[tuple[int, int], ...] | None = Field(None, description="fixed: cells (i, j)")
     positions_m: tuple[tuple[float, float], ...] | None = Field(None, description="fixed: x, y")
     radius_m: tuple[float, float] = Field((0.4, 0.4), description="radius range (m)")
+    radii_m: tuple[float, ...] | None = Field(
+        None, description="fixed: one radius per ball (cells first, then positions_m)")
     on_cell_centres: bool = Field(True, description="random: snap balls to cell centres")
     relocate_every: int | None = Field(None, description="episodes per layout; null = never")
     seed: int = Field(0, description="seed of the layout generator")
@@ -257,6 +259,13 @@ class GoalsConfig(_Model):
     def _fixed_has_places(self) -> GoalsConfig:
         if self.layout == "fixed" and not (self.cells or self.positions_m):
             raise ValueError("layout 'fixed' needs cells or positions_m")
+        if self.radii_m is not None:
+            if self.layout != "fixed" or len(self.radii_m) != self.n_goals:
+                raise ValueError(
+                    f"radii_m needs layout 'fixed' and one radius per ball ({self.n_goals}), "
+                    f"got {len(self.radii_m)}")
+            if min(self.radii_m) <= 0:
+                raise ValueError(f"radii_m must be positive metres, got {list(self.radii_m)}")
         return self
 
     @property
@@ -392,10 +401,11 @@ class ScenarioConfig(_Model):
                     f"goals.positions_m {[x, y]} is outside the field; allowed x in "
                     f"[0, {width:g}], y in [0, {height:g}] m"
                 )
-        if self.world.altitudes_m[0] <= 2 * g.radius_m[1]:
+        tallest = 2 * max(g.radii_m or (g.radius_m[1],))
+        if self.world.altitudes_m[0] <= tallest:
             raise ValueError(
                 f"world.altitudes_m: the lowest layer {self.world.altitudes_m[0]} m must be above "
-                f"the tallest ball ({2 * g.radius_m[1]} m)"
+                f"the tallest ball ({tallest} m)"
             )
         return self
 

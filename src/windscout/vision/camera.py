@@ -103,10 +103,10 @@ class PinholeCamera:
         x, y, z = as_camera_xyz(camera_xyz).tolist()
         u = np.asarray(u, dtype=np.float64)
         v = np.asarray(v, dtype=np.float64)
-        return np.stack(
-            np.broadcast_arrays(x + (u - self.cx) * z / self.fx, y - (v - self.cy) * z / self.fy),
-            axis=-1,
-        )
+        out = np.empty(np.broadcast_shapes(u.shape, v.shape) + (2,))
+        out[..., 0] = x + (u - self.cx) * (z / self.fx)
+        out[..., 1] = y - (v - self.cy) * (z / self.fy)
+        return out
 
     def ground_to_pixel(self, xy: ArrayLike, camera_xyz: ArrayLike) -> np.ndarray:
         """Inverse of `pixel_to_ground` for points on z = 0: (..., 2) metres -> (..., 2) (u, v) px.

@@ -18,6 +18,10 @@ from numpy.typing import ArrayLike
 from windscout.vision.camera import PinholeCamera, as_camera_xyz
 
 
+# Beyond this many row bands one whole-image labelling is cheaper than one per band.
+_MAX_BANDS = 6
+
+
 @dataclass(frozen=True, eq=False)
 class Detections:
     """Detections of one frame, m of them; arrays are aligned row by row."""
@@ -112,15 +116,56 @@ class ColourDetector:
         return cv2.inRange(segmentation, self._lower, self._upper)
 
     def detect(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections:
-        """Detect balls in a segmentation image taken from `camera_xyz` (X, Y, Z) metres."""
+        """Detect balls in a segmentation image taken from `camera_xyz` (X, Y, Z) metres.
+
+        Fast path: connected components are labelled per band of consecutive mask rows (a
+        component never spans an empty row), on the band's column range only. Same result as
+        `detect_reference`, which labels the whole image at once.
+        """
         xyz = as_camera_xyz(camera_xyz)
         mask = self.mask(segmentation)
-        if cv2.countNonZero(mask) == 0:
+        points = cv2.findNonZero(mask)  # (u, v) of set pixels in raster order, None if empty
+        if points is None:
             return Detections.empty()
+        points = points.reshape(-1, 2)  # OpenCV 4 returns (k, 1, 2), OpenCV 5 (k, 2)
+        u, v = points[:, 0], points[:, 1]
+        starts = np.flatnonzero(np.diff(v, prepend=-2) > 1)  # first point of each row band
+        if len(starts) > _MAX_BANDS:
+            return self._components(mask, xyz)
+        ends = np.append(starts[1:], len(v)) - 1
+        u0s = np.minimum.reduceat(u, starts)
+        boxes = zip(u0s.tolist(), np.maximum.reduceat(u, starts).tolist(), v[starts].tolist(),
+                    v[ends].tolist(), strict=True)
+        all_stats, all_centroids, counts = [], [], []
+        for u0, u1, v0, v1 in boxes:
+            n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
+                mask[v0 : v1 + 1, u0 : u1 + 1], connectivity=self.connectivity, ltype=cv2.CV_32S
+            )
+            all_stats.append(stats[1:])  # label 0 is the background
+            all_centroids.append(centroids[1:])
+            counts.append(n - 1)
+        stats = np.concatenate(all_stats)
+        centroids = np.concatenate(all_centroids)
+        # Band coordinates back to image coordinates.
+        offsets = np.repeat(np.stack([u0s, v[starts]], axis=1), counts, axis=0)
+        stats[:, :2] += offsets  # CC_STAT_LEFT, CC_STAT_TOP
+        centroids += offsets
+        return self._detections(stats, centroids, xyz)
+
+    def detect_reference(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections:
+        """The plain pipeline, connected components over the whole mask; same as `detect`."""
+        xyz = as_camera_xyz(camera_xyz)
+        return self._components(self.mask(segmentation), xyz)
+
+    def _components(self, mask: np.ndarray, xyz: np.ndarray) -> Detections:
         _n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask, connectivity=self.connectivity, ltype=cv2.CV_32S
         )
-        stats, centroids = stats[1:], centroids[1:]  # label 0 is the background
+        return self._detections(stats[1:], centroids[1:], xyz)  # label 0 is the background
+
+    def _detections(self, stats: np.ndarray, centroids: np.ndarray, xyz: np.ndarray
+                    ) -> Detections:
+        """Drop components under min_area_px; ground positions by the paper's formula."""
         keep = stats[:, cv2.CC_STAT_AREA] >= self.min_area_px
         if not keep.any():
             return Detections.empty()
@@ -128,7 +173,7 @@ class ColourDetector:
         centroids = np.ascontiguousarray(centroids[keep], dtype=np.float64)
         return Detections(
             centroids_px=centroids,
-            boxes_px=stats[:, :4],
+            boxes_px=np.ascontiguousarray(stats[:, :4]),
             areas_px=stats[:, cv2.CC_STAT_AREA],
             positions_m=self.camera.pixel_to_ground(centroids[:, 0], centroids[:, 1], xyz),
         )

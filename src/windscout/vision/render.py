@@ -149,6 +149,11 @@ class NumpyRenderer:
         self._ray_norm = np.sqrt(self._ray_sq)
         self._ball_seg = np.array(palette.ball_seg, dtype=np.uint8)
         self._ball_scene = np.array(palette.ball_scene, dtype=np.float64)
+        w, h = camera.width_px, camera.height_px
+        self._box_centre = np.array([camera.cx, camera.cx, camera.cy, camera.cy])
+        self._box_scale = np.array([camera.fx, camera.fx, -camera.fy, -camera.fy])
+        self._box_min = np.array([0.0, -1.0, 0.0, -1.0])
+        self._box_max = np.array([w, w - 1.0, h, h - 1.0])
         background = np.empty((camera.height_px, camera.width_px, 3), dtype=np.uint8)
         background[...] = np.array(palette.ground_seg, dtype=np.uint8)
         self._background_seg = background
@@ -157,7 +162,8 @@ class NumpyRenderer:
         self._row_angle = float(rng.uniform(0.0, math.pi))
         self._noise_offsets_m = rng.uniform(0.0, 1e4, size=(4, 2))
         for array in (self._dx, self._dy, self._ray_sq, self._ray_norm, background,
-                      self._lattices):
+                      self._lattices, self._box_centre, self._box_scale, self._box_min,
+                      self._box_max):
             array.setflags(write=False)
 
     # ----- geometry -------------------------------------------------------------------------
@@ -178,7 +184,6 @@ class NumpyRenderer:
         sphere's, and a pixel whose centre ray hits the sphere lies inside it. Empty when
         u0 > u1 or v0 > v1.
         """
-        cam = self.camera
         x, y, z = xyz
         r = balls.radii_m[:, None]
         px, py = balls.positions_m[:, :1] - x, balls.positions_m[:, 1:] - y
@@ -189,14 +194,11 @@ class NumpyRenderer:
         # the top when it pushes the bound outwards.
         outward = (extents > 0.0) == _BOX_WANTS_MAX
         depths = np.where(outward, z - 2.0 * r, z)
-        pix = np.array([cam.cx, cam.cx, cam.cy, cam.cy]) + np.array(
-            [cam.fx, cam.fx, -cam.fy, -cam.fy]
-        ) * (extents / depths)
+        pix = self._box_centre + self._box_scale * (extents / depths)
         # Lower bounds round up, upper bounds down; eps guards the box against round-off.
         boxes = _BOX_SIGN * np.floor(_BOX_SIGN * pix + 1e-6)
         # Clip to the image; an empty box then has u0 > u1 or v0 > v1.
-        w, h = cam.width_px, cam.height_px
-        np.clip(boxes, [0, -1, 0, -1], [w, w - 1, h, h - 1], out=boxes)
+        np.clip(boxes, self._box_min, self._box_max, out=boxes)
         return boxes.astype(np.int64)
 
     def balls_in_view(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
@@ -210,7 +212,7 @@ class NumpyRenderer:
     def _ray_boxes(
         self, xyz: tuple[float, float, float], balls: Balls
     ) -> Iterator[tuple[tuple[slice, slice], np.ndarray, np.ndarray, float, tuple[float, ...]]]:
-        """Per ball in view: (box slices, b, discriminant, c, oc).
+        """Per ball in view: (box slices, b, discriminant, r, oc = C − S), arrays over the box.
 
         Ray p(t) = C + t·d against |p − S|² = r²: a t² + 2 b t + c = 0 with a = |d|²,
         b = d·(C − S), c = |C − S|² − r², hit iff b² − a c >= 0. The camera is above the

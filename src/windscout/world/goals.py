@@ -32,5 +32,10 @@ def goal_layout(cfg: ScenarioConfig, layout_index: int = 0) -> Balls:
         margin = hi
         positions = np.stack([rng.uniform(margin, width - margin, goals.count),
                               rng.uniform(margin, height - margin, goals.count)], axis=1)
-    radii = rng.uniform(lo, hi, len(positions)) if hi > lo else np.full(len(positions), lo)
+    if goals.radii_m is not None:
+        radii = np.asarray(goals.radii_m, float)
+    elif hi > lo:
+        radii = rng.uniform(lo, hi, len(positions))
+    else:
+        radii = np.full(len(positions), lo)
     return Balls(positions_m=positions, radii_m=radii)

@@ -1,0 +1,160 @@
+"""The `windscout` command line.
+
+    windscout scenarios                      list the presets with their sizes
+    windscout show planar-5x5                the resolved config as YAML
+    windscout render planar-5x5 --out DIR    the map and the three camera streams as PNG
+    windscout demo --out DIR                 render a scenario and fly a short random episode
+
+Every command takes `--set key=value` overrides (values are YAML: `--set world.start=[2,2,0]`).
+Bad input gets a one-line error and exit code 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from windscout.config import load_scenario, parse_set_options, preset_names, scenario_to_yaml
+from windscout.errors import WindscoutError
+
+app = typer.Typer(
+    help="windscout: energy-aware visual exploration with drones (wind, drag-based energy, "
+    "a camera and detector, RL flight planning). Start with `windscout scenarios`, then "
+    "`windscout render planar-5x5 --out runs/render`.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+console = Console()
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
+]
+ScenarioArg = Annotated[
+    str, typer.Argument(help="A preset name (see `windscout scenarios`) or a YAML file.")
+]
+
+
+def _scenario(name: str, sets: list[str] | None):
+    return load_scenario(name, parse_set_options(sets))
+
+
+@app.command()
+def scenarios() -> None:
+    """List the scenario presets with their sizes."""
+    table = Table(title="windscout scenario presets")
+    for col in ("name", "grid", "cells", "actions", "field (m)", "goals", "charger", "description"):
+        table.add_column(col)
+    for name in preset_names():
+        cfg = load_scenario(name)
+        nx, ny, nz = cfg.world.shape
+        actions = 8 if nz == 1 else 10
+        table.add_row(
+            name, f"{nx}x{ny}x{nz}", str(cfg.world.n_cells), str(actions),
+            f"{nx * cfg.world.cell_m[0]:g} x {ny * cfg.world.cell_m[1]:g}",
+            str(cfg.goals.n_goals), "yes" if cfg.world.charger else "no", cfg.description,
+        )
+    console.print(table)
+
+
+@app.command()
+def show(scenario: ScenarioArg, set_: SetOption = None) -> None:
+    """Print the resolved config (preset + overrides + defaults) as YAML."""
+    cfg = _scenario(scenario, set_)
+    sys.stdout.write(scenario_to_yaml(cfg))
+
+
+@app.command()
+def render(
+    scenario: ScenarioArg,
+    out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("runs/render"),
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
+    set_: SetOption = None,
+) -> None:
+    """Render the map and the segmentation, depth and scene streams (with detection boxes)
+    at the start cell and above the first goals."""
+    from windscout.viz import render_scenario
+
+    cfg = _scenario(scenario, set_)
+    written = render_scenario(cfg, out, wind)
+    for path in written:
+        console.print(f"wrote {path}")
+
+
+@app.command()
+def demo(
+    scenario: ScenarioArg = "planar-5x5",
+    out: Annotated[Path, typer.Option(help="Folder for the pictures.")] = Path("runs/demo"),
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
+    seed: Annotated[int, typer.Option(help="Seed of the random flight.")] = 0,
+    steps: Annotated[int, typer.Option(min=1, help="At most this many steps.")] = 30,
+    set_: SetOption = None,
+) -> None:
+    """A first look: render a scenario, then fly a short random episode through the
+    Gymnasium environment, printing each step and saving the map as PNG and GIF."""
+    from windscout.env import SurveyEnv
+    from windscout.files import write_gif, write_png
+    from windscout.viz import render_scenario
+    from windscout.world.grid import ACTION_NAMES
+
+    cfg = _scenario(scenario, set_)
+    for path in render_scenario(cfg, out, wind):
+        console.print(f"wrote {path}")
+    env = SurveyEnv(config=cfg, render_mode="rgb_array")
+    obs, info = env.reset(seed=seed, options={"wind": wind})
+    rng = np.random.default_rng(seed)
+    table = Table(title=f"random flight on {cfg.name}, wind {wind:+g}·Wmax, seed {seed}")
+    for col in ("step", "action", "cell", "cost %", "battery %", "new", "found", "reward", "end"):
+        table.add_column(col, justify="right")
+    frames = [env.render()]
+    stay = env.model.grid.next_cell >= 0
+    total = 0.0
+    for step in range(1, steps + 1):
+        valid = np.flatnonzero(info["action_mask"] & stay[env.cell])
+        if not len(valid):
+            valid = np.flatnonzero(info["action_mask"])
+        action = int(rng.choice(valid))
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        frames.append(env.render())
+        table.add_row(str(step), ACTION_NAMES[action], str(tuple(int(v) for v in obs[:3])), f"{info['energy']:.2f}",
+                      f"{info['battery']:.1f}", str(info["new_detections"]),
+                      f"{info['detected']}/{info['goals']}", f"{reward:+.1f}",
+                      info["termination"] or "")
+        if terminated or truncated:
+            break
+    console.print(table)
+    console.print(f"return {total:+.1f}; a random flight wastes battery — `windscout train` "
+                  "learns a plan.")
+    console.print(f"wrote {write_png(out / 'flight.png', frames[-1])}")
+    console.print(f"wrote {write_gif(out / 'flight.gif', frames)}")
+
+
+def _register_optional() -> None:
+    try:
+        from windscout import cli_learn
+    except ImportError:
+        return
+    cli_learn.register(app)
+
+
+_register_optional()
+
+
+def main() -> None:
+    try:
+        app()
+    except WindscoutError as exc:
+        Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,75 @@
+"""Pictures people would rather look at than read: the map and the camera streams."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from windscout.config import ScenarioConfig
+from windscout.files import write_figure, write_png
+from windscout.vision import draw_detections
+
+
+def camera_positions(env, n_goals: int = 3) -> list[tuple[int, int, int]]:
+    """The start cell and the cells above the first goals (lowest layer)."""
+    grid = env.model.grid
+    cells = [tuple(env.cfg.world.start)]
+    for x, y in env.perception.balls.positions_m[:n_goals]:
+        i = min(int(x // grid.cell_m[0]), grid.shape[0] - 1)
+        j = min(int(y // grid.cell_m[1]), grid.shape[1] - 1)
+        if (i, j, 0) not in cells:
+            cells.append((i, j, 0))
+    if grid.shape[2] > 1:
+        cells.append((cells[-1][0], cells[-1][1], grid.shape[2] - 1))
+    return cells
+
+
+def camera_figure(env, cell: tuple[int, int, int]):
+    """A matplotlib figure of the segmentation, depth and scene streams at a cell centre,
+    with the detector's boxes drawn on the scene."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    model = env.model
+    pose = model.grid.centre_m(cell)
+    balls = env.perception.balls
+    frame = model.renderer.render(pose, balls)
+    detections = model.detector.detect(frame.segmentation, pose)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 2.9), constrained_layout=True)
+    axes[0].imshow(frame.segmentation)
+    axes[0].set_title("segmentation")
+    im = axes[1].imshow(frame.depth, cmap="viridis")
+    axes[1].set_title("depth (m, along the ray)")
+    fig.colorbar(im, ax=axes[1], shrink=0.85)
+    axes[2].imshow(draw_detections(frame.scene, detections))
+    axes[2].set_title(f"scene with {len(detections)} detection(s)")
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    errors = []
+    for p in detections.positions_m:
+        errors.append(float(np.min(np.linalg.norm(balls.positions_m - p, axis=1))))
+    err = f", geolocation error ≤ {max(errors):.2f} m" if errors else ""
+    fig.suptitle(f"camera at cell {cell}, {pose[2]:.0f} m{err}", fontsize=10)
+    return fig
+
+
+def render_scenario(cfg: ScenarioConfig, out: str | Path, wind: float = 0.0) -> list[Path]:
+    """Write map.png and camera_<i>_<j>_<k>.png files into `out`; return their paths."""
+    import matplotlib.pyplot as plt
+
+    from windscout.env import SurveyEnv
+
+    out = Path(out)
+    env = SurveyEnv(config=cfg, render_mode="rgb_array")
+    env.reset(seed=0, options={"wind": wind})
+    written = [write_png(out / "map.png", env.render())]
+    for cell in camera_positions(env):
+        fig = camera_figure(env, cell)
+        written.append(write_figure(out / f"camera_{cell[0]}_{cell[1]}_{cell[2]}.png", fig,
+                                    dpi=110))
+        plt.close(fig)
+    return written
