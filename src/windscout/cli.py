@@ -124,7 +124,8 @@ def demo(
         obs, reward, terminated, truncated, info = env.step(action)
         total += reward
         frames.append(env.render())
-        table.add_row(str(step), ACTION_NAMES[action], str(tuple(int(v) for v in obs[:3])), f"{info['energy']:.2f}",
+        cell = str(tuple(int(v) for v in obs[:3]))
+        table.add_row(str(step), ACTION_NAMES[action], cell, f"{info['energy']:.2f}",
                       f"{info['battery']:.1f}", str(info["new_detections"]),
                       f"{info['detected']}/{info['goals']}", f"{reward:+.1f}",
                       info["termination"] or "")
@@ -152,7 +153,8 @@ def main() -> None:
     try:
         app()
     except WindscoutError as exc:
-        Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
+        message = " ".join(str(exc).split())  # one line, never wrapped
+        sys.stderr.write(f"error: {message}\n")
         sys.exit(2)
 
 

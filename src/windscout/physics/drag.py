@@ -40,7 +40,8 @@ class DragTable:
         path = Path(path)
         if not path.is_file():
             raise DataFileError(f"drag file {path} does not exist")
-        lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        text = path.read_text().splitlines()
+        lines = [ln for ln in text if ln.strip() and not ln.startswith("#")]
         rows = list(csv.DictReader(lines))
         header = tuple(h.strip() for h in (csv.DictReader(lines).fieldnames or ()))
         missing = [c for c in REQUIRED_COLUMNS if c not in header]
@@ -53,7 +54,8 @@ class DragTable:
             angles = sorted({float(r["angle_deg"]) for r in rows})
             speeds = sorted({float(r["airspeed_mps"]) for r in rows})
         except (TypeError, ValueError):
-            raise DataFileError(f"drag file {path}: angle_deg and airspeed_mps must be numbers") from None
+            raise DataFileError(
+                f"drag file {path}: angle_deg and airspeed_mps must be numbers") from None
         table = np.full((len(angles), len(speeds)), np.nan)
         for r in rows:
             value = (r["cd"] or "").strip()
@@ -62,7 +64,8 @@ class DragTable:
                     cd = float(value)
                 except ValueError:
                     raise DataFileError(f"drag file {path}: cd {value!r} is not a number") from None
-                table[angles.index(float(r["angle_deg"])), speeds.index(float(r["airspeed_mps"]))] = cd
+                a = angles.index(float(r["angle_deg"]))
+                table[a, speeds.index(float(r["airspeed_mps"]))] = cd
         return cls.from_grid(np.array(angles), np.array(speeds), table, source=str(path))
 
     @classmethod

@@ -103,7 +103,8 @@ class PinholeCamera:
         x, y, z = as_camera_xyz(camera_xyz).tolist()
         u = np.asarray(u, dtype=np.float64)
         v = np.asarray(v, dtype=np.float64)
-        out = np.empty(np.broadcast_shapes(u.shape, v.shape) + (2,))
+        shape = u.shape if u.shape == v.shape else np.broadcast_shapes(u.shape, v.shape)
+        out = np.empty(shape + (2,))
         out[..., 0] = x + (u - self.cx) * (z / self.fx)
         out[..., 1] = y - (v - self.cy) * (z / self.fy)
         return out

@@ -20,6 +20,8 @@ from windscout.vision.camera import PinholeCamera, as_camera_xyz
 
 # Beyond this many row bands one whole-image labelling is cheaper than one per band.
 _MAX_BANDS = 6
+_FIRST = np.zeros(1, dtype=np.intp)
+_FIRST.setflags(write=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,7 +131,8 @@ class ColourDetector:
             return Detections.empty()
         points = points.reshape(-1, 2)  # OpenCV 4 returns (k, 1, 2), OpenCV 5 (k, 2)
         u, v = points[:, 0], points[:, 1]
-        starts = np.flatnonzero(np.diff(v, prepend=-2) > 1)  # first point of each row band
+        # First point of each band of consecutive rows (a gap of >= 1 empty row ends a band).
+        starts = np.concatenate((_FIRST, np.flatnonzero(np.diff(v) > 1) + 1))
         if len(starts) > _MAX_BANDS:
             return self._components(mask, xyz)
         ends = np.append(starts[1:], len(v)) - 1

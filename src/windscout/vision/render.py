@@ -41,6 +41,7 @@ class Balls:
     positions_m: np.ndarray
     radii_m: np.ndarray
     max_radius_m: float = field(init=False, repr=False)
+    box_extents_m: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         positions = np.array(self.positions_m, dtype=np.float64)
@@ -58,11 +59,14 @@ class Balls:
             raise ValueError("Balls positions_m and radii_m must be finite")
         if (radii <= 0.0).any():
             raise ValueError(f"Balls.radii_m must be > 0 m, got min {radii.min()} m")
-        positions.setflags(write=False)
-        radii.setflags(write=False)
+        # Bounding-square extents in pixel-box order (x − r, x + r, y + r, y − r), for culling.
+        extents = positions[:, [0, 0, 1, 1]] + radii[:, None] * np.array([-1.0, 1.0, 1.0, -1.0])
+        for array in (positions, radii, extents):
+            array.setflags(write=False)
         object.__setattr__(self, "positions_m", positions)
         object.__setattr__(self, "radii_m", radii)
         object.__setattr__(self, "max_radius_m", float(radii.max()) if radii.size else 0.0)
+        object.__setattr__(self, "box_extents_m", extents)
 
     @classmethod
     def empty(cls) -> Balls:
@@ -185,15 +189,12 @@ class NumpyRenderer:
         u0 > u1 or v0 > v1.
         """
         x, y, z = xyz
-        r = balls.radii_m[:, None]
-        px, py = balls.positions_m[:, :1] - x, balls.positions_m[:, 1:] - y
-        # Cube extents relative to the camera, in the order of the box (u0, u1, v0, v1):
-        # x_lo, x_hi, y_hi, y_lo (v grows with -y).
-        extents = np.concatenate([px - r, px + r, py + r, py - r], axis=1)
-        # offset/depth is extreme at one of the cube's two depths, Z (bottom) or Z - 2r (top):
-        # the top when it pushes the bound outwards.
+        # Cube extents relative to the camera, in box order: x_lo, x_hi, y_hi, y_lo.
+        extents = balls.box_extents_m - np.array([x, x, y, y])
+        # offset/depth is extreme at one of the cube's two depths below the camera, Z (bottom
+        # face) or Z - 2r (top face): the top one when it pushes the bound outwards.
         outward = (extents > 0.0) == _BOX_WANTS_MAX
-        depths = np.where(outward, z - 2.0 * r, z)
+        depths = np.where(outward, z - 2.0 * balls.radii_m[:, None], z)
         pix = self._box_centre + self._box_scale * (extents / depths)
         # Lower bounds round up, upper bounds down; eps guards the box against round-off.
         boxes = _BOX_SIGN * np.floor(_BOX_SIGN * pix + 1e-6)

@@ -25,7 +25,10 @@ class LabelSet:
         """Match (m, 2) detected ground positions in order; return how many are new labels."""
         new = 0
         for x, y in detections_m.tolist():
-            if all((x - lx) ** 2 + (y - ly) ** 2 > self._r2 for lx, ly in self.positions):
+            # dx·dx, not dx ** 2: libm's pow is not always correctly rounded, and the
+            # compiled trainer (agents/compiled.py) must make the same decision bit for bit.
+            if all((x - lx) * (x - lx) + (y - ly) * (y - ly) > self._r2
+                   for lx, ly in self.positions):
                 self.positions.append((x, y))
                 new += 1
         return new

@@ -1,0 +1,3 @@
+from windscout.cli import main
+
+main()

@@ -1,0 +1,235 @@
+"""The Gymnasium environment against SPEC §4: API conformance, determinism, battery, masks,
+every termination reason with its reward, and cached against live perception."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hypothesis import given
+from hypothesis import strategies as st
+
+import windscout
+from windscout.env import SurveyEnv
+from windscout.errors import InvalidActionError, WindscoutError
+
+IDS = ["windscout/Survey-v0"] + [f"windscout/{n}-v0" for n in windscout.preset_names()]
+E, NE, N, NW, W, SW, S, SE, UP, DOWN = range(10)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes_for_every_registered_id(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def _random_episode(env, seed: int, stay_inside: bool = True, max_steps: int = 400):
+    """Run one episode with seeded random valid actions; return everything it produced."""
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    record = [(obs.tolist(), _plain(info))]
+    stay = env.unwrapped.model.grid.next_cell >= 0
+    for _ in range(max_steps):
+        valid = np.flatnonzero(info["action_mask"] & (stay[env.unwrapped.cell] if stay_inside
+                                                      else 1))
+        if not len(valid):
+            valid = np.flatnonzero(info["action_mask"])
+        obs, reward, terminated, truncated, info = env.step(int(rng.choice(valid)))
+        record.append((obs.tolist(), reward, terminated, truncated, _plain(info)))
+        if terminated or truncated:
+            break
+    return record
+
+
+def _plain(info: dict) -> dict:
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in info.items()}
+
+
+@pytest.mark.parametrize("scenario", ["planar-5x5", "exploration-630"])
+def test_same_seed_same_episode_bit_for_bit(scenario):
+    a = _random_episode(SurveyEnv(scenario), seed=3)
+    b = _random_episode(SurveyEnv(scenario), seed=3)
+    assert a == b
+    c = _random_episode(SurveyEnv(scenario), seed=4)
+    assert a != c
+
+
+@pytest.mark.parametrize("scenario", ["planar-5x5", "altitude-3d", "sparse-charging"])
+def test_cached_and_live_perception_give_identical_episodes(scenario):
+    for seed in range(3):
+        cached = _random_episode(SurveyEnv(scenario, perception_cache=True), seed)
+        live = _random_episode(SurveyEnv(scenario, perception_cache=False), seed)
+        assert cached == live
+
+
+@given(seed=st.integers(0, 10_000))
+def test_battery_only_rises_at_the_charger(seed):
+    env = SurveyEnv("sparse-charging")
+    charger = env.model.grid.index(env.cfg.world.charger)
+    record = _random_episode(env, seed, stay_inside=True)
+    battery = record[0][1]["battery"]
+    for obs, _reward, _, _, info in record[1:]:
+        if info["battery"] > battery:
+            assert info["recharged"] and env.model.grid.index(tuple(obs[:3])) == charger
+            assert info["battery"] == 100.0
+        else:
+            assert not info["recharged"]
+        battery = info["battery"]
+
+
+@given(seed=st.integers(0, 10_000))
+def test_observations_stay_in_the_observation_space(seed):
+    env = SurveyEnv("altitude-3d")
+    for step in _random_episode(env, seed, stay_inside=False):
+        assert env.observation_space.contains(np.array(step[0]))
+
+
+def test_action_mask_matches_what_step_accepts():
+    env = SurveyEnv("planar-5x5")
+    env.reset(seed=0, options={"wind": 0.0})
+    path = [E, N, W, S]  # back at the start: E was taken from here
+    for a in path:
+        _, _, terminated, _, info = env.step(a)
+        assert not terminated
+    mask = info["action_mask"]
+    assert mask.dtype == np.int8 and mask.tolist() == [0, 1, 1, 1, 1, 1, 1, 1]
+    with pytest.raises(InvalidActionError, match="already taken.*pruned"):
+        env.step(E)
+    with pytest.raises(InvalidActionError, match="outside Discrete"):
+        env.step(8)
+    for a in np.flatnonzero(mask):  # every unmasked action is accepted
+        replay = SurveyEnv("planar-5x5")
+        replay.reset(seed=0, options={"wind": 0.0})
+        for b in path:
+            replay.step(b)
+        replay.step(int(a))
+
+
+def test_mask_leaving_hides_domain_leaving_actions():
+    env = SurveyEnv("planar-5x5", {"world.mask_leaving": True})
+    _, info = env.reset(seed=0)
+    assert info["action_mask"].tolist() == [1, 1, 1, 0, 0, 0, 0, 0]
+
+
+def test_left_domain_reward_and_no_cost():
+    env = SurveyEnv("planar-5x5")
+    env.reset(seed=0, options={"wind": 1.0})
+    obs, reward, terminated, _, info = env.step(W)
+    assert terminated and info["termination"] == "left_domain"
+    assert reward == -100.0 and info["energy"] == 0.0 and info["battery"] == 100.0
+    assert obs.tolist()[:3] == [0, 0, 0]
+
+
+def test_battery_empty_reward():
+    env = SurveyEnv("planar-5x5", {"world.start": [4, 0, 0], "goals.cells": [[4, 4]]})
+    env.reset(seed=0, options={"wind": 1.0})
+    battery, reward, info = 100.0, 0.0, {}
+    for a in (W, W, W, W, N, E, E, E, E, N, W):  # headwind legs cost 18.5 each
+        _, reward, terminated, _, info = env.step(a)
+        if terminated:
+            break
+        battery = info["battery"]
+    assert info["termination"] == "battery_empty" and info["battery"] == 0.0
+    assert battery - info["energy"] <= 0 < battery
+    assert reward == pytest.approx(-info["energy"] - 100.0)
+
+
+def test_all_found_reward_and_detection_reward():
+    env = SurveyEnv("planar-5x5", {"goals.cells": [[1, 0], [2, 0]]})
+    env.reset(seed=0, options={"wind": 0.0})
+    _, r1, t1, _, i1 = env.step(E)
+    assert i1["new_detections"] == 1 and not t1
+    assert r1 == pytest.approx(-2.757 + 50.0, abs=1e-3)
+    _, r2, t2, _, i2 = env.step(E)
+    assert t2 and i2["termination"] == "all_found" and i2["detected"] == 2
+    assert r2 == pytest.approx(-2.757 + 50.0 + 100.0, abs=1e-3)
+
+
+def test_no_valid_actions_reward():
+    env = SurveyEnv("planar-5x5", {"world.size_cells": [2, 1], "world.mask_leaving": True,
+                                   "goals.cells": [[1, 0]], "goals.radius_m": [0.01, 0.01]})
+    env.reset(seed=0, options={"wind": 0.0})
+    _, _, terminated, _, info = env.step(E)  # the 0.01 m ball is too small to detect
+    assert not terminated and info["detected"] == 0
+    _, reward, terminated, _, info = env.step(W)
+    assert terminated and info["termination"] == "no_valid_actions"
+    assert reward == pytest.approx(-info["energy"] - 200.0)
+
+
+def test_recharge_refills_and_costs_30():
+    env = SurveyEnv("sparse-charging", {"world.start": [6, 3, 0]})  # charger at (6, 5)
+    env.reset(seed=0, options={"wind": 1.0})
+    _, reward, _, _, info = env.step(N)
+    assert not info["recharged"] and info["battery"] < 100
+    _, reward, _, _, info = env.step(N)
+    assert info["recharged"] and info["battery"] == 100.0
+    assert reward == pytest.approx(-info["energy"] - 30.0)
+
+
+def test_truncation_at_max_steps():
+    env = SurveyEnv("exploration-630", {"world.max_steps": 3})
+    env.reset(seed=0, options={"wind": 0.0})
+    outcomes = [env.step(a)[2:4] for a in (E, N, E)]
+    assert outcomes == [(False, False), (False, False), (False, True)]
+
+
+def test_wind_option_sets_the_level_and_index():
+    env = SurveyEnv("planar-5x5")
+    for level, index in ((-1.0, 0), (-0.4, 1), (0.0, 2), (0.5, 3), (1.0, 4)):
+        obs, info = env.reset(seed=0, options={"wind": level})
+        assert obs[4] == index and info["wind"] == (10.0 * level, 0.0)
+    with pytest.raises(WindscoutError, match="allowed are 'wind', 'layout'"):
+        env.reset(options={"gale": 1})
+
+
+def test_scenario_draws_wind_from_its_levels():
+    env = SurveyEnv("planar-5x5")
+    seen = {env.reset(seed=s)[1]["wind_level"] for s in range(60)}
+    assert seen == {-1.0, -0.5, 0.0, 0.5, 1.0}
+
+
+def test_goals_relocate_every_100_episodes():
+    env = SurveyEnv("exploration-630")
+    layouts = []
+    for _ in range(201):
+        _, info = env.reset(seed=0)
+        layouts.append((info["layout"], env.perception.balls.positions_m.copy()))
+    assert [layouts[i][0] for i in (0, 99, 100, 199, 200)] == [0, 0, 1, 1, 2]
+    assert np.array_equal(layouts[0][1], layouts[99][1])
+    assert not np.array_equal(layouts[99][1], layouts[100][1])
+
+
+def test_exploration_battery_sized_to_one_calm_sweep():
+    env = SurveyEnv("exploration-630")
+    env.reset(seed=0, options={"wind": 0.0})
+    table = env.model.cost_table(0.0)
+    assert table[0, E] * (20 * 21) + table[0, N] * 20 == pytest.approx(100.0, rel=1e-5)
+
+
+def test_climb_and_descend_costs():
+    env = SurveyEnv("altitude-3d")
+    table = env.model.cost_table(0.0)
+    assert table[0, UP] == pytest.approx(2.757, abs=1e-3)
+    top = env.model.grid.index((0, 0, 2))
+    assert table[top, DOWN] == pytest.approx(2.757 / 2, abs=1e-3)
+
+
+def test_detections_come_from_the_pixels_with_small_geolocation_error():
+    env = SurveyEnv("planar-5x5")
+    env.reset(seed=0, options={"wind": 0.0})
+    env.step(E)
+    _, _, _, _, info = env.step(NE)  # over (2, 1), a goal
+    assert info["new_detections"] == 1
+    assert env.geolocation_errors_m().max() < 1.0
+
+
+def test_render_rgb_array():
+    env = SurveyEnv("altitude-3d", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(UP)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 10  # a picture, not a blank
+    assert SurveyEnv("planar-5x5").render() is None
