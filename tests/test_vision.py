@@ -24,7 +24,9 @@ FAST = settings(deadline=None, max_examples=60)
 
 coords = st.floats(-500.0, 500.0, allow_nan=False)
 heights = st.floats(5.0, 120.0, allow_nan=False)
-radii = st.floats(0.2, 0.5, allow_nan=False)
+# At 30 m a ball needs r >= 0.3 m to cover min_area_px = 4 pixel centres wherever it lies
+# (r = 0.3 m covers 4..10); r = 0.2 m needs <= 20 m. Smaller balls vanish: SPEC §3.
+radii = st.floats(0.3, 0.5, allow_nan=False)
 unit = st.floats(0.0, 1.0, allow_nan=False)
 
 
@@ -51,7 +53,10 @@ def brute_force_discriminants(xyz: tuple[float, float, float], balls: Balls) -> 
 
 def inside_view_position(xyz: tuple[float, float, float], fx: float, fy: float,
                          margin_m: float = 2.0) -> tuple[float, float]:
-    """A ground point whose ball (r <= 0.5 m) lies fully inside the view at 30 m; fx, fy in [0, 1]."""
+    """A ground point whose ball (r <= 0.5 m, Z >= 20 m) lies fully inside the view.
+
+    fx, fy in [0, 1] span the footprint shrunk by margin_m on each side.
+    """
     width_m, height_m = CAMERA.footprint_m(xyz[2])
     x = xyz[0] + (fx - 0.5) * (width_m - 2 * margin_m)
     y = xyz[1] + (fy - 0.5) * (height_m - 2 * margin_m)
@@ -103,7 +108,19 @@ def test_pixel_to_ground_is_vectorised():
 @given(cx=coords, cy=coords, fractions=st.lists(st.tuples(unit, unit, radii), min_size=1,
                                                  max_size=4))
 def test_every_ball_in_view_is_found_within_1m(cx, cy, fractions):
-    xyz = (cx, cy, 30.0)
+    check_balls_found(cx, cy, 30.0, fractions)
+
+
+@FAST
+@given(cx=coords, cy=coords, fractions=st.lists(st.tuples(unit, unit, st.floats(0.2, 0.5)),
+                                                 min_size=1, max_size=4))
+def test_balls_from_20cm_are_found_at_20m(cx, cy, fractions):
+    check_balls_found(cx, cy, 20.0, fractions)
+
+
+def check_balls_found(cx: float, cy: float, z: float,
+                      fractions: list[tuple[float, float, float]]) -> None:
+    xyz = (cx, cy, z)
     positions = np.array([inside_view_position(xyz, fx, fy) for fx, fy, _ in fractions])
     gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
     assume((gaps + np.eye(len(positions)) * 1e9).min() > 2.0)  # separate blobs
@@ -120,7 +137,7 @@ def test_ground_position_error_distribution(record_property):
     for _ in range(200):
         xyz = (*rng.uniform(-1000, 1000, 2), 30.0)
         position = inside_view_position(xyz, *rng.uniform(0, 1, 2))
-        balls = one_ball(*position, rng.uniform(0.2, 0.5))
+        balls = one_ball(*position, rng.uniform(0.3, 0.5))
         detections = DETECTOR.detect(RENDERER.segmentation(xyz, balls), xyz)
         assert len(detections) == 1
         errors.append(np.linalg.norm(detections.positions_m[0] - position))
@@ -142,8 +159,11 @@ def test_small_ball_below_is_seen_at_30m_not_at_70m(du, dv):
         xyz = (3.0, -7.0, z)
         x, y = CAMERA.pixel_to_ground(CAMERA.cx + du, CAMERA.cy + dv, xyz)
         frame = RENDERER.segmentation(xyz, one_ball(x, y, 0.3))
-        assert ball_pixels(frame).any()  # the ball is rendered at 70 m too ...
-        assert len(DETECTOR.detect(frame, xyz)) == expected  # ... but falls under min_area_px
+        assert len(DETECTOR.detect(frame, xyz)) == expected
+        # The cause is the pixel count: at 70 m the ball covers 0..3 pixel centres.
+        assert (ball_pixels(frame).sum() >= 4) == bool(expected)
+        anything = ColourDetector(CAMERA, min_area_px=1)
+        assert len(anything.detect(frame, xyz)) == int(ball_pixels(frame).any())
 
 
 @FAST
@@ -243,8 +263,10 @@ def test_depth_of_ground_and_of_a_ball_below():
     assert ground[71, 127] == pytest.approx(30.0, rel=1e-4)
     assert ground.min() >= 30.0 - 1e-4
     r = 0.5
-    depth = RENDERER.depth(xyz, one_ball(5.0, 5.0, r))
-    assert depth[71, 127] == pytest.approx(30.0 - 2 * r, abs=1e-2)
+    # The ball straight below, its top on the ray of the centre pixel (127, 71).
+    top_xy = CAMERA.pixel_to_ground(127, 71, (5.0, 5.0, 30.0 - 2 * r))
+    depth = RENDERER.depth(xyz, one_ball(*top_xy, r))
+    assert depth[71, 127] == pytest.approx(30.0 - 2 * r, abs=1e-3)
 
 
 @FAST
