@@ -75,7 +75,8 @@ def test_intrinsics_and_footprint_match_spec():
 def test_image_edges_map_to_footprint_edges():
     xyz = (10.0, -4.0, 30.0)
     corners = CAMERA.pixel_to_ground([-0.5, 255.5], [-0.5, 143.5], xyz)
-    np.testing.assert_allclose(corners, [[10.0 - 30.0, -4.0 + 16.875], [10.0 + 30.0, -4.0 - 16.875]])
+    np.testing.assert_allclose(corners, [[10.0 - 30.0, -4.0 + 16.875],
+                                         [10.0 + 30.0, -4.0 - 16.875]])
 
 
 def test_rays_follow_the_axis_convention_and_are_cached():
@@ -232,11 +233,16 @@ def test_min_area_and_8_connectivity():
 
 
 @settings(deadline=None, max_examples=100)
-@given(seed=st.integers(0, 2**32 - 1), density=st.floats(0.0005, 0.05),
+@given(seed=st.integers(0, 2**32 - 1), blobs=st.integers(1, 20),
+       density=st.sampled_from([0.0, 0.0002, 0.002, 0.05]),
        connectivity=st.sampled_from([4, 8]), min_area=st.integers(1, 5))
-def test_banded_fast_path_matches_whole_image_labelling(seed, density, connectivity, min_area):
+def test_banded_fast_path_matches_whole_image_labelling(seed, blobs, density, connectivity,
+                                                         min_area):
     rng = np.random.default_rng(seed)
     image = np.zeros((144, 256, 3), dtype=np.uint8)
+    for _ in range(blobs):  # small rectangles, touching the borders at times
+        u, v = rng.integers(0, 256), rng.integers(0, 144)
+        image[v : v + rng.integers(1, 6), u : u + rng.integers(1, 6)] = Palette().ball_seg
     image[rng.random((144, 256)) < density] = Palette().ball_seg
     detector = ColourDetector(CAMERA, min_area_px=min_area, connectivity=connectivity)
     xyz = (1.0, 2.0, 20.0)

@@ -50,8 +50,9 @@ def _scenario(name: str, sets: list[str] | None):
 def scenarios() -> None:
     """List the scenario presets with their sizes."""
     table = Table(title="windscout scenario presets")
-    for col in ("name", "grid", "cells", "actions", "field (m)", "goals", "charger", "description"):
-        table.add_column(col)
+    for col in ("name", "grid", "cells", "actions", "field (m)", "goals", "charger"):
+        table.add_column(col, no_wrap=True)
+    notes = []
     for name in preset_names():
         cfg = load_scenario(name)
         nx, ny, nz = cfg.world.shape
@@ -59,9 +60,13 @@ def scenarios() -> None:
         table.add_row(
             name, f"{nx}x{ny}x{nz}", str(cfg.world.n_cells), str(actions),
             f"{nx * cfg.world.cell_m[0]:g} x {ny * cfg.world.cell_m[1]:g}",
-            str(cfg.goals.n_goals), "yes" if cfg.world.charger else "no", cfg.description,
+            str(cfg.goals.n_goals), "yes" if cfg.world.charger else "no",
         )
+        notes.append(f"  {name}: {cfg.description}")
     console.print(table)
+    console.print("\n".join(notes), highlight=False, soft_wrap=True)
+    console.print("Use one: `windscout show NAME`, `windscout render NAME --out DIR`, or "
+                  "gymnasium.make('windscout/NAME-v0').", highlight=False, soft_wrap=True)
 
 
 @app.command()

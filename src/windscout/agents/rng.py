@@ -73,7 +73,7 @@ _MIX2 = uint64(MIX2)
 _S30, _S27, _S31, _S11 = uint64(30), uint64(27), uint64(31), uint64(11)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def nb_uniform(state: np.uint64) -> tuple[np.uint64, float]:
     """(new state, uniform in [0, 1)); the compiled twin of `SplitMix64.uniform`."""
     s = state + _GOLDEN
@@ -84,7 +84,7 @@ def nb_uniform(state: np.uint64) -> tuple[np.uint64, float]:
     return s, float(z >> _S11) * TWO_POW_M53
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def nb_index(state: np.uint64, n: int) -> tuple[np.uint64, int]:
     """(new state, integer in [0, n)); the compiled twin of `SplitMix64.index`."""
     state, u = nb_uniform(state)

@@ -59,7 +59,7 @@ class PinholeCamera:
                 f"PinholeCamera.hfov_deg must be in (0, 180) degrees, got {self.hfov_deg!r}"
             )
 
-    @property
+    @cached_property
     def fx(self) -> float:
         """Horizontal focal length, px."""
         fx = (self.width_px / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)

@@ -17,11 +17,9 @@ from numpy.typing import ArrayLike
 
 from windscout.vision.camera import PinholeCamera, as_camera_xyz
 
-
-# Beyond this many row bands one whole-image labelling is cheaper than one per band.
-_MAX_BANDS = 6
-_FIRST = np.zeros(1, dtype=np.intp)
-_FIRST.setflags(write=False)
+# Beyond this many row bands one whole-image labelling (~100 µs) is cheaper than one small
+# labelling per band (~8 µs each).
+_MAX_BANDS = 12
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +85,9 @@ class ColourDetector:
                 or min_area_px < 1:
             raise ValueError(f"min_area_px must be an integer >= 1 pixel, got {min_area_px!r}")
         if connectivity not in (4, 8):
-            raise ValueError(f"connectivity must be 4 or 8 (the paper uses 8), got {connectivity!r}")
+            raise ValueError(
+                f"connectivity must be 4 or 8 (the paper uses 8), got {connectivity!r}"
+            )
         self.camera = camera
         self.lower_rgb = lower
         self.upper_rgb = upper
@@ -121,8 +121,9 @@ class ColourDetector:
         """Detect balls in a segmentation image taken from `camera_xyz` (X, Y, Z) metres.
 
         Fast path: connected components are labelled per band of consecutive mask rows (a
-        component never spans an empty row), on the band's column range only. Same result as
-        `detect_reference`, which labels the whole image at once.
+        component never spans an empty row), inside the band's bounding box only. Same
+        detections as `detect_reference` (which labels the whole image at once), listed band by
+        band from the top.
         """
         xyz = as_camera_xyz(camera_xyz)
         mask = self.mask(segmentation)
@@ -130,33 +131,29 @@ class ColourDetector:
         if points is None:
             return Detections.empty()
         points = points.reshape(-1, 2)  # OpenCV 4 returns (k, 1, 2), OpenCV 5 (k, 2)
-        u, v = points[:, 0], points[:, 1]
-        # First point of each band of consecutive rows (a gap of >= 1 empty row ends a band).
-        starts = np.concatenate((_FIRST, np.flatnonzero(np.diff(v) > 1) + 1))
-        if len(starts) > _MAX_BANDS:
+        rows = points[:, 1]
+        # A band of consecutive rows ends where the next set pixel is >= 2 rows further down.
+        cuts = (np.flatnonzero(rows[1:] - rows[:-1] > 1) + 1).tolist()
+        if len(cuts) >= _MAX_BANDS:
             return self._components(mask, xyz)
-        ends = np.append(starts[1:], len(v)) - 1
-        u0s = np.minimum.reduceat(u, starts)
-        boxes = zip(u0s.tolist(), np.maximum.reduceat(u, starts).tolist(), v[starts].tolist(),
-                    v[ends].tolist(), strict=True)
-        all_stats, all_centroids, counts = [], [], []
-        for u0, u1, v0, v1 in boxes:
-            n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
-                mask[v0 : v1 + 1, u0 : u1 + 1], connectivity=self.connectivity, ltype=cv2.CV_32S
+        all_stats, all_centroids = [], []
+        for first, end in zip([0, *cuts], [*cuts, len(rows)], strict=True):
+            x, y, w, h = cv2.boundingRect(points[first:end])
+            _n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
+                mask[y : y + h, x : x + w], connectivity=self.connectivity, ltype=cv2.CV_32S
             )
-            all_stats.append(stats[1:])  # label 0 is the background
-            all_centroids.append(centroids[1:])
-            counts.append(n - 1)
-        stats = np.concatenate(all_stats)
-        centroids = np.concatenate(all_centroids)
-        # Band coordinates back to image coordinates.
-        offsets = np.repeat(np.stack([u0s, v[starts]], axis=1), counts, axis=0)
-        stats[:, :2] += offsets  # CC_STAT_LEFT, CC_STAT_TOP
-        centroids += offsets
-        return self._detections(stats, centroids, xyz)
+            stats, centroids = stats[1:], centroids[1:]  # label 0 is the background
+            stats[:, :2] += (x, y)  # CC_STAT_LEFT, CC_STAT_TOP back to image coordinates
+            centroids += (x, y)
+            all_stats.append(stats)
+            all_centroids.append(centroids)
+        if len(all_stats) > 1:
+            return self._detections(np.concatenate(all_stats), np.concatenate(all_centroids), xyz)
+        return self._detections(all_stats[0], all_centroids[0], xyz)
 
     def detect_reference(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections:
-        """The plain pipeline, connected components over the whole mask; same as `detect`."""
+        """The plain pipeline, connected components over the whole mask; same as `detect`
+        up to the order of the detections."""
         xyz = as_camera_xyz(camera_xyz)
         return self._components(self.mask(segmentation), xyz)
 
@@ -170,10 +167,12 @@ class ColourDetector:
                     ) -> Detections:
         """Drop components under min_area_px; ground positions by the paper's formula."""
         keep = stats[:, cv2.CC_STAT_AREA] >= self.min_area_px
-        if not keep.any():
-            return Detections.empty()
-        stats = stats[keep].astype(np.int64)
-        centroids = np.ascontiguousarray(centroids[keep], dtype=np.float64)
+        if not keep.all():
+            if not keep.any():
+                return Detections.empty()
+            stats, centroids = stats[keep], centroids[keep]
+        stats = stats.astype(np.int64)
+        centroids = np.ascontiguousarray(centroids, dtype=np.float64)
         return Detections(
             centroids_px=centroids,
             boxes_px=np.ascontiguousarray(stats[:, :4]),

@@ -36,7 +36,11 @@ def _check_rgb(name: str, colour: RGB) -> None:
 @dataclass(frozen=True, eq=False)
 class Balls:
     """Goal balls resting on z = 0: `positions_m` (n, 2) ground contact points (x, y), metres;
-    `radii_m` (n,) metres. A ball's centre is at (x, y, r). Arrays are copied and read-only."""
+    `radii_m` (n,) metres. A ball's centre is at (x, y, r). Arrays are copied and read-only.
+
+    Derived on construction: `max_radius_m` (0 when empty) and `box_extents_m` (n, 4), the
+    bounding square (x − r, x + r, y + r, y − r) the renderer culls with.
+    """
 
     positions_m: np.ndarray
     radii_m: np.ndarray
@@ -118,26 +122,43 @@ class Renderer(Protocol):
     def render(self, camera_xyz: ArrayLike, balls: Balls) -> Frame: ...
 
 
+def _constant(values: list[float] | list[bool], dtype: type = np.float64) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    array.setflags(write=False)
+    return array
+
+
 # Scene lighting: light mostly from above, a little from the south-west, plus ambient.
-_LIGHT_DIR = np.array([-0.25, -0.35, 1.0]) / math.sqrt(0.25**2 + 0.35**2 + 1.0)
+_LIGHT_DIR = _constant([-0.25, -0.35, 1.0]) / math.sqrt(0.25**2 + 0.35**2 + 1.0)
+_LIGHT_DIR.setflags(write=False)
 _AMBIENT = 0.3
-# Ground texture colours (RGB). Red stays <= 140 after the brightness factor (<= 1.1), so no
+# Ground texture colours (RGB). Red stays <= 135 after the brightness factor (<= 1.1), so no
 # ground pixel can enter an orange colour range (R >= 200).
-_GRASS_DARK = np.array([44, 86, 32], dtype=np.float32)
-_GRASS_LIGHT = np.array([96, 146, 56], dtype=np.float32)
-_SOIL = np.array([122, 98, 66], dtype=np.float32)
+_GRASS_DARK = _constant([44, 86, 32], np.float32)
+_GRASS_LIGHT = _constant([96, 146, 56], np.float32)
+_SOIL = _constant([122, 98, 66], np.float32)
 _MAX_BRIGHTNESS = 1.1
 _LATTICE = 256  # value-noise lattice size (power of two: indices wrap with a bit mask)
 # Pixel boxes are (u0, u1, v0, v1): which bounds are maxima, and the rounding sign (+1 floor).
-_BOX_WANTS_MAX = np.array([False, True, True, False])
-_BOX_SIGN = np.array([-1.0, 1.0, -1.0, 1.0])
+_BOX_WANTS_MAX = _constant([False, True, True, False], bool)
+_BOX_SIGN = _constant([-1.0, 1.0, -1.0, 1.0])
 
 
 class NumpyRenderer:
     """Ray-cast segmentation, depth and scene images of balls on a ground plane (SPEC §3).
 
-    `camera_xyz` is the camera centre (X, Y, Z) in metres; the camera must be above every ball
-    (Z > 2 r_max), else ValueError. `texture_seed` fixes the scene's ground texture.
+    Arguments: `camera` (intrinsics and image size), `palette` (segmentation class colours and
+    the balls' scene albedo), `texture_seed` (fixes the scene's ground texture; the texture is
+    a function of world ground coordinates, so it moves consistently with the camera).
+
+    Every method takes `camera_xyz`, the camera centre (X, Y, Z) in metres (nadir, yaw 0), and
+    the `Balls`. The camera must be above every ball (Z > 2 r_max), else ValueError.
+
+    Cost: `segmentation` is the hot path (a copy of a preallocated background plus ray casting
+    inside each visible ball's pixel box, tens of µs); `depth` and `scene` are for people.
+
+        renderer = NumpyRenderer(PinholeCamera())
+        frame = renderer.render((0.0, 0.0, 30.0), Balls(np.array([[1.0, 2.0]]), np.array([0.4])))
     """
 
     def __init__(
@@ -199,7 +220,8 @@ class NumpyRenderer:
         # Lower bounds round up, upper bounds down; eps guards the box against round-off.
         boxes = _BOX_SIGN * np.floor(_BOX_SIGN * pix + 1e-6)
         # Clip to the image; an empty box then has u0 > u1 or v0 > v1.
-        np.clip(boxes, self._box_min, self._box_max, out=boxes)
+        np.maximum(boxes, self._box_min, out=boxes)
+        np.minimum(boxes, self._box_max, out=boxes)
         return boxes.astype(np.int64)
 
     def balls_in_view(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
@@ -223,7 +245,7 @@ class NumpyRenderer:
             return
         x, y, z = xyz
         boxes = self._pixel_boxes(xyz, balls)
-        visible = np.flatnonzero((boxes[:, 0] <= boxes[:, 1]) & (boxes[:, 2] <= boxes[:, 3]))
+        visible = ((boxes[:, 0] <= boxes[:, 1]) & (boxes[:, 2] <= boxes[:, 3])).nonzero()[0]
         positions = balls.positions_m[visible].tolist()
         radii = balls.radii_m[visible].tolist()
         for (u0, u1, v0, v1), (bx, by), r in zip(boxes[visible].tolist(), positions, radii,

@@ -1,0 +1,396 @@
+"""The compiled training path: whole episodes in numba over the world's tables.
+
+`SurveyEnv.step` (env/survey.py) is the behaviour; this module replays it from the tables of
+`SurveyModel` — the cost of each (cell, action) at each wind level, the next cell, and what the
+camera pipeline detects along every move of a goal layout (`MovePerception.table`, which runs
+the real renderer and detector) — together with the TD learners of `agents/tabular.py`. The
+same seed gives the same Q-table bit for bit as the reference path (tests/test_agents_compiled):
+the same float operations in the same order, and the same SplitMix64 draws in the same order.
+
+Per step, as in `SurveyEnv.step`: prune (cell, action); leaving the grid ends the episode with
+`reward.left_domain`, no move and no cost; otherwise pay the cost, match the move's detections
+against the labels (a detection farther than match_radius from every label is new, in order),
+r = −cost + C_r·new, then in this order: battery ≤ 0 ends (battery_empty), all goals labelled
+ends (all_found), entering the charger refills (recharge reward), no valid action left in the
+new cell ends (no_valid_actions); truncation after world.max_steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from windscout.agents.rng import nb_index, nb_uniform
+from windscout.agents.tabular import ALGO_CODE, TabularAgent
+from windscout.config import ScenarioConfig
+from windscout.errors import ConfigError
+from windscout.physics import make_wind
+from windscout.world.model import SurveyModel, wind_index
+
+# Termination codes of the kernel (index into tabular.TERMINATION_CODES).
+T_NONE, T_ALL_FOUND, T_EMPTY, T_LEFT, T_STUCK, T_TRUNCATED = range(6)
+
+
+@dataclass
+class WorldTables:
+    """The environment of one goal layout as arrays (the kernel's inputs).
+
+    costs (n_levels, n_cells, A) battery percent per move at each wind level of `levels`;
+    next_cell (n_cells, A), −1 where the move leaves; distance_m (n_cells, A); base_mask
+    (n_cells, A) int8 and base_remaining (n_cells,) at the start of an episode; det_offsets
+    (n_cells·A + 1,) into det_positions (m, 2): what each move detects, in metres.
+    """
+
+    levels: tuple[float, ...]
+    costs: np.ndarray
+    next_cell: np.ndarray
+    distance_m: np.ndarray
+    base_mask: np.ndarray
+    base_remaining: np.ndarray
+    det_offsets: np.ndarray
+    det_positions: np.ndarray
+    start: int
+    charger: int
+    n_goals: int
+    rewards: np.ndarray  # detection, all_found, battery_empty, left_domain, no_valid, recharge
+    match_r2: float
+    max_steps: int  # −1: no truncation
+    ground_speed_mps: float
+    layout: int
+
+    def level_index(self, level: float) -> int:
+        return self.levels.index(float(level))
+
+
+class TableBuilder:
+    """Builds `WorldTables` for a scenario; the cost tables once, detections per layout."""
+
+    def __init__(self, cfg: ScenarioConfig, levels: tuple[float, ...],
+                 model: SurveyModel | None = None) -> None:
+        self.cfg = cfg
+        self.model = model if model is not None else SurveyModel(cfg)
+        self.levels = tuple(float(v) for v in levels)
+        for level in self.levels:
+            if not make_wind(cfg.wind, level).steady:
+                raise ConfigError(
+                    f"wind.kind {cfg.wind.kind!r} changes with time, so the compiled engine "
+                    "cannot tabulate its costs; train with --engine reference")
+        g = self.model.grid
+        self._costs = np.ascontiguousarray(
+            np.stack([self.model.cost_table(level) for level in self.levels]))
+        self._next = np.ascontiguousarray(g.next_cell, dtype=np.int64)
+        self._distance = np.ascontiguousarray(np.linalg.norm(g.move_vectors_m, axis=2))
+        base = np.ones((g.n_cells, g.n_actions), np.int8)
+        if cfg.world.mask_leaving:
+            base[g.next_cell < 0] = 0
+        self._base = base
+        self._remaining = base.sum(axis=1).astype(np.int64)
+
+    def tables(self, layout: int) -> WorldTables:
+        cfg, g = self.cfg, self.model.grid
+        perception = self.model.perception(layout, cache=True)
+        offsets, positions = perception.table()
+        r = cfg.reward
+        charger = cfg.world.charger
+        return WorldTables(
+            levels=self.levels, costs=self._costs, next_cell=self._next,
+            distance_m=self._distance, base_mask=self._base, base_remaining=self._remaining,
+            det_offsets=np.ascontiguousarray(offsets, dtype=np.int64),
+            det_positions=np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 2),
+            start=g.index(cfg.world.start), charger=g.index(charger) if charger else -1,
+            n_goals=len(perception.balls),
+            rewards=np.array([r.detection, r.all_found, r.battery_empty, r.left_domain,
+                              r.no_valid_actions, r.recharge], np.float64),
+            match_r2=cfg.detector.match_radius_m * cfg.detector.match_radius_m,
+            max_steps=cfg.world.max_steps if cfg.world.max_steps is not None else -1,
+            ground_speed_mps=cfg.uav.ground_speed_mps, layout=int(layout),
+        )
+
+
+@dataclass
+class EpisodeArrays:
+    """Per-episode records of a compiled chunk (one entry per episode)."""
+
+    returns: np.ndarray
+    steps: np.ndarray
+    energy: np.ndarray
+    detected: np.ndarray
+    termination: np.ndarray
+    battery_end: np.ndarray
+    recharges: np.ndarray
+    flight_time_s: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int) -> EpisodeArrays:
+        return cls(np.zeros(n), np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64),
+                   np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64), np.zeros(n))
+
+
+def run_compiled(agent: TabularAgent, world: WorldTables, epsilon: np.ndarray,
+                 wind_level: np.ndarray, rng_state: int) -> tuple[int, EpisodeArrays]:
+    """Train `agent` in place on len(epsilon) episodes of one layout; return the new
+    generator state and the records. `wind_level` holds each episode's normalised level."""
+    n = len(epsilon)
+    out = EpisodeArrays.empty(n)
+    wind_level = np.asarray(wind_level, dtype=np.float64).reshape(n)
+    distinct = np.unique(wind_level)
+    wind_q = np.zeros(n, np.int64)
+    cost_idx = np.zeros(n, np.int64)
+    for level in distinct.tolist():
+        here = wind_level == level
+        wind_q[here] = wind_index(level)
+        cost_idx[here] = world.level_index(level)
+    state = _train_kernel(
+        agent.tables, ALGO_CODE[agent.algo], agent.alpha, agent.gamma,
+        np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, world.costs,
+        world.next_cell, world.distance_m, world.base_mask, world.base_remaining,
+        world.det_offsets, world.det_positions, world.start, world.charger, world.n_goals,
+        world.rewards, world.match_r2, world.max_steps, world.ground_speed_mps,
+        np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
+        out.termination, out.battery_end, out.recharges, out.flight_time_s)
+    return int(state), out
+
+
+# -- kernels ----------------------------------------------------------------------------------
+# The valid actions of a cell are the bits of one integer (bit a = action a is valid), and the
+# Q-tables are read through flat views: q[row + a] with row = ((c·5 + w)·bins + b)·A. Pruned
+# cells are restored from the base mask at the end of each episode, so a reset costs O(steps).
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _value(q0, q1, double, i):
+    if double:
+        return q0[i] + q1[i]
+    return q0[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _select(q0, q1, double, row, bits, n_actions, eps, state, want_max):
+    """ε-greedy over the valid actions `bits`; the twin of TabularAgent.select.
+    Returns (state, action, max of the valid values); the max is only computed on an
+    exploring draw when `want_max` (Q-learning reuses it as its bootstrap)."""
+    state, u = nb_uniform(state)
+    if u < eps:
+        n_valid = 0
+        x = bits
+        while x:
+            x &= x - 1
+            n_valid += 1
+        state, k = nb_index(state, n_valid)
+        chosen = -1
+        best = -np.inf
+        for a in range(n_actions):
+            if (bits >> a) & 1:
+                if k == 0:
+                    chosen = a
+                    if not want_max:
+                        break
+                k -= 1
+                if want_max:
+                    v = _value(q0, q1, double, row + a)
+                    if v > best:
+                        best = v
+        return state, chosen, best
+    best = -np.inf
+    first = -1
+    n_ties = 0
+    for a in range(n_actions):
+        if (bits >> a) & 1:
+            v = _value(q0, q1, double, row + a)
+            if v > best:
+                best = v
+                first = a
+                n_ties = 1
+            elif v == best:
+                n_ties += 1
+    if n_ties == 1:
+        return state, first, best
+    state, k = nb_index(state, n_ties)
+    for a in range(first, n_actions):
+        if (bits >> a) & 1 and _value(q0, q1, double, row + a) == best:
+            if k == 0:
+                return state, a, best
+            k -= 1
+    return state, first, best  # not reached
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _argmax_valid(q, row, bits, n_actions):
+    """First valid action with the largest q[row + ·]."""
+    best = -np.inf
+    arg = -1
+    for a in range(n_actions):
+        if (bits >> a) & 1:
+            v = q[row + a]
+            if v > best or arg < 0:
+                best = v
+                arg = a
+    return arg
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _battery_bin(battery, bins):
+    k = int(battery * bins / 100.0)
+    return bins - 1 if k >= bins else k
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell,
+                  distance, base_mask, base_remaining, det_offsets, det_positions, start,
+                  charger, n_goals, rewards, r2, max_steps, ground_speed, state,
+                  out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+                  out_recharges, out_flight):
+    n_cells, n_actions = next_cell.shape
+    n_winds = tables.shape[2]
+    bins = tables.shape[3]
+    double = tables.shape[0] == 2
+    q0 = tables[0].ravel()  # views: tables is C-contiguous
+    q1 = tables[tables.shape[0] - 1].ravel()
+    detection, r_all, r_empty, r_left, r_stuck, r_recharge = (
+        rewards[0], rewards[1], rewards[2], rewards[3], rewards[4], rewards[5])
+    base_bits = np.zeros(n_cells, np.int64)
+    for c in range(n_cells):
+        for a in range(n_actions):
+            if base_mask[c, a]:
+                base_bits[c] |= np.int64(1) << a
+    bits = base_bits.copy()
+    touched = np.empty(n_cells * n_actions + 1, np.int64)
+    labels = np.zeros((max(1, det_positions.shape[0]), 2))
+    for e in range(epsilon.shape[0]):
+        eps = epsilon[e]
+        w = wind_q[e]
+        cost_table = costs[cost_idx[e]]
+        n_labels = 0
+        cell = start
+        battery = 100.0
+        flight = 0.0
+        total = 0.0
+        energy = 0.0
+        steps = 0
+        recharges = 0
+        term = T_NONE
+        if bits[cell] == 0:
+            term = T_STUCK
+        else:
+            b = _battery_bin(battery, bins)
+            row = ((cell * n_winds + w) * bins + b) * n_actions
+            state, a, _ = _select(q0, q1, double, row, bits[cell], n_actions, eps, state,
+                                    False)
+            while True:
+                # -- the environment step (SurveyEnv.step) --
+                bits[cell] &= ~(np.int64(1) << a)
+                touched[steps] = cell
+                steps += 1
+                dst = next_cell[cell, a]
+                cost = 0.0
+                done = False
+                if dst < 0:
+                    r = r_left
+                    term = T_LEFT
+                    done = True
+                    dst = cell
+                else:
+                    cost = cost_table[cell, a]
+                    flight += distance[cell, a] / ground_speed
+                    battery -= cost
+                    new = 0
+                    k = cell * n_actions + a
+                    for p in range(det_offsets[k], det_offsets[k + 1]):
+                        x = det_positions[p, 0]
+                        y = det_positions[p, 1]
+                        fresh = True
+                        for m in range(n_labels):
+                            dx = x - labels[m, 0]
+                            dy = y - labels[m, 1]
+                            if not dx * dx + dy * dy > r2:  # LabelSet.add
+                                fresh = False
+                                break
+                        if fresh:
+                            labels[n_labels, 0] = x
+                            labels[n_labels, 1] = y
+                            n_labels += 1
+                            new += 1
+                    r = -cost + detection * new
+                    if battery <= 0.0:
+                        battery = 0.0
+                        r += r_empty
+                        term = T_EMPTY
+                        done = True
+                    elif n_labels >= n_goals:
+                        r += r_all
+                        term = T_ALL_FOUND
+                        done = True
+                    else:
+                        if dst == charger:
+                            battery = 100.0
+                            r += r_recharge
+                            recharges += 1
+                        if bits[dst] == 0:
+                            r += r_stuck
+                            term = T_STUCK
+                            done = True
+                truncated = (not done) and max_steps > 0 and steps >= max_steps
+                total += r
+                energy += cost
+                # -- the learner (TabularAgent.update) --
+                b2 = _battery_bin(battery, bins)
+                row2 = ((dst * n_winds + w) * bins + b2) * n_actions
+                a2 = -1
+                max2 = 0.0
+                if not done:
+                    state, a2, max2 = _select(q0, q1, double, row2, bits[dst], n_actions, eps,
+                                              state, algo == 0)
+                i = row + a
+                if algo == 3:  # Double Q-learning
+                    state, u = nb_uniform(state)
+                    qa = q0 if u < 0.5 else q1
+                    qb = q1 if u < 0.5 else q0
+                    if done:
+                        target = r
+                    else:
+                        star = _argmax_valid(qa, row2, bits[dst], n_actions)
+                        target = r + gamma * qb[row2 + star]
+                    qa[i] = qa[i] + alpha * (target - qa[i])
+                else:
+                    qsa = q0[i]
+                    if done:
+                        target = r  # terminal transitions bootstrap nothing
+                    elif algo == 0:  # eq:QQQ: r + γ max_a Q(s', a), found by _select
+                        target = r + gamma * max2
+                    elif algo == 1:  # eq:sars: r + γ Q(s', a')
+                        target = r + gamma * q0[row2 + a2]
+                    else:  # Expected SARSA: r + γ E_π Q(s', ·)
+                        tot = 0.0
+                        n_valid = 0
+                        best = -np.inf
+                        for x in range(n_actions):
+                            if (bits[dst] >> x) & 1:
+                                v = q0[row2 + x]
+                                tot += v
+                                n_valid += 1
+                                if v > best:
+                                    best = v
+                        target = r + gamma * (eps * (tot / n_valid) + (1.0 - eps) * best)
+                    q0[i] = qsa + alpha * (target - qsa)  # Q += α[target − Q]
+                if done:
+                    break
+                if truncated:
+                    term = T_TRUNCATED
+                    break
+                cell = dst
+                a = a2
+                b = b2
+                row = row2
+        for t in range(steps):
+            bits[touched[t]] = base_bits[touched[t]]
+        out_return[e] = total
+        out_steps[e] = steps
+        out_energy[e] = energy
+        out_detected[e] = n_labels
+        out_term[e] = term
+        out_battery[e] = battery
+        out_recharges[e] = recharges
+        out_flight[e] = flight
+    return state

@@ -1,0 +1,220 @@
+"""Tabular TD control, the reference path (SPEC §5, paper §2.2 and §3.1).
+
+The Q-table is indexed [cell, wind level, battery bin, action]: the cell flattens the paper's
+(x, y, z) as (k·ny + j)·nx + i (`Grid`), the wind level is the nearest of the paper's five
+w/Wmax ∈ {−1, −0.5, 0, 0.5, 1}, and the battery bin is 0 unless the agent was built with
+`battery_bins > 1` (the paper's s_b, coarsened). `as_grid` reshapes it to
+[x, y, z, wind, (battery,) action].
+
+Four learners share one loop; they differ in the bootstrap of the TD target only:
+
+- Q-learning (off-policy), paper eq:QQQ:  Q(s,a) ← Q(s,a) + α[r + γ max_a' Q(s',a') − Q(s,a)]
+- SARSA (on-policy), paper eq:sars:       Q(s,a) ← Q(s,a) + α[r + γ Q(s',a') − Q(s,a)]
+- Expected SARSA: the expectation of Q(s',·) under the ε-greedy policy.
+- Double Q-learning (van Hasselt 2010): two tables, a coin picks the one to update; it
+  bootstraps from the other at its own argmax. Actions are chosen on their sum.
+
+Terminal transitions bootstrap nothing. ε-greedy chooses among the VALID actions only (the
+environment's action mask, which removes every (cell, action) pair already taken this
+episode, paper §3.1), for random and greedy choices alike; greedy ties are broken uniformly
+at random. Domain-leaving actions start at `reward.leaving_q_init` (−100, paper §3.1).
+
+Random numbers come from `SplitMix64` in a fixed order, which the compiled path
+(`agents/compiled.py`) repeats draw for draw: per choice one uniform for "explore?"; then one
+more to pick a random valid action, or one more to break a greedy tie if there is one; for
+Double Q one coin per update, drawn after the next action is chosen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from windscout.agents.rng import SplitMix64
+from windscout.config import PAPER_WIND_LEVELS
+from windscout.errors import ConfigError
+
+ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
+ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
+N_WIND_LEVELS = len(PAPER_WIND_LEVELS)
+
+
+def check_algorithm(algo: str) -> str:
+    if algo not in ALGO_CODE:
+        raise ConfigError(f"unknown algorithm {algo!r}; allowed: {', '.join(ALGORITHMS)}")
+    return algo
+
+
+def battery_bin(battery_pct: float, bins: int) -> int:
+    """The Q-table's battery index: `bins` equal slices of 0…100 % (100 % in the top one)."""
+    b = int(battery_pct * bins / 100.0)
+    return bins - 1 if b >= bins else b
+
+
+@dataclass
+class TabularAgent:
+    """A tabular TD learner. `tables` is (n_tables, n_cells, 5, battery_bins, n_actions),
+    n_tables = 2 for Double Q-learning, else 1."""
+
+    algo: str
+    tables: np.ndarray
+    alpha: float = 0.5
+    gamma: float = 1.0
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def create(cls, next_cell: np.ndarray, algo: str = "q", alpha: float = 0.5,
+               gamma: float = 1.0, battery_bins: int = 1, leaving_q_init: float = -100.0
+               ) -> TabularAgent:
+        """Zeros, with `leaving_q_init` on every action whose `next_cell` is −1."""
+        check_algorithm(algo)
+        if not 0.0 < alpha <= 1.0:
+            raise ConfigError(f"alpha must be in (0, 1], got {alpha}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ConfigError(f"gamma must be in [0, 1], got {gamma}")
+        if battery_bins < 1:
+            raise ConfigError(f"battery_bins must be at least 1, got {battery_bins}")
+        n_cells, n_actions = next_cell.shape
+        n_tables = 2 if algo == "double-q" else 1
+        tables = np.zeros((n_tables, n_cells, N_WIND_LEVELS, battery_bins, n_actions))
+        leaving = np.broadcast_to((next_cell < 0)[None, :, None, None, :], tables.shape)
+        tables[leaving] = leaving_q_init
+        return cls(algo=algo, tables=tables, alpha=float(alpha), gamma=float(gamma))
+
+    @property
+    def battery_bins(self) -> int:
+        return self.tables.shape[3]
+
+    @property
+    def n_actions(self) -> int:
+        return self.tables.shape[4]
+
+    @property
+    def q(self) -> np.ndarray:
+        """The action values (n_cells, 5, battery_bins, n_actions); Double Q: the mean."""
+        return self.tables[0] if len(self.tables) == 1 else 0.5 * (self.tables[0] + self.tables[1])
+
+    def state(self, cell: int, wind_idx: int, battery_pct: float) -> tuple[int, int, int]:
+        return (int(cell), int(wind_idx), battery_bin(battery_pct, self.battery_bins))
+
+    def values(self, s: tuple[int, int, int]) -> list[float]:
+        """Q(s, ·) as the policy sees it (Double Q: QA + QB, whose argmax is the mean's)."""
+        c, w, b = s
+        if len(self.tables) == 1:
+            return self.tables[0, c, w, b].tolist()
+        return [x + y for x, y in zip(self.tables[0, c, w, b].tolist(),
+                                      self.tables[1, c, w, b].tolist())]
+
+    # -- acting ------------------------------------------------------------------------------
+
+    def greedy_action(self, s: tuple[int, int, int], mask: np.ndarray) -> int:
+        """The best valid action, ties to the lowest index (deterministic: evaluation)."""
+        v = self.values(s)
+        valid = [a for a in range(self.n_actions) if mask[a]]
+        if not valid:
+            raise ValueError("no valid action in this state")
+        return max(valid, key=lambda a: (v[a], -a))
+
+    def select(self, s: tuple[int, int, int], mask: np.ndarray, epsilon: float,
+               rng: SplitMix64) -> int:
+        """ε-greedy over the valid actions; greedy ties broken uniformly at random."""
+        valid = [a for a in range(self.n_actions) if mask[a]]
+        if rng.uniform() < epsilon:
+            return valid[rng.index(len(valid))]
+        v = self.values(s)
+        best = max(v[a] for a in valid)
+        ties = [a for a in valid if v[a] == best]
+        return ties[0] if len(ties) == 1 else ties[rng.index(len(ties))]
+
+    # -- learning ----------------------------------------------------------------------------
+
+    def update(self, s: tuple[int, int, int], a: int, r: float, s2: tuple[int, int, int],
+               a2: int, mask2: np.ndarray, terminal: bool, epsilon: float,
+               rng: SplitMix64) -> None:
+        """One TD update of Q(s, a) from the transition (s, a, r, s', a')."""
+        alpha, gamma = self.alpha, self.gamma
+        c, w, b = s
+        c2, w2, b2 = s2
+        valid2 = [x for x in range(self.n_actions) if mask2[x]]
+        if self.algo == "double-q":
+            # van Hasselt's Double Q: a coin picks the table to update; bootstrap from the
+            # other table at this table's best next action.
+            i = 0 if rng.uniform() < 0.5 else 1
+            q, other = self.tables[i], self.tables[1 - i]
+            if terminal:
+                target = r
+            else:
+                row = q[c2, w2, b2].tolist()
+                star = max(valid2, key=lambda x: (row[x], -x))
+                target = r + gamma * float(other[c2, w2, b2, star])
+            q[c, w, b, a] = q[c, w, b, a] + alpha * (target - q[c, w, b, a])
+            return
+        q = self.tables[0]
+        qsa = float(q[c, w, b, a])
+        if terminal:
+            target = r  # terminal transitions bootstrap nothing
+        elif self.algo == "q":
+            row = q[c2, w2, b2].tolist()
+            target = r + gamma * max(row[x] for x in valid2)  # eq:QQQ: max_a Q(s', a)
+        elif self.algo == "sarsa":
+            target = r + gamma * float(q[c2, w2, b2, a2])  # eq:sars: Q(s', a')
+        else:  # expected-sarsa: E_π Q(s', ·) under ε-greedy (greedy mass on the max)
+            row = q[c2, w2, b2].tolist()
+            total = 0.0
+            for x in valid2:
+                total += row[x]
+            best = max(row[x] for x in valid2)
+            target = r + gamma * (epsilon * (total / len(valid2)) + (1.0 - epsilon) * best)
+        q[c, w, b, a] = qsa + alpha * (target - qsa)  # eq:QQQ / eq:sars: Q += α[target − Q]
+
+
+def as_grid(q: np.ndarray, shape: tuple[int, int, int]) -> np.ndarray:
+    """Reshape a (n_cells, 5, bins, A) table to [x, y, z, wind, bins, A] (bins kept if > 1)."""
+    nx, ny, nz = shape
+    out = q.reshape(nz, ny, nx, *q.shape[1:]).transpose(2, 1, 0, *range(3, q.ndim + 2))
+    return out if q.shape[2] > 1 else out[..., 0, :]
+
+
+# -- the reference episode: the agent drives the Gymnasium environment ----------------------
+
+TERMINATION_CODES = ("", "all_found", "battery_empty", "left_domain", "no_valid_actions",
+                     "truncated")
+
+
+def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: float,
+                      layout: int, env_seed: int, rng: SplitMix64) -> dict[str, Any]:
+    """Train on one episode through `env` (a `SurveyEnv`), step by step; return its record."""
+    obs, info = env.reset(seed=env_seed, options={"wind": float(wind_level),
+                                                  "layout": int(layout)})
+    grid = env.model.grid
+    nx, ny, _ = grid.shape
+    cell_of = lambda o: (int(o[2]) * ny + int(o[1])) * nx + int(o[0])  # noqa: E731
+    s = agent.state(cell_of(obs), int(obs[4]), info["battery"])
+    mask = info["action_mask"]
+    total, energy, steps, recharges = 0.0, 0.0, 0, 0
+    termination = ""
+    if mask.any():
+        a = agent.select(s, mask, epsilon, rng)
+        while True:
+            obs, r, terminated, truncated, info = env.step(a)
+            steps += 1
+            total += r
+            energy += info["energy"]
+            recharges += int(info["recharged"])
+            s2 = agent.state(cell_of(obs), int(obs[4]), info["battery"])
+            mask2 = info["action_mask"]
+            a2 = -1 if terminated else agent.select(s2, mask2, epsilon, rng)
+            agent.update(s, a, r, s2, a2, mask2, terminated, epsilon, rng)
+            if terminated or truncated:
+                termination = info["termination"] or "truncated"
+                break
+            s, a = s2, a2
+    else:
+        termination = "no_valid_actions"
+    return {
+        "return": total, "steps": steps, "energy": energy, "detected": info["detected"],
+        "goals": info["goals"], "termination": termination, "battery_end": info["battery"],
+        "recharges": recharges, "flight_time_s": info["flight_time_s"],
+    }
