@@ -233,3 +233,13 @@ def test_render_rgb_array():
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.std() > 10  # a picture, not a blank
     assert SurveyEnv("planar-5x5").render() is None
+
+
+def test_unlimited_battery_never_ends_on_empty():
+    env = SurveyEnv("planar-5x5", {"world.start": [4, 0, 0], "goals.cells": [[4, 4]],
+                                   "battery.unlimited": True})
+    obs, info = env.reset(seed=0, options={"wind": 1.0})
+    for a in (W, W, W, W, N, E, E, E, E, N, W, W):
+        obs, _, terminated, _, info = env.step(a)
+        assert not terminated
+    assert info["battery"] < 0 and obs[3] == 0

@@ -202,6 +202,10 @@ class BatteryConfig(_Model):
     sweep_margin: float = Field(
         1e-6, description="with scale_to_sweep: spare share so the sweep's last move lands"
     )
+    unlimited: bool = Field(
+        False, description="never end an episode on an empty battery (the paper's 'unlimited "
+        "battery' flight-time experiment); costs are still charged and rewarded"
+    )
 
     @field_validator("capacity")
     @classmethod

@@ -157,6 +157,71 @@ def run_compiled(agent: TabularAgent, world: WorldTables, epsilon: np.ndarray,
 # The valid actions of a cell are the bits of one integer (bit a = action a is valid), and the
 # Q-tables are read through flat views: q[row + a] with row = ((c·5 + w)·bins + b)·A. Pruned
 # cells are restored from the base mask at the end of each episode, so a reset costs O(steps).
+# One pass over the valid actions of the next state (_scan) serves both the ε-greedy choice
+# and the bootstrap of every learner.
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _scan(q0, q1, double, row, bits, n_actions):
+    """Over the valid actions, in index order: the best policy value (QA + QB for Double Q),
+    its first action and how many tie with it, the sum and count of the values, and the first
+    argmax of each table alone (Double Q's bootstrap)."""
+    best = -np.inf
+    first = -1
+    n_ties = 0
+    total = 0.0
+    n_valid = 0
+    best0 = -np.inf
+    arg0 = -1
+    best1 = -np.inf
+    arg1 = -1
+    for a in range(n_actions):
+        if (bits >> a) & 1:
+            x0 = q0[row + a]
+            if double:
+                x1 = q1[row + a]
+                v = x0 + x1
+                if x0 > best0:
+                    best0 = x0
+                    arg0 = a
+                if x1 > best1:
+                    best1 = x1
+                    arg1 = a
+            else:
+                v = x0
+            total += v
+            n_valid += 1
+            if v > best:
+                best = v
+                first = a
+                n_ties = 1
+            elif v == best:
+                n_ties += 1
+    return best, first, n_ties, total, n_valid, arg0, arg1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _select(q0, q1, double, row, bits, n_actions, eps, state, best, first, n_ties, n_valid):
+    """ε-greedy over the valid actions `bits` given their _scan; the twin of
+    TabularAgent.select (one uniform to explore or not, one more for the random action or
+    to break a greedy tie)."""
+    state, u = nb_uniform(state)
+    if u < eps:
+        state, k = nb_index(state, n_valid)
+        for a in range(n_actions):
+            if (bits >> a) & 1:
+                if k == 0:
+                    return state, a
+                k -= 1
+    if n_ties == 1:
+        return state, first
+    state, k = nb_index(state, n_ties)
+    for a in range(first, n_actions):
+        if (bits >> a) & 1 and _value(q0, q1, double, row + a) == best:
+            if k == 0:
+                return state, a
+            k -= 1
+    return state, first  # not reached
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -164,70 +229,6 @@ def _value(q0, q1, double, i):
     if double:
         return q0[i] + q1[i]
     return q0[i]
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _select(q0, q1, double, row, bits, n_actions, eps, state, want_max):
-    """ε-greedy over the valid actions `bits`; the twin of TabularAgent.select.
-    Returns (state, action, max of the valid values); the max is only computed on an
-    exploring draw when `want_max` (Q-learning reuses it as its bootstrap)."""
-    state, u = nb_uniform(state)
-    if u < eps:
-        n_valid = 0
-        x = bits
-        while x:
-            x &= x - 1
-            n_valid += 1
-        state, k = nb_index(state, n_valid)
-        chosen = -1
-        best = -np.inf
-        for a in range(n_actions):
-            if (bits >> a) & 1:
-                if k == 0:
-                    chosen = a
-                    if not want_max:
-                        break
-                k -= 1
-                if want_max:
-                    v = _value(q0, q1, double, row + a)
-                    if v > best:
-                        best = v
-        return state, chosen, best
-    best = -np.inf
-    first = -1
-    n_ties = 0
-    for a in range(n_actions):
-        if (bits >> a) & 1:
-            v = _value(q0, q1, double, row + a)
-            if v > best:
-                best = v
-                first = a
-                n_ties = 1
-            elif v == best:
-                n_ties += 1
-    if n_ties == 1:
-        return state, first, best
-    state, k = nb_index(state, n_ties)
-    for a in range(first, n_actions):
-        if (bits >> a) & 1 and _value(q0, q1, double, row + a) == best:
-            if k == 0:
-                return state, a, best
-            k -= 1
-    return state, first, best  # not reached
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _argmax_valid(q, row, bits, n_actions):
-    """First valid action with the largest q[row + ·]."""
-    best = -np.inf
-    arg = -1
-    for a in range(n_actions):
-        if (bits >> a) & 1:
-            v = q[row + a]
-            if v > best or arg < 0:
-                best = v
-                arg = a
-    return arg
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -276,8 +277,10 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
         else:
             b = _battery_bin(battery, bins)
             row = ((cell * n_winds + w) * bins + b) * n_actions
-            state, a, _ = _select(q0, q1, double, row, bits[cell], n_actions, eps, state,
-                                    False)
+            best, first, n_ties, _, n_valid, _, _ = _scan(q0, q1, double, row, bits[cell],
+                                                          n_actions)
+            state, a = _select(q0, q1, double, row, bits[cell], n_actions, eps, state, best,
+                               first, n_ties, n_valid)
             while True:
                 # -- the environment step (SurveyEnv.step) --
                 bits[cell] &= ~(np.int64(1) << a)
@@ -334,45 +337,39 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
                 truncated = (not done) and max_steps > 0 and steps >= max_steps
                 total += r
                 energy += cost
-                # -- the learner (TabularAgent.update) --
+                # -- the learner (TabularAgent.select, then TabularAgent.update) --
                 b2 = _battery_bin(battery, bins)
                 row2 = ((dst * n_winds + w) * bins + b2) * n_actions
                 a2 = -1
-                max2 = 0.0
+                best2 = 0.0
+                tot2 = 0.0
+                n_valid2 = 0
+                arg0 = -1
+                arg1 = -1
                 if not done:
-                    state, a2, max2 = _select(q0, q1, double, row2, bits[dst], n_actions, eps,
-                                              state, algo == 0)
+                    best2, first2, n_ties2, tot2, n_valid2, arg0, arg1 = _scan(
+                        q0, q1, double, row2, bits[dst], n_actions)
+                    state, a2 = _select(q0, q1, double, row2, bits[dst], n_actions, eps, state,
+                                        best2, first2, n_ties2, n_valid2)
                 i = row + a
                 if algo == 3:  # Double Q-learning
                     state, u = nb_uniform(state)
-                    qa = q0 if u < 0.5 else q1
-                    qb = q1 if u < 0.5 else q0
-                    if done:
-                        target = r
+                    if u < 0.5:
+                        target = r if done else r + gamma * q1[row2 + arg0]
+                        q0[i] = q0[i] + alpha * (target - q0[i])
                     else:
-                        star = _argmax_valid(qa, row2, bits[dst], n_actions)
-                        target = r + gamma * qb[row2 + star]
-                    qa[i] = qa[i] + alpha * (target - qa[i])
+                        target = r if done else r + gamma * q0[row2 + arg1]
+                        q1[i] = q1[i] + alpha * (target - q1[i])
                 else:
                     qsa = q0[i]
                     if done:
                         target = r  # terminal transitions bootstrap nothing
-                    elif algo == 0:  # eq:QQQ: r + γ max_a Q(s', a), found by _select
-                        target = r + gamma * max2
+                    elif algo == 0:  # eq:QQQ: r + γ max_a Q(s', a)
+                        target = r + gamma * best2
                     elif algo == 1:  # eq:sars: r + γ Q(s', a')
                         target = r + gamma * q0[row2 + a2]
                     else:  # Expected SARSA: r + γ E_π Q(s', ·)
-                        tot = 0.0
-                        n_valid = 0
-                        best = -np.inf
-                        for x in range(n_actions):
-                            if (bits[dst] >> x) & 1:
-                                v = q0[row2 + x]
-                                tot += v
-                                n_valid += 1
-                                if v > best:
-                                    best = v
-                        target = r + gamma * (eps * (tot / n_valid) + (1.0 - eps) * best)
+                        target = r + gamma * (eps * (tot2 / n_valid2) + (1.0 - eps) * best2)
                     q0[i] = qsa + alpha * (target - qsa)  # Q += α[target − Q]
                 if done:
                     break
@@ -381,7 +378,6 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
                     break
                 cell = dst
                 a = a2
-                b = b2
                 row = row2
         for t in range(steps):
             bits[touched[t]] = base_bits[touched[t]]

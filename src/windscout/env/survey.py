@@ -58,9 +58,9 @@ class SurveyEnv(gym.Env):
     ## Rewards
     r_t = −cost + C_r · new_detections (C_r = 50), where cost is the move's battery percent
     from the scenario's power model, plus on the step that ends the episode: all goals found
-    +100; battery at or below 0 −100; leaving the domain −100 (the drone does not move and no
-    cost is charged); no valid action left in the new cell −200. Entering the charging spot
-    refills the battery to 100 and adds −30. All values are in the scenario's `reward` section.
+    +100; battery at or below 0 −100 (never, with `battery.unlimited`); leaving the domain
+    −100 (the drone does not move and no cost is charged); no valid action left in the new
+    cell −200. Entering the charging spot refills the battery to 100 and adds −30. All values are in the scenario's `reward` section.
 
     Detections are what the camera pipeline reports, never ground truth: frames are taken
     along each move (default 3: start, middle, end), rendered, segmented by colour,
@@ -139,6 +139,7 @@ class SurveyEnv(gym.Env):
         r = self.cfg.reward
         self._rewards = (r.detection, r.all_found, r.battery_empty, r.left_domain,
                          r.no_valid_actions, r.recharge)
+        self._unlimited = self.cfg.battery.unlimited
         self._cost_tables: dict[float, list[list[float]]] = {}
         self.episode = -1
         self.labels = LabelSet(self.cfg.detector.match_radius_m)
@@ -222,7 +223,7 @@ class SurveyEnv(gym.Env):
             reward = -cost + detection * new
             self.cell = dst
             self.path.append(dst)
-            if self.battery <= 0.0:
+            if self.battery <= 0.0 and not self._unlimited:
                 self.battery = 0.0
                 reward += empty
                 termination = "battery_empty"
@@ -247,7 +248,8 @@ class SurveyEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         i, j, k = self._cells[self.cell]
-        return np.array([i, j, k, min(100, math.ceil(self.battery)), self.wind_idx], np.int64)
+        battery = min(100, max(0, math.ceil(self.battery)))
+        return np.array([i, j, k, battery, self.wind_idx], np.int64)
 
     def _info(self, cost: float, new: int, recharged: bool, termination: str | None) -> dict:
         position = self._centres[self.cell]

@@ -1,0 +1,135 @@
+"""Flying a plan through the real environment and recording what happened (paper §4).
+
+`rollout` drives a `SurveyEnv` with any policy (a function of the observation and info) and
+records the figures the paper compares: return, energy used (battery percent), steps,
+flight time (distance / ground speed), objects detected (in all, and within the first
+battery), geolocation error of the labels, termination reason and the path. `evaluate` rolls
+out a learned agent greedily with live perception (every frame rendered and detected, no
+cache), so the figures come from the camera pipeline, not from the training tables.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from windscout.agents.tabular import TabularAgent
+from windscout.config import ScenarioConfig
+from windscout.env.survey import SurveyEnv
+
+
+@dataclass
+class Rollout:
+    """One flight. Energy in battery percent; `path` lists cell indices, start included."""
+
+    policy: str
+    wind_level: float
+    layout: int
+    return_: float = 0.0
+    energy: float = 0.0
+    steps: int = 0
+    flight_time_s: float = 0.0
+    detected: int = 0
+    goals: int = 0
+    detected_one_battery: int = 0
+    energy_one_battery: float = 0.0
+    recharges: int = 0
+    battery_end: float = 100.0
+    geolocation_error_m: float | None = None
+    geolocation_error_max_m: float | None = None
+    termination: str = ""
+    path: list[int] = field(default_factory=list)
+    path_m: list[list[float]] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["return"] = d.pop("return_")
+        return d
+
+
+def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wind_level: float,
+            layout: int = 0, policy: str = "policy", seed: int = 0) -> Rollout:
+    """Fly `choose(obs, info) -> action` (None stops the flight) until the episode ends."""
+    obs, info = env.reset(seed=seed, options={"wind": float(wind_level), "layout": int(layout)})
+    out = Rollout(policy=policy, wind_level=float(wind_level), layout=int(layout),
+                  goals=int(info["goals"]))
+    termination = "plan_done"
+    while True:
+        action = choose(obs, info)
+        if action is None:
+            break
+        obs, reward, terminated, truncated, info = env.step(action)
+        out.return_ += reward
+        out.energy += info["energy"]
+        out.steps += 1
+        if out.recharges == 0:  # this move still flew on the first battery
+            out.detected_one_battery = int(info["detected"])
+            out.energy_one_battery = out.energy
+        if info["recharged"]:
+            out.recharges += 1
+        if terminated or truncated:
+            termination = info["termination"] or "truncated"
+            break
+    out.termination = termination
+    out.detected = int(info["detected"])
+    out.flight_time_s = float(info["flight_time_s"])
+    out.battery_end = float(info["battery"])
+    errors = env.geolocation_errors_m()
+    if len(errors):
+        out.geolocation_error_m = float(np.mean(errors))
+        out.geolocation_error_max_m = float(np.max(errors))
+    out.path = [int(c) for c in env.path]
+    out.path_m = env.model.grid.centres_m[out.path].tolist()
+    return out
+
+
+def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:
+    """The agent's greedy choice among the valid actions (ties to the lowest index)."""
+    nx, ny, _ = env.model.grid.shape
+
+    def choose(obs: np.ndarray, info: dict) -> int | None:
+        mask = info["action_mask"]
+        if not mask.any():
+            return None
+        cell = (int(obs[2]) * ny + int(obs[1])) * nx + int(obs[0])
+        return agent.greedy_action(agent.state(cell, int(obs[4]), info["battery"]), mask)
+
+    return choose
+
+
+def evaluate(agent: TabularAgent, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
+             live: bool = True) -> Rollout:
+    """Greedy rollout of `agent` at `wind_level` on goal layout `layout`; `live` renders and
+    detects every frame (no perception cache)."""
+    check_agent_fits(agent, cfg)
+    env = SurveyEnv(config=cfg, perception_cache=not live)
+    return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
+
+
+def check_agent_fits(agent: TabularAgent, cfg: ScenarioConfig) -> None:
+    from windscout.errors import ConfigError
+    from windscout.world.grid import Grid
+
+    grid = Grid.from_config(cfg.world)
+    if agent.tables.shape[1] != grid.n_cells or agent.n_actions != grid.n_actions:
+        raise ConfigError(
+            f"the agent's Q-table has {agent.tables.shape[1]} cells x {agent.n_actions} actions "
+            f"but scenario {cfg.name!r} has {grid.n_cells} x {grid.n_actions}; evaluate it on "
+            "the scenario it was trained on")
+
+
+def json_safe(value: Any) -> Any:
+    """Floats that JSON can hold (NaN/inf become None), recursively."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    return value

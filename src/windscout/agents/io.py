@@ -1,0 +1,128 @@
+"""The agent file: one `.npz` that loads without pickle (Stable-Baselines3's habit of a stable
+save format, without its pickles).
+
+It holds the Q-tables, the resolved scenario as YAML, the training settings (algorithm,
+seed, schedule), how many episodes are done, and the state of the SplitMix64 generator, so a
+checkpoint is also a finished agent and a stopped run resumes where the file says. Files are
+written to a temporary name and moved into place (`windscout.files.atomic_write`), so a kill
+at any moment leaves the previous file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, TabularAgent
+from windscout.config import ScenarioConfig, scenario_to_yaml, validate_scenario
+from windscout.errors import ConfigError, DataFileError
+from windscout.files import atomic_write
+from windscout.world.grid import Grid
+
+FORMAT = "windscout-agent"
+VERSION = 1
+KEYS = ("format", "meta", "config_yaml", "tables", "rng_state")
+
+
+@dataclass
+class SavedAgent:
+    """What an agent file holds."""
+
+    agent: TabularAgent
+    cfg: ScenarioConfig
+    settings: dict[str, Any]
+    episodes_done: int
+    rng_state: int
+
+    @property
+    def complete(self) -> bool:
+        return self.episodes_done >= int(self.settings.get("episodes", 0))
+
+
+def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
+               settings: dict[str, Any], episodes_done: int, rng_state: int) -> Path:
+    """Write the agent file atomically."""
+    meta = {"version": VERSION, "algo": agent.algo, "alpha": agent.alpha, "gamma": agent.gamma,
+            "episodes_done": int(episodes_done), "settings": settings}
+    arrays = {
+        "format": np.array(FORMAT),
+        "meta": np.array(json.dumps(meta, sort_keys=True)),
+        "config_yaml": np.array(scenario_to_yaml(cfg)),
+        "tables": np.ascontiguousarray(agent.tables, dtype=np.float64),
+        "rng_state": np.array([rng_state], dtype=np.uint64),
+    }
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+    return atomic_write(path, write)
+
+
+def _bad(path: Path, why: str) -> DataFileError:
+    return DataFileError(
+        f"agent file {path} is corrupted or truncated ({why}); retrain it with "
+        "`windscout train`, or resume the run with --resume if its checkpoint is intact")
+
+
+def load_agent(path: str | Path) -> SavedAgent:
+    """Read an agent file; any damage raises `DataFileError` saying so."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "agent.npz"
+    if not path.is_file():
+        raise DataFileError(f"agent file {path} does not exist; train one with "
+                            "`windscout train SCENARIO --out DIR`")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in KEYS if k not in data.files]
+            if missing:
+                raise _bad(path, f"missing {', '.join(missing)}")
+            arrays = {k: data[k] for k in KEYS}
+    except DataFileError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as exc:
+        raise _bad(path, f"{type(exc).__name__}: {exc}") from None
+    if str(arrays["format"]) != FORMAT:
+        raise _bad(path, f"format {str(arrays['format'])!r} is not {FORMAT!r}")
+    try:
+        meta = json.loads(str(arrays["meta"]))
+        settings = dict(meta["settings"])
+        algo = str(meta["algo"])
+        alpha, gamma = float(meta["alpha"]), float(meta["gamma"])
+        done = int(meta["episodes_done"])
+        version = int(meta["version"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise _bad(path, f"unreadable metadata: {exc}") from None
+    if version > VERSION:
+        raise DataFileError(f"agent file {path} has format version {version}; this windscout "
+                            f"reads up to {VERSION}; upgrade windscout")
+    if algo not in ALGORITHMS:
+        raise _bad(path, f"unknown algorithm {algo!r}")
+    try:
+        cfg = validate_scenario(yaml.safe_load(str(arrays["config_yaml"])) or {},
+                                f"{path} (config)")
+    except (ConfigError, yaml.YAMLError) as exc:
+        raise _bad(path, f"its scenario config does not load: {exc}") from None
+    grid = Grid.from_config(cfg.world)
+    tables = np.ascontiguousarray(arrays["tables"], dtype=np.float64)
+    n_tables = 2 if algo == "double-q" else 1
+    expected = (n_tables, grid.n_cells, N_WIND_LEVELS)
+    if tables.ndim != 5 or tables.shape[:3] != expected or tables.shape[4] != grid.n_actions:
+        raise _bad(path, f"Q-table shape {tables.shape} does not fit the scenario "
+                         f"({expected} x bins x {grid.n_actions} expected)")
+    if not np.isfinite(tables).all():
+        raise _bad(path, "the Q-table holds non-finite values")
+    rng = arrays["rng_state"]
+    if rng.shape != (1,) or rng.dtype != np.uint64:
+        raise _bad(path, "bad generator state")
+    agent = TabularAgent(algo=algo, tables=tables, alpha=alpha, gamma=gamma)
+    return SavedAgent(agent=agent, cfg=cfg, settings=settings, episodes_done=done,
+                      rng_state=int(rng[0]))

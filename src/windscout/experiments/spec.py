@@ -1,0 +1,189 @@
+"""Experiment files: what to run, as data (YAML), validated before any work starts.
+
+An experiment trains and evaluates one scenario over a grid of *cells*:
+algorithms × wind levels × seeds × variants. A variant is a named set of dotted overrides
+(``planar: {world.altitudes_m: [30]}``); `sweep` adds one variant per value of a key. Each
+cell is independent, deterministic and keyed by a hash of everything that defines it, so
+finished cells are never recomputed and a changed spec never reuses a stale result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from windscout.config import _read_yaml, format_validation_error, load_scenario
+from windscout.errors import ConfigError
+
+ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
+ANALYSES = ("planar", "sparse", "altitude", "exploration", "none")
+
+
+class QuickConfig(BaseModel):
+    """What `--quick` scales the experiment down to."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    seeds: int = 2
+    episodes: int | None = None
+    variants: list[str] | None = None
+
+
+class ExperimentConfig(BaseModel):
+    """One experiment of the paper's section 4 (or your own)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = Field(description="short id, also the results folder name")
+    title: str = ""
+    claim: str = Field("", description="the paper's statement this experiment checks")
+    analysis: Literal["planar", "sparse", "altitude", "exploration", "none"] = "none"
+    scenario: str
+    algorithms: list[str] = ["q"]
+    winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
+    seeds: int | list[int] = Field(5, description="a count (0..n-1) or an explicit list")
+    episodes: int = 200
+    eval_every: int | None = Field(None, description="also evaluate greedily every N episodes")
+    overrides: dict[str, Any] = {}
+    variants: dict[str, dict[str, Any]] = Field({"default": {}})
+    sweep: dict[str, list[Any]] = {}
+    options: dict[str, Any] = Field({}, description="passed to the analysis and cell runner")
+    quick: QuickConfig = QuickConfig()
+
+    @field_validator("algorithms")
+    @classmethod
+    def _algorithms(cls, v: list[str]) -> list[str]:
+        bad = [a for a in v if a not in ALGORITHMS]
+        if bad or not v:
+            raise ValueError(f"unknown algorithm(s) {bad}; allowed: {', '.join(ALGORITHMS)}")
+        return v
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, v: int | list[int]) -> int | list[int]:
+        if isinstance(v, int) and v < 1:
+            raise ValueError(f"the seeds count must be at least 1, got {v}")
+        if isinstance(v, list) and (not v or min(v) < 0):
+            raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {v}")
+        return v
+
+    @field_validator("episodes")
+    @classmethod
+    def _episodes(cls, v: int) -> int:
+        if v < 1:
+            raise ValueError(f"must be at least 1 episode, got {v}")
+        return v
+
+    @field_validator("winds")
+    @classmethod
+    def _winds(cls, v: list[float | None]) -> list[float | None]:
+        if not v:
+            raise ValueError("needs at least one wind level (or null for all winds)")
+        return v
+
+    def seed_list(self, quick: bool = False) -> list[int]:
+        seeds = list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+        return seeds[: self.quick.seeds] if quick else seeds
+
+    def variant_overrides(self) -> dict[str, dict[str, Any]]:
+        variants = {name: {**self.overrides, **ov} for name, ov in self.variants.items()}
+        for key, values in self.sweep.items():
+            base = dict(variants)
+            variants = {}
+            for vname, ov in base.items():
+                for value in values:
+                    label = f"{key}={json.dumps(value)}"
+                    name = label if vname == "default" else f"{vname},{label}"
+                    variants[name] = {**ov, key: value}
+        return variants
+
+    def cells(self, quick: bool = False) -> list[Cell]:
+        episodes = (self.quick.episodes or self.episodes) if quick else self.episodes
+        variants = self.variant_overrides()
+        if quick and self.quick.variants is not None:
+            variants = {k: v for k, v in variants.items() if k in self.quick.variants}
+        out = []
+        for variant, overrides in variants.items():
+            for algo in self.algorithms:
+                for wind in self.winds:
+                    for seed in self.seed_list(quick):
+                        out.append(Cell(self.name, self.scenario, variant, overrides, algo, wind,
+                                        seed, episodes, self.eval_every, self.options))
+        return out
+
+    def check(self) -> None:
+        """Resolve every variant's scenario now, so a bad key fails before any work."""
+        for variant, overrides in self.variant_overrides().items():
+            try:
+                load_scenario(self.scenario, overrides)
+            except ConfigError as exc:
+                raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One independent unit of work: train one agent, evaluate it, and the sweep."""
+
+    experiment: str
+    scenario: str
+    variant: str
+    overrides: dict[str, Any]
+    algo: str
+    wind: float | None
+    seed: int
+    episodes: int
+    eval_every: int | None
+    options: dict[str, Any]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"experiment": self.experiment, "scenario": self.scenario,
+                "variant": self.variant, "overrides": self.overrides, "algo": self.algo,
+                "wind": self.wind, "seed": self.seed, "episodes": self.episodes,
+                "eval_every": self.eval_every, "options": self.options}
+
+    @property
+    def id(self) -> str:
+        text = json.dumps(self.as_dict(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def label(self) -> str:
+        wind = "all" if self.wind is None else f"{self.wind:+g}"
+        return f"{self.experiment}/{self.variant}/{self.algo}/w{wind}/s{self.seed}"
+
+
+def shipped_experiments() -> list[str]:
+    folder = resources.files("windscout") / "experiments"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
+    """A shipped experiment by name (see `shipped_experiments()`) or a YAML file; validated,
+    including every variant's scenario and overrides."""
+    text_name = str(name_or_path)
+    if text_name in shipped_experiments():
+        path = resources.files("windscout") / "experiments" / f"{text_name}.yaml"
+        data, source = _read_yaml(path.read_text(), f"experiment {text_name}"), text_name
+    else:
+        path = Path(text_name)
+        if not path.is_file():
+            raise ConfigError(
+                f"unknown experiment '{text_name}'; shipped: {', '.join(shipped_experiments())} "
+                f"(or give a path to a .yaml file)")
+        data, source = _read_yaml(path.read_text(), text_name), text_name
+    try:
+        exp = ExperimentConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, source)) from None
+    exp.check()
+    return exp
+
+
+def experiment_to_yaml(exp: ExperimentConfig) -> str:
+    return yaml.safe_dump(exp.model_dump(), sort_keys=False)
