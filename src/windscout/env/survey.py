@@ -60,7 +60,8 @@ class SurveyEnv(gym.Env):
     from the scenario's power model, plus on the step that ends the episode: all goals found
     +100; battery at or below 0 −100 (never, with `battery.unlimited`); leaving the domain
     −100 (the drone does not move and no cost is charged); no valid action left in the new
-    cell −200. Entering the charging spot refills the battery to 100 and adds −30. All values are in the scenario's `reward` section.
+    cell −200. Entering the charging spot refills the battery to 100 and adds −30. All values
+    are in the scenario's `reward` section.
 
     Detections are what the camera pipeline reports, never ground truth: frames are taken
     along each move (default 3: start, middle, end), rendered, segmented by colour,
