@@ -143,6 +143,80 @@ def demo(
     console.print(f"wrote {write_gif(out / 'flight.gif', frames)}")
 
 
+@app.command()
+def experiment(
+    file: Annotated[str, typer.Argument(help="A shipped experiment name or a YAML file.")],
+    out: Annotated[Path, typer.Option(help="Results folder.")] = Path("runs/experiments"),
+    quick: Annotated[bool, typer.Option(help="Fewer seeds and episodes.")] = False,
+    backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
+    address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
+    workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
+) -> None:
+    """Run one experiment's cells (resuming: finished cells are skipped) into OUT/NAME."""
+    from windscout.experiments.paper import analyse
+    from windscout.experiments.runner import run_experiment
+    from windscout.experiments.spec import load_experiment
+
+    exp = load_experiment(file)
+    with _cell_progress() as progress:
+        table, report = run_experiment(exp, out, quick=quick, backend=backend, address=address,
+                                       workers=workers, progress=progress)
+    section = analyse(exp, table, out / exp.name / "figures")
+    _print_run(exp.name, report)
+    for claim in section.claims:
+        console.print(f"  {claim.statement}: paper {claim.paper}; ours {claim.ours}")
+    console.print(f"results: {out / exp.name / 'results.parquet'}")
+
+
+@app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option(help="Report folder.")] = Path("runs/reproduce"),
+    quick: Annotated[bool, typer.Option(help="Same pipeline, fewer seeds and episodes "
+                                        "(under a minute).")] = False,
+    backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
+    address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
+    workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
+) -> None:
+    """Reproduce every result of the paper's section 4 and write report.md and report.html:
+    for each claim the paper's number, ours with a 95 % CI over seeds, and the verdict.
+    Rerunning resumes: finished cells are not recomputed."""
+    from windscout.experiments.reproduce import reproduce as run
+
+    with _cell_progress() as progress:
+        md, html, reports, wall = run(out, quick=quick, backend=backend, workers=workers,
+                                      address=address, progress=progress)
+    for name, report in reports.items():
+        _print_run(name, report)
+    console.print(f"report: {md} (and {html}), {wall:.0f} s")
+
+
+def _print_run(name: str, report) -> None:
+    console.print(f"{name}: {len(report.ran)} cells run, {len(report.skipped)} already done"
+                  + (f", [red]{len(report.failed)} failed[/]" if report.failed else ""))
+    for label, error in report.failed.items():
+        console.print(f"  [red]failed[/] {label}: {error}")
+
+
+def _cell_progress():
+    from contextlib import contextmanager
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    @contextmanager
+    def manager():
+        bars: dict[str, int] = {}
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      MofNCompleteColumn(), TimeElapsedColumn(), console=console) as bar:
+            def update(name: str, done: int, total: int) -> None:
+                if name not in bars:
+                    bars[name] = bar.add_task(f"cells of {name}", total=total)
+                bar.update(bars[name], completed=done, total=total)
+
+            yield update
+
+    return manager()
+
+
 def _register_optional() -> None:
     try:
         from windscout import cli_learn

@@ -24,7 +24,8 @@ from windscout.env.survey import SurveyEnv
 
 @dataclass
 class Rollout:
-    """One flight. Energy in battery percent; `path` lists cell indices, start included."""
+    """One flight. Energy in battery percent; `path` lists cell indices, start included;
+    `labels_m` the ground positions of the objects detected."""
 
     policy: str
     wind_level: float
@@ -44,6 +45,7 @@ class Rollout:
     termination: str = ""
     path: list[int] = field(default_factory=list)
     path_m: list[list[float]] = field(default_factory=list)
+    labels_m: list[list[float]] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -84,6 +86,7 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
         out.geolocation_error_max_m = float(np.max(errors))
     out.path = [int(c) for c in env.path]
     out.path_m = env.model.grid.centres_m[out.path].tolist()
+    out.labels_m = env.labels.as_array().tolist()
     return out
 
 

@@ -23,7 +23,7 @@ from windscout.config import _read_yaml, format_validation_error, load_scenario
 from windscout.errors import ConfigError
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
-ANALYSES = ("planar", "sparse", "altitude", "exploration", "none")
+ANALYSES = ("planar", "sparse", "altitude", "altitude-paths", "exploration", "none")
 
 
 class QuickConfig(BaseModel):
@@ -35,6 +35,16 @@ class QuickConfig(BaseModel):
     variants: list[str] | None = None
 
 
+class Variant(BaseModel):
+    """A named arm of an experiment: scenario overrides, and optionally its own episode
+    count and cell options."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    overrides: dict[str, Any] = {}
+    episodes: int | None = None
+    options: dict[str, Any] = {}
+
+
 class ExperimentConfig(BaseModel):
     """One experiment of the paper's section 4 (or your own)."""
 
@@ -43,7 +53,7 @@ class ExperimentConfig(BaseModel):
     name: str = Field(description="short id, also the results folder name")
     title: str = ""
     claim: str = Field("", description="the paper's statement this experiment checks")
-    analysis: Literal["planar", "sparse", "altitude", "exploration", "none"] = "none"
+    analysis: Literal["planar", "sparse", "altitude", "altitude-paths", "exploration", "none"] = "none"
     scenario: str
     algorithms: list[str] = ["q"]
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
@@ -51,7 +61,7 @@ class ExperimentConfig(BaseModel):
     episodes: int = 200
     eval_every: int | None = Field(None, description="also evaluate greedily every N episodes")
     overrides: dict[str, Any] = {}
-    variants: dict[str, dict[str, Any]] = Field({"default": {}})
+    variants: dict[str, Variant] = Field({"default": Variant()})
     sweep: dict[str, list[Any]] = {}
     options: dict[str, Any] = Field({}, description="passed to the analysis and cell runner")
     quick: QuickConfig = QuickConfig()
@@ -91,37 +101,44 @@ class ExperimentConfig(BaseModel):
         seeds = list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
         return seeds[: self.quick.seeds] if quick else seeds
 
-    def variant_overrides(self) -> dict[str, dict[str, Any]]:
-        variants = {name: {**self.overrides, **ov} for name, ov in self.variants.items()}
+    def resolved_variants(self) -> dict[str, Variant]:
+        """Every variant with the experiment's overrides under its own, and the sweep applied
+        (one variant per value of each swept key)."""
+        variants = {name: v.model_copy(update={"overrides": {**self.overrides, **v.overrides}})
+                    for name, v in self.variants.items()}
         for key, values in self.sweep.items():
             base = dict(variants)
             variants = {}
-            for vname, ov in base.items():
+            for vname, v in base.items():
                 for value in values:
                     label = f"{key}={json.dumps(value)}"
                     name = label if vname == "default" else f"{vname},{label}"
-                    variants[name] = {**ov, key: value}
+                    variants[name] = v.model_copy(
+                        update={"overrides": {**v.overrides, key: value}})
         return variants
 
     def cells(self, quick: bool = False) -> list[Cell]:
-        episodes = (self.quick.episodes or self.episodes) if quick else self.episodes
-        variants = self.variant_overrides()
+        variants = self.resolved_variants()
         if quick and self.quick.variants is not None:
             variants = {k: v for k, v in variants.items() if k in self.quick.variants}
         out = []
-        for variant, overrides in variants.items():
+        for name, v in variants.items():
+            episodes = v.episodes or self.episodes
+            if quick and self.quick.episodes:
+                episodes = min(episodes, self.quick.episodes)
+            options = {**self.options, **v.options}
             for algo in self.algorithms:
                 for wind in self.winds:
                     for seed in self.seed_list(quick):
-                        out.append(Cell(self.name, self.scenario, variant, overrides, algo, wind,
-                                        seed, episodes, self.eval_every, self.options))
+                        out.append(Cell(self.name, self.scenario, name, v.overrides, algo,
+                                        wind, seed, episodes, self.eval_every, options))
         return out
 
     def check(self) -> None:
         """Resolve every variant's scenario now, so a bad key fails before any work."""
-        for variant, overrides in self.variant_overrides().items():
+        for variant, v in self.resolved_variants().items():
             try:
-                load_scenario(self.scenario, overrides)
+                load_scenario(self.scenario, v.overrides)
             except ConfigError as exc:
                 raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
 

@@ -1,0 +1,142 @@
+"""Pictures of training and flights: the learning curve, and planned paths over the map."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from windscout.agents.evaluate import Rollout
+from windscout.config import ScenarioConfig
+from windscout.files import write_figure
+from windscout.world.goals import goal_layout
+from windscout.world.grid import Grid
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_learning_curve(path: str | Path, records: pd.DataFrame, title: str = "") -> Path:
+    """Return per episode (and its moving average), objects found and ε; the start of
+    phase 2 marked."""
+    plt = _pyplot()
+    fig, (ax_r, ax_d) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True,
+                                     constrained_layout=True)
+    n = len(records)
+    if n:
+        ep = records["episode"].to_numpy()
+        ret = records["return"].to_numpy(float)
+        window = max(1, n // 50)
+        smooth = pd.Series(ret).rolling(window, min_periods=1).mean().to_numpy()
+        ax_r.plot(ep, ret, color="0.75", lw=0.6, label="return")
+        ax_r.plot(ep, smooth, color="C0", lw=1.6, label=f"mean of {window}")
+        det = pd.Series(records["detected"].to_numpy(float)).rolling(
+            window, min_periods=1).mean()
+        ax_d.plot(ep, det, color="C2", lw=1.4, label="objects found")
+        if "goals" in records:
+            ax_d.axhline(float(records["goals"].max()), color="C2", ls=":", lw=1,
+                         label="goals")
+        ax_e = ax_d.twinx()
+        ax_e.plot(ep, records["epsilon"].to_numpy(float), color="C3", lw=1, label="ε")
+        ax_e.set_ylabel("ε", color="C3")
+        ax_e.set_ylim(0, 1.05)
+        if "phase" in records and (records["phase"] == 2).any() and (records["phase"] == 1).any():
+            first2 = int(records.loc[records["phase"] == 2, "episode"].iloc[0])
+            for ax in (ax_r, ax_d):
+                ax.axvline(first2, color="0.4", ls="--", lw=1)
+            ax_r.text(first2, ax_r.get_ylim()[1], " phase 2", va="top", fontsize=8)
+        ax_r.legend(loc="lower right", fontsize=8)
+        ax_d.legend(loc="upper left", fontsize=8)
+    ax_r.set_ylabel("return")
+    ax_d.set_ylabel("objects found")
+    ax_d.set_xlabel("episode")
+    ax_r.set_title(title or "learning curve")
+    path = write_figure(path, fig, dpi=110)
+    plt.close(fig)
+    return path
+
+
+
+
+def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: list[Rollout],
+                       title: str = "") -> Path:
+    """One panel per flight: the grid, the balls, the charger, the path flown (start and end
+    marked) and the wind arrow, with the flight's figures in the panel title."""
+    plt = _pyplot()
+    grid = Grid.from_config(cfg.world)
+    width_m, height_m = grid.size_m
+    n = max(1, len(rollouts))
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 6.0), constrained_layout=True,
+                             squeeze=False)
+    colours = {"rl": "C0", "coverage": "C1", "lawnmower": "C1"}
+    for ax, ro in zip(axes[0], rollouts):
+        nx, ny, _ = grid.shape
+        cx, cy = grid.cell_m
+        for i in range(nx + 1):
+            ax.plot([i * cx, i * cx], [0, height_m], color="0.85", lw=0.6, zorder=0)
+        for j in range(ny + 1):
+            ax.plot([0, width_m], [j * cy, j * cy], color="0.85", lw=0.6, zorder=0)
+        balls = goal_layout(cfg, ro.layout)
+        labels = np.asarray(ro.labels_m, float).reshape(-1, 2)
+        found = np.array([len(labels) > 0 and bool(np.min(np.hypot(*(labels - p).T))
+                                                   <= cfg.detector.match_radius_m)
+                          for p in balls.positions_m], bool).reshape(-1)
+        size = 30 + 60 * balls.radii_m
+        if found.any():
+            ax.scatter(balls.positions_m[found, 0], balls.positions_m[found, 1],
+                       s=size[found], color="orange", edgecolor="k", lw=0.6, zorder=3,
+                       label="ball, found")
+        if (~found).any():
+            ax.scatter(balls.positions_m[~found, 0], balls.positions_m[~found, 1],
+                       s=size[~found], facecolor="white", edgecolor="orange", lw=1.5,
+                       zorder=3, label="ball, missed")
+        if cfg.world.charger is not None:
+            c = grid.centre_m(cfg.world.charger)
+            ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolor="none", edgecolor="C2",
+                       lw=2, zorder=3, label="charger")
+        xy = np.asarray(ro.path_m, float).reshape(-1, 3)
+        colour = colours.get(ro.policy, "C0")
+        if len(xy):
+            ax.plot(xy[:, 0], xy[:, 1], "-", color=colour, lw=1.8, alpha=0.85, zorder=2,
+                    label=f"{ro.policy} path")
+            ax.scatter(xy[:1, 0], xy[:1, 1], marker="o", s=50, color="k", zorder=4,
+                       label="start")
+            ax.scatter(xy[-1:, 0], xy[-1:, 1], marker="X", s=70, color=colour,
+                       edgecolor="k", zorder=4, label="end")
+        _wind_arrow(ax, cfg, ro.wind_level, width_m, height_m)
+        ax.set_xlim(-0.03 * width_m, 1.03 * width_m)
+        ax.set_ylim(-0.03 * height_m, 1.12 * height_m)  # a band on top for the wind
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m, east)")
+        ax.set_ylabel("y (m, north)")
+        ax.set_title(f"{ro.policy}: {ro.detected_one_battery}/{ro.goals} found on one battery, "
+                     f"{ro.energy:.1f} % energy,\n{ro.steps} steps, {ro.flight_time_s:.0f} s, "
+                     f"{ro.termination}", fontsize=9)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), fontsize=7, ncol=3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    path = write_figure(path, fig, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _wind_arrow(ax, cfg: ScenarioConfig, level: float, width_m: float, height_m: float) -> None:
+    angle = np.radians(cfg.wind.direction_deg)
+    speed = level * cfg.wind.max_mps
+    origin = np.array([0.5 * width_m, 1.105 * height_m])
+    length = 0.2 * width_m * min(1.0, abs(level))
+    d = np.array([np.cos(angle), np.sin(angle)]) * np.sign(level) * length
+    if abs(level) > 0:
+        ax.annotate("", xy=origin + d / 2 - [0, 0.05 * height_m],
+                    xytext=origin - d / 2 - [0, 0.05 * height_m],
+                    arrowprops={"arrowstyle": "-|>", "color": "C3", "lw": 2.2},
+                    annotation_clip=False, zorder=5)
+    ax.text(origin[0], origin[1] - 0.01 * height_m, f"wind {speed:+.1f} m/s", color="C3",
+            ha="center", va="top", fontsize=8, zorder=5)

@@ -1,0 +1,263 @@
+"""The training driver: the paper's two-phase training, on either engine, with checkpoints.
+
+`train(cfg, settings, out)` runs `settings.episodes` episodes of the plan of
+`agents/schedules.py` (two-phase by default: constant ε per wind level, then all winds with
+the episodic ε), relocating the goals as the scenario says, on the compiled engine (numba,
+over the world's tables) or the reference engine (the agent drives `SurveyEnv` step by step).
+Both give the same Q-table for the same seed, so a run may even resume on the other engine.
+
+Into `out` it writes, atomically: `episodes.parquet` (one record per episode), `agent.npz`
+(the agent and its checkpoint, every `checkpoint_every` episodes and at the end) and
+`learning_curve.png`. A run stopped at any point (kill -9 included) resumes from its last
+checkpoint with `resume=True` and ends with the same Q-table as a run never stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from windscout.agents.compiled import TableBuilder, run_compiled
+from windscout.agents.io import load_agent, save_agent
+from windscout.agents.plots import write_learning_curve
+from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
+from windscout.agents.schedules import SCHEDULES, TrainingPlan, make_plan
+from windscout.agents.tabular import (
+    ALGORITHMS,
+    TERMINATION_CODES,
+    TabularAgent,
+    check_algorithm,
+    reference_episode,
+)
+from windscout.config import ScenarioConfig, scenario_to_yaml
+from windscout.errors import ConfigError, DataFileError
+from windscout.files import atomic_write
+from windscout.world.model import SurveyModel, wind_index
+
+ENGINES = ("compiled", "reference")
+AGENT_FILE = "agent.npz"
+EPISODES_FILE = "episodes.parquet"
+CURVE_FILE = "learning_curve.png"
+MAX_CHUNK = 500  # compiled episodes per call, so the progress bar moves
+ENV_SEED_STREAM = 2
+RECORD_COLUMNS = ("episode", "phase", "wind_level", "wind_index", "layout", "epsilon", "return",
+                  "steps", "energy", "detected", "goals", "termination", "battery_end",
+                  "recharges", "flight_time_s")
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """Everything that decides a run's result (except `engine` and `checkpoint_every`,
+    which change how it is computed, not what)."""
+
+    algo: str = "q"
+    episodes: int = 1000
+    wind: float | None = None  # one normalised level, or None: all of the scenario's levels
+    seed: int = 0
+    alpha: float = 0.5
+    gamma: float = 1.0
+    schedule: str = "two-phase"
+    epsilon: float = 0.1  # constant ε (schedule constant, and phase 1 of two-phase)
+    epsilon_init: float = 0.1  # ε_init of the episodic schedule, eq:episodic
+    phase1_share: float = 0.5  # share of the episodes in phase 1 of two-phase
+    battery_bins: int = 1
+    engine: str = "compiled"
+    checkpoint_every: int = 500
+
+    def __post_init__(self) -> None:
+        check_algorithm(self.algo)
+        if self.engine not in ENGINES:
+            raise ConfigError(f"unknown engine {self.engine!r}; allowed: {', '.join(ENGINES)}")
+        if self.schedule not in SCHEDULES:
+            raise ConfigError(f"unknown schedule {self.schedule!r}; allowed: "
+                              f"{', '.join(SCHEDULES)}")
+        if self.episodes < 0:
+            raise ConfigError(f"episodes must be >= 0, got {self.episodes}")
+        if self.checkpoint_every < 1:
+            raise ConfigError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
+        if self.wind is not None and not np.isfinite(self.wind):
+            raise ConfigError(f"wind must be a finite normalised level, got {self.wind}")
+
+    def result_keys(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.pop("engine")
+        d.pop("checkpoint_every")
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> TrainSettings:
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+@dataclass
+class TrainResult:
+    agent: TabularAgent
+    records: pd.DataFrame
+    rng_state: int
+    steps: int  # environment steps taken in this call
+    learn_s: float  # seconds in the learner (both engines: episodes only)
+    build_s: float  # seconds building the world's tables (compiled: perception per layout)
+    out: Path | None = None
+
+
+Progress = Callable[[int, int, dict[str, Any]], None]
+
+
+def training_levels(cfg: ScenarioConfig, wind: float | None) -> tuple[float, ...]:
+    if wind is not None:
+        return (float(wind),)
+    if cfg.wind.level is not None:
+        return (float(cfg.wind.level),)
+    return tuple(float(v) for v in cfg.wind.levels)
+
+
+def training_plan(cfg: ScenarioConfig, settings: TrainSettings,
+                  model: SurveyModel | None = None) -> TrainingPlan:
+    model = model if model is not None else SurveyModel(cfg)
+    return make_plan(settings.episodes, training_levels(cfg, settings.wind), settings.seed,
+                     model.layout_index, settings.schedule, settings.epsilon,
+                     settings.epsilon_init, settings.phase1_share)
+
+
+def env_seed(seed: int, episode: int) -> int:
+    """The seed passed to `SurveyEnv.reset` for episode e of the reference engine."""
+    return mix64((seed_state(seed, ENV_SEED_STREAM) + episode) & MASK64) >> 1
+
+
+def _records(plan: TrainingPlan, e0: int, rows: dict[str, np.ndarray]) -> pd.DataFrame:
+    n = len(rows["return"])
+    sl = slice(e0, e0 + n)
+    return pd.DataFrame({
+        "episode": np.arange(e0, e0 + n, dtype=np.int64),
+        "phase": plan.phase[sl], "wind_level": plan.wind_level[sl],
+        "wind_index": np.array([wind_index(w) for w in plan.wind_level[sl]], np.int64),
+        "layout": plan.layout[sl], "epsilon": plan.epsilon[sl], **rows,
+    })
+
+
+def _write_outputs(out: Path, agent: TabularAgent, cfg: ScenarioConfig,
+                   settings: TrainSettings, records: pd.DataFrame, rng_state: int) -> None:
+    # The parquet goes first: the agent file is the commit point of a checkpoint.
+    atomic_write(out / EPISODES_FILE, lambda tmp: records.to_parquet(tmp, index=False))
+    save_agent(out / AGENT_FILE, agent, cfg, asdict(settings), len(records), rng_state)
+
+
+def _resume(out: Path, cfg: ScenarioConfig, settings: TrainSettings
+            ) -> tuple[TabularAgent, int, pd.DataFrame]:
+    saved = load_agent(out / AGENT_FILE)
+    if scenario_to_yaml(saved.cfg) != scenario_to_yaml(cfg):
+        raise ConfigError(f"{out} holds a run of a different scenario config ({saved.cfg.name}); "
+                          "resume with the same scenario and --set options, or use a new --out")
+    theirs = TrainSettings.from_dict(saved.settings).result_keys()
+    ours = settings.result_keys()
+    diff = [f"{k} {theirs[k]!r} (given {ours[k]!r})" for k in ours if theirs.get(k) != ours[k]]
+    if diff:
+        raise ConfigError(f"{out} holds a run with other settings: {'; '.join(diff)}; resume "
+                          "with the run's settings or use a new --out")
+    path = out / EPISODES_FILE
+    try:
+        records = pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises many types for a damaged file
+        raise DataFileError(f"{path} does not read ({type(exc).__name__}); the run in {out} "
+                            "cannot resume; start it again in a new --out") from None
+    if len(records) < saved.episodes_done:
+        raise DataFileError(f"{path} has {len(records)} episodes but the checkpoint "
+                            f"{saved.episodes_done}; the run in {out} cannot resume")
+    return saved.agent, saved.rng_state, records.iloc[: saved.episodes_done].reset_index(
+        drop=True)
+
+
+def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None = None,
+          resume: bool = False, progress: Progress | None = None) -> TrainResult:
+    """Train an agent; see the module docstring. `progress(done, total, last_record)` is
+    called after every chunk of episodes (every episode on the reference engine)."""
+    out = Path(out) if out is not None else None
+    model = SurveyModel(cfg)
+    plan = training_plan(cfg, settings, model)
+    total = settings.episodes
+    if out is not None and (out / AGENT_FILE).exists() and not resume:
+        raise ConfigError(f"{out} already holds a run ({AGENT_FILE}); pass --resume to "
+                          "continue it, or choose another --out")
+    if resume:
+        if out is None or not (out / AGENT_FILE).exists():
+            raise ConfigError(f"nothing to resume: {out}/{AGENT_FILE} does not exist; start "
+                              "the run without --resume")
+        agent, rng_state, records = _resume(out, cfg, settings)
+    else:
+        agent = TabularAgent.create(model.grid.next_cell, settings.algo, settings.alpha,
+                                    settings.gamma, settings.battery_bins,
+                                    cfg.reward.leaving_q_init)
+        rng_state = seed_state(settings.seed)
+        records = pd.DataFrame()
+    parts = [records] if len(records) else []
+    e = len(records)
+    steps = 0
+    learn_s = build_s = 0.0
+    builder = world = env = None
+    if settings.engine == "compiled" and e < total:
+        t0 = time.perf_counter()
+        builder = TableBuilder(cfg, training_levels(cfg, settings.wind), model)
+        build_s += time.perf_counter() - t0
+    elif e < total:
+        from windscout.env.survey import SurveyEnv
+
+        env = SurveyEnv(config=cfg)
+    while e < total:
+        layout = int(plan.layout[e])
+        end = e + 1
+        limit = min(total, (e // settings.checkpoint_every + 1) * settings.checkpoint_every)
+        while end < limit and plan.layout[end] == layout and end - e < MAX_CHUNK:
+            end += 1
+        if builder is not None:
+            if world is None or world.layout != layout:
+                t0 = time.perf_counter()
+                world = builder.tables(layout)
+                build_s += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            rng_state, arrays = run_compiled(agent, world, plan.epsilon[e:end],
+                                             plan.wind_level[e:end], rng_state)
+            learn_s += time.perf_counter() - t0
+            rows = {
+                "return": arrays.returns, "steps": arrays.steps, "energy": arrays.energy,
+                "detected": arrays.detected,
+                "goals": np.full(end - e, world.n_goals, np.int64),
+                "termination": np.array(TERMINATION_CODES, dtype=object)[arrays.termination],
+                "battery_end": arrays.battery_end, "recharges": arrays.recharges,
+                "flight_time_s": arrays.flight_time_s,
+            }
+        else:
+            rng = SplitMix64(rng_state)
+            t0 = time.perf_counter()
+            recs = [reference_episode(env, agent, float(plan.epsilon[k]),
+                                      float(plan.wind_level[k]), int(plan.layout[k]),
+                                      env_seed(settings.seed, k), rng) for k in range(e, end)]
+            learn_s += time.perf_counter() - t0
+            rng_state = rng.state
+            rows = {key: np.array([r[key] for r in recs]) for key in recs[0]}
+            rows["termination"] = rows["termination"].astype(object)
+        chunk = _records(plan, e, rows)
+        steps += int(chunk["steps"].sum())
+        parts.append(chunk)
+        e = end
+        if progress is not None:
+            progress(e, total, chunk.iloc[-1].to_dict())
+        if out is not None and e % settings.checkpoint_every == 0 and e < total:
+            _write_outputs(out, agent, cfg, settings, pd.concat(parts, ignore_index=True),
+                           rng_state)
+    records = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
+        columns=RECORD_COLUMNS)
+    if out is not None:
+        _write_outputs(out, agent, cfg, settings, records, rng_state)
+        write_learning_curve(out / CURVE_FILE, records, f"{cfg.name}: {settings.algo}")
+    return TrainResult(agent=agent, records=records, rng_state=rng_state, steps=steps,
+                       learn_s=learn_s, build_s=build_s, out=out)
+
+
+__all__ = ["ALGORITHMS", "ENGINES", "TrainResult", "TrainSettings", "train", "training_plan"]

@@ -1,0 +1,286 @@
+"""The learning commands of the `windscout` CLI (registered by `windscout.cli`).
+
+    windscout train planar-5x5 --algo q --episodes 5000 --out runs/q      two-phase, all winds
+    windscout train planar-5x5 --algo sarsa --wind 1 --out runs/s1        one wind level
+    windscout train planar-5x5 --out runs/q --resume                      continue a stopped run
+    windscout evaluate runs/q                                             greedy flights, each wind
+    windscout coverage planar-5x5 --wind 1                                the sweep baseline
+    windscout compare planar-5x5 --wind -1 --json cmp.json                RL against the sweep
+
+Bad input raises `WindscoutError`, which the CLI's main prints as one line (exit code 2).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from windscout.config import ScenarioConfig, load_scenario, parse_set_options
+from windscout.errors import ConfigError
+
+console = Console()
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
+]
+ScenarioArg = Annotated[
+    str, typer.Argument(help="A preset name (see `windscout scenarios`) or a YAML file.")
+]
+WindOption = Annotated[
+    float | None, typer.Option(help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1).")
+]
+JsonOption = Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")]
+
+
+def _scenario(name: str, sets: list[str] | None) -> ScenarioConfig:
+    return load_scenario(name, parse_set_options(sets))
+
+
+def _write_json(path: Path, data: Any) -> None:
+    from windscout.agents.evaluate import json_safe
+    from windscout.files import write_text
+
+    write_text(path, json.dumps(json_safe(data), indent=2) + "\n")
+    console.print(f"wrote {path}")
+
+
+def _rollout_table(title: str, rollouts) -> Table:
+    table = Table(title=title)
+    for col in ("planner", "wind", "found", "1 battery", "energy %", "steps", "time s",
+                "return", "error m", "end"):
+        table.add_column(col, justify="right")
+    for r in rollouts:
+        err = "" if r.geolocation_error_m is None else f"{r.geolocation_error_m:.2f}"
+        table.add_row(r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
+                      f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}", str(r.steps),
+                      f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination)
+    return table
+
+
+def _check_wind(wind: float | None) -> None:
+    if wind is not None and not -10.0 <= wind <= 10.0:
+        raise ConfigError(f"--wind {wind}: give a normalised level w/Wmax, e.g. -1 to 1")
+
+
+def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
+    """TrainSettings from the options given, the checkpoint in `out` (on --resume) for the
+    ones not given, and the defaults for the rest."""
+    from windscout.agents.io import load_agent
+    from windscout.agents.training import AGENT_FILE, TrainSettings
+
+    base: dict[str, Any] = asdict(TrainSettings())
+    if resume and (out / AGENT_FILE).exists():
+        base.update(TrainSettings.from_dict(load_agent(out / AGENT_FILE).settings).result_keys())
+    base.update({k: v for k, v in given.items() if v is not None})
+    episodes = base["episodes"]
+    if int(episodes) < 0:
+        raise ConfigError(f"--episodes {episodes}: must be >= 0")
+    return TrainSettings(**base)
+
+
+def train_cmd(
+    scenario: ScenarioArg,
+    algo: Annotated[str | None, typer.Option(
+        help="q (Q-learning), sarsa, expected-sarsa or double-q. [default: q]")] = None,
+    episodes: Annotated[int | None, typer.Option(help="Episodes to train. [default: 1000]")]
+    = None,
+    wind: WindOption = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of the run. [default: 0]")] = None,
+    out: Annotated[Path, typer.Option(help="Folder for episodes.parquet, agent.npz and "
+                                      "learning_curve.png.")] = Path("runs/train"),
+    engine: Annotated[str, typer.Option(help="compiled (numba) or reference (drives the "
+                                        "Gymnasium env; same result, slower).")] = "compiled",
+    resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out.")] = False,
+    schedule: Annotated[str | None, typer.Option(
+        help="two-phase (paper), episodic or constant. [default: two-phase]")] = None,
+    epsilon: Annotated[float | None, typer.Option(
+        help="Constant ε (and phase 1 of two-phase). [default: 0.1]")] = None,
+    epsilon_init: Annotated[float | None, typer.Option(
+        help="ε_init of the episodic schedule. [default: 0.1]")] = None,
+    alpha: Annotated[float | None, typer.Option(help="Learning rate. [default: 0.5]")] = None,
+    gamma: Annotated[float | None, typer.Option(help="Discount. [default: 1]")] = None,
+    battery_bins: Annotated[int | None, typer.Option(
+        help="Battery bins in the Q-table state. [default: 1]")] = None,
+    checkpoint_every: Annotated[int, typer.Option(
+        help="Checkpoint agent.npz every this many episodes.")] = 500,
+    set_: SetOption = None,
+) -> None:
+    """Train a tabular planner (the paper's two-phase training without --wind: constant ε per
+    wind level, then all winds with the episodic ε). Shows a progress bar; writes
+    DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png."""
+    from windscout.agents.training import train
+
+    _check_wind(wind)
+    cfg = _scenario(scenario, set_)
+    settings = _train_settings(out, resume, {
+        "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "engine": engine,
+        "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init, "alpha": alpha,
+        "gamma": gamma, "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
+    winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
+    console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
+                  f"seed {settings.seed}, {settings.engine} engine) into {out}")
+    with Progress(
+        TextColumn("[bold]episode {task.completed:>6.0f}/{task.total:.0f}"), BarColumn(),
+        TextColumn("return {task.fields[ret]:>+8.1f}"), TextColumn("ε {task.fields[eps]:.3f}"),
+        TextColumn("found {task.fields[found]}"), TimeElapsedColumn(), console=console,
+    ) as bar:
+        task = bar.add_task("train", total=settings.episodes, ret=0.0, eps=1.0, found="-")
+
+        def progress(done: int, total: int, last: dict) -> None:
+            bar.update(task, completed=done, ret=float(last["return"]),
+                       eps=float(last["epsilon"]), found=f"{last['detected']}/{last['goals']}")
+
+        result = train(cfg, settings, out, resume=resume, progress=progress)
+    rec = result.records
+    tail = rec.tail(max(1, len(rec) // 10))
+    if result.steps:
+        console.print(f"{result.steps} steps in {result.learn_s:.2f} s "
+                      f"({result.steps / max(result.learn_s, 1e-9):,.0f} steps/s); world tables "
+                      f"built in {result.build_s:.2f} s")
+    if len(rec):
+        console.print(f"last {len(tail)} episodes: mean return {tail['return'].mean():+.1f}, "
+                      f"mean found {tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
+    for name in ("episodes.parquet", "agent.npz", "learning_curve.png"):
+        console.print(f"wrote {out / name}")
+
+
+def _agent_dir(path: Path) -> Path:
+    from windscout.agents.training import AGENT_FILE
+
+    if path.is_file():
+        return path.parent
+    if not path.is_dir():
+        raise ConfigError(f"{path} does not exist; give the --out folder of `windscout train`")
+    if not (path / AGENT_FILE).exists():
+        raise ConfigError(f"{path} holds no {AGENT_FILE}; give the --out folder of "
+                          "`windscout train`")
+    return path
+
+
+def evaluate_cmd(
+    run: Annotated[Path, typer.Argument(help="The --out folder of `windscout train` (or its "
+                                        "agent.npz).")],
+    wind: WindOption = None,
+    layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
+    live: Annotated[bool, typer.Option(help="Render and detect every frame (no cache).")]
+    = True,
+    json_: JsonOption = None,
+) -> None:
+    """Fly the trained agent greedily through the environment (live camera and detector) at
+    --wind, or at every wind level it was trained on, and print the figures."""
+    from windscout.agents.evaluate import evaluate
+    from windscout.agents.io import load_agent
+    from windscout.agents.training import AGENT_FILE, training_levels
+
+    _check_wind(wind)
+    folder = _agent_dir(run)
+    saved = load_agent(run if run.is_file() else folder / AGENT_FILE)
+    if layout < 0:
+        raise ConfigError(f"--layout {layout}: must be >= 0")
+    levels = [wind] if wind is not None else list(
+        training_levels(saved.cfg, saved.settings.get("wind")))
+    rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live) for w in levels]
+    done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
+    console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
+                                 f"({done})", rollouts))
+    if json_ is not None:
+        _write_json(json_, {"agent": str(folder), "rollouts": [r.as_dict() for r in rollouts]})
+
+
+def coverage_cmd(
+    scenario: ScenarioArg,
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
+    axis: Annotated[str, typer.Option(help="Sweep lines along x or y.")] = "x",
+    layer: Annotated[int, typer.Option(help="Altitude layer of the sweep.")] = 0,
+    overlap: Annotated[float | None, typer.Option(
+        help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera "
+        "footprint (default: every line, the sweep through all cell centres).")] = None,
+    layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
+    json_: JsonOption = None,
+    png: Annotated[Path | None, typer.Option(help="Also draw the path as PNG.")] = None,
+    set_: SetOption = None,
+) -> None:
+    """Fly the complete-coverage (boustrophedon) sweep through the environment: same energy,
+    battery, camera and detector as the planners; it stops when the battery ends."""
+    from windscout.agents.coverage import fly_coverage
+    from windscout.agents.plots import write_paths_figure
+
+    _check_wind(wind)
+    cfg = _scenario(scenario, set_)
+    if layout < 0:
+        raise ConfigError(f"--layout {layout}: must be >= 0")
+    ro = fly_coverage(cfg, wind, layout, axis, layer, overlap)
+    console.print(_rollout_table(f"coverage sweep on {cfg.name}, layout {layout}", [ro]))
+    if json_ is not None:
+        _write_json(json_, ro.as_dict())
+    if png is not None:
+        console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
+
+
+def compare_cmd(
+    scenario: ScenarioArg,
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
+    agent: Annotated[Path | None, typer.Option(
+        help="A trained run folder; without it, an agent is trained first at --wind.")] = None,
+    json_: JsonOption = None,
+    png: Annotated[Path | None, typer.Option(
+        help="PNG of both paths [default: compare_w<W>.png in the agent folder].")] = None,
+    out: Annotated[Path | None, typer.Option(
+        help="Where to train when no --agent is given (reused if it holds that run) "
+        "[default: runs/compare/<scenario>_w<W>].")] = None,
+    algo: Annotated[str, typer.Option(help="Algorithm when training first.")] = "q",
+    episodes: Annotated[int, typer.Option(help="Episodes when training first.")] = 3000,
+    seed: Annotated[int, typer.Option(help="Seed when training first.")] = 0,
+    layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
+    axis: Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")] = "x",
+    layer: Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")] = 0,
+    set_: SetOption = None,
+) -> None:
+    """RL against the complete-coverage sweep on the same goal layout and wind: objects found
+    within one battery, energy, flight time and steps, and a PNG of both paths."""
+    from windscout.agents.coverage import fly_coverage
+    from windscout.agents.evaluate import evaluate
+    from windscout.agents.io import load_agent
+    from windscout.agents.plots import write_paths_figure
+    from windscout.agents.training import AGENT_FILE, TrainSettings, train
+
+    _check_wind(wind)
+    cfg = _scenario(scenario, set_)
+    if layout < 0:
+        raise ConfigError(f"--layout {layout}: must be >= 0")
+    if agent is not None:
+        folder = _agent_dir(agent)
+        trained = load_agent(folder / AGENT_FILE).agent
+    else:
+        if episodes < 0:
+            raise ConfigError(f"--episodes {episodes}: must be >= 0")
+        folder = out if out is not None else Path("runs/compare") / f"{cfg.name}_w{wind:+g}"
+        again = (folder / AGENT_FILE).exists()
+        console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
+                      f"{wind:+g} ({episodes} episodes) in {folder}")
+        trained = train(cfg, TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed),
+                        folder, resume=again).agent
+    rl = evaluate(trained, cfg, wind, layout)
+    cov = fly_coverage(cfg, wind, layout, axis, layer)
+    console.print(_rollout_table(f"RL vs coverage on {cfg.name}, wind {wind:+g}, layout "
+                                 f"{layout}", [rl, cov]))
+    png = png if png is not None else folder / f"compare_w{wind:+g}.png"
+    console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
+    if json_ is not None:
+        _write_json(json_, {"rl": rl.as_dict(), "coverage": cov.as_dict()})
+
+
+def register(app: typer.Typer) -> None:
+    """Add train, evaluate, coverage and compare to the `windscout` app."""
+    app.command("train")(train_cmd)
+    app.command("evaluate")(evaluate_cmd)
+    app.command("coverage")(coverage_cmd)
+    app.command("compare")(compare_cmd)

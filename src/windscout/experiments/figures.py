@@ -1,0 +1,191 @@
+"""Figures people would rather look at than read: learning curves with confidence bands,
+paths over the map (wind arrow, goals, charger, battery along the path), Q-value and
+greedy-policy heatmaps per altitude layer and wind level."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from scipy import stats  # noqa: E402
+
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
+from windscout.files import write_figure  # noqa: E402
+from windscout.world.goals import goal_layout  # noqa: E402
+from windscout.world.grid import ACTION_DELTAS, Grid  # noqa: E402
+
+
+def save(fig, path: Path) -> list[Path]:
+    """Save as PNG and SVG; return both paths."""
+    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
+           write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
+    plt.close(fig)
+    return out
+
+
+def mean_band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over axis 0 with a 95 % t-interval band (rows = seeds)."""
+    values = np.asarray(values, float)
+    mean = np.nanmean(values, axis=0)
+    n = np.sum(np.isfinite(values), axis=0)
+    if values.shape[0] < 2:
+        return mean, mean, mean
+    sem = np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
+    half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sem
+    return mean, mean - half, mean + half
+
+
+def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
+          colour=None) -> None:
+    """Plot `value` per episode (or per `window`-episode block), mean over seeds ± 95 % CI."""
+    pivot = episodes.pivot_table(index="seed", columns="episode", values=value)
+    data = pivot.to_numpy()
+    x = pivot.columns.to_numpy()
+    if window > 1:
+        n = data.shape[1] // window
+        data = data[:, : n * window].reshape(len(data), n, window).sum(axis=2)
+        x = x[: n * window].reshape(n, window)[:, 0] + window / 2
+    mean, low, high = mean_band(data)
+    line, = ax.plot(x, mean, label=f"{label} (n={len(data)})", color=colour)
+    ax.fill_between(x, low, high, alpha=0.25, color=line.get_color())
+
+
+def draw_field(ax, cfg: ScenarioConfig, layout: int, wind_level: float) -> Grid:
+    """Cells, balls, charger and the wind arrow on `ax` (metres, north up)."""
+    grid = Grid.from_config(cfg.world)
+    width, height = grid.size_m
+    for i in range(grid.shape[0] + 1):
+        ax.axvline(i * grid.cell_m[0], color="0.85", lw=0.6, zorder=0)
+    for j in range(grid.shape[1] + 1):
+        ax.axhline(j * grid.cell_m[1], color="0.85", lw=0.6, zorder=0)
+    balls = goal_layout(cfg, layout)
+    ax.scatter(*balls.positions_m.T, s=30 + 60 * balls.radii_m, c="tab:orange",
+               edgecolors="k", zorder=4, label="balls")
+    if cfg.world.charger is not None:
+        c = grid.centre_m(cfg.world.charger)
+        ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolors="none", edgecolors="tab:blue",
+                   lw=2, zorder=4, label="charger")
+    speed = wind_level * cfg.wind.max_mps
+    if abs(speed) > 1e-9:
+        a = np.radians(cfg.wind.direction_deg)
+        length = 0.18 * width * min(1.0, abs(wind_level))
+        x0, y0 = 0.5 * width - 0.5 * length * np.sign(speed) * np.cos(a), height * 1.04
+        ax.annotate("", xy=(x0 + np.sign(speed) * length * np.cos(a), y0),
+                    xytext=(x0, y0), arrowprops={"arrowstyle": "->", "lw": 2},
+                    annotation_clip=False)
+    ax.set_title(f"wind {speed:+.0f} m/s along x", fontsize=9, pad=14)
+    ax.set_xlim(0, width)
+    ax.set_ylim(0, height)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    return grid
+
+
+def battery_trace(cfg: ScenarioConfig, path: list[int], wind_level: float,
+                  layout: int) -> np.ndarray:
+    """Battery percent at each cell of `path`, replayed through the environment."""
+    from windscout.env import SurveyEnv
+
+    env = SurveyEnv(config=cfg)
+    _, info = env.reset(seed=0, options={"wind": float(wind_level), "layout": int(layout)})
+    grid = env.model.grid
+    out = [info["battery"]]
+    for a, b in zip(path, path[1:]):
+        action = int(np.flatnonzero(grid.next_cell[a] == b)[0])
+        _, _, terminated, _, info = env.step(action)
+        out.append(info["battery"])
+        if terminated:
+            break
+    return np.array(out)
+
+
+def draw_path(ax, cfg: ScenarioConfig, path: list[int], wind_level: float, layout: int,
+              label: str, cmap: str = "viridis", offset: float = 0.0):
+    """A path coloured by the battery left along it; returns the line collection."""
+    grid = Grid.from_config(cfg.world)
+    xy = grid.centres_m[path, :2] + offset
+    battery = battery_trace(cfg, path, wind_level, layout)[: len(xy)]
+    segments = np.stack([xy[:-1], xy[1:]], axis=1)
+    lc = LineCollection(segments, cmap=cmap, norm=plt.Normalize(0, 100), lw=2.5, zorder=3)
+    lc.set_array(battery[1:] if len(battery) > 1 else battery)
+    ax.add_collection(lc)
+    ax.plot(*xy[0], "k^", ms=8, zorder=5)
+    ax.plot(*xy[-1], "kX", ms=8, zorder=5)
+    if grid.shape[2] > 1:
+        layers = grid.cells[path, 2]
+        for (x, y), k in zip(xy, layers):
+            if k > 0:
+                ax.text(x + 3, y + 3, f"z{k}", fontsize=6, zorder=6)
+    ax.plot([], [], color=plt.get_cmap(cmap)(0.7), lw=2.5, label=label)
+    return lc
+
+
+def path_figure(panels: list[dict], path: Path, title: str) -> list[Path]:
+    """One map per panel: {cfg, wind, layout, paths: [(label, cells, cmap)]}."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.0),
+                             constrained_layout=True, squeeze=False)
+    lc = None
+    for ax, panel in zip(axes[0], panels):
+        draw_field(ax, panel["cfg"], panel["layout"], panel["wind"])
+        for n, (label, cells, cmap) in enumerate(panel["paths"]):
+            lc = draw_path(ax, panel["cfg"], cells, panel["wind"], panel["layout"], label, cmap,
+                           offset=4.0 * n)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12), ncol=4)
+        ax.set_title(panel.get("title", ""), fontsize=9, loc="left")
+    if lc is not None:
+        fig.colorbar(lc, ax=axes[0].tolist(), shrink=0.7, label="battery (%)")
+    fig.suptitle(title, fontsize=11)
+    return save(fig, path)
+
+
+def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path,
+                    title: str) -> list[Path]:
+    """max_a Q and the greedy action per altitude layer (rows) and wind level (columns).
+
+    q_grid is [x, y, z, wind, action] (battery bins folded by max)."""
+    nx, ny, nz = cfg.world.shape
+    n_w = q_grid.shape[3]
+    fig, axes = plt.subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),
+                             constrained_layout=True, squeeze=False)
+    value = q_grid.max(axis=4)
+    vmin, vmax = np.percentile(value, 2), np.percentile(value, 98)
+    im = None
+    for k in range(nz):
+        for w in range(n_w):
+            ax = axes[k][w]
+            im = ax.imshow(value[:, :, k, w].T, origin="lower", cmap="magma", vmin=vmin,
+                           vmax=vmax)
+            best = q_grid[:, :, k, w].argmax(axis=2)
+            for i in range(nx):
+                for j in range(ny):
+                    a = int(best[i, j])
+                    dx, dy, dz = ACTION_DELTAS[a]
+                    if dz:
+                        ax.text(i, j, "↑" if dz > 0 else "↓", ha="center", va="center",
+                                color="c", fontsize=7)
+                    else:
+                        ax.arrow(i - 0.25 * dx, j - 0.25 * dy, 0.4 * dx, 0.4 * dy,
+                                 head_width=0.18, color="c", length_includes_head=True)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if k == nz - 1:
+                ax.set_xlabel(f"w/Wmax {PAPER_WIND_LEVELS[w]:+g}", fontsize=8)
+            if w == 0:
+                ax.set_ylabel(f"{cfg.world.altitudes_m[k]:.0f} m", fontsize=8)
+    fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.6, label="max_a Q")
+    fig.suptitle(title, fontsize=10)
+    return save(fig, path)
+
+
+def flight_paths(table: pd.DataFrame, record: str) -> pd.DataFrame:
+    rows = table[table["record"] == record].copy()
+    rows["cells"] = rows["path"].map(json.loads)
+    return rows

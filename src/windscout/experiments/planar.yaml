@@ -1,0 +1,13 @@
+# Paper §4.1, planar path planning (its figures "rewards_comparison" and "OptimumvsNaive").
+name: planar
+title: "§4.1 Planar path planning: the RL planner against complete coverage"
+claim: "In high wind the sweep runs out of battery just after the first ball (reward about -50);
+  the RL planner finds all balls within about 10 episodes."
+analysis: planar
+scenario: planar-5x5
+algorithms: [q]
+winds: [1.0, 0.0]
+seeds: 5
+episodes: 60
+options: {schedule: constant, epsilon: 0.1, coverage_axis: x}
+quick: {seeds: 2, episodes: 40}

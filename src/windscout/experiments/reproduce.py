@@ -1,0 +1,48 @@
+"""`windscout reproduce`: every experiment of the paper's section 4, then the report."""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from windscout.experiments.paper import analyse
+from windscout.experiments.report import Section, write_report
+from windscout.experiments.runner import RunReport, run_experiment
+from windscout.experiments.spec import load_experiment
+
+PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
+
+
+def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
+              workers: int | None = None, address: str | None = None,
+              experiments: tuple[str, ...] = PAPER_EXPERIMENTS,
+              progress: Callable[[str, int, int], None] | None = None,
+              ) -> tuple[Path, Path, dict[str, RunReport], float]:
+    """Run (or resume) the paper's experiments into `out` and write report.md / report.html.
+
+    Returns the two report paths, what each experiment ran, and the wall time (s)."""
+    out = Path(out)
+    specs = [load_experiment(name) for name in experiments]  # all validated before any work
+    start = time.perf_counter()
+    sections: list[Section] = []
+    reports: dict[str, RunReport] = {}
+    for exp in specs:
+        table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
+                                       workers=workers, address=address, progress=progress)
+        reports[exp.name] = report
+        section = analyse(exp, table, out / "figures")
+        if report.failed:
+            section.text += "\n\nFailed cells: " + "; ".join(
+                f"{k}: {v}" for k, v in report.failed.items())
+        sections.append(section)
+    wall = time.perf_counter() - start
+    header = (f"{'Quick' if quick else 'Full'} reproduction of Niaraki, Roghair & Jannesari, "
+              f"*Visual Exploration and Energy-aware Path Planning via Reinforcement Learning*, "
+              f"section 4. Backend {backend}; {wall:.0f} s on {platform.node() or 'this machine'}"
+              f" ({platform.processor() or platform.machine()}). Seeds per cell and episodes "
+              f"are in each experiment file (`src/windscout/experiments/*.yaml`); 95 % "
+              f"confidence intervals are Student-t over seeds.")
+    md, html = write_report(out, sections, header)
+    return md, html, reports, wall
