@@ -225,6 +225,28 @@ def _select(q0, q1, double, row, bits, n_actions, eps, state, best, first, n_tie
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def match_labels(labels, n_labels, positions, start, stop, r2):
+    """LabelSet.add in numba: match positions[start:stop] in order against labels[:n_labels]
+    (a detection is new if its squared distance to every label is > r²; new ones join the
+    labels at once); returns the new label count."""
+    for p in range(start, stop):
+        x = positions[p, 0]
+        y = positions[p, 1]
+        fresh = True
+        for m in range(n_labels):
+            dx = x - labels[m, 0]
+            dy = y - labels[m, 1]
+            if not dx * dx + dy * dy > r2:
+                fresh = False
+                break
+        if fresh:
+            labels[n_labels, 0] = x
+            labels[n_labels, 1] = y
+            n_labels += 1
+    return n_labels
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _value(q0, q1, double, i):
     if double:
         return q0[i] + q1[i]
@@ -298,24 +320,11 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
                     cost = cost_table[cell, a]
                     flight += distance[cell, a] / ground_speed
                     battery -= cost
-                    new = 0
                     k = cell * n_actions + a
-                    for p in range(det_offsets[k], det_offsets[k + 1]):
-                        x = det_positions[p, 0]
-                        y = det_positions[p, 1]
-                        fresh = True
-                        for m in range(n_labels):
-                            dx = x - labels[m, 0]
-                            dy = y - labels[m, 1]
-                            if not dx * dx + dy * dy > r2:  # LabelSet.add
-                                fresh = False
-                                break
-                        if fresh:
-                            labels[n_labels, 0] = x
-                            labels[n_labels, 1] = y
-                            n_labels += 1
-                            new += 1
-                    r = -cost + detection * new
+                    n_before = n_labels
+                    n_labels = match_labels(labels, n_labels, det_positions, det_offsets[k],
+                                            det_offsets[k + 1], r2)
+                    r = -cost + detection * (n_labels - n_before)
                     if battery <= 0.0:
                         battery = 0.0
                         r += r_empty

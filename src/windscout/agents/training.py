@@ -175,11 +175,13 @@ def _resume(out: Path, cfg: ScenarioConfig, settings: TrainSettings
 
 
 def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None = None,
-          resume: bool = False, progress: Progress | None = None) -> TrainResult:
+          resume: bool = False, progress: Progress | None = None,
+          model: SurveyModel | None = None) -> TrainResult:
     """Train an agent; see the module docstring. `progress(done, total, last_record)` is
-    called after every chunk of episodes (every episode on the reference engine)."""
+    called after every chunk of episodes (every episode on the reference engine). `model`
+    may share a `SurveyModel` of `cfg` (and its perception memo) between runs."""
     out = Path(out) if out is not None else None
-    model = SurveyModel(cfg)
+    model = model if model is not None else SurveyModel(cfg)
     plan = training_plan(cfg, settings, model)
     total = settings.episodes
     if out is not None and (out / AGENT_FILE).exists() and not resume:

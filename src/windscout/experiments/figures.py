@@ -73,14 +73,15 @@ def draw_field(ax, cfg: ScenarioConfig, layout: int, wind_level: float) -> Grid:
         ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolors="none", edgecolors="tab:blue",
                    lw=2, zorder=4, label="charger")
     speed = wind_level * cfg.wind.max_mps
-    if abs(speed) > 1e-9:
-        a = np.radians(cfg.wind.direction_deg)
-        length = 0.18 * width * min(1.0, abs(wind_level))
-        x0, y0 = 0.5 * width - 0.5 * length * np.sign(speed) * np.cos(a), height * 1.04
-        ax.annotate("", xy=(x0 + np.sign(speed) * length * np.cos(a), y0),
-                    xytext=(x0, y0), arrowprops={"arrowstyle": "->", "lw": 2},
-                    annotation_clip=False)
-    ax.set_title(f"wind {speed:+.0f} m/s along x", fontsize=9, pad=14)
+    if abs(speed) > 1e-9:  # the wind arrow, in the lower right corner
+        a = np.radians(cfg.wind.direction_deg) + (np.pi if speed < 0 else 0.0)
+        length = 0.12 * min(1.0, abs(wind_level)) + 0.04
+        x0, y0 = 0.86 - 0.5 * length * np.cos(a), 0.08 - 0.5 * length * np.sin(a)
+        ax.annotate("", xy=(x0 + length * np.cos(a), y0 + length * np.sin(a)),
+                    xytext=(x0, y0), xycoords="axes fraction", textcoords="axes fraction",
+                    arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "k"}, zorder=7)
+        ax.text(0.86, 0.13, f"wind {abs(speed):.0f} m/s", transform=ax.transAxes,
+                ha="center", fontsize=7, zorder=7)
     ax.set_xlim(0, width)
     ax.set_ylim(0, height)
     ax.set_aspect("equal")
@@ -108,13 +109,15 @@ def battery_trace(cfg: ScenarioConfig, path: list[int], wind_level: float,
 
 
 def draw_path(ax, cfg: ScenarioConfig, path: list[int], wind_level: float, layout: int,
-              label: str, cmap: str = "viridis", offset: float = 0.0):
-    """A path coloured by the battery left along it; returns the line collection."""
+              label: str, style: str = "-", offset: float = 0.0):
+    """A path coloured by the battery left along it (one colour scale for every path, the
+    planner told apart by line style); returns the line collection."""
     grid = Grid.from_config(cfg.world)
     xy = grid.centres_m[path, :2] + offset
     battery = battery_trace(cfg, path, wind_level, layout)[: len(xy)]
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
-    lc = LineCollection(segments, cmap=cmap, norm=plt.Normalize(0, 100), lw=2.5, zorder=3)
+    lc = LineCollection(segments, cmap="plasma", norm=plt.Normalize(0, 100), lw=2.5, zorder=3,
+                        linestyles=style)
     lc.set_array(battery[1:] if len(battery) > 1 else battery)
     ax.add_collection(lc)
     ax.plot(*xy[0], "k^", ms=8, zorder=5)
@@ -124,19 +127,19 @@ def draw_path(ax, cfg: ScenarioConfig, path: list[int], wind_level: float, layou
         for (x, y), k in zip(xy, layers):
             if k > 0:
                 ax.text(x + 3, y + 3, f"z{k}", fontsize=6, zorder=6)
-    ax.plot([], [], color=plt.get_cmap(cmap)(0.7), lw=2.5, label=label)
+    ax.plot([], [], color="0.3", lw=2, ls=style, label=label)
     return lc
 
 
 def path_figure(panels: list[dict], path: Path, title: str) -> list[Path]:
-    """One map per panel: {cfg, wind, layout, paths: [(label, cells, cmap)]}."""
+    """One map per panel: {cfg, wind, layout, title, paths: [(label, cells, line style)]}."""
     fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.0),
                              constrained_layout=True, squeeze=False)
     lc = None
     for ax, panel in zip(axes[0], panels):
         draw_field(ax, panel["cfg"], panel["layout"], panel["wind"])
-        for n, (label, cells, cmap) in enumerate(panel["paths"]):
-            lc = draw_path(ax, panel["cfg"], cells, panel["wind"], panel["layout"], label, cmap,
+        for n, (label, cells, style) in enumerate(panel["paths"]):
+            lc = draw_path(ax, panel["cfg"], cells, panel["wind"], panel["layout"], label, style,
                            offset=4.0 * n)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12), ncol=4)
         ax.set_title(panel.get("title", ""), fontsize=9, loc="left")

@@ -118,10 +118,10 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
         sweep = flight_paths(table, "coverage")
         sweep = sweep[np.isclose(sweep["wind"], w)].iloc[0]
         panels.append({"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
-                       "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} % "
-                                f"vs sweep {sweep['steps']} moves, {sweep['energy']:.0f} %",
-                       "paths": [("RL greedy", rl["cells"], "viridis"),
-                                 ("coverage sweep", sweep["cells"], "autumn")]})
+                       "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} %\n"
+                                f"sweep {sweep['steps']} moves, {sweep['energy']:.0f} %",
+                       "paths": [("RL greedy", rl["cells"], "-"),
+                                 ("coverage sweep", sweep["cells"], "--")]})
     sec.figures += path_figure(panels, out / "planar_paths",
                                "The RL planner's path against the complete-coverage sweep")
     rows = []
@@ -243,7 +243,7 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
             r = fl.iloc[0]
             panels.append({"cfg": cfg, "wind": float(r["wind"]), "layout": int(r["layout"]),
                            "title": f"{ALGO_NAMES[algo]}, seed {int(r['seed'])}",
-                           "paths": [(f"{ALGO_NAMES[algo]} greedy", r["cells"], "viridis")]})
+                           "paths": [(f"{ALGO_NAMES[algo]} greedy", r["cells"], "-")]})
     if panels:
         sec.figures += path_figure(panels, out / "sparse_paths",
                                    "Greedy paths at w/Wmax = +0.5 (charger: blue square)")
@@ -309,7 +309,7 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sec
         panels.append({"cfg": cfg, "wind": float(r["wind"]), "layout": int(r["layout"]),
                        "title": f"{variant}: {int(r['steps'])} moves, {int(r['detected'])}/"
                                 f"{int(r['goals'])} found (z1, z2: upper layers)",
-                       "paths": [(f"{variant} greedy", r["cells"], "viridis")]})
+                       "paths": [(f"{variant} greedy", r["cells"], "-")]})
     sec.figures += path_figure(panels, out / "altitude_paths",
                                "Greedy paths with and without altitude changes (altitude-3d)")
     sec.figures += _heatmaps(exp, table, out, "altitude3d")
@@ -386,8 +386,8 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sectio
             panels.append({"cfg": one_cfg, "wind": w, "layout": int(rl["layout"]),
                            "title": f"w/Wmax {w:g}: RL finds {int(rl['detected_one_battery'])}"
                                     f", sweep {int(cov['detected_one_battery'])} in one battery",
-                           "paths": [("RL greedy", rl["cells"], "viridis"),
-                                     ("coverage sweep", cov["cells"], "autumn")]})
+                           "paths": [("RL greedy", rl["cells"], "-"),
+                                     ("coverage sweep", cov["cells"], "--")]})
         sec.figures += path_figure(panels, out / "exploration_paths",
                                    "One battery on the 630 m field")
     return sec

@@ -53,7 +53,8 @@ class ExperimentConfig(BaseModel):
     name: str = Field(description="short id, also the results folder name")
     title: str = ""
     claim: str = Field("", description="the paper's statement this experiment checks")
-    analysis: Literal["planar", "sparse", "altitude", "altitude-paths", "exploration", "none"] = "none"
+    analysis: Literal[
+        "planar", "sparse", "altitude", "altitude-paths", "exploration", "none"] = "none"
     scenario: str
     algorithms: list[str] = ["q"]
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")

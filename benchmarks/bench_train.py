@@ -1,0 +1,145 @@
+"""Training throughput: the compiled path against the reference path on exploration-630.
+
+    python benchmarks/bench_train.py [--episodes 10000] [--reference-seconds 3] [--json]
+
+Both engines train the same agent on the same plan (the paper's two-phase training, all five
+winds, seed 0); environment steps per second are counted while the learner runs, without the
+world's table build (the perception table of a goal layout, timed separately: a run that
+relocates the goals every 100 episodes builds one per 100 episodes). The goals stay on
+layout 0 here so the figure is the learner's. For scale, a plain-Python tabular Q-learning
+loop on gymnasium's FrozenLake-v1. With --json the last line is a JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
+
+from windscout.agents.compiled import TableBuilder, run_compiled  # noqa: E402
+from windscout.agents.rng import SplitMix64, seed_state  # noqa: E402
+from windscout.agents.schedules import make_plan  # noqa: E402
+from windscout.agents.tabular import ALGORITHMS, TabularAgent, reference_episode  # noqa: E402
+from windscout.config import load_scenario  # noqa: E402
+from windscout.env.survey import SurveyEnv  # noqa: E402
+
+SCENARIO = "exploration-630"
+
+
+def compiled_rate(builder: TableBuilder, world, plan, algo: str, repeats: int) -> dict:
+    best = 0.0
+    steps = 0
+    elapsed = 0.0
+    for _ in range(repeats):
+        agent = TabularAgent.create(builder.model.grid.next_cell, algo)
+        t0 = time.perf_counter()
+        _, out = run_compiled(agent, world, plan.epsilon, plan.wind_level, seed_state(0))
+        dt = time.perf_counter() - t0
+        steps = int(out.steps.sum())
+        if steps / dt > best:
+            best, elapsed = steps / dt, dt
+    return {"steps_per_s": best, "steps": steps, "seconds": elapsed}
+
+
+def reference_rate(cfg, plan, budget_s: float) -> dict:
+    env = SurveyEnv(config=cfg)
+    agent = TabularAgent.create(env.model.grid.next_cell, "q")
+    rng = SplitMix64(seed_state(0))
+    steps = episodes = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < budget_s and episodes < len(plan):
+        rec = reference_episode(env, agent, float(plan.epsilon[episodes]),
+                                float(plan.wind_level[episodes]), 0, episodes, rng)
+        steps += rec["steps"]
+        episodes += 1
+    dt = time.perf_counter() - t0
+    return {"steps_per_s": steps / dt, "steps": steps, "episodes": episodes, "seconds": dt}
+
+
+def frozenlake_rate(budget_s: float) -> dict:
+    import gymnasium as gym
+
+    env = gym.make("FrozenLake-v1")
+    q = np.zeros((env.observation_space.n, env.action_space.n))
+    rng = np.random.default_rng(0)
+    alpha, gamma, eps = 0.5, 0.99, 0.1
+    steps = episodes = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < budget_s:
+        s, _ = env.reset(seed=episodes)
+        done = False
+        while not done:
+            a = int(env.action_space.sample()) if rng.random() < eps else int(np.argmax(q[s]))
+            s2, r, terminated, truncated, _ = env.step(a)
+            q[s, a] += alpha * (r + gamma * (0.0 if terminated else q[s2].max()) - q[s, a])
+            s, done = s2, terminated or truncated
+            steps += 1
+        episodes += 1
+    dt = time.perf_counter() - t0
+    return {"steps_per_s": steps / dt, "steps": steps, "episodes": episodes}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=10_000)
+    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
+    parser.add_argument("--reference-seconds", type=float, default=3.0)
+    parser.add_argument("--frozenlake-seconds", type=float, default=2.0)
+    parser.add_argument("--json", action="store_true", help="print a JSON last line")
+    args = parser.parse_args()
+
+    cfg = load_scenario(SCENARIO)
+    t0 = time.perf_counter()
+    builder = TableBuilder(cfg, cfg.wind.levels)
+    world = builder.tables(0)
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    builder.tables(1)
+    layout_s = time.perf_counter() - t0
+    plan = make_plan(args.episodes, cfg.wind.levels, 0, lambda e: 0)
+    print(f"{SCENARIO}: {builder.model.grid.n_cells} cells x {builder.model.grid.n_actions} "
+          f"actions x 5 winds; plan: {args.episodes} episodes, two-phase, all winds")
+    print(f"world tables: first build {build_s:.2f} s (cost tables + layout 0); one more "
+          f"layout's perception table {layout_s:.2f} s")
+
+    warm = make_plan(20, cfg.wind.levels, 0, lambda e: 0)
+    t0 = time.perf_counter()
+    run_compiled(TabularAgent.create(builder.model.grid.next_cell, "q"), world, warm.epsilon,
+                 warm.wind_level, 1)
+    print(f"compiled kernel ready in {time.perf_counter() - t0:.2f} s (numba, cached on disk)")
+    rates = {}
+    for algo in ALGORITHMS:
+        rates[algo] = compiled_rate(builder, world, plan, algo, args.repeats)
+        r = rates[algo]
+        print(f"compiled {algo:>14}: {r['steps_per_s'] / 1e6:6.2f} M steps/s "
+              f"({r['steps']} steps, {args.episodes} episodes in {r['seconds']:.3f} s)")
+    ref = reference_rate(cfg, plan, args.reference_seconds)
+    print(f"reference            q: {ref['steps_per_s'] / 1e3:6.1f} k steps/s "
+          f"({ref['steps']} steps, {ref['episodes']} episodes in {ref['seconds']:.1f} s)")
+    ratio = rates["q"]["steps_per_s"] / ref["steps_per_s"]
+    print(f"compiled / reference (Q-learning): {ratio:,.0f}x")
+    fl = frozenlake_rate(args.frozenlake_seconds)
+    print(f"FrozenLake-v1, plain-Python Q-learning: {fl['steps_per_s'] / 1e3:6.1f} k steps/s "
+          f"({fl['episodes']} episodes)")
+    if args.json:
+        print(json.dumps({
+            "compiled_steps_per_s": rates["q"]["steps_per_s"],
+            "reference_steps_per_s": ref["steps_per_s"],
+            "ratio": ratio,
+            "compiled_steps_per_s_by_algo": {a: r["steps_per_s"] for a, r in rates.items()},
+            "frozenlake_steps_per_s": fl["steps_per_s"],
+            "table_build_s": build_s,
+            "layout_build_s": layout_s,
+            "episodes": args.episodes,
+            "scenario": SCENARIO,
+        }))
+
+
+if __name__ == "__main__":
+    main()
