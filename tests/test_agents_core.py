@@ -22,12 +22,12 @@ from windscout.world.model import SurveyModel
 @given(st.integers(0, 2**64 - 1), st.integers(1, 12))
 def test_numba_generator_draws_the_python_stream(state, n):
     py = SplitMix64(state)
-    nb = np.uint64(state)
+    nb = state
     for _ in range(20):
-        nb, u = nb_uniform(nb)
+        nb, u = nb_uniform(np.uint64(nb))  # (a returned uint64 comes back as a Python int)
         assert u == py.uniform()
         assert 0.0 <= u < 1.0
-        nb, k = nb_index(nb, n)
+        nb, k = nb_index(np.uint64(nb), n)
         assert k == py.index(n)
         assert int(nb) == py.state
 

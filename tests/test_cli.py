@@ -51,3 +51,10 @@ def test_help_teaches():
     out = _cli("--help").stdout
     for command in ("scenarios", "show", "render", "demo"):
         assert command in out
+
+
+def test_render_gif_flies_a_greedy_plan(tmp_path):
+    result = _cli("render", "planar-5x5", "--out", str(tmp_path), "--gif", "--episodes", "60")
+    assert result.returncode == 0, result.stderr
+    frames = iio.imread(tmp_path / "flight.gif")
+    assert len(frames) >= 5 and frames.shape[-1] in (3, 4)

@@ -81,14 +81,35 @@ def render(
     scenario: ScenarioArg,
     out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("runs/render"),
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
+    gif: Annotated[bool, typer.Option(help="Also fly the greedy plan of an agent and save "
+                                      "flight.gif (map + camera inset).")] = False,
+    agent: Annotated[Path | None, typer.Option(help="Agent folder or .npz for --gif; "
+                                               "without it one is trained first.")] = None,
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes to train for --gif "
+                                          "without --agent.")] = 300,
     set_: SetOption = None,
 ) -> None:
     """Render the map and the segmentation, depth and scene streams (with detection boxes)
-    at the start cell and above the first goals."""
-    from windscout.viz import render_scenario
+    at the start cell and above the first goals; with --gif, an animated greedy flight."""
+    from windscout.viz import greedy_flight_gif, render_scenario
 
     cfg = _scenario(scenario, set_)
     written = render_scenario(cfg, out, wind)
+    if gif:
+        if agent is not None:
+            from windscout.agents.evaluate import check_agent_fits
+            from windscout.agents.io import load_agent
+
+            learner = load_agent(agent).agent
+            check_agent_fits(learner, cfg)
+        else:
+            from windscout.agents.training import TrainSettings, train
+
+            console.print(f"training a Q-learning agent for {episodes} episodes at "
+                          f"w/Wmax {wind:+g} (pass --agent DIR to use yours)")
+            learner = train(cfg, TrainSettings(episodes=episodes, wind=wind,
+                                               schedule="episodic")).agent
+        written.append(greedy_flight_gif(cfg, learner, out / "flight.gif", wind))
     for path in written:
         console.print(f"wrote {path}")
 

@@ -73,3 +73,27 @@ def render_scenario(cfg: ScenarioConfig, out: str | Path, wind: float = 0.0) -> 
                                     dpi=110))
         plt.close(fig)
     return written
+
+
+def greedy_flight_gif(cfg: ScenarioConfig, agent, out: str | Path, wind: float = 0.0,
+                      layout: int = 0, fps: float = 3.0) -> Path:
+    """An animated GIF of the agent's greedy flight: the map with the camera inset, a frame
+    per move."""
+    from windscout.agents.evaluate import greedy_policy
+    from windscout.env import SurveyEnv
+    from windscout.files import write_gif
+
+    env = SurveyEnv(config=cfg, render_mode="rgb_array")
+    obs, info = env.reset(seed=0, options={"wind": wind, "layout": layout})
+    choose = greedy_policy(agent, env)
+    frames = [env.render()]
+    while True:
+        action = choose(obs, info)
+        if action is None:
+            break
+        obs, _, terminated, truncated, info = env.step(action)
+        frames.append(env.render())
+        if terminated or truncated:
+            break
+    frames += [frames[-1]] * int(2 * fps)  # hold the last frame
+    return write_gif(Path(out), frames, fps)
