@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint demo bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/windscout demo --out runs/demo
+	$(BIN)/windscout reproduce --quick --out runs/reproduce-quick
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
@@ -22,8 +22,14 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
+demo: $(STAMP)
+	$(BIN)/windscout demo --out runs/demo
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_env.py
+	$(BIN)/python benchmarks/bench_vision.py
+	$(BIN)/python benchmarks/bench_train.py
+	$(BIN)/python benchmarks/bench_reproduce.py --quick-only
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

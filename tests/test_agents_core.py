@@ -103,7 +103,8 @@ def test_q_table_starts_at_minus_100_for_leaving_actions():
     agent = TabularAgent.create(grid.next_cell, "double-q", battery_bins=3)
     assert agent.tables.shape == (2, 25, 5, 3, 8)
     leaving = grid.next_cell < 0
-    assert (agent.q[leaving] == -100.0).all() and (agent.q[~leaving] == 0.0).all()
+    q = agent.q.transpose(0, 3, 1, 2)  # (cell, action, wind, bins)
+    assert (q[leaving] == -100.0).all() and (q[~leaving] == 0.0).all()
     corner = grid.index((0, 0, 0))  # W, SW, S, NW and SE leave the grid from (0, 0)
     assert sorted(np.flatnonzero(agent.q[corner, 0, 0] == -100.0)) == [3, 4, 5, 6, 7]
     xyz = as_grid(agent.q, grid.shape)

@@ -159,7 +159,7 @@ def test_no_valid_actions_reward():
 
 
 def test_recharge_refills_and_costs_30():
-    env = SurveyEnv("sparse-charging", {"world.start": [6, 3, 0]})  # charger at (6, 5)
+    env = SurveyEnv("sparse-charging", {"world.start": [5, 0, 0]})  # charger at (5, 2)
     env.reset(seed=0, options={"wind": 1.0})
     _, reward, _, _, info = env.step(N)
     assert not info["recharged"] and info["battery"] < 100

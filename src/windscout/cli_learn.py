@@ -94,6 +94,8 @@ def train_cmd(
     = None,
     wind: WindOption = None,
     seed: Annotated[int | None, typer.Option(help="Seed of the run. [default: 0]")] = None,
+    layout: Annotated[int | None, typer.Option(
+        help="Train on this goal layout only [default: the scenario's relocation].")] = None,
     out: Annotated[Path, typer.Option(help="Folder for episodes.parquet, agent.npz and "
                                       "learning_curve.png.")] = Path("runs/train"),
     engine: Annotated[str, typer.Option(help="compiled (numba) or reference (drives the "
@@ -121,7 +123,8 @@ def train_cmd(
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
     settings = _train_settings(out, resume, {
-        "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "engine": engine,
+        "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "layout": layout,
+        "engine": engine,
         "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init, "alpha": alpha,
         "gamma": gamma, "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
@@ -229,7 +232,8 @@ def compare_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
     agent: Annotated[Path | None, typer.Option(
-        help="A trained run folder; without it, an agent is trained first at --wind.")] = None,
+        help="A trained run folder; without it, an agent is trained first at --wind on "
+        "--layout.")] = None,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(
         help="PNG of both paths [default: compare_w<W>.png in the agent folder].")] = None,
@@ -262,12 +266,14 @@ def compare_cmd(
     else:
         if episodes < 0:
             raise ConfigError(f"--episodes {episodes}: must be >= 0")
-        folder = out if out is not None else Path("runs/compare") / f"{cfg.name}_w{wind:+g}"
+        folder = out if out is not None else (
+            Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
         again = (folder / AGENT_FILE).exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
-        trained = train(cfg, TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed),
-                        folder, resume=again).agent
+        settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
+                                 layout=layout)
+        trained = train(cfg, settings, folder, resume=again).agent
     rl = evaluate(trained, cfg, wind, layout)
     cov = fly_coverage(cfg, wind, layout, axis, layer)
     console.print(_rollout_table(f"RL vs coverage on {cfg.name}, wind {wind:+g}, layout "

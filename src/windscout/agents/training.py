@@ -44,7 +44,7 @@ ENGINES = ("compiled", "reference")
 AGENT_FILE = "agent.npz"
 EPISODES_FILE = "episodes.parquet"
 CURVE_FILE = "learning_curve.png"
-MAX_CHUNK = 500  # compiled episodes per call, so the progress bar moves
+MAX_CHUNK = {"compiled": 500, "reference": 20}  # episodes between progress reports
 ENV_SEED_STREAM = 2
 RECORD_COLUMNS = ("episode", "phase", "wind_level", "wind_index", "layout", "epsilon", "return",
                   "steps", "energy", "detected", "goals", "termination", "battery_end",
@@ -59,6 +59,7 @@ class TrainSettings:
     algo: str = "q"
     episodes: int = 1000
     wind: float | None = None  # one normalised level, or None: all of the scenario's levels
+    layout: int | None = None  # one goal layout throughout, or None: the scenario's relocation
     seed: int = 0
     alpha: float = 0.5
     gamma: float = 1.0
@@ -83,6 +84,10 @@ class TrainSettings:
             raise ConfigError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
         if self.wind is not None and not np.isfinite(self.wind):
             raise ConfigError(f"wind must be a finite normalised level, got {self.wind}")
+        if self.layout is not None and self.layout < 0:
+            raise ConfigError(f"layout must be an index >= 0, got {self.layout}")
+        if self.battery_bins < 1:
+            raise ConfigError(f"battery_bins must be >= 1, got {self.battery_bins}")
 
     def result_keys(self) -> dict[str, Any]:
         d = asdict(self)
@@ -121,8 +126,10 @@ def training_levels(cfg: ScenarioConfig, wind: float | None) -> tuple[float, ...
 def training_plan(cfg: ScenarioConfig, settings: TrainSettings,
                   model: SurveyModel | None = None) -> TrainingPlan:
     model = model if model is not None else SurveyModel(cfg)
+    fixed = settings.layout
+    layout_of = model.layout_index if fixed is None else (lambda e: fixed)
     return make_plan(settings.episodes, training_levels(cfg, settings.wind), settings.seed,
-                     model.layout_index, settings.schedule, settings.epsilon,
+                     layout_of, settings.schedule, settings.epsilon,
                      settings.epsilon_init, settings.phase1_share)
 
 
@@ -178,7 +185,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
           resume: bool = False, progress: Progress | None = None,
           model: SurveyModel | None = None) -> TrainResult:
     """Train an agent; see the module docstring. `progress(done, total, last_record)` is
-    called after every chunk of episodes (every episode on the reference engine). `model`
+    called after every chunk of episodes (at most 500 compiled or 20 reference). `model`
     may share a `SurveyModel` of `cfg` (and its perception memo) between runs."""
     out = Path(out) if out is not None else None
     model = model if model is not None else SurveyModel(cfg)
@@ -215,7 +222,8 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
         layout = int(plan.layout[e])
         end = e + 1
         limit = min(total, (e // settings.checkpoint_every + 1) * settings.checkpoint_every)
-        while end < limit and plan.layout[end] == layout and end - e < MAX_CHUNK:
+        while (end < limit and plan.layout[end] == layout
+               and end - e < MAX_CHUNK[settings.engine]):
             end += 1
         if builder is not None:
             if world is None or world.layout != layout:

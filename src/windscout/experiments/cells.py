@@ -48,6 +48,7 @@ def run_cell(spec: dict[str, Any]) -> pd.DataFrame:
         epsilon=float(options.get("epsilon", 0.1)),
         epsilon_init=float(options.get("epsilon_init", 0.1)),
         alpha=float(options.get("alpha", 0.5)), gamma=float(options.get("gamma", 1.0)),
+        battery_bins=int(options.get("battery_bins", 1)),
         engine="compiled",
     )
     result = train(cfg, settings)

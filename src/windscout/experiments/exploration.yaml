@@ -11,7 +11,7 @@ scenario: exploration-630
 algorithms: [q]
 winds: [0.0, 0.5, 1.0]
 seeds: 5
-episodes: 400
+episodes: 2000
 options: {schedule: episodic, epsilon_init: 0.1, layout_seed_from_seed: true, coverage_axis: x}
 overrides: {goals.relocate_every: null}  # one layout per seed: the paper's 5 goal distributions
 variants:
@@ -19,4 +19,4 @@ variants:
   unlimited:
     overrides: {battery.unlimited: true}
     episodes: 10
-quick: {seeds: 2, episodes: 150}
+quick: {seeds: 2, episodes: 400}

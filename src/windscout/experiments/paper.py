@@ -57,7 +57,7 @@ def first_all_found(episodes: pd.DataFrame) -> list[float]:
     return out
 
 
-def converged_at(episodes: pd.DataFrame, window: int = 20, share: float = 0.9) -> list[float]:
+def converged_at(episodes: pd.DataFrame, window: int = 50, share: float = 0.5) -> list[float]:
     """Per seed: the first episode from which `share` of the next `window` episodes find every
     goal (censored at the run's length when never)."""
     out = []
@@ -222,7 +222,7 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
         sec.claims.append(Claim(
             "4.2", "moving the charger multiplies the episodes to converge at Wmax by ~10",
             "≈ 10×", f"{base.text(0)} → {far.text(0)} episodes ({ratio:.1f}×)",
-            bool(ratio >= 3), "convergence: 90 % of the next 20 episodes find both balls; "
+            bool(ratio >= 3), "convergence: half of the next 50 ε-greedy episodes find both balls; "
             "censored at the run length"))
         fig, ax = plt.subplots(figsize=(6.5, 3.6), constrained_layout=True)
         for name, frame in (("charger as in the preset", default), ("charger moved", moved)):

@@ -8,10 +8,12 @@ scenario: sparse-charging
 algorithms: [q, sarsa]
 winds: [-1.0, -0.5, 0.0, 0.5, 1.0]
 seeds: 5
-episodes: 1500
-options: {schedule: episodic, epsilon_init: 0.1}
+episodes: 6000
+# constant ε (the paper's first phase), so the episodes to converge do not depend on the
+# run's length; battery bins, because whether to recharge depends on the battery
+options: {schedule: constant, epsilon: 0.1, battery_bins: 4}
 variants:
   default: {}
   charger-moved:
-    overrides: {world.charger: [2, 0, 0]}
-quick: {seeds: 2, episodes: 600}
+    overrides: {world.charger: [7, 7, 0]}
+quick: {seeds: 2, episodes: 3000}

@@ -1,0 +1,71 @@
+"""The compiled path (numba over tables) and the reference path (the agent driving the
+Gymnasium environment) are the same learner: same seed, same Q-table, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from windscout.agents.tabular import ALGORITHMS
+from windscout.agents.training import TrainSettings, train
+from windscout.config import load_scenario
+from windscout.errors import ConfigError
+from windscout.world.model import SurveyModel
+
+# Three worlds: the paper's planar scenario; a 3-D one with a charger, battery bins,
+# truncation and hidden domain-leaving actions; and exploration-630 (random balls anywhere,
+# false detections possible) relocating its goals every 3 episodes.
+WORLDS = {
+    "planar-5x5": ("planar-5x5", {}, 240, {}),
+    "3d-charger": ("planar-5x5", {"world.altitudes_m": [30.0, 60.0], "world.charger": [2, 2, 0],
+                                  "world.max_steps": 60, "world.mask_leaving": True}, 120,
+                   {"battery_bins": 3}),
+    "exploration-630": ("exploration-630", {"goals.relocate_every": 3}, 7, {}),
+}
+
+
+@pytest.fixture(scope="module", params=list(WORLDS))
+def world(request):
+    name, overrides, episodes, extra = WORLDS[request.param]
+    cfg = load_scenario(name, overrides)
+    return cfg, SurveyModel(cfg), episodes, extra
+
+
+@pytest.mark.parametrize("algo", ALGORITHMS)
+def test_compiled_equals_reference(world, algo):
+    cfg, model, episodes, extra = world
+    results = {}
+    for engine in ("compiled", "reference"):
+        settings = TrainSettings(algo=algo, episodes=episodes, seed=11, engine=engine, **extra)
+        results[engine] = train(cfg, settings, model=model)
+    fast, ref = results["compiled"], results["reference"]
+    assert fast.steps == ref.steps > episodes
+    np.testing.assert_array_equal(fast.agent.tables, ref.agent.tables)  # bit for bit
+    assert fast.rng_state == ref.rng_state
+    pd.testing.assert_frame_equal(fast.records, ref.records, check_exact=True,
+                                  check_dtype=False)
+    assert (fast.agent.tables != 0).any()
+
+
+def test_the_worlds_reach_every_branch():
+    """The equality above covers every termination, the charger and truncation."""
+    seen = set()
+    for name, overrides, _, extra in WORLDS.values():
+        if name == "exploration-630":
+            continue
+        cfg = load_scenario(name, overrides)
+        rec = train(cfg, TrainSettings(algo="sarsa", episodes=240, seed=11, **extra)).records
+        seen |= set(rec["termination"])
+        if cfg.world.charger is not None:
+            assert rec["recharges"].sum() > 0
+    assert {"all_found", "battery_empty", "left_domain", "no_valid_actions",
+            "truncated"} <= seen
+
+
+def test_compiled_engine_refuses_unsteady_wind():
+    cfg = load_scenario("planar-5x5", {"wind.kind": "gusts"})
+    with pytest.raises(ConfigError, match="--engine reference"):
+        train(cfg, TrainSettings(episodes=2))
+    rec = train(cfg, TrainSettings(episodes=2, engine="reference")).records
+    assert len(rec) == 2
