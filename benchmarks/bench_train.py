@@ -88,7 +88,7 @@ def frozenlake_rate(budget_s: float) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10_000)
-    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
+    parser.add_argument("--repeats", type=int, default=5, help="best of this many runs")
     parser.add_argument("--reference-seconds", type=float, default=3.0)
     parser.add_argument("--frozenlake-seconds", type=float, default=2.0)
     parser.add_argument("--json", action="store_true", help="print a JSON last line")

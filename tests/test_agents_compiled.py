@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from windscout.agents.tabular import ALGORITHMS
 from windscout.agents.training import TrainSettings, train
@@ -15,13 +17,14 @@ from windscout.world.model import SurveyModel
 
 # Three worlds: the paper's planar scenario; a 3-D one with a charger, battery bins,
 # truncation and hidden domain-leaving actions; and exploration-630 (random balls anywhere,
-# false detections possible) relocating its goals every 3 episodes.
+# false detections possible) relocating its goals every 3 episodes; and an unlimited battery.
 WORLDS = {
     "planar-5x5": ("planar-5x5", {}, 240, {}),
     "3d-charger": ("planar-5x5", {"world.altitudes_m": [30.0, 60.0], "world.charger": [2, 2, 0],
                                   "world.max_steps": 60, "world.mask_leaving": True}, 120,
                    {"battery_bins": 3}),
     "exploration-630": ("exploration-630", {"goals.relocate_every": 3}, 7, {}),
+    "unlimited-battery": ("planar-5x5", {"battery.unlimited": True}, 60, {"battery_bins": 2}),
 }
 
 
@@ -59,6 +62,9 @@ def test_the_worlds_reach_every_branch():
         seen |= set(rec["termination"])
         if cfg.world.charger is not None:
             assert rec["recharges"].sum() > 0
+        if cfg.battery.unlimited:
+            assert (rec["battery_end"] < 0).any() and "battery_empty" not in set(
+                rec["termination"])
     assert {"all_found", "battery_empty", "left_domain", "no_valid_actions",
             "truncated"} <= seen
 
@@ -69,3 +75,27 @@ def test_compiled_engine_refuses_unsteady_wind():
         train(cfg, TrainSettings(episodes=2))
     rec = train(cfg, TrainSettings(episodes=2, engine="reference")).records
     assert len(rec) == 2
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(2, 5), st.integers(1, 4), st.integers(1, 2), st.sampled_from(ALGORITHMS),
+       st.integers(0, 2**31), st.sampled_from([-1.0, -0.5, 0.0, 0.5, 1.0, None]), st.data())
+def test_compiled_equals_reference_on_random_small_worlds(nx, ny, nz, algo, seed, wind, data):
+    cells = [(i, j) for i in range(nx) for j in range(ny)]
+    goals = data.draw(st.lists(st.sampled_from(cells), min_size=1, max_size=3, unique=True))
+    start = data.draw(st.sampled_from(cells))
+    overrides = {"world.size_cells": [nx, ny], "world.altitudes_m": [30.0, 70.0][:nz],
+                 "world.start": [*start, 0], "goals.cells": [list(g) for g in goals]}
+    charger = data.draw(st.sampled_from([None, *cells]))
+    if charger is not None:
+        overrides["world.charger"] = [*charger, 0]
+    cfg = load_scenario("planar-5x5", overrides)
+    model = SurveyModel(cfg)
+    bins = data.draw(st.sampled_from([1, 2]))
+    schedule = data.draw(st.sampled_from(["two-phase", "episodic", "constant"]))
+    tables = []
+    for engine in ("compiled", "reference"):
+        s = TrainSettings(algo=algo, episodes=30, seed=seed, wind=wind, engine=engine,
+                          battery_bins=bins, schedule=schedule)
+        tables.append(train(cfg, s, model=model).agent.tables)
+    np.testing.assert_array_equal(tables[0], tables[1])

@@ -89,35 +89,37 @@ def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
 def train_cmd(
     scenario: ScenarioArg,
     algo: Annotated[str | None, typer.Option(
-        help="q (Q-learning), sarsa, expected-sarsa or double-q. [default: q]")] = None,
-    episodes: Annotated[int | None, typer.Option(help="Episodes to train. [default: 1000]")]
+        help="q (Q-learning), sarsa, expected-sarsa or double-q. (default: q)")] = None,
+    episodes: Annotated[int | None, typer.Option(help="Episodes to train. (default: 1000)")]
     = None,
     wind: WindOption = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of the run. [default: 0]")] = None,
+    seed: Annotated[int | None, typer.Option(help="Seed of the run. (default: 0)")] = None,
     layout: Annotated[int | None, typer.Option(
-        help="Train on this goal layout only [default: the scenario's relocation].")] = None,
+        help="Train on this goal layout only (default: the scenario's relocation).")] = None,
     out: Annotated[Path, typer.Option(help="Folder for episodes.parquet, agent.npz and "
                                       "learning_curve.png.")] = Path("runs/train"),
     engine: Annotated[str, typer.Option(help="compiled (numba) or reference (drives the "
                                         "Gymnasium env; same result, slower).")] = "compiled",
     resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out.")] = False,
     schedule: Annotated[str | None, typer.Option(
-        help="two-phase (paper), episodic or constant. [default: two-phase]")] = None,
+        help="two-phase (paper), episodic or constant. (default: two-phase)")] = None,
     epsilon: Annotated[float | None, typer.Option(
-        help="Constant ε (and phase 1 of two-phase). [default: 0.1]")] = None,
+        help="Constant ε (and phase 1 of two-phase). (default: 0.1)")] = None,
     epsilon_init: Annotated[float | None, typer.Option(
-        help="ε_init of the episodic schedule. [default: 0.1]")] = None,
-    alpha: Annotated[float | None, typer.Option(help="Learning rate. [default: 0.5]")] = None,
-    gamma: Annotated[float | None, typer.Option(help="Discount. [default: 1]")] = None,
+        help="ε_init of the episodic schedule. (default: 0.1)")] = None,
+    alpha: Annotated[float | None, typer.Option(help="Learning rate. (default: 0.5)")] = None,
+    gamma: Annotated[float | None, typer.Option(help="Discount. (default: 1)")] = None,
     battery_bins: Annotated[int | None, typer.Option(
-        help="Battery bins in the Q-table state. [default: 1]")] = None,
+        help="Battery bins in the Q-table state. (default: 1)")] = None,
     checkpoint_every: Annotated[int, typer.Option(
         help="Checkpoint agent.npz every this many episodes.")] = 500,
     set_: SetOption = None,
 ) -> None:
-    """Train a tabular planner (the paper's two-phase training without --wind: constant ε per
-    wind level, then all winds with the episodic ε). Shows a progress bar; writes
-    DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png."""
+    """Train a tabular planner (Q-learning, SARSA, Expected SARSA, Double Q).
+
+    Without --wind, the paper's two-phase training: constant epsilon per wind level, then all
+    winds with the episodic epsilon. Shows a progress bar; writes DIR/episodes.parquet,
+    DIR/agent.npz and DIR/learning_curve.png; --resume continues a stopped run."""
     from windscout.agents.training import train
 
     _check_wind(wind)
@@ -147,7 +149,7 @@ def train_cmd(
     if result.steps:
         console.print(f"{result.steps} steps in {result.learn_s:.2f} s "
                       f"({result.steps / max(result.learn_s, 1e-9):,.0f} steps/s); world tables "
-                      f"built in {result.build_s:.2f} s")
+                      f"and kernel ready in {result.build_s:.2f} s")
     if len(rec):
         console.print(f"last {len(tail)} episodes: mean return {tail['return'].mean():+.1f}, "
                       f"mean found {tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
@@ -177,8 +179,10 @@ def evaluate_cmd(
     = True,
     json_: JsonOption = None,
 ) -> None:
-    """Fly the trained agent greedily through the environment (live camera and detector) at
-    --wind, or at every wind level it was trained on, and print the figures."""
+    """Fly a trained agent greedily, with the live camera and detector.
+
+    At --wind, or at every wind level it was trained on; prints return, objects found (in all
+    and on one battery), energy, steps, flight time, geolocation error and termination."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import AGENT_FILE, training_levels
@@ -211,8 +215,10 @@ def coverage_cmd(
     png: Annotated[Path | None, typer.Option(help="Also draw the path as PNG.")] = None,
     set_: SetOption = None,
 ) -> None:
-    """Fly the complete-coverage (boustrophedon) sweep through the environment: same energy,
-    battery, camera and detector as the planners; it stops when the battery ends."""
+    """Fly the complete-coverage sweep (boustrophedon) as the baseline.
+
+    The same environment as the planners (energy, battery, camera, detector); it stops when
+    the battery ends. --overlap flies the lawnmower variant instead."""
     from windscout.agents.coverage import fly_coverage
     from windscout.agents.plots import write_paths_figure
 
@@ -236,10 +242,10 @@ def compare_cmd(
         "--layout.")] = None,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(
-        help="PNG of both paths [default: compare_w<W>.png in the agent folder].")] = None,
+        help="PNG of both paths (default: compare_w<W>.png in the agent folder).")] = None,
     out: Annotated[Path | None, typer.Option(
         help="Where to train when no --agent is given (reused if it holds that run) "
-        "[default: runs/compare/<scenario>_w<W>].")] = None,
+        " (default: runs/compare/<scenario>_w<W>).")] = None,
     algo: Annotated[str, typer.Option(help="Algorithm when training first.")] = "q",
     episodes: Annotated[int, typer.Option(help="Episodes when training first.")] = 3000,
     seed: Annotated[int, typer.Option(help="Seed when training first.")] = 0,
@@ -248,8 +254,11 @@ def compare_cmd(
     layer: Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")] = 0,
     set_: SetOption = None,
 ) -> None:
-    """RL against the complete-coverage sweep on the same goal layout and wind: objects found
-    within one battery, energy, flight time and steps, and a PNG of both paths."""
+    """Compare the RL planner with the coverage sweep on one layout and wind.
+
+    A table of objects found within one battery, energy, flight time and steps, a PNG of both
+    paths over the map with the wind arrow, and with --json the same figures as
+    {"rl": {...}, "coverage": {...}}. Without --agent it trains one first."""
     from windscout.agents.coverage import fly_coverage
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent

@@ -10,9 +10,10 @@ the same float operations in the same order, and the same SplitMix64 draws in th
 Per step, as in `SurveyEnv.step`: prune (cell, action); leaving the grid ends the episode with
 `reward.left_domain`, no move and no cost; otherwise pay the cost, match the move's detections
 against the labels (a detection farther than match_radius from every label is new, in order),
-r = −cost + C_r·new, then in this order: battery ≤ 0 ends (battery_empty), all goals labelled
-ends (all_found), entering the charger refills (recharge reward), no valid action left in the
-new cell ends (no_valid_actions); truncation after world.max_steps.
+r = −cost + C_r·new, then in this order: battery ≤ 0 ends (battery_empty; never with
+battery.unlimited), all goals labelled ends (all_found), entering the charger refills
+(recharge reward), no valid action left in the new cell ends (no_valid_actions); truncation
+after world.max_steps.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ class WorldTables:
 
     costs (n_levels, n_cells, A) battery percent per move at each wind level of `levels`;
     next_cell (n_cells, A), −1 where the move leaves; distance_m (n_cells, A); base_mask
-    (n_cells, A) int8 and base_remaining (n_cells,) at the start of an episode; det_offsets
+    (n_cells, A) int8, the valid actions at the start of an episode; det_offsets
     (n_cells·A + 1,) into det_positions (m, 2): what each move detects, in metres.
     """
 
@@ -48,7 +49,6 @@ class WorldTables:
     next_cell: np.ndarray
     distance_m: np.ndarray
     base_mask: np.ndarray
-    base_remaining: np.ndarray
     det_offsets: np.ndarray
     det_positions: np.ndarray
     start: int
@@ -56,6 +56,7 @@ class WorldTables:
     n_goals: int
     rewards: np.ndarray  # detection, all_found, battery_empty, left_domain, no_valid, recharge
     match_r2: float
+    unlimited: bool  # battery.unlimited: an empty battery never ends the episode
     max_steps: int  # −1: no truncation
     ground_speed_mps: float
     layout: int
@@ -86,7 +87,6 @@ class TableBuilder:
         if cfg.world.mask_leaving:
             base[g.next_cell < 0] = 0
         self._base = base
-        self._remaining = base.sum(axis=1).astype(np.int64)
 
     def tables(self, layout: int) -> WorldTables:
         cfg, g = self.cfg, self.model.grid
@@ -96,14 +96,15 @@ class TableBuilder:
         charger = cfg.world.charger
         return WorldTables(
             levels=self.levels, costs=self._costs, next_cell=self._next,
-            distance_m=self._distance, base_mask=self._base, base_remaining=self._remaining,
+            distance_m=self._distance, base_mask=self._base,
             det_offsets=np.ascontiguousarray(offsets, dtype=np.int64),
             det_positions=np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 2),
-            start=g.index(cfg.world.start), charger=g.index(charger) if charger else -1,
+            start=g.index(cfg.world.start), charger=g.index(charger) if charger is not None else -1,
             n_goals=len(perception.balls),
             rewards=np.array([r.detection, r.all_found, r.battery_empty, r.left_domain,
                               r.no_valid_actions, r.recharge], np.float64),
             match_r2=cfg.detector.match_radius_m * cfg.detector.match_radius_m,
+            unlimited=bool(cfg.battery.unlimited),
             max_steps=cfg.world.max_steps if cfg.world.max_steps is not None else -1,
             ground_speed_mps=cfg.uav.ground_speed_mps, layout=int(layout),
         )
@@ -132,6 +133,9 @@ def run_compiled(agent: TabularAgent, world: WorldTables, epsilon: np.ndarray,
                  wind_level: np.ndarray, rng_state: int) -> tuple[int, EpisodeArrays]:
     """Train `agent` in place on len(epsilon) episodes of one layout; return the new
     generator state and the records. `wind_level` holds each episode's normalised level."""
+    if agent.tables.dtype != np.float64 or not agent.tables.flags.c_contiguous:
+        raise ValueError("the kernel updates the Q-tables in place: they must be a "
+                         "C-contiguous float64 array")
     n = len(epsilon)
     out = EpisodeArrays.empty(n)
     wind_level = np.asarray(wind_level, dtype=np.float64).reshape(n)
@@ -142,12 +146,13 @@ def run_compiled(agent: TabularAgent, world: WorldTables, epsilon: np.ndarray,
         here = wind_level == level
         wind_q[here] = wind_index(level)
         cost_idx[here] = world.level_index(level)
-    state = _train_kernel(
-        agent.tables, ALGO_CODE[agent.algo], agent.alpha, agent.gamma,
+    state = _KERNELS[ALGO_CODE[agent.algo]](
+        agent.tables, agent.alpha, agent.gamma,
         np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, world.costs,
-        world.next_cell, world.distance_m, world.base_mask, world.base_remaining,
-        world.det_offsets, world.det_positions, world.start, world.charger, world.n_goals,
-        world.rewards, world.match_r2, world.max_steps, world.ground_speed_mps,
+        world.next_cell, world.distance_m, world.base_mask, world.det_offsets,
+        world.det_positions, world.start, world.charger, world.n_goals,
+        world.rewards, world.match_r2, world.unlimited, world.max_steps,
+        world.ground_speed_mps,
         np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
         out.termination, out.battery_end, out.recharges, out.flight_time_s)
     return int(state), out
@@ -256,19 +261,20 @@ def _value(q0, q1, double, i):
 @njit(cache=True, inline="always", error_model="numpy")
 def _battery_bin(battery, bins):
     k = int(battery * bins / 100.0)
-    return bins - 1 if k >= bins else k
+    if k >= bins:
+        return bins - 1
+    return 0 if k < 0 else k
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell,
-                  distance, base_mask, base_remaining, det_offsets, det_positions, start,
-                  charger, n_goals, rewards, r2, max_steps, ground_speed, state,
-                  out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-                  out_recharges, out_flight):
+@njit(cache=True, inline="always", error_model="numpy")
+def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell,
+                distance, base_mask, det_offsets, det_positions, start, charger, n_goals,
+                rewards, r2, unlimited, max_steps, ground_speed, state, out_return, out_steps,
+                out_energy, out_detected, out_term, out_battery, out_recharges, out_flight):
     n_cells, n_actions = next_cell.shape
     n_winds = tables.shape[2]
     bins = tables.shape[3]
-    double = tables.shape[0] == 2
+    double = algo == 3
     q0 = tables[0].ravel()  # views: tables is C-contiguous
     q1 = tables[tables.shape[0] - 1].ravel()
     detection, r_all, r_empty, r_left, r_stuck, r_recharge = (
@@ -325,7 +331,7 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
                     n_labels = match_labels(labels, n_labels, det_positions, det_offsets[k],
                                             det_offsets[k + 1], r2)
                     r = -cost + detection * (n_labels - n_before)
-                    if battery <= 0.0:
+                    if battery <= 0.0 and not unlimited:
                         battery = 0.0
                         r += r_empty
                         term = T_EMPTY
@@ -399,3 +405,75 @@ def _train_kernel(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, 
         out_recharges[e] = recharges
         out_flight[e] = flight
     return state
+
+
+
+# One kernel per algorithm: `_train_impl` is inlined with a constant `algo`, so each loop
+# is compiled without the other learners' branches (and only when first used).
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _train_q(
+    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
+    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+    out_recharges, out_flight,
+):
+    return _train_impl(
+        tables, 0,
+        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
+        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
+        out_battery, out_recharges, out_flight,
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _train_sarsa(
+    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
+    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+    out_recharges, out_flight,
+):
+    return _train_impl(
+        tables, 1,
+        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
+        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
+        out_battery, out_recharges, out_flight,
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _train_expected_sarsa(
+    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
+    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+    out_recharges, out_flight,
+):
+    return _train_impl(
+        tables, 2,
+        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
+        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
+        out_battery, out_recharges, out_flight,
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _train_double_q(
+    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
+    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+    out_recharges, out_flight,
+):
+    return _train_impl(
+        tables, 3,
+        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
+        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
+        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
+        out_battery, out_recharges, out_flight,
+    )
+
+
+_KERNELS = (_train_q, _train_sarsa, _train_expected_sarsa, _train_double_q)

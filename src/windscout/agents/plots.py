@@ -73,7 +73,8 @@ def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: list[Rol
     grid = Grid.from_config(cfg.world)
     width_m, height_m = grid.size_m
     n = max(1, len(rollouts))
-    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 6.0), constrained_layout=True,
+    aspect = 1.15 * height_m / width_m  # the panel's height over width, wind band included
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 5.2 * aspect + 1.6), constrained_layout=True,
                              squeeze=False)
     colours = {"rl": "C0", "coverage": "C1", "lawnmower": "C1"}
     for ax, ro in zip(axes[0], rollouts):

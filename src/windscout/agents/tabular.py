@@ -48,9 +48,12 @@ def check_algorithm(algo: str) -> str:
 
 
 def battery_bin(battery_pct: float, bins: int) -> int:
-    """The Q-table's battery index: `bins` equal slices of 0…100 % (100 % in the top one)."""
+    """The Q-table's battery index: `bins` equal slices of 0…100 % (100 % in the top one;
+    a battery below 0, possible with battery.unlimited, in the bottom one)."""
     b = int(battery_pct * bins / 100.0)
-    return bins - 1 if b >= bins else b
+    if b >= bins:
+        return bins - 1
+    return 0 if b < 0 else b
 
 
 @dataclass

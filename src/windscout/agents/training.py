@@ -108,7 +108,8 @@ class TrainResult:
     rng_state: int
     steps: int  # environment steps taken in this call
     learn_s: float  # seconds in the learner (both engines: episodes only)
-    build_s: float  # seconds building the world's tables (compiled: perception per layout)
+    build_s: float  # seconds building the world's tables (perception per layout) and
+    # loading the compiled kernel
     out: Path | None = None
 
 
@@ -213,6 +214,8 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     if settings.engine == "compiled" and e < total:
         t0 = time.perf_counter()
         builder = TableBuilder(cfg, training_levels(cfg, settings.wind), model)
+        world = builder.tables(int(plan.layout[e]))
+        run_compiled(agent, world, plan.epsilon[:0], plan.wind_level[:0], rng_state)  # load
         build_s += time.perf_counter() - t0
     elif e < total:
         from windscout.env.survey import SurveyEnv

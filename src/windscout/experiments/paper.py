@@ -134,7 +134,33 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     sec.tables.append(_md_table(["w/Wmax", "planner", "balls found", "energy %", "moves",
                                  "flight time s"], rows))
     sec.figures += _heatmaps(exp, table, out, "planar")
+    sec.figures += _camera_and_gif(exp, table, out, high)
     return sec
+
+
+def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, out: Path,
+                    wind: float) -> list[Path]:
+    """The camera's three streams with the detector's boxes above a ball, and a GIF of the
+    greedy flight (map + camera inset), as in the paper's simulation figure and demo."""
+    from windscout.agents.training import TrainSettings, train
+    from windscout.env import SurveyEnv
+    from windscout.viz import camera_figure, greedy_flight_gif
+
+    spec = _cell_spec(exp, table)
+    cfg = cell_scenario(spec)
+    env = SurveyEnv(config=cfg)
+    env.reset(seed=0, options={"wind": wind})
+    x, y = env.perception.balls.positions_m[0]
+    cell = (int(x // cfg.world.cell_m[0]), int(y // cfg.world.cell_m[1]), 0)
+    figures = save(camera_figure(env, cell), out / "planar_camera")
+    episodes = int(table["episode"].max()) + 1
+    options = spec["options"]
+    agent = train(cfg, TrainSettings(algo=exp.algorithms[0], episodes=episodes, wind=wind,
+                                     seed=spec["seed"],
+                                     schedule=options.get("schedule", "two-phase"),
+                                     epsilon=float(options.get("epsilon", 0.1)))).agent
+    figures.append(greedy_flight_gif(cfg, agent, out / "planar_flight.gif", wind))
+    return figures
 
 
 def _heatmaps(exp: ExperimentConfig, table: pd.DataFrame, out: Path, name: str) -> list[Path]:

@@ -85,6 +85,8 @@ def write_report(out: str | Path, sections: list[Section], header: str) -> tuple
         for table in s.tables:
             lines += [table, ""]
         for fig in s.figures:
+            if fig.suffix == ".svg":  # the SVG copy lies beside the PNG
+                continue
             lines += [f"![{fig.stem}]({fig.relative_to(out).as_posix()})", ""]
     md = "\n".join(lines) + "\n"
     md_path = write_text(out / "report.md", md)
@@ -113,7 +115,9 @@ def _html(md: str, root: Path) -> str:
         if line.startswith("!["):
             src = line[line.index("(") + 1:-1]
             data = base64.b64encode((root / src).read_bytes()).decode()
-            body.append(f'<p><img alt="{html.escape(src)}" src="data:image/png;base64,{data}"></p>')
+            kind = "gif" if src.endswith(".gif") else "png"
+            body.append(f'<p><img alt="{html.escape(src)}" '
+                        f'src="data:image/{kind};base64,{data}"></p>')
         elif line.startswith("## "):
             body.append(f"<h2>{html.escape(line[3:])}</h2>")
         elif line.startswith("# "):

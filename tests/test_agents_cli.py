@@ -1,0 +1,121 @@
+"""The learning commands: train, evaluate, coverage, compare (on a local typer app; the real
+`windscout` app registers the same functions)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import typer
+from typer.testing import CliRunner
+
+from windscout.agents.io import load_agent
+from windscout.cli_learn import register
+from windscout.errors import DataFileError, WindscoutError
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def app():
+    app = typer.Typer(pretty_exceptions_enable=False)
+    register(app)
+    return app
+
+
+@pytest.fixture(scope="module")
+def run_dir(app, tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "q"
+    result = runner.invoke(app, ["train", "planar-5x5", "--algo", "q", "--episodes", "10000",
+                                 "--seed", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "episode" in result.output and "wrote" in result.output
+    return out
+
+
+def test_train_writes_the_run(run_dir):
+    for name in ("episodes.parquet", "agent.npz", "learning_curve.png"):
+        assert (run_dir / name).exists()
+    saved = load_agent(run_dir)
+    assert saved.episodes_done == 10000 and saved.settings["wind"] is None
+
+
+def test_train_resume_takes_the_settings_from_the_run(app, run_dir):
+    result = runner.invoke(app, ["train", "planar-5x5", "--out", str(run_dir), "--resume"])
+    assert result.exit_code == 0, result.output
+    assert load_agent(run_dir).settings["episodes"] == 10000
+
+
+def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
+    result = runner.invoke(app, ["evaluate", str(run_dir), "--json", str(tmp_path / "e.json")],
+                           env={"COLUMNS": "160"})
+    assert result.exit_code == 0, result.output
+    data = json.loads((tmp_path / "e.json").read_text())
+    assert [r["wind_level"] for r in data["rollouts"]] == [-1.0, -0.5, 0.0, 0.5, 1.0]
+    assert all(r["detected"] == 4 for r in data["rollouts"])
+    assert "all_found" in result.output
+
+
+def test_coverage_command(app, tmp_path):
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--wind", "-1", "--json",
+                                 str(tmp_path / "c.json"), "--png", str(tmp_path / "c.png")],
+                           env={"COLUMNS": "160"})
+    assert result.exit_code == 0, result.output
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["termination"] == "battery_empty" and data["detected"] == 1
+    assert (tmp_path / "c.png").exists()
+
+
+def test_compare_with_an_agent(app, run_dir, tmp_path):
+    out = tmp_path / "cmp.json"
+    result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "-1", "--agent",
+                                 str(run_dir), "--json", str(out), "--png",
+                                 str(tmp_path / "cmp.png")])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert set(data) == {"rl", "coverage"}
+    for key in ("detected", "energy", "steps", "flight_time_s", "detected_one_battery",
+                "termination", "path"):
+        assert key in data["rl"] and key in data["coverage"]
+    assert data["rl"]["detected_one_battery"] > data["coverage"]["detected_one_battery"]
+    assert (tmp_path / "cmp.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_trains_first_without_an_agent(app, tmp_path):
+    result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "0.5", "--episodes", "500",
+                                 "--out", str(tmp_path / "t"), "--json",
+                                 str(tmp_path / "j.json")])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "t" / "agent.npz").exists()
+    assert (tmp_path / "t" / "compare_w+0.5.png").exists()
+    again = runner.invoke(app, ["compare", "planar-5x5", "--wind", "0.5", "--episodes", "500",
+                                "--out", str(tmp_path / "t")])
+    assert again.exit_code == 0, again.output  # the finished run is reused
+
+
+@pytest.mark.parametrize("args,match", [
+    (["train", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'; allowed: q, sarsa"),
+    (["train", "planar-5x5", "--episodes", "-5"], "--episodes -5: must be >= 0"),
+    (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
+    (["train", "nowhere-9x9"], "unknown scenario"),
+    (["train", "planar-5x5", "--set", "world.size=3"], "unknown override key"),
+    (["evaluate", "NO_SUCH_DIR"], "NO_SUCH_DIR does not exist"),
+    (["coverage", "planar-5x5", "--axis", "z"], "sweep axis 'z'"),
+    (["compare", "planar-5x5", "--agent", "NO_SUCH_DIR"], "does not exist"),
+])
+def test_bad_arguments_raise_clear_errors(app, tmp_path, args, match):
+    if args[0] == "train":
+        args = [*args, "--out", str(tmp_path / "x")]
+    result = runner.invoke(app, args)
+    assert isinstance(result.exception, WindscoutError), result.output
+    assert match in str(result.exception)
+    assert "\n" not in str(result.exception)
+
+
+def test_corrupted_agent_file_is_a_clear_error(app, run_dir, tmp_path):
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "agent.npz").write_bytes((run_dir / "agent.npz").read_bytes()[:500])
+    result = runner.invoke(app, ["evaluate", str(bad)])
+    assert isinstance(result.exception, DataFileError)
+    assert "corrupted or truncated" in str(result.exception)
