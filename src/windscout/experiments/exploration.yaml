@@ -1,14 +1,15 @@
 # Paper §4.4, energy-aware exploration (its figure "traversed_time"): 10 objects on the 630 m
 # field, 5 layouts (seed n uses layout seed n), normalised wind 0, 0.5 and 1.
 # (A) flight time to detect all objects with unlimited battery, RL after 10 learning episodes
-#     against the coverage sweep; (B) objects detected within one battery life.
+#     (the paper's protocol) and after 1000, against the coverage sweep;
+# (B) objects detected within one battery life.
 name: exploration
 title: "§4.4 Energy-aware exploration: objects per battery and time to find them all"
 claim: "Within one battery the RL planner detects more than 2x the sweep's objects at w/Wmax =
   0.5 and about 4x at 1."
 analysis: exploration
 scenario: exploration-630
-algorithms: [q]
+algorithms: [q, sarsa]
 winds: [0.0, 0.5, 1.0]
 seeds: 5
 episodes: 2000
@@ -19,4 +20,7 @@ variants:
   unlimited:
     overrides: {battery.unlimited: true}
     episodes: 10
+  unlimited-1000:
+    overrides: {battery.unlimited: true}
+    episodes: 1000
 quick: {seeds: 2, episodes: 400}

@@ -51,7 +51,7 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
 def first_all_found(episodes: pd.DataFrame) -> list[float]:
     """Per seed: the first training episode (1-based) that found every goal."""
     out = []
-    for _, g in episodes.groupby("seed"):
+    for _, g in episodes.groupby(["algo", "seed"]):
         hit = g.index[g["detected"] >= g["goals"]]
         out.append(float(g.loc[hit[0], "episode"] + 1) if len(hit) else np.nan)
     return out
@@ -61,14 +61,34 @@ def converged_at(episodes: pd.DataFrame, window: int = 50, share: float = 0.5) -
     """Per seed: the first episode from which `share` of the next `window` episodes find every
     goal (censored at the run's length when never)."""
     out = []
-    for _, g in episodes.groupby("seed"):
-        ok = (g["detected"] >= g["goals"]).to_numpy().astype(float)
+    for _, g in episodes.groupby(["algo", "seed"]):
+        gs = g.sort_values("episode")
+        ok = (gs["detected"] >= gs["goals"]).to_numpy().astype(float)
         if len(ok) < window:
             out.append(float(len(ok)))
             continue
         rate = np.convolve(ok, np.ones(window) / window, mode="valid")
         hit = np.flatnonzero(rate >= share)
         out.append(float(hit[0] + 1) if len(hit) else float(len(ok)))
+    return out
+
+
+def rise_time(episodes: pd.DataFrame, window: int = 10, fraction: float = 0.8) -> list[float]:
+    """Per seed: the first episode whose `window`-episode mean reward has risen `fraction` of
+    the way from the first window to the final level (mean of the last 10 % of windows)."""
+    out = []
+    for _, g in episodes.groupby(["algo", "seed"]):
+        r = g.sort_values("episode")["return"].to_numpy()
+        n = len(r) // window
+        if n < 2:
+            out.append(np.nan)
+            continue
+        means = r[: n * window].reshape(n, window).mean(axis=1)
+        final = means[-max(1, n // 10):].mean()
+        target = means[0] + fraction * (final - means[0])
+        hit = np.flatnonzero(means >= target) if final >= means[0] else np.flatnonzero(
+            means <= target)
+        out.append(float((hit[0] + 1) * window) if len(hit) else float(n * window))
     return out
 
 
@@ -241,15 +261,17 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
             bool(s.mean() > q.mean()),
             "" if s.mean() > q.mean() else "both take the same route in our layout"))
     moved = table[table["variant"] == "charger-moved"]
-    if len(moved):
-        base = Estimate.of(converged_at(_episodes(default, wind=wmax)))
-        far = Estimate.of(converged_at(_episodes(moved, wind=wmax)))
+    for algo in algos if len(moved) else ():
+        base = Estimate.of(converged_at(_episodes(default, wind=wmax, algo=algo)))
+        far = Estimate.of(converged_at(_episodes(moved, wind=wmax, algo=algo)))
         ratio = far.mean / base.mean if base.mean > 0 else np.nan
+        censored = int(_episodes(moved, algo=algo)["episode"].max()) + 1
         sec.claims.append(Claim(
-            "4.2", "moving the charger multiplies the episodes to converge at Wmax by ~10",
-            "≈ 10×", f"{base.text(0)} → {far.text(0)} episodes ({ratio:.1f}×)",
-            bool(ratio >= 3), "convergence: half of the next 50 ε-greedy episodes find both balls; "
-            "censored at the run length"))
+            "4.2", f"{ALGO_NAMES[algo]}: moving the charger multiplies the episodes to converge "
+            "at Wmax by ~10", "≈ 10×", f"{base.text(0)} → {far.text(0)} episodes "
+            f"({ratio:.1f}×)", bool(ratio >= 3),
+            f"converged: half of the next 50 ε-greedy episodes find both balls; a run that "
+            f"never converges counts as {censored}, so the ratio is a lower bound"))
         fig, ax = plt.subplots(figsize=(6.5, 3.6), constrained_layout=True)
         for name, frame in (("charger as in the preset", default), ("charger moved", moved)):
             ep = _episodes(frame, wind=wmax).copy()
@@ -303,12 +325,12 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
             "4.3", "3-D motion collects higher rewards (more objects per battery) than planar",
             "3-D > planar", f"last 20 % of episodes: reward 3-D {r3.text(1)} vs planar "
             f"{rp.text(1)}; objects {d3.text(2)} vs {dp.text(2)}", bool(r3.mean > rp.mean)))
-        c3 = Estimate.of(first_all_found(_episodes(table[table["variant"] == "3d"])))
-        cp = Estimate.of(first_all_found(_episodes(table[table["variant"] == "planar"])))
+        c3 = Estimate.of(rise_time(_episodes(table[table["variant"] == "3d"])))
+        cp = Estimate.of(rise_time(_episodes(table[table["variant"] == "planar"])))
         sec.claims.append(Claim(
             "4.3", "…but converges slower", "3-D slower",
-            f"first episode finding all objects: 3-D {c3.text(0)}, planar {cp.text(0)}",
-            None if np.isnan(c3.mean) or np.isnan(cp.mean) else bool(c3.mean > cp.mean)))
+            f"episodes until the 10-episode reward first reaches 80 % of its final level: "
+            f"3-D {c3.text(0)}, planar {cp.text(0)}", bool(c3.mean > cp.mean)))
     return sec
 
 
@@ -348,73 +370,89 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sec
 def exploration(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     winds = sorted({float(w) for w in table["wind"].dropna()})
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    algos = [a for a in exp.algorithms if a in set(table["algo"])]
+    planners = [("eval", a, ALGO_NAMES[a]) for a in algos] + [("coverage", algos[0], "coverage")]
+    panels = (("unlimited", "time_all", "A) time to detect all, unlimited battery, "
+               "10 learning episodes (s)"),
+              ("unlimited-1000", "time_all", "A') the same after 1000 learning episodes (s)"),
+              ("one-battery", "detected_one_battery", "B) objects detected in one battery"))
+    panels = [p for p in panels if p[0] in set(table["variant"])]
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 3.8),
+                             constrained_layout=True, squeeze=False)
     rows = []
-    for panel, (variant, metric, label) in enumerate((
-            ("unlimited", "time_all", "A) flight time to detect all objects (s)"),
-            ("one-battery", "detected_one_battery", "B) objects detected in one battery"))):
+    width = 0.8 / len(planners)
+    for ax, (variant, metric, label) in zip(axes[0], panels):
         frame = table[table["variant"] == variant]
-        if not len(frame):
-            continue
-        for n, (rec, name) in enumerate((("eval", "RL planner"), ("coverage", "coverage"))):
+        for n, (rec, algo, name) in enumerate(planners):
             means, errs = [], []
             for w in winds:
-                f = _flights(frame, rec, wind=w)
-                values = f["flight_time_s"].where(f["detected"] >= f["goals"]) \
-                    if metric == "time_all" else f[metric]
+                f = _flights(frame, rec, wind=w, algo=algo)
+                values = (f["flight_time_s"].where(f["detected"] >= f["goals"])
+                          if metric == "time_all" else f[metric])
                 est = Estimate.of(values)
                 means.append(est.mean)
-                errs.append(est.high - est.mean)
+                errs.append(0.0 if np.isnan(est.high) else est.high - est.mean)
                 rows.append([variant, name, f"{w:+g}", est.text(1),
                              f"{(f['detected'] >= f['goals']).mean():.0%}"])
-            x = np.arange(len(winds)) + (n - 0.5) * 0.38
-            axes[panel].bar(x, means, 0.38, yerr=errs, capsize=3, label=name)
-        axes[panel].set_xticks(np.arange(len(winds)), [f"{w:g}" for w in winds])
-        axes[panel].set_xlabel("w/Wmax")
-        axes[panel].set_title(label, fontsize=10)
-        axes[panel].legend(fontsize=8)
+            x = np.arange(len(winds)) + (n - (len(planners) - 1) / 2) * width
+            ax.bar(x, means, width, yerr=errs, capsize=3, label=name)
+        ax.set_xticks(np.arange(len(winds)), [f"{w:g}" for w in winds])
+        ax.set_xlabel("w/Wmax")
+        ax.set_title(label, fontsize=9)
+        ax.legend(fontsize=8)
+        if metric == "time_all":
+            ax.set_yscale("log")
     sec.figures += save(fig, out / "exploration_time_and_objects")
-    sec.tables.append(_md_table(["battery", "planner", "w/Wmax", "value (95 % CI)",
-                                 "found all"], rows))
+    sec.tables.append(_md_table(["battery", "planner", "w/Wmax", "value (95 % CI over "
+                                 "layouts)", "found all"], rows))
     one = table[table["variant"] == "one-battery"]
-    for w, paper_ratio, threshold in ((0.5, "> 2×", 2.0), (1.0, "≈ 4×", 3.0)):
-        rl = _flights(one, "eval", wind=w)
-        cov = _flights(one, "coverage", wind=w)
-        if not len(rl) or not len(cov):
-            continue
-        ratios = (rl.sort_values("seed")["detected_one_battery"].to_numpy()
-                  / np.maximum(cov.sort_values("seed")["detected_one_battery"].to_numpy(), 1))
-        est = Estimate.of(ratios)
-        sec.claims.append(Claim(
-            "4.4", f"within one battery at w/Wmax = {w:g} RL detects {paper_ratio} the "
-            "sweep's objects", paper_ratio,
-            f"{est.text(2)}× (RL {rl['detected_one_battery'].mean():.1f} vs sweep "
-            f"{cov['detected_one_battery'].mean():.1f} objects)", bool(est.mean >= threshold)))
-    unl = table[table["variant"] == "unlimited"]
-    if len(unl):
-        rl0 = _flights(unl, "eval", wind=0.0)
-        cov0 = _flights(unl, "coverage", wind=0.0)
-        if len(rl0) and len(cov0):
+    for algo in algos:
+        for w, paper_ratio, threshold in ((0.5, "> 2×", 2.0), (1.0, "≈ 4×", 3.0)):
+            rl = _flights(one, "eval", wind=w, algo=algo).sort_values("seed")
+            cov = _flights(one, "coverage", wind=w, algo=algo).sort_values("seed")
+            if not len(rl) or not len(cov):
+                continue
+            ratios = (rl["detected_one_battery"].to_numpy()
+                      / np.maximum(cov["detected_one_battery"].to_numpy(), 1))
+            est = Estimate.of(ratios)
+            cap = 10 / max(cov["detected_one_battery"].mean(), 1)
+            sec.claims.append(Claim(
+                "4.4", f"{ALGO_NAMES[algo]}: within one battery at w/Wmax = {w:g} RL detects "
+                f"{paper_ratio} the sweep's objects", paper_ratio,
+                f"{est.text(2)}× (RL {rl['detected_one_battery'].mean():.1f} vs sweep "
+                f"{cov['detected_one_battery'].mean():.1f} of 10)", bool(est.mean >= threshold),
+                "" if est.mean >= threshold else
+                f"our sweep finds more in wind than the paper's (battery = one calm sweep, "
+                f"SPEC §6), so at most {cap:.1f}× is possible with 10 objects"))
+    for variant, when in (("unlimited", "10"), ("unlimited-1000", "1000")):
+        unl = table[table["variant"] == variant]
+        for algo in algos:
+            rl0 = _flights(unl, "eval", wind=0.0, algo=algo)
+            cov0 = _flights(unl, "coverage", wind=0.0, algo=algo)
+            if not len(rl0) or not len(cov0):
+                continue
             a = Estimate.of(rl0["flight_time_s"].where(rl0["detected"] >= rl0["goals"]))
             b = Estimate.of(cov0["flight_time_s"].where(cov0["detected"] >= cov0["goals"]))
+            holds = bool(a.mean < b.mean)
             sec.claims.append(Claim(
-                "4.4", "with no wind and unlimited battery, RL after 10 episodes finds all "
-                "objects faster than the sweep", "RL faster",
-                f"RL {a.text(0)} s vs sweep {b.text(0)} s", bool(a.mean < b.mean)))
-    one_cfg = cell_scenario(_cell_spec(exp, one)) if len(one) else None
-    if one_cfg is not None:
-        panels = []
-        for w in winds[-1:]:
-            rl = flight_paths(one, "eval")
-            rl = rl[np.isclose(rl["wind"], w)].iloc[0]
-            cov = flight_paths(one, "coverage")
-            cov = cov[np.isclose(cov["wind"], w)].iloc[0]
-            panels.append({"cfg": one_cfg, "wind": w, "layout": int(rl["layout"]),
-                           "title": f"w/Wmax {w:g}: RL finds {int(rl['detected_one_battery'])}"
-                                    f", sweep {int(cov['detected_one_battery'])} in one battery",
-                           "paths": [("RL greedy", rl["cells"], "-"),
-                                     ("coverage sweep", cov["cells"], "--")]})
-        sec.figures += path_figure(panels, out / "exploration_paths",
+                "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited battery: after {when} learning "
+                "episodes RL finds all objects faster than the sweep", "RL faster",
+                f"RL {a.text(0)} s vs sweep {b.text(0)} s", holds,
+                "" if holds or when != "10" else "10 episodes do not teach a tabular agent "
+                "where 10 random objects lie; its greedy flight still explores"))
+    if len(one):
+        w = winds[-1]
+        rl = flight_paths(one, "eval")
+        rl = rl[np.isclose(rl["wind"], w) & (rl["algo"] == algos[-1])].iloc[0]
+        cfg = cell_scenario(_cell_spec(exp, one, seed=rl["seed"]))
+        cov = flight_paths(one, "coverage")
+        cov = cov[np.isclose(cov["wind"], w) & (cov["seed"] == rl["seed"])].iloc[0]
+        panel = {"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
+                 "title": f"w/Wmax {w:g}, layout {int(rl['seed'])}: {ALGO_NAMES[algos[-1]]} "
+                          f"finds {int(rl['detected_one_battery'])}, sweep "
+                          f"{int(cov['detected_one_battery'])} in one battery",
+                 "paths": [("RL greedy", rl["cells"], "-"), ("coverage sweep", cov["cells"], "--")]}
+        sec.figures += path_figure([panel], out / "exploration_paths",
                                    "One battery on the 630 m field")
     return sec
 

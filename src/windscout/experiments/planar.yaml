@@ -8,6 +8,6 @@ scenario: planar-5x5
 algorithms: [q]
 winds: [1.0, 0.0]
 seeds: 5
-episodes: 60
-options: {schedule: constant, epsilon: 0.1, coverage_axis: x}
-quick: {seeds: 2, episodes: 40}
+episodes: 150
+options: {schedule: episodic, epsilon_init: 0.1, coverage_axis: x}
+quick: {seeds: 2, episodes: 100}
