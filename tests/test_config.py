@@ -102,6 +102,10 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     ["show", "planar-5x5", "--set", "world.nope=1"],
     ["show", "planar-5x5", "--set", "novalue"],
     ["render", "planar-5x5", "--set", "power.drag_file=/nonexistent.csv"],
+    ["render", "planar-5x5", "--wind", "nan"],
+    ["demo", "--wind", "50"],
+    ["render", "planar-5x5", "--out", "/proc/windscout-cannot-write-here"],
+    ["show", "planar-5x5", "--set", "wind.levels=[0, 5000]"],
 ])
 def test_cli_bad_input_exits_2_with_one_line(args):
     result = _cli(*args)
@@ -124,3 +128,17 @@ def test_cli_malformed_yaml(tmp_path):
     path.write_text("world: [\n")
     result = _cli("show", str(path))
     assert result.returncode == 2 and "malformed YAML" in result.stderr
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    from windscout.files import write_text
+
+    old = os.umask(0o022)
+    try:
+        path = write_text(tmp_path / "a.txt", "hello")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644 and path.read_text() == "hello"

@@ -193,8 +193,8 @@ def test_scenario_draws_wind_from_its_levels():
 def test_goals_relocate_every_100_episodes():
     env = SurveyEnv("exploration-630")
     layouts = []
-    for _ in range(201):
-        _, info = env.reset(seed=0)
+    for episode in range(201):
+        _, info = env.reset(seed=0 if episode == 0 else None)
         layouts.append((info["layout"], env.perception.balls.positions_m.copy()))
     assert [layouts[i][0] for i in (0, 99, 100, 199, 200)] == [0, 0, 1, 1, 2]
     assert np.array_equal(layouts[0][1], layouts[99][1])
@@ -243,3 +243,23 @@ def test_unlimited_battery_never_ends_on_empty():
         obs, _, terminated, _, info = env.step(a)
         assert not terminated
     assert info["battery"] < 0 and obs[3] == 0
+
+
+def test_a_seeded_reset_replays_the_episode_even_with_relocation():
+    env = SurveyEnv("planar-5x5", {"goals.layout": "random", "goals.cells": None,
+                                   "goals.relocate_every": 1})
+    first = _random_episode(env, seed=5)
+    _random_episode(env, seed=6)
+    env.reset()  # unseeded resets move on to the next layouts
+    assert env.reset()[1]["layout"] > 0
+    assert _random_episode(env, seed=5) == first
+    check_env(env, skip_render_check=True)
+
+
+@pytest.mark.parametrize("level", [float("nan"), float("inf"), 5.0])
+def test_wind_levels_must_be_finite_normalised(level):
+    with pytest.raises(windscout.ConfigError, match="finite and within ±2"):
+        windscout.load_scenario("planar-5x5", {"wind.level": level})
+    env = SurveyEnv("planar-5x5")
+    with pytest.raises(windscout.ConfigError, match="options\\['wind'\\]"):
+        env.reset(options={"wind": level})

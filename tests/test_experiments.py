@@ -57,6 +57,12 @@ def test_every_shipped_experiment_validates():
     (("episodes: 40", "episodes: 40\noverrides: {world.strat: [0, 0, 0]}"),
      "unknown override key 'world.strat'"),
     (("episodes: 40", "episodes: 40\nbogus: 1"), "bogus: unknown field"),
+    (("options: {schedule: constant, epsilon: 0.1}", "options: {schedule: sometimes}"),
+     "unknown schedule 'sometimes'"),
+    (("options: {schedule: constant, epsilon: 0.1}", "options: {shedule: constant}"),
+     r"options \['shedule'\]: known are"),
+    (("winds: [1.0]", "winds: [.nan]"), "finite and within"),
+    (("episodes: 40", "episodes: 40\nquick: {seeds: -1}"), "quick.seeds: .*at least 1"),
 ])
 def test_bad_experiment_file_fails_before_any_work(tmp_path, change, pattern):
     path = tmp_path / "bad.yaml"
@@ -89,11 +95,11 @@ def test_kill_half_way_then_resume_matches_uninterrupted(small, tmp_path):
                             start_new_session=True)
     cells = out / "small" / "cells"
     deadline = time.time() + 120
-    while time.time() < deadline and len(list(cells.glob("*.parquet"))) < 2:
+    while time.time() < deadline and len(list(cells.glob("[!.]*.parquet"))) < 2:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done_before = {p.name: p.stat().st_mtime_ns for p in cells.glob("*.parquet")}
+    done_before = {p.name: p.stat().st_mtime_ns for p in cells.glob("[!.]*.parquet")}
     assert 2 <= len(done_before) < 6, "the kill should land half-way"
     resumed, report = run_experiment(load_experiment(small), out, workers=1)
     assert len(report.skipped) == len(done_before)  # finished cells are not recomputed
@@ -132,7 +138,7 @@ def test_quick_reproduction_end_to_end(tmp_path):
     assert len(rows) >= 10
     for row in rows:
         ours = row.split("|")[4]
-        assert any(ch.isdigit() for ch in ours), row  # every claim row has a number
+        assert any(ch.isdigit() for ch in ours) and "n/a" not in ours, row
     assert html.read_text().count("data:image/png;base64,") >= 5
     figures = list((tmp_path / "figures").glob("*.png"))
     assert len(figures) >= 8 and all(p.with_suffix(".svg").exists() for p in figures)

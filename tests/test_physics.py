@@ -163,3 +163,12 @@ def test_gusts_are_seeded_and_vary():
     samples = np.array([a.velocity(p, t)[0] for t in ts])
     assert samples.mean(axis=0)[0] == pytest.approx(5.0, abs=1.0)
     assert isinstance(a, GustWind) and not a.steady
+
+
+def test_drag_file_header_may_have_spaces(tmp_path):
+    path = tmp_path / "drag.csv"
+    rows = "\n".join(f"{a}, {v}, {0.1 + a / 1000 + v / 100}" for a in range(0, 360, 45)
+                     for v in (12, 32))
+    path.write_text("angle_deg, airspeed_mps, cd\n" + rows + "\n")
+    table = DragTable.from_csv(path)
+    assert table.cd.shape == (8, 2) and table.coefficient(0.0, 12.0) == pytest.approx(0.22)

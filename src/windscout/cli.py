@@ -20,7 +20,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from windscout.config import load_scenario, parse_set_options, preset_names, scenario_to_yaml
+from windscout.config import (
+    check_wind_level,
+    load_scenario,
+    parse_set_options,
+    preset_names,
+    scenario_to_yaml,
+)
 from windscout.errors import WindscoutError
 
 app = typer.Typer(
@@ -93,6 +99,7 @@ def render(
     at the start cell and above the first goals; with --gif, an animated greedy flight."""
     from windscout.viz import greedy_flight_gif, render_scenario
 
+    check_wind_level(wind)
     cfg = _scenario(scenario, set_)
     written = render_scenario(cfg, out, wind)
     if gif:
@@ -130,6 +137,7 @@ def demo(
     from windscout.viz import render_scenario
     from windscout.world.grid import ACTION_NAMES
 
+    check_wind_level(wind)
     cfg = _scenario(scenario, set_)
     for path in render_scenario(cfg, out, wind):
         console.print(f"wrote {path}")
@@ -186,7 +194,11 @@ def experiment(
     _print_run(exp.name, report)
     for claim in section.claims:
         console.print(f"  {claim.statement}: paper {claim.paper}; ours {claim.ours}")
-    console.print(f"results: {out / exp.name / 'results.parquet'}")
+    results = out / exp.name / "results.parquet"
+    if results.exists():
+        console.print(f"results: {results}")
+    if report.failed:
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -209,6 +221,8 @@ def reproduce(
     for name, report in reports.items():
         _print_run(name, report)
     console.print(f"report: {md} (and {html}), {wall:.0f} s")
+    if any(r.failed for r in reports.values()):
+        raise typer.Exit(1)
 
 
 def _print_run(name: str, report) -> None:
@@ -252,8 +266,10 @@ _register_optional()
 def main() -> None:
     try:
         app()
-    except WindscoutError as exc:
+    except (WindscoutError, OSError, UnicodeDecodeError) as exc:
         message = " ".join(str(exc).split())  # one line, never wrapped
+        if not isinstance(exc, WindscoutError):
+            message = f"{type(exc).__name__}: {message}"
         sys.stderr.write(f"error: {message}\n")
         sys.exit(2)
 

@@ -22,7 +22,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.config import ScenarioConfig, load_scenario, parse_set_options
+from windscout.config import ScenarioConfig, check_wind_level, load_scenario, parse_set_options
 from windscout.errors import ConfigError
 
 console = Console()
@@ -66,8 +66,8 @@ def _rollout_table(title: str, rollouts) -> Table:
 
 
 def _check_wind(wind: float | None) -> None:
-    if wind is not None and not -10.0 <= wind <= 10.0:
-        raise ConfigError(f"--wind {wind}: give a normalised level w/Wmax, e.g. -1 to 1")
+    if wind is not None:
+        check_wind_level(wind)
 
 
 def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
@@ -244,8 +244,8 @@ def compare_cmd(
     png: Annotated[Path | None, typer.Option(
         help="PNG of both paths (default: compare_w<W>.png in the agent folder).")] = None,
     out: Annotated[Path | None, typer.Option(
-        help="Where to train when no --agent is given (reused if it holds that run) "
-        " (default: runs/compare/<scenario>_w<W>).")] = None,
+        help="Where to train when no --agent is given, reused if it holds that run "
+        "(default: runs/compare/<scenario>_<algo>_w<W>_layout<L>_seed<S>).")] = None,
     algo: Annotated[str, typer.Option(help="Algorithm when training first.")] = "q",
     episodes: Annotated[int, typer.Option(help="Episodes when training first.")] = 3000,
     seed: Annotated[int, typer.Option(help="Seed when training first.")] = 0,

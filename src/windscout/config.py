@@ -30,6 +30,26 @@ def _allowed(shape: tuple[int, int, int]) -> str:
     return f"allowed i in 0..{nx - 1}, j in 0..{ny - 1}, k in 0..{nz - 1}"
 
 
+MAX_WIND_LEVEL = 2.0  # |w/Wmax| allowed: the range the physics is tested on (SPEC §2)
+
+
+def _check_level(level: float) -> None:
+    if not (math.isfinite(level) and abs(level) <= MAX_WIND_LEVEL):
+        raise ValueError(f"wind levels are normalised w/Wmax, finite and within "
+                         f"±{MAX_WIND_LEVEL:g}; got {level}")
+
+
+def check_wind_level(level: float, name: str = "--wind") -> float:
+    """A normalised wind level from the user, or a one-line `ConfigError` naming `name`."""
+    try:
+        value = float(level)
+        _check_level(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} {level!r}: give a normalised level w/Wmax, finite and "
+                          f"within ±{MAX_WIND_LEVEL:g} (e.g. -1, -0.5, 0, 0.5, 1)") from None
+    return value
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -135,6 +155,15 @@ class WindConfig(_Model):
     def _levels(cls, v: tuple[float, ...]) -> tuple[float, ...]:
         if not v:
             raise ValueError("needs at least one wind level")
+        for level in v:
+            _check_level(level)
+        return v
+
+    @field_validator("level")
+    @classmethod
+    def _level(cls, v: float | None) -> float | None:
+        if v is not None:
+            _check_level(v)
         return v
 
     @model_validator(mode="after")

@@ -77,7 +77,7 @@ class TableBuilder:
             if not make_wind(cfg.wind, level).steady:
                 raise ConfigError(
                     f"wind.kind {cfg.wind.kind!r} changes with time, so the compiled engine "
-                    "cannot tabulate its costs; train with --engine reference")
+                    "cannot tabulate its costs; train with `windscout train --engine reference`")
         g = self.model.grid
         self._costs = np.ascontiguousarray(
             np.stack([self.model.cost_table(level) for level in self.levels]))

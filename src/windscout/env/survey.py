@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, load_scenario
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, check_wind_level, load_scenario
 from windscout.errors import InvalidActionError, WindscoutError
 from windscout.physics import ConstantWind, make_wind
 from windscout.world.grid import ACTION_NAMES
@@ -74,7 +74,9 @@ class SurveyEnv(gym.Env):
     The scenario's start cell (default (0, 0, 0)) with a full battery. The wind is
     `options["wind"]` (a normalised level) if given, else the scenario's `wind.level`, else a
     level drawn from `wind.levels` with the environment's generator. The goal layout is
-    `options["layout"]` if given, else layout ⌊episode / goals.relocate_every⌋.
+    `options["layout"]` if given, else layout ⌊episode / goals.relocate_every⌋, where the
+    episode count restarts at 0 on every seeded reset (so the same seed gives the same
+    episode, relocation included).
 
     ## Episode End
     Termination: `info["termination"]` is one of "all_found", "battery_empty", "left_domain",
@@ -152,6 +154,8 @@ class SurveyEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if seed is not None:  # a seeded reset starts a new run: same seed, same episode
+            self.episode = -1
         options = dict(options or {})
         unknown = set(options) - {"wind", "layout"}
         if unknown:
@@ -161,9 +165,7 @@ class SurveyEnv(gym.Env):
         if level is None:
             levels = self.cfg.wind.levels
             level = levels[int(self.np_random.integers(len(levels)))]
-        level = float(level)
-        if not math.isfinite(level):
-            raise WindscoutError(f"options['wind'] must be a finite normalised level, got {level}")
+        level = check_wind_level(level, "options['wind']")
         self.wind_level = level
         self.wind_idx = wind_index(level)
         self.wind = make_wind(self.cfg.wind, level, np.random.default_rng(

@@ -17,18 +17,11 @@ import pandas as pd
 from windscout.agents.coverage import fly_coverage
 from windscout.agents.evaluate import Rollout, evaluate
 from windscout.agents.training import TrainSettings, train
-from windscout.config import load_scenario
+from windscout.experiments.spec import cell_scenario, train_settings
 
 FLIGHT_COLUMNS = ("return", "energy", "steps", "flight_time_s", "detected", "goals",
                   "detected_one_battery", "energy_one_battery", "recharges", "battery_end",
                   "geolocation_error_m", "termination", "layout")
-
-
-def cell_scenario(spec: dict[str, Any]):
-    overrides = dict(spec["overrides"])
-    if spec["options"].get("layout_seed_from_seed"):
-        overrides["goals.seed"] = int(spec["seed"])
-    return load_scenario(spec["scenario"], overrides)
 
 
 def _flight_row(kind: str, flight: Rollout, charger: int, episodes: int) -> dict[str, Any]:
@@ -42,15 +35,8 @@ def run_cell(spec: dict[str, Any]) -> pd.DataFrame:
     """Run the cell described by `Cell.as_dict()`; see the module docstring."""
     cfg = cell_scenario(spec)
     options = spec["options"]
-    settings = TrainSettings(
-        algo=spec["algo"], episodes=int(spec["episodes"]), wind=spec["wind"],
-        seed=int(spec["seed"]), schedule=options.get("schedule", "two-phase"),
-        epsilon=float(options.get("epsilon", 0.1)),
-        epsilon_init=float(options.get("epsilon_init", 0.1)),
-        alpha=float(options.get("alpha", 0.5)), gamma=float(options.get("gamma", 1.0)),
-        battery_bins=int(options.get("battery_bins", 1)),
-        engine="compiled",
-    )
+    settings = TrainSettings(**train_settings(options, spec["algo"], spec["episodes"],
+                                              spec["wind"], spec["seed"]))
     result = train(cfg, settings)
     episodes = result.records.copy()
     episodes["record"] = "episode"

@@ -23,4 +23,4 @@ variants:
   unlimited-1000:
     overrides: {battery.unlimited: true}
     episodes: 1000
-quick: {seeds: 2, episodes: 400}
+quick: {seeds: 1, episodes: 400}

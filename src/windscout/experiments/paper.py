@@ -10,10 +10,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from windscout.experiments.cells import cell_scenario
 from windscout.experiments.figures import curve, flight_paths, path_figure, policy_heatmaps, save
 from windscout.experiments.report import Claim, Estimate, Section
-from windscout.experiments.spec import ExperimentConfig
+from windscout.experiments.spec import ExperimentConfig, cell_scenario
 
 ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected SARSA",
               "double-q": "Double Q-learning"}
@@ -258,8 +257,10 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
         sec.claims.append(Claim(
             "4.2", "at Wmax/2 SARSA visits the charger, Q-learning does not",
             "SARSA yes, Q no", f"SARSA {s.mean():.0%}, Q-learning {q.mean():.0%} of seeds",
-            bool(s.mean() > q.mean()),
-            "" if s.mean() > q.mean() else "both take the same route in our layout"))
+            bool(s.mean() >= 0.5 > q.mean()),
+            "" if s.mean() >= 0.5 > q.mean() else
+            "in our layout the charger lies beside goal 1, near the cheapest route, so both "
+            "learners mostly pass through it; SARSA does so more often"))
     moved = table[table["variant"] == "charger-moved"]
     for algo in algos if len(moved) else ():
         base = Estimate.of(converged_at(_episodes(default, wind=wmax, algo=algo)))
@@ -433,11 +434,14 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sectio
                 continue
             a = Estimate.of(rl0["flight_time_s"].where(rl0["detected"] >= rl0["goals"]))
             b = Estimate.of(cov0["flight_time_s"].where(cov0["detected"] >= cov0["goals"]))
-            holds = bool(a.mean < b.mean)
+            ok_rl = float((rl0["detected"] >= rl0["goals"]).mean())
+            ok_cov = float((cov0["detected"] >= cov0["goals"]).mean())
+            holds = bool(a.mean < b.mean and ok_rl >= ok_cov)
             sec.claims.append(Claim(
                 "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited battery: after {when} learning "
                 "episodes RL finds all objects faster than the sweep", "RL faster",
-                f"RL {a.text(0)} s vs sweep {b.text(0)} s", holds,
+                f"RL {a.text(0)} s ({ok_rl:.0%} of flights find all) vs sweep {b.text(0)} s "
+                f"({ok_cov:.0%})", holds,
                 "" if holds or when != "10" else "10 episodes do not teach a tabular agent "
                 "where 10 random objects lie; its greedy flight still explores"))
     if len(one):

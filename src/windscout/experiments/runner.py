@@ -125,26 +125,35 @@ def run_experiment(
 
 
 def _run_local(cells: list[Cell], workers: int, address: str | None, function: str):
-    """Yield (cell, frame, error) as cells finish; each failing cell is retried once."""
+    """Yield (cell, frame, error) as cells finish. Two rounds: every cell, then the ones
+    that failed (a crashed worker fails the cells it held), each round in a fresh pool so a
+    broken pool cannot take the retries with it."""
     if not cells:
         return
     if workers <= 1:
         for cell in cells:
             yield _attempt_inline(cell, function)
         return
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(execute_cell, c.as_dict(), function): (c, 0) for c in cells}
-        while futures:
-            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                cell, tries = futures.pop(fut)
-                try:
-                    yield cell, fut.result(), None
-                except Exception as exc:  # a cell's failure must not lose the others
-                    if tries == 0:
-                        futures[pool.submit(execute_cell, cell.as_dict(), function)] = (cell, 1)
-                    else:
-                        yield cell, None, f"{type(exc).__name__}: {exc}"
+    todo = list(cells)
+    for attempt in range(2):
+        failed: list[tuple[Cell, str]] = []
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(execute_cell, c.as_dict(), function): c for c in todo}
+            while futures:
+                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    cell = futures.pop(fut)
+                    try:
+                        result = fut.result()
+                    except Exception as exc:  # a cell's failure must not lose the others
+                        failed.append((cell, f"{type(exc).__name__}: {exc}"))
+                        continue
+                    yield cell, result, None
+        if attempt == 1 or not failed:
+            for cell, error in failed:
+                yield cell, None, error
+            return
+        todo = [cell for cell, _ in failed]
 
 
 def _attempt_inline(cell: Cell, function: str):

@@ -16,4 +16,4 @@ variants:
   default: {}
   charger-moved:
     overrides: {world.charger: [7, 7, 0]}
-quick: {seeds: 2, episodes: 3000}
+quick: {seeds: 2, episodes: 2000}

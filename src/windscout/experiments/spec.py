@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -19,7 +20,13 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from windscout.config import _read_yaml, format_validation_error, load_scenario
+from windscout.config import (
+    _check_level,
+    _read_yaml,
+    format_validation_error,
+    load_scenario,
+    scenario_to_yaml,
+)
 from windscout.errors import ConfigError
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
@@ -34,6 +41,13 @@ class QuickConfig(BaseModel):
     episodes: int | None = None
     variants: list[str] | None = None
 
+    @field_validator("seeds", "episodes")
+    @classmethod
+    def _positive(cls, v: int | None) -> int | None:
+        if v is not None and v < 1:
+            raise ValueError(f"must be at least 1, got {v}")
+        return v
+
 
 class Variant(BaseModel):
     """A named arm of an experiment: scenario overrides, and optionally its own episode
@@ -43,6 +57,13 @@ class Variant(BaseModel):
     overrides: dict[str, Any] = {}
     episodes: int | None = None
     options: dict[str, Any] = {}
+
+    @field_validator("episodes")
+    @classmethod
+    def _episodes(cls, v: int | None) -> int | None:
+        if v is not None and v < 1:
+            raise ValueError(f"must be at least 1 episode, got {v}")
+        return v
 
 
 class ExperimentConfig(BaseModel):
@@ -60,7 +81,6 @@ class ExperimentConfig(BaseModel):
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
     seeds: int | list[int] = Field(5, description="a count (0..n-1) or an explicit list")
     episodes: int = 200
-    eval_every: int | None = Field(None, description="also evaluate greedily every N episodes")
     overrides: dict[str, Any] = {}
     variants: dict[str, Variant] = Field({"default": Variant()})
     sweep: dict[str, list[Any]] = {}
@@ -96,6 +116,9 @@ class ExperimentConfig(BaseModel):
     def _winds(cls, v: list[float | None]) -> list[float | None]:
         if not v:
             raise ValueError("needs at least one wind level (or null for all winds)")
+        for level in v:
+            if level is not None:
+                _check_level(level)
         return v
 
     def seed_list(self, quick: bool = False) -> list[int]:
@@ -132,16 +155,50 @@ class ExperimentConfig(BaseModel):
                 for wind in self.winds:
                     for seed in self.seed_list(quick):
                         out.append(Cell(self.name, self.scenario, name, v.overrides, algo,
-                                        wind, seed, episodes, self.eval_every, options))
+                                        wind, seed, episodes, options))
         return out
 
     def check(self) -> None:
-        """Resolve every variant's scenario now, so a bad key fails before any work."""
+        """Resolve every variant's scenario and training settings now, so a bad key or
+        option fails before any work."""
+        from windscout.agents.training import TrainSettings
+
         for variant, v in self.resolved_variants().items():
             try:
                 load_scenario(self.scenario, v.overrides)
-            except ConfigError as exc:
+                options = {**self.options, **v.options}
+                unknown = set(options) - CELL_OPTIONS
+                if unknown:
+                    raise ConfigError(f"options {sorted(unknown)}: known are "
+                                      f"{', '.join(sorted(CELL_OPTIONS))}")
+                for algo in self.algorithms:
+                    TrainSettings(**train_settings(options, algo, 1, None, 0))
+            except (ConfigError, TypeError, ValueError) as exc:
                 raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
+
+
+CELL_OPTIONS = {"schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins",
+                "layout_seed_from_seed", "coverage", "coverage_axis", "eval_winds"}
+
+
+def train_settings(options: dict[str, Any], algo: str, episodes: int, wind: float | None,
+                   seed: int) -> dict[str, Any]:
+    """The `TrainSettings` fields of a cell."""
+    return {"algo": algo, "episodes": int(episodes), "wind": wind, "seed": int(seed),
+            "schedule": options.get("schedule", "two-phase"),
+            "epsilon": float(options.get("epsilon", 0.1)),
+            "epsilon_init": float(options.get("epsilon_init", 0.1)),
+            "alpha": float(options.get("alpha", 0.5)), "gamma": float(options.get("gamma", 1.0)),
+            "battery_bins": int(options.get("battery_bins", 1)), "engine": "compiled"}
+
+
+def cell_scenario(spec: dict[str, Any]):
+    """The resolved scenario of a cell (`Cell.as_dict()`): its overrides, and with the option
+    `layout_seed_from_seed` the goal layout seed taken from the cell's seed."""
+    overrides = dict(spec["overrides"])
+    if spec["options"].get("layout_seed_from_seed"):
+        overrides["goals.seed"] = int(spec["seed"])
+    return load_scenario(spec["scenario"], overrides)
 
 
 @dataclass(frozen=True)
@@ -156,18 +213,24 @@ class Cell:
     wind: float | None
     seed: int
     episodes: int
-    eval_every: int | None
     options: dict[str, Any]
 
     def as_dict(self) -> dict[str, Any]:
         return {"experiment": self.experiment, "scenario": self.scenario,
                 "variant": self.variant, "overrides": self.overrides, "algo": self.algo,
                 "wind": self.wind, "seed": self.seed, "episodes": self.episodes,
-                "eval_every": self.eval_every, "options": self.options}
+                "options": self.options}
 
-    @property
+    @cached_property
     def id(self) -> str:
-        text = json.dumps(self.as_dict(), sort_keys=True, default=str)
+        """A hash of everything that decides the result: the cell, the fully resolved
+        scenario (so an edited scenario file or a retuned preset is a new cell) and the
+        windscout version."""
+        from windscout import __version__
+
+        resolved = scenario_to_yaml(cell_scenario(self.as_dict()))
+        text = json.dumps({"cell": self.as_dict(), "scenario": resolved,
+                           "version": __version__}, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     @property

@@ -42,8 +42,9 @@ class DragTable:
             raise DataFileError(f"drag file {path} does not exist")
         text = path.read_text().splitlines()
         lines = [ln for ln in text if ln.strip() and not ln.startswith("#")]
-        rows = list(csv.DictReader(lines))
-        header = tuple(h.strip() for h in (csv.DictReader(lines).fieldnames or ()))
+        reader = csv.DictReader(lines, skipinitialspace=True)
+        rows = [{(k or "").strip(): v for k, v in r.items()} for r in reader]
+        header = tuple(h.strip() for h in (reader.fieldnames or ()))
         missing = [c for c in REQUIRED_COLUMNS if c not in header]
         if missing:
             raise DataFileError(
