@@ -94,15 +94,22 @@ def rise_time(episodes: pd.DataFrame, window: int = 10, fraction: float = 0.8) -
 # -- §4.1 -----------------------------------------------------------------------------------
 
 
+def _variant(table: pd.DataFrame, name: str) -> pd.DataFrame:
+    """The rows of one variant, or all rows if the experiment has no such variant."""
+    rows = table[table["variant"] == name]
+    return rows if len(rows) else table
+
+
 def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
+    learning, converged = _variant(table, "constant"), _variant(table, "episodic")
     winds = sorted({float(w) for w in table["wind"].dropna()}, reverse=True)
     high = max(winds)
     fig, axes = plt.subplots(1, len(winds), figsize=(6 * len(winds), 3.6),
                              constrained_layout=True, squeeze=False)
     for ax, w in zip(axes[0], winds):
-        curve(ax, _episodes(table, wind=w), "return", "RL planner (ε-greedy training)")
-        cov = _flights(table, "coverage", wind=w)
+        curve(ax, _episodes(learning, wind=w), "return", "RL planner (ε-greedy training)")
+        cov = _flights(learning, "coverage", wind=w)
         ax.axhline(cov["return"].mean(), color="tab:red", ls="--",
                    label=f"complete coverage ({cov['return'].mean():.0f})")
         ax.set_xlabel("episode")
@@ -112,7 +119,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     fig.suptitle("Reward per episode, RL against complete coverage (planar-5x5)")
     sec.figures += save(fig, out / "planar_rewards")
 
-    cov = _flights(table, "coverage", wind=high)
+    cov = _flights(learning, "coverage", wind=high)
     cov_reward = Estimate.of(cov["return"] + cov["energy"])
     sec.claims.append(Claim(
         "4.1", "in high wind the sweep runs out just after the first ball: reward "
@@ -120,21 +127,21 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
         f"{cov_reward.text(1)}; balls found {Estimate.of(cov['detected']).text(1)}",
         bool(abs(cov_reward.mean + 50) < 1e-6 and (cov["termination"] == "battery_empty").all()),
         "ours counts the step costs in the return too; this row is return + energy"))
-    first = Estimate.of(first_all_found(_episodes(table, wind=high)))
+    first = Estimate.of(first_all_found(_episodes(learning, wind=high)))
     sec.claims.append(Claim(
         "4.1", "the RL planner finds all balls within about 10 episodes", "≈ 10",
         f"first episode finding all: {first.text(1)}", bool(first.mean <= 20)))
-    ev = _flights(table, "eval")
+    ev = _flights(converged, "eval")
     ok = (ev["detected"] >= ev["goals"]).mean()
     sec.claims.append(Claim("4.1", "the learned greedy path finds all 4 balls at every wind",
                             "all", f"{ok:.0%} of greedy flights", bool(ok == 1.0)))
 
-    cfg = cell_scenario(_cell_spec(exp, table))
+    cfg = cell_scenario(_cell_spec(exp, converged))
     panels = []
     for w in winds:
-        rl = flight_paths(table, "eval")
+        rl = flight_paths(converged, "eval")
         rl = rl[np.isclose(rl["wind"], w)].iloc[0]
-        sweep = flight_paths(table, "coverage")
+        sweep = flight_paths(converged, "coverage")
         sweep = sweep[np.isclose(sweep["wind"], w)].iloc[0]
         panels.append({"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
                        "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} %\n"
@@ -146,14 +153,14 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     rows = []
     for w in winds:
         for rec in ("eval", "coverage"):
-            f = _flights(table, rec, wind=w)
+            f = _flights(converged, rec, wind=w)
             rows.append([f"{w:+g}", "RL" if rec == "eval" else "coverage",
                          Estimate.of(f["detected"]).text(1), Estimate.of(f["energy"]).text(1),
                          Estimate.of(f["steps"]).text(1), Estimate.of(f["flight_time_s"]).text(0)])
     sec.tables.append(_md_table(["w/Wmax", "planner", "balls found", "energy %", "moves",
                                  "flight time s"], rows))
-    sec.figures += _heatmaps(exp, table, out, "planar")
-    sec.figures += _camera_and_gif(exp, table, out, high)
+    sec.figures += _heatmaps(exp, converged, out, "planar")
+    sec.figures += _camera_and_gif(exp, converged, out, high)
     return sec
 
 

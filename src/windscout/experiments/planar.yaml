@@ -1,4 +1,7 @@
 # Paper §4.1, planar path planning (its figures "rewards_comparison" and "OptimumvsNaive").
+# Two arms: "constant" learns with constant ε = 0.1, the paper's first phase, for the learning
+# curve and the episodes it takes to find all balls; "episodic" trains with the paper's
+# episodic ε until the greedy path has converged, for the path figure.
 name: planar
 title: "§4.1 Planar path planning: the RL planner against complete coverage"
 claim: "In high wind the sweep runs out of battery just after the first ball (reward about -50);
@@ -9,5 +12,11 @@ algorithms: [q]
 winds: [1.0, 0.0]
 seeds: 5
 episodes: 150
-options: {schedule: episodic, epsilon_init: 0.1, coverage_axis: x}
+options: {coverage_axis: x}
+variants:
+  constant:
+    episodes: 60
+    options: {schedule: constant, epsilon: 0.1}
+  episodic:
+    options: {schedule: episodic, epsilon_init: 0.1}
 quick: {seeds: 2, episodes: 100}

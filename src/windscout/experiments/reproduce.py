@@ -15,6 +15,19 @@ from windscout.experiments.spec import load_experiment
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
 
 
+def _start_ray(workers: int | None, address: str | None) -> bool:
+    """One Ray session for all the experiments (not one per experiment)."""
+    try:
+        import ray
+    except ImportError:
+        return False  # run_experiment reports the missing extra
+    if ray.is_initialized():
+        return False
+    kwargs = {"address": address} if address else {"num_cpus": workers or 2}
+    ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    return True
+
+
 def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               workers: int | None = None, address: str | None = None,
               experiments: tuple[str, ...] = PAPER_EXPERIMENTS,
@@ -28,15 +41,23 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     start = time.perf_counter()
     sections: list[Section] = []
     reports: dict[str, RunReport] = {}
-    for exp in specs:
-        table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
-                                       workers=workers, address=address, progress=progress)
-        reports[exp.name] = report
-        section = analyse(exp, table, out / "figures")
-        if report.failed:
-            section.text += "\n\nFailed cells: " + "; ".join(
-                f"{k}: {v}" for k, v in report.failed.items())
-        sections.append(section)
+    started_ray = backend == "ray" and _start_ray(workers, address)
+    try:
+        for exp in specs:
+            table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
+                                           workers=workers, address=address,
+                                           progress=progress)
+            reports[exp.name] = report
+            section = analyse(exp, table, out / "figures")
+            if report.failed:
+                section.text += "\n\nFailed cells: " + "; ".join(
+                    f"{k}: {v}" for k, v in report.failed.items())
+            sections.append(section)
+    finally:
+        if started_ray:
+            import ray
+
+            ray.shutdown()
     wall = time.perf_counter() - start
     header = (f"{'Quick' if quick else 'Full'} reproduction of Niaraki, Roghair & Jannesari, "
               f"*Visual Exploration and Energy-aware Path Planning via Reinforcement Learning*, "
