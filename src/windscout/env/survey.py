@@ -143,7 +143,7 @@ class SurveyEnv(gym.Env):
         self._rewards = (r.detection, r.all_found, r.battery_empty, r.left_domain,
                          r.no_valid_actions, r.recharge)
         self._unlimited = self.cfg.battery.unlimited
-        self._cost_tables: dict[float, list[list[float]]] = {}
+        self._steady: dict[float, tuple] = {}
         self.episode = -1
         self.labels = LabelSet(self.cfg.detector.match_radius_m)
         self._mask = base.copy()
@@ -168,16 +168,17 @@ class SurveyEnv(gym.Env):
         level = check_wind_level(level, "options['wind']")
         self.wind_level = level
         self.wind_idx = wind_index(level)
-        self.wind = make_wind(self.cfg.wind, level, np.random.default_rng(
-            int(self.np_random.integers(2**63))))
-        if self.wind.steady:
-            table = self._cost_tables.get(level)
-            if table is None:
-                table = self.model.move_costs(self.wind).tolist()
-                self._cost_tables[level] = table
-            self._costs = table
-        else:
+        if self.cfg.wind.kind == "gusts":  # the episode's gusts come from its seed
+            self.wind = make_wind(self.cfg.wind, level, np.random.default_rng(
+                int(self.np_random.integers(2**63))))
             self._costs = None
+        else:  # steady: one field and one cost table per level, built once
+            cached = self._steady.get(level)
+            if cached is None:
+                wind = make_wind(self.cfg.wind, level)
+                cached = (wind, self.model.move_costs(wind).tolist())
+                self._steady[level] = cached
+            self.wind, self._costs = cached
         layout = options.get("layout", self.model.layout_index(self.episode))
         if not isinstance(layout, int | np.integer) or layout < 0:
             raise WindscoutError(f"options['layout'] must be an integer >= 0, got {layout!r}")
