@@ -17,16 +17,10 @@ from typing import Annotated
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.table import Table
 
-from windscout.config import (
-    check_wind_level,
-    load_scenario,
-    parse_set_options,
-    preset_names,
-    scenario_to_yaml,
-)
+from windscout.cli_options import ScenarioArg, SetOption, console, scenario_from_cli
+from windscout.config import check_wind_level, load_scenario, preset_names, scenario_to_yaml
 from windscout.errors import WindscoutError
 
 app = typer.Typer(
@@ -37,19 +31,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-console = Console()
-
-SetOption = Annotated[
-    list[str] | None,
-    typer.Option("--set", help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
-]
-ScenarioArg = Annotated[
-    str, typer.Argument(help="A preset name (see `windscout scenarios`) or a YAML file.")
-]
-
-
-def _scenario(name: str, sets: list[str] | None):
-    return load_scenario(name, parse_set_options(sets))
+_scenario = scenario_from_cli
 
 
 @app.command()
@@ -172,6 +154,15 @@ def demo(
     console.print(f"wrote {write_gif(out / 'flight.gif', frames)}")
 
 
+def _register_learning_commands() -> None:
+    from windscout import cli_learn  # train, evaluate, coverage, compare
+
+    cli_learn.register(app)
+
+
+_register_learning_commands()
+
+
 @app.command()
 def experiment(
     file: Annotated[str, typer.Argument(help="A shipped experiment name or a YAML file.")],
@@ -252,15 +243,6 @@ def _cell_progress():
     return manager()
 
 
-def _register_optional() -> None:
-    try:
-        from windscout import cli_learn
-    except ImportError:
-        return
-    cli_learn.register(app)
-
-
-_register_optional()
 
 
 def main() -> None:

@@ -18,30 +18,21 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.config import ScenarioConfig, check_wind_level, load_scenario, parse_set_options
+from windscout.cli_options import (
+    JsonOption,
+    ScenarioArg,
+    SetOption,
+    WindOption,
+    console,
+    scenario_from_cli,
+)
+from windscout.config import check_wind_level
 from windscout.errors import ConfigError
 
-console = Console()
-
-SetOption = Annotated[
-    list[str] | None,
-    typer.Option("--set", help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
-]
-ScenarioArg = Annotated[
-    str, typer.Argument(help="A preset name (see `windscout scenarios`) or a YAML file.")
-]
-WindOption = Annotated[
-    float | None, typer.Option(help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1).")
-]
-JsonOption = Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")]
-
-
-def _scenario(name: str, sets: list[str] | None) -> ScenarioConfig:
-    return load_scenario(name, parse_set_options(sets))
+_scenario = scenario_from_cli
 
 
 def _write_json(path: Path, data: Any) -> None:
