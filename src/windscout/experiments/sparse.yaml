@@ -16,4 +16,5 @@ variants:
   default: {}
   charger-moved:
     overrides: {world.charger: [7, 7, 0]}
+    episodes: 20000
 quick: {seeds: 2, episodes: 2000}
