@@ -9,7 +9,7 @@ from pathlib import Path
 
 from windscout.experiments.paper import analyse
 from windscout.experiments.report import Section, write_report
-from windscout.experiments.runner import RunReport, run_experiment
+from windscout.experiments.runner import RunReport, default_workers, new_pool, run_experiment
 from windscout.experiments.spec import load_experiment
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
@@ -42,11 +42,13 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     sections: list[Section] = []
     reports: dict[str, RunReport] = {}
     started_ray = backend == "ray" and _start_ray(workers, address)
+    workers = workers or default_workers()
+    pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
     try:
         for exp in specs:
             table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
                                            workers=workers, address=address,
-                                           progress=progress)
+                                           progress=progress, pool=pool)
             reports[exp.name] = report
             section = analyse(exp, table, out / "figures")
             if report.failed:
@@ -54,6 +56,8 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                     f"{k}: {v}" for k, v in report.failed.items())
             sections.append(section)
     finally:
+        if pool is not None:
+            pool.shutdown()
         if started_ray:
             import ray
 

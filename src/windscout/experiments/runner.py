@@ -14,6 +14,7 @@ import json
 import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -91,8 +92,12 @@ def run_experiment(
     address: str | None = None,
     progress: Callable[[str, int, int], None] | None = None,
     function: str = CELL_FUNCTION,
+    pool: ProcessPoolExecutor | None = None,
 ) -> tuple[pd.DataFrame, RunReport]:
-    """Run the cells not yet in the store; return the results table and what happened."""
+    """Run the cells not yet in the store; return the results table and what happened.
+
+    `pool` lends an open process pool to the local backend (so several experiments share
+    its warm workers); retries always get a fresh one."""
     if backend not in ("local", "ray"):
         raise WindscoutError(f"--backend {backend!r}: allowed are 'local' and 'ray'")
     store = ResultStore(Path(out) / exp.name)
@@ -110,9 +115,12 @@ def run_experiment(
     done = len(report.skipped)
     if progress:
         progress(exp.name, done, len(cells))
-    run = _run_ray if backend == "ray" else _run_local
-    workers = workers or min(2, os.cpu_count() or 1)
-    for cell, result, error in run(todo, workers, address, function):
+    workers = workers or default_workers()
+    if backend == "ray":
+        finished = _run_ray(todo, workers, address, function)
+    else:
+        finished = _run_local(todo, workers, function, pool)
+    for cell, result, error in finished:
         if error is not None:
             report.failed[cell.label] = error
         else:
@@ -124,21 +132,36 @@ def run_experiment(
     return store.table(cells), report
 
 
-def _run_local(cells: list[Cell], workers: int, address: str | None, function: str):
-    """Yield (cell, frame, error) as cells finish. Two rounds: every cell, then the ones
-    that failed (a crashed worker fails the cells it held), each round in a fresh pool so a
-    broken pool cannot take the retries with it."""
+def default_workers() -> int:
+    return min(2, os.cpu_count() or 1)
+
+
+def new_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool of fresh interpreters (spawn: no state inherited from the parent)."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+
+
+def _run_local(cells: list[Cell], workers: int, function: str,
+               lent: ProcessPoolExecutor | None = None):
+    """Yield (cell, frame, error) as cells finish. Two rounds: every cell (in the lent pool,
+    if any), then the ones that failed (a crashed worker fails the cells it held) in a fresh
+    pool, so a broken pool cannot take the retries with it."""
     if not cells:
         return
-    if workers <= 1:
+    if workers <= 1 and lent is None:
         for cell in cells:
             yield _attempt_inline(cell, function)
         return
     todo = list(cells)
     for attempt in range(2):
         failed: list[tuple[Cell, str]] = []
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        pool = lent if attempt == 0 and lent is not None else new_pool(workers)
+        try:
             futures = {pool.submit(execute_cell, c.as_dict(), function): c for c in todo}
+        except BrokenProcessPool as exc:
+            futures = {}
+            failed = [(c, f"BrokenProcessPool: {exc}") for c in todo]
+        try:
             while futures:
                 finished, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for fut in finished:
@@ -149,6 +172,9 @@ def _run_local(cells: list[Cell], workers: int, address: str | None, function: s
                         failed.append((cell, f"{type(exc).__name__}: {exc}"))
                         continue
                     yield cell, result, None
+        finally:
+            if pool is not lent:
+                pool.shutdown()
         if attempt == 1 or not failed:
             for cell, error in failed:
                 yield cell, None, error
