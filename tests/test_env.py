@@ -263,3 +263,24 @@ def test_wind_levels_must_be_finite_normalised(level):
     env = SurveyEnv("planar-5x5")
     with pytest.raises(windscout.ConfigError, match="options\\['wind'\\]"):
         env.reset(options={"wind": level})
+
+
+@pytest.mark.parametrize(("scenario", "overrides"), [
+    ("altitude-3d", {}),
+    ("exploration-630", {"world.size_cells": [7, 7], "goals.count": 6}),
+])
+def test_the_precomputed_perception_table_equals_live_detection(scenario, overrides):
+    """The compiled trainer's table (all poses at once, footprint culling) reports exactly
+    what rendering and detecting every move live reports."""
+    from windscout.world.model import SurveyModel
+
+    model = SurveyModel(windscout.load_scenario(scenario, overrides))
+    grid = model.grid
+    for layout in (0, 1):
+        offsets, positions = model.perception(layout).table()
+        live = model.perception(layout, cache=False)
+        for move in range(grid.n_cells * grid.n_actions):
+            cell, action = divmod(move, grid.n_actions)
+            expected = live.move(cell, action)
+            assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
+        assert len(positions) > 0

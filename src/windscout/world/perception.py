@@ -68,13 +68,65 @@ class MovePerception:
 
     def table(self) -> tuple[np.ndarray, np.ndarray]:
         """Every move's detections: `offsets` (n_cells·n_actions + 1,) into `positions` (m, 2),
-        move (cell, action) owning positions[offsets[c·A + a] : offsets[c·A + a + 1]]."""
-        n_actions = self.grid.n_actions
-        chunks = [self.move(c, a) for c in range(self.grid.n_cells) for a in range(n_actions)]
+        move (cell, action) owning positions[offsets[c·A + a] : offsets[c·A + a + 1]].
+
+        Built for the compiled trainer, once per layout: all camera poses at once, each
+        distinct pose rendered and detected once. A pose no ball can reach (outside the
+        ground footprint widened by the largest radius) sees the plain background, detected
+        once for real; every other pose goes through the renderer and the detector."""
+        g = self.grid
+        n_moves = g.n_cells * g.n_actions
+        poses = self._all_poses()  # (n_moves, frames, 3), NaN where the move leaves
+        flat = poses.reshape(-1, 3)
+        inside = ~np.isnan(flat[:, 0])
+        unique, inverse = np.unique(flat[inside], axis=0, return_inverse=True)
+        per_pose = [self._cached_frame(p) if near else self._empty(p)
+                    for p, near in zip(unique, self._may_see_a_ball(unique))]
+        frame_of = np.full(len(flat), -1, np.int64)
+        frame_of[inside] = inverse.ravel()
+        frame_of = frame_of.reshape(n_moves, -1)
+        chunks = []
+        for move in range(n_moves):
+            found = [per_pose[f] for f in frame_of[move] if f >= 0 and len(per_pose[f])]
+            chunk = np.concatenate(found) if found else _EMPTY
+            self._moves.setdefault(move, chunk)
+            chunks.append(chunk)
         counts = np.array([len(ch) for ch in chunks], np.int64)
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         positions = np.concatenate(chunks + [_EMPTY]).reshape(-1, 2)
         return offsets, positions
+
+    def _all_poses(self) -> np.ndarray:
+        g = self.grid
+        dst = g.next_cell.reshape(-1)
+        src = np.repeat(np.arange(g.n_cells), g.n_actions)
+        a = g.centres_m[src][:, None, :]
+        b = g.centres_m[np.maximum(dst, 0)][:, None, :]
+        t = self._fractions[None, :, None]
+        poses = a * (1.0 - t) + b * t  # the same arithmetic as `poses`
+        poses[dst < 0] = np.nan
+        return poses
+
+    def _may_see_a_ball(self, poses: np.ndarray) -> np.ndarray:
+        """bool (n,): conservative. A sphere of radius r resting on the ground can only be in
+        view if its centre is within the ground footprint widened by r (the view narrows
+        with height)."""
+        if not len(self.balls):
+            return np.zeros(len(poses), bool)
+        cam = self.renderer.camera
+        half_x = poses[:, 2] * (cam.cx + 0.5) / cam.fx
+        half_y = poses[:, 2] * (cam.cy + 0.5) / cam.fy
+        margin = float(self.balls.radii_m.max()) + 1e-6
+        dx = np.abs(poses[:, None, 0] - self.balls.positions_m[None, :, 0])
+        dy = np.abs(poses[:, None, 1] - self.balls.positions_m[None, :, 1])
+        near = (dx <= half_x[:, None] + margin) & (dy <= half_y[:, None] + margin)
+        return near.any(axis=1)
+
+    def _empty(self, pose_m: np.ndarray) -> np.ndarray:
+        if self._empty_view is None:
+            self._empty_view = self.detector.detect(
+                self.renderer.segmentation(pose_m, Balls.empty()), pose_m).positions_m
+        return self._empty_view if not len(self._empty_view) else self.frame_detections(pose_m)
 
     def _detect_move(self, cell: int, action: int, per_frame) -> np.ndarray:
         found = [per_frame(pose) for pose in self.poses(cell, action)]
@@ -90,10 +142,6 @@ class MovePerception:
             else:
                 # Nothing can cover a pixel: the frame is the plain background, the same image
                 # for every such pose; detect it once for real and reuse the answer.
-                if self._empty_view is None:
-                    self._empty_view = self.detector.detect(
-                        self.renderer.segmentation(pose_m, Balls.empty()), pose_m).positions_m
-                found = self._empty_view if not len(self._empty_view) else (
-                    self.frame_detections(pose_m))
+                found = self._empty(pose_m)
             self._poses[key] = found
         return found
