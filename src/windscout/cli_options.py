@@ -3,6 +3,8 @@ scenario argument plus `--set` overrides becomes a validated config."""
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -11,7 +13,8 @@ from rich.console import Console
 
 from windscout.config import ScenarioConfig, load_scenario, parse_set_options
 
-console = Console()
+# Piped output (logs, CI) gets 120 columns rather than rich's 80, so tables stay readable.
+console = Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 120)
 
 SetOption = Annotated[
     list[str] | None,
