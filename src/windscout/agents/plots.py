@@ -10,7 +10,7 @@ import pandas as pd
 from windscout.agents.evaluate import Rollout
 from windscout.config import ScenarioConfig
 from windscout.files import write_figure
-from windscout.world.goals import goal_layout
+from windscout.viz import draw_field
 from windscout.world.grid import Grid
 
 
@@ -78,30 +78,7 @@ def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: list[Rol
                              squeeze=False)
     colours = {"rl": "C0", "coverage": "C1", "lawnmower": "C1"}
     for ax, ro in zip(axes[0], rollouts):
-        nx, ny, _ = grid.shape
-        cx, cy = grid.cell_m
-        for i in range(nx + 1):
-            ax.plot([i * cx, i * cx], [0, height_m], color="0.85", lw=0.6, zorder=0)
-        for j in range(ny + 1):
-            ax.plot([0, width_m], [j * cy, j * cy], color="0.85", lw=0.6, zorder=0)
-        balls = goal_layout(cfg, ro.layout)
-        labels = np.asarray(ro.labels_m, float).reshape(-1, 2)
-        found = np.array([len(labels) > 0 and bool(np.min(np.hypot(*(labels - p).T))
-                                                   <= cfg.detector.match_radius_m)
-                          for p in balls.positions_m], bool).reshape(-1)
-        size = 30 + 60 * balls.radii_m
-        if found.any():
-            ax.scatter(balls.positions_m[found, 0], balls.positions_m[found, 1],
-                       s=size[found], color="orange", edgecolor="k", lw=0.6, zorder=3,
-                       label="ball, found")
-        if (~found).any():
-            ax.scatter(balls.positions_m[~found, 0], balls.positions_m[~found, 1],
-                       s=size[~found], facecolor="white", edgecolor="orange", lw=1.5,
-                       zorder=3, label="ball, missed")
-        if cfg.world.charger is not None:
-            c = grid.centre_m(cfg.world.charger)
-            ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolor="none", edgecolor="C2",
-                       lw=2, zorder=3, label="charger")
+        draw_field(ax, cfg, ro.layout, ro.wind_level, labels_m=ro.labels_m)
         xy = np.asarray(ro.path_m, float).reshape(-1, 3)
         colour = colours.get(ro.policy, "C0")
         if len(xy):
@@ -111,12 +88,6 @@ def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: list[Rol
                        label="start")
             ax.scatter(xy[-1:, 0], xy[-1:, 1], marker="X", s=70, color=colour,
                        edgecolor="k", zorder=4, label="end")
-        _wind_arrow(ax, cfg, ro.wind_level, width_m, height_m)
-        ax.set_xlim(-0.03 * width_m, 1.03 * width_m)
-        ax.set_ylim(-0.03 * height_m, 1.12 * height_m)  # a band on top for the wind
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m, east)")
-        ax.set_ylabel("y (m, north)")
         ax.set_title(f"{ro.policy}: {ro.detected_one_battery}/{ro.goals} found on one battery, "
                      f"{ro.energy:.1f} % energy,\n{ro.steps} steps, {ro.flight_time_s:.0f} s, "
                      f"{ro.termination}", fontsize=9)
@@ -126,18 +97,3 @@ def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: list[Rol
     path = write_figure(path, fig, dpi=110)
     plt.close(fig)
     return path
-
-
-def _wind_arrow(ax, cfg: ScenarioConfig, level: float, width_m: float, height_m: float) -> None:
-    angle = np.radians(cfg.wind.direction_deg)
-    speed = level * cfg.wind.max_mps
-    origin = np.array([0.5 * width_m, 1.105 * height_m])
-    length = 0.2 * width_m * min(1.0, abs(level))
-    d = np.array([np.cos(angle), np.sin(angle)]) * np.sign(level) * length
-    if abs(level) > 0:
-        ax.annotate("", xy=origin + d / 2 - [0, 0.05 * height_m],
-                    xytext=origin - d / 2 - [0, 0.05 * height_m],
-                    arrowprops={"arrowstyle": "-|>", "color": "C3", "lw": 2.2},
-                    annotation_clip=False, zorder=5)
-    ax.text(origin[0], origin[1] - 0.01 * height_m, f"wind {speed:+.1f} m/s", color="C3",
-            ha="center", va="top", fontsize=8, zorder=5)

@@ -18,7 +18,7 @@ from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
 from windscout.files import write_figure  # noqa: E402
-from windscout.world.goals import goal_layout  # noqa: E402
+from windscout.viz import draw_field  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS, Grid  # noqa: E402
 
 
@@ -55,39 +55,6 @@ def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
     mean, low, high = mean_band(data)
     line, = ax.plot(x, mean, label=f"{label} (n={len(data)})", color=colour)
     ax.fill_between(x, low, high, alpha=0.25, color=line.get_color())
-
-
-def draw_field(ax, cfg: ScenarioConfig, layout: int, wind_level: float) -> Grid:
-    """Cells, balls, charger and the wind arrow on `ax` (metres, north up)."""
-    grid = Grid.from_config(cfg.world)
-    width, height = grid.size_m
-    for i in range(grid.shape[0] + 1):
-        ax.axvline(i * grid.cell_m[0], color="0.85", lw=0.6, zorder=0)
-    for j in range(grid.shape[1] + 1):
-        ax.axhline(j * grid.cell_m[1], color="0.85", lw=0.6, zorder=0)
-    balls = goal_layout(cfg, layout)
-    ax.scatter(*balls.positions_m.T, s=30 + 60 * balls.radii_m, c="tab:orange",
-               edgecolors="k", zorder=4, label="balls")
-    if cfg.world.charger is not None:
-        c = grid.centre_m(cfg.world.charger)
-        ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolors="none", edgecolors="tab:blue",
-                   lw=2, zorder=4, label="charger")
-    speed = wind_level * cfg.wind.max_mps
-    if abs(speed) > 1e-9:  # the wind arrow, in the lower right corner
-        a = np.radians(cfg.wind.direction_deg) + (np.pi if speed < 0 else 0.0)
-        length = 0.12 * min(1.0, abs(wind_level)) + 0.04
-        x0, y0 = 0.86 - 0.5 * length * np.cos(a), 0.08 - 0.5 * length * np.sin(a)
-        ax.annotate("", xy=(x0 + length * np.cos(a), y0 + length * np.sin(a)),
-                    xytext=(x0, y0), xycoords="axes fraction", textcoords="axes fraction",
-                    arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "k"}, zorder=7)
-        ax.text(0.86, 0.13, f"wind {abs(speed):.0f} m/s", transform=ax.transAxes,
-                ha="center", fontsize=7, zorder=7)
-    ax.set_xlim(0, width)
-    ax.set_ylim(0, height)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m, east)")
-    ax.set_ylabel("y (m, north)")
-    return grid
 
 
 def battery_trace(cfg: ScenarioConfig, path: list[int], wind_level: float,
