@@ -8,6 +8,7 @@ overrides (``{"world.start": [2, 2, 0]}``) and validates the result.
 
 from __future__ import annotations
 
+import copy
 import math
 from importlib import resources
 from pathlib import Path
@@ -493,7 +494,7 @@ def apply_overrides(
 
     Unknown keys are an error naming the known keys at that level.
     """
-    out = _deep_copy(data)
+    out = copy.deepcopy(data)
     for key, value in (overrides or {}).items():
         parts = key.split(".")
         node_model: type[BaseModel] | None = model
@@ -518,14 +519,6 @@ def apply_overrides(
                 node[part] = child
             node, node_model = child, annotation
     return out
-
-
-def _deep_copy(data: Any) -> Any:
-    if isinstance(data, dict):
-        return {k: _deep_copy(v) for k, v in data.items()}
-    if isinstance(data, list):
-        return [_deep_copy(v) for v in data]
-    return data
 
 
 def format_validation_error(exc: ValidationError, source: str) -> str:

@@ -19,13 +19,11 @@ ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected S
 
 
 def _episodes(table: pd.DataFrame, **where) -> pd.DataFrame:
-    rows = table[table["record"] == "episode"]
-    for k, v in where.items():
-        rows = rows[np.isclose(rows[k], v)] if isinstance(v, float) else rows[rows[k] == v]
-    return rows
+    return _flights(table, "episode", **where)
 
 
 def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
+    """The rows of one record kind ("episode", "eval", "coverage") matching `where`."""
     rows = table[table["record"] == record]
     for k, v in where.items():
         rows = rows[np.isclose(rows[k], v)] if isinstance(v, float) else rows[rows[k] == v]

@@ -9,23 +9,16 @@ from pathlib import Path
 
 from windscout.experiments.paper import analyse
 from windscout.experiments.report import Section, write_report
-from windscout.experiments.runner import RunReport, default_workers, new_pool, run_experiment
+from windscout.experiments.runner import (
+    RunReport,
+    default_workers,
+    new_pool,
+    run_experiment,
+    start_ray,
+)
 from windscout.experiments.spec import load_experiment
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
-
-
-def _start_ray(workers: int | None, address: str | None) -> bool:
-    """One Ray session for all the experiments (not one per experiment)."""
-    try:
-        import ray
-    except ImportError:
-        return False  # run_experiment reports the missing extra
-    if ray.is_initialized():
-        return False
-    kwargs = {"address": address} if address else {"num_cpus": workers or 2}
-    ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
-    return True
 
 
 def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
@@ -41,8 +34,8 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     start = time.perf_counter()
     sections: list[Section] = []
     reports: dict[str, RunReport] = {}
-    started_ray = backend == "ray" and _start_ray(workers, address)
     workers = workers or default_workers()
+    started_ray = backend == "ray" and start_ray(workers, address)  # one session for all
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
     try:
         for exp in specs:

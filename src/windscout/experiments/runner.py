@@ -78,7 +78,6 @@ class ResultStore:
 class RunReport:
     ran: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
-    retried: list[str] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
 
 
@@ -192,32 +191,41 @@ def _attempt_inline(cell: Cell, function: str):
     return cell, None, error
 
 
-def _run_ray(cells: list[Cell], workers: int, address: str | None, function: str):
+def start_ray(workers: int, address: str | None) -> bool:
+    """Connect to Ray (a local instance, or the cluster at `address`) unless already
+    connected; True if this call started the session (the caller shuts it down)."""
     try:
         import ray
     except ImportError:
         raise WindscoutError("--backend ray needs Ray: pip install 'windscout[ray]'") from None
+    if ray.is_initialized():
+        return False
+    kwargs = {"address": address} if address else {"num_cpus": workers}
+    ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    return True
+
+
+def _run_ray(cells: list[Cell], workers: int, address: str | None, function: str):
     if not cells:
         return
-    started = False
-    if not ray.is_initialized():
-        kwargs = {"address": address} if address else {"num_cpus": workers}
-        ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
-        started = True
+    started = start_ray(workers, address)
+    import ray
+
     try:
         remote = ray.remote(max_retries=0)(execute_cell)
         pending = {remote.remote(c.as_dict(), function): (c, 0) for c in cells}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
-            ref = ready[0]
-            cell, tries = pending.pop(ref)
+            cell, tries = pending.pop(ready[0])
             try:
-                yield cell, ray.get(ref), None
+                result = ray.get(ready[0])
             except Exception as exc:  # retried once, then reported
                 if tries == 0:
                     pending[remote.remote(cell.as_dict(), function)] = (cell, 1)
                 else:
                     yield cell, None, f"{type(exc).__name__}: {exc}"
+                continue
+            yield cell, result, None
     finally:
         if started:
             ray.shutdown()
