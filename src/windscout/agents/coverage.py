@@ -19,12 +19,13 @@ import math
 
 import numpy as np
 
-from windscout.agents.evaluate import Rollout, rollout
+from windscout.agents.evaluate import rollout
 from windscout.config import ScenarioConfig
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
 from windscout.vision import PinholeCamera
 from windscout.world.grid import ACTION_DELTAS, Grid
+from windscout.world.rollout import Rollout
 
 AXES = ("x", "y")
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -20,37 +19,7 @@ import numpy as np
 from windscout.agents.tabular import TabularAgent
 from windscout.config import ScenarioConfig
 from windscout.env.survey import SurveyEnv
-
-
-@dataclass
-class Rollout:
-    """One flight. Energy in battery percent; `path` lists cell indices, start included;
-    `labels_m` the ground positions of the objects detected."""
-
-    policy: str
-    wind_level: float
-    layout: int
-    return_: float = 0.0
-    energy: float = 0.0
-    steps: int = 0
-    flight_time_s: float = 0.0
-    detected: int = 0
-    goals: int = 0
-    detected_one_battery: int = 0
-    energy_one_battery: float = 0.0
-    recharges: int = 0
-    battery_end: float = 100.0
-    geolocation_error_m: float | None = None
-    geolocation_error_max_m: float | None = None
-    termination: str = ""
-    path: list[int] = field(default_factory=list)
-    path_m: list[list[float]] = field(default_factory=list)
-    labels_m: list[list[float]] = field(default_factory=list)
-
-    def as_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["return"] = d.pop("return_")
-        return d
+from windscout.world.rollout import Rollout
 
 
 def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wind_level: float,
@@ -58,7 +27,7 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
     """Fly `choose(obs, info) -> action` (None stops the flight) until the episode ends."""
     obs, info = env.reset(seed=seed, options={"wind": float(wind_level), "layout": int(layout)})
     out = Rollout(policy=policy, wind_level=float(wind_level), layout=int(layout),
-                  goals=int(info["goals"]))
+                  goals=int(info["goals"]), battery_pct=[float(info["battery"])])
     termination = "plan_done"
     while True:
         action = choose(obs, info)
@@ -68,6 +37,8 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
         out.return_ += reward
         out.energy += info["energy"]
         out.steps += 1
+        out.battery_pct.append(float(info["battery"]))
+        out.detections.append(int(info["new_detections"]))
         if out.recharges == 0:  # this move still flew on the first battery
             out.detected_one_battery = int(info["detected"])
             out.energy_one_battery = out.energy

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from windscout.agents.evaluate import Rollout
 from windscout.config import ScenarioConfig
 from windscout.files import write_figure
 from windscout.viz import draw_field
 from windscout.world.grid import Grid
+from windscout.world.rollout import Rollout
 
 
 def _pyplot():

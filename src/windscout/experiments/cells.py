@@ -15,9 +15,10 @@ import numpy as np
 import pandas as pd
 
 from windscout.agents.coverage import fly_coverage
-from windscout.agents.evaluate import Rollout, evaluate
+from windscout.agents.evaluate import evaluate
 from windscout.agents.training import TrainSettings, train
 from windscout.experiments.spec import cell_scenario, train_settings
+from windscout.world.rollout import Rollout
 
 FLIGHT_COLUMNS = ("return", "energy", "steps", "flight_time_s", "detected", "goals",
                   "detected_one_battery", "energy_one_battery", "recharges", "battery_end",
