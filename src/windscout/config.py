@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from windscout.errors import ConfigError
 
 PAPER_WIND_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+FULL_BATTERY_PCT = 100.0  # a full battery, in battery percent: the unit of every energy figure
 
 
 def _inside(cell: tuple[int, ...], shape: tuple[int, int, int]) -> bool:
