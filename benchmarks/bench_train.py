@@ -22,24 +22,25 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
 
-from windscout.agents.compiled import TableBuilder, run_compiled  # noqa: E402
+from windscout.agents.compiled import run_compiled  # noqa: E402
 from windscout.agents.rng import SplitMix64, seed_state  # noqa: E402
 from windscout.agents.schedules import make_plan  # noqa: E402
 from windscout.agents.tabular import ALGORITHMS, TabularAgent, reference_episode  # noqa: E402
 from windscout.config import load_scenario  # noqa: E402
 from windscout.env.survey import SurveyEnv  # noqa: E402
+from windscout.world.model import SurveyModel  # noqa: E402
 
 SCENARIO = "exploration-630"
 
 
-def compiled_rate(builder: TableBuilder, world, plan, algo: str, repeats: int) -> dict:
+def compiled_rate(model: SurveyModel, plan, algo: str, repeats: int) -> dict:
     best = 0.0
     steps = 0
     elapsed = 0.0
     for _ in range(repeats):
-        agent = TabularAgent.create(builder.model.grid.next_cell, algo)
+        agent = TabularAgent.create(model.next_cell, algo)
         t0 = time.perf_counter()
-        _, out = run_compiled(agent, world, plan.epsilon, plan.wind_level, seed_state(0))
+        _, out = run_compiled(agent, model, 0, plan.epsilon, plan.wind_level, seed_state(0))
         dt = time.perf_counter() - t0
         steps = int(out.steps.sum())
         if steps / dt > best:
@@ -96,26 +97,27 @@ def main() -> None:
 
     cfg = load_scenario(SCENARIO)
     t0 = time.perf_counter()
-    builder = TableBuilder(cfg, cfg.wind.levels)
-    world = builder.tables(0)
+    model = SurveyModel(cfg)
+    for level in cfg.wind.levels:
+        _ = model.tables(level, 0).detection_table
     build_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    builder.tables(1)
+    _ = model.tables(cfg.wind.levels[0], 1).detection_table
     layout_s = time.perf_counter() - t0
     plan = make_plan(args.episodes, cfg.wind.levels, 0, lambda e: 0)
-    print(f"{SCENARIO}: {builder.model.grid.n_cells} cells x {builder.model.grid.n_actions} "
+    print(f"{SCENARIO}: {model.grid.n_cells} cells x {model.grid.n_actions} "
           f"actions x 5 winds; plan: {args.episodes} episodes, two-phase, all winds")
     print(f"world tables: first build {build_s:.2f} s (cost tables + layout 0); one more "
           f"layout's perception table {layout_s:.2f} s")
 
     warm = make_plan(20, cfg.wind.levels, 0, lambda e: 0)
     t0 = time.perf_counter()
-    run_compiled(TabularAgent.create(builder.model.grid.next_cell, "q"), world, warm.epsilon,
+    run_compiled(TabularAgent.create(model.next_cell, "q"), model, 0, warm.epsilon,
                  warm.wind_level, 1)
     print(f"compiled kernel ready in {time.perf_counter() - t0:.2f} s (numba, cached on disk)")
     rates = {}
     for algo in ALGORITHMS:
-        rates[algo] = compiled_rate(builder, world, plan, algo, args.repeats)
+        rates[algo] = compiled_rate(model, plan, algo, args.repeats)
         r = rates[algo]
         print(f"compiled {algo:>14}: {r['steps_per_s'] / 1e6:6.2f} M steps/s "
               f"({r['steps']} steps, {args.episodes} episodes in {r['seconds']:.3f} s)")

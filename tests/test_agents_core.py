@@ -8,12 +8,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from windscout.agents.compiled import match_labels
 from windscout.agents.rng import SplitMix64, hashed_uniform, nb_index, nb_uniform, seed_state
 from windscout.agents.schedules import episodic_epsilon, make_plan
 from windscout.agents.tabular import TabularAgent, as_grid, battery_bin
 from windscout.config import load_scenario
 from windscout.errors import ConfigError
+from windscout.world.compiled import match_labels
 from windscout.world.grid import Grid
 from windscout.world.labels import LabelSet
 from windscout.world.model import SurveyModel

@@ -1,19 +1,12 @@
 """The compiled training path: whole episodes in numba over the world's tables.
 
-`SurveyEnv.step` (env/survey.py) is the behaviour; this module replays it from the tables of
-`SurveyModel` — the cost of each (cell, action) at each wind level, the next cell, and what the
-camera pipeline detects along every move of a goal layout (`MovePerception.table`, which runs
-the real renderer and detector) — together with the TD learners of `agents/tabular.py`. The
-same seed gives the same Q-table bit for bit as the reference path (tests/test_agents_compiled):
-the same float operations in the same order, and the same SplitMix64 draws in the same order.
-
-Per step, as in `SurveyEnv.step`: prune (cell, action); leaving the grid ends the episode with
-`reward.left_domain`, no move and no cost; otherwise pay the cost, match the move's detections
-against the labels (a detection farther than match_radius from every label is new, in order),
-r = −cost + C_r·new, then in this order: battery ≤ 0 ends (battery_empty; never with
-battery.unlimited), all goals labelled ends (all_found), entering the charger refills
-(recharge reward), no valid action left in the new cell ends (no_valid_actions); truncation
-after world.max_steps.
+The rules of a step are `world.dynamics.step`; this module runs them through their numba twin
+`world.compiled.compiled_step`, over the arrays of `SurveyModel.tables` (the cost of each
+(cell, action) at each wind level of the chunk, the next cell, and what the camera pipeline
+detects along every move of a goal layout), together with the TD learners of
+`agents/tabular.py`. The same seed gives the same Q-table bit for bit as the reference path
+(tests/test_agents_compiled): the same float operations in the same order, and the same
+SplitMix64 draws in the same order.
 """
 
 from __future__ import annotations
@@ -24,90 +17,18 @@ import numpy as np
 from numba import njit
 
 from windscout.agents.rng import nb_index, nb_uniform
-from windscout.agents.tabular import ALGO_CODE, TabularAgent
-from windscout.config import ScenarioConfig
+from windscout.agents.tabular import ALGO_CODE, TabularAgent, battery_bin
 from windscout.errors import ConfigError
-from windscout.physics import make_wind
-from windscout.world.model import SurveyModel, wind_index
-
-# Termination codes of the kernel (index into tabular.TERMINATION_CODES).
-T_NONE, T_ALL_FOUND, T_EMPTY, T_LEFT, T_STUCK, T_TRUNCATED = range(6)
-
-
-@dataclass
-class WorldTables:
-    """The environment of one goal layout as arrays (the kernel's inputs).
-
-    costs (n_levels, n_cells, A) battery percent per move at each wind level of `levels`;
-    next_cell (n_cells, A), −1 where the move leaves; distance_m (n_cells, A); base_mask
-    (n_cells, A) int8, the valid actions at the start of an episode; det_offsets
-    (n_cells·A + 1,) into det_positions (m, 2): what each move detects, in metres.
-    """
-
-    levels: tuple[float, ...]
-    costs: np.ndarray
-    next_cell: np.ndarray
-    distance_m: np.ndarray
-    base_mask: np.ndarray
-    det_offsets: np.ndarray
-    det_positions: np.ndarray
-    start: int
-    charger: int
-    n_goals: int
-    rewards: np.ndarray  # detection, all_found, battery_empty, left_domain, no_valid, recharge
-    match_r2: float
-    unlimited: bool  # battery.unlimited: an empty battery never ends the episode
-    max_steps: int  # −1: no truncation
-    ground_speed_mps: float
-    layout: int
-
-    def level_index(self, level: float) -> int:
-        return self.levels.index(float(level))
-
-
-class TableBuilder:
-    """Builds `WorldTables` for a scenario; the cost tables once, detections per layout."""
-
-    def __init__(self, cfg: ScenarioConfig, levels: tuple[float, ...],
-                 model: SurveyModel | None = None) -> None:
-        self.cfg = cfg
-        self.model = model if model is not None else SurveyModel(cfg)
-        self.levels = tuple(float(v) for v in levels)
-        for level in self.levels:
-            if not make_wind(cfg.wind, level).steady:
-                raise ConfigError(
-                    f"wind.kind {cfg.wind.kind!r} changes with time, so the compiled engine "
-                    "cannot tabulate its costs; train with `windscout train --engine reference`")
-        g = self.model.grid
-        self._costs = np.ascontiguousarray(
-            np.stack([self.model.cost_table(level) for level in self.levels]))
-        self._next = np.ascontiguousarray(g.next_cell, dtype=np.int64)
-        self._distance = np.ascontiguousarray(np.linalg.norm(g.move_vectors_m, axis=2))
-        base = np.ones((g.n_cells, g.n_actions), np.int8)
-        if cfg.world.mask_leaving:
-            base[g.next_cell < 0] = 0
-        self._base = base
-
-    def tables(self, layout: int) -> WorldTables:
-        cfg, g = self.cfg, self.model.grid
-        perception = self.model.perception(layout, cache=True)
-        offsets, positions = perception.table()
-        r = cfg.reward
-        charger = cfg.world.charger
-        return WorldTables(
-            levels=self.levels, costs=self._costs, next_cell=self._next,
-            distance_m=self._distance, base_mask=self._base,
-            det_offsets=np.ascontiguousarray(offsets, dtype=np.int64),
-            det_positions=np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 2),
-            start=g.index(cfg.world.start), charger=g.index(charger) if charger is not None else -1,
-            n_goals=len(perception.balls),
-            rewards=np.array([r.detection, r.all_found, r.battery_empty, r.left_domain,
-                              r.no_valid_actions, r.recharge], np.float64),
-            match_r2=cfg.detector.match_radius_m * cfg.detector.match_radius_m,
-            unlimited=bool(cfg.battery.unlimited),
-            max_steps=cfg.world.max_steps if cfg.world.max_steps is not None else -1,
-            ground_speed_mps=cfg.uav.ground_speed_mps, layout=int(layout),
-        )
+from windscout.world.compiled import (
+    NO_VALID_ACTIONS,
+    RUNNING,
+    TRUNCATED,
+    compiled_step,
+    mask_bits,
+    step_arrays,
+)
+from windscout.world.dynamics import Termination
+from windscout.world.model import SurveyModel
 
 
 @dataclass
@@ -129,30 +50,41 @@ class EpisodeArrays:
                    np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64), np.zeros(n))
 
 
-def run_compiled(agent: TabularAgent, world: WorldTables, epsilon: np.ndarray,
+def check_compilable(model: SurveyModel, levels) -> None:
+    """The compiled engine tabulates costs: refuse winds that change with time."""
+    for level in levels:
+        if not model.wind_field(float(level)).steady:
+            raise ConfigError(
+                f"wind.kind {model.cfg.wind.kind!r} changes with time, so the compiled engine "
+                "cannot tabulate its costs; train with `windscout train --engine reference`")
+
+
+def run_compiled(agent: TabularAgent, model: SurveyModel, layout: int, epsilon: np.ndarray,
                  wind_level: np.ndarray, rng_state: int) -> tuple[int, EpisodeArrays]:
-    """Train `agent` in place on len(epsilon) episodes of one layout; return the new
-    generator state and the records. `wind_level` holds each episode's normalised level."""
+    """Train `agent` in place on len(epsilon) episodes of goal layout `layout`; return the
+    new generator state and the records. `wind_level` holds each episode's normalised
+    level."""
     if agent.tables.dtype != np.float64 or not agent.tables.flags.c_contiguous:
         raise ValueError("the kernel updates the Q-tables in place: they must be a "
                          "C-contiguous float64 array")
     n = len(epsilon)
     out = EpisodeArrays.empty(n)
     wind_level = np.asarray(wind_level, dtype=np.float64).reshape(n)
-    distinct = np.unique(wind_level)
+    distinct = np.unique(wind_level).tolist() or [0.0]
+    check_compilable(model, distinct)
+    per_level = [model.tables(level, layout) for level in distinct]
+    costs = np.stack([t.costs for t in per_level])
     wind_q = np.zeros(n, np.int64)
     cost_idx = np.zeros(n, np.int64)
-    for level in distinct.tolist():
+    for i, (level, tables) in enumerate(zip(distinct, per_level)):
         here = wind_level == level
-        wind_q[here] = wind_index(level)
-        cost_idx[here] = world.level_index(level)
+        wind_q[here] = tables.wind_index
+        cost_idx[here] = i
+    first = per_level[0]
     state = _KERNELS[ALGO_CODE[agent.algo]](
         agent.tables, agent.alpha, agent.gamma,
-        np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, world.costs,
-        world.next_cell, world.distance_m, world.base_mask, world.det_offsets,
-        world.det_positions, world.start, world.charger, world.n_goals,
-        world.rewards, world.match_r2, world.unlimited, world.max_steps,
-        world.ground_speed_mps,
+        np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, costs,
+        mask_bits(first.base_mask), first.start, step_arrays(first),
         np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
         out.termination, out.battery_end, out.recharges, out.flight_time_s)
     return int(state), out
@@ -230,28 +162,6 @@ def _select(q0, q1, double, row, bits, n_actions, eps, state, best, first, n_tie
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def match_labels(labels, n_labels, positions, start, stop, r2):
-    """LabelSet.add in numba: match positions[start:stop] in order against labels[:n_labels]
-    (a detection is new if its squared distance to every label is > r²; new ones join the
-    labels at once); returns the new label count."""
-    for p in range(start, stop):
-        x = positions[p, 0]
-        y = positions[p, 1]
-        fresh = True
-        for m in range(n_labels):
-            dx = x - labels[m, 0]
-            dy = y - labels[m, 1]
-            if not dx * dx + dy * dy > r2:
-                fresh = False
-                break
-        if fresh:
-            labels[n_labels, 0] = x
-            labels[n_labels, 1] = y
-            n_labels += 1
-    return n_labels
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _value(q0, q1, double, i):
     if double:
         return q0[i] + q1[i]
@@ -259,31 +169,17 @@ def _value(q0, q1, double, i):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _battery_bin(battery, bins):
-    k = int(battery * bins / 100.0)
-    if k >= bins:
-        return bins - 1
-    return 0 if k < 0 else k
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell,
-                distance, base_mask, det_offsets, det_positions, start, charger, n_goals,
-                rewards, r2, unlimited, max_steps, ground_speed, state, out_return, out_steps,
-                out_energy, out_detected, out_term, out_battery, out_recharges, out_flight):
+def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start,
+                world, state, out_return, out_steps, out_energy, out_detected, out_term,
+                out_battery, out_recharges, out_flight):
+    (next_cell, distance, det_offsets, det_positions, charger, n_goals, rewards, r2, unlimited,
+     max_steps, ground_speed, full) = world
     n_cells, n_actions = next_cell.shape
     n_winds = tables.shape[2]
     bins = tables.shape[3]
     double = algo == 3
     q0 = tables[0].ravel()  # views: tables is C-contiguous
     q1 = tables[tables.shape[0] - 1].ravel()
-    detection, r_all, r_empty, r_left, r_stuck, r_recharge = (
-        rewards[0], rewards[1], rewards[2], rewards[3], rewards[4], rewards[5])
-    base_bits = np.zeros(n_cells, np.int64)
-    for c in range(n_cells):
-        for a in range(n_actions):
-            if base_mask[c, a]:
-                base_bits[c] |= np.int64(1) << a
     bits = base_bits.copy()
     touched = np.empty(n_cells * n_actions + 1, np.int64)
     labels = np.zeros((max(1, det_positions.shape[0]), 2))
@@ -293,67 +189,35 @@ def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, ne
         cost_table = costs[cost_idx[e]]
         n_labels = 0
         cell = start
-        battery = 100.0
+        battery = full
         flight = 0.0
         total = 0.0
         energy = 0.0
         steps = 0
         recharges = 0
-        term = T_NONE
+        term = RUNNING
         if bits[cell] == 0:
-            term = T_STUCK
+            term = NO_VALID_ACTIONS
         else:
-            b = _battery_bin(battery, bins)
+            b = battery_bin(battery, bins)
             row = ((cell * n_winds + w) * bins + b) * n_actions
             best, first, n_ties, _, n_valid, _, _ = _scan(q0, q1, double, row, bits[cell],
                                                           n_actions)
             state, a = _select(q0, q1, double, row, bits[cell], n_actions, eps, state, best,
                                first, n_ties, n_valid)
             while True:
-                # -- the environment step (SurveyEnv.step) --
-                bits[cell] &= ~(np.int64(1) << a)
                 touched[steps] = cell
-                steps += 1
-                dst = next_cell[cell, a]
-                cost = 0.0
-                done = False
-                if dst < 0:
-                    r = r_left
-                    term = T_LEFT
-                    done = True
-                    dst = cell
-                else:
-                    cost = cost_table[cell, a]
-                    flight += distance[cell, a] / ground_speed
-                    battery -= cost
-                    k = cell * n_actions + a
-                    n_before = n_labels
-                    n_labels = match_labels(labels, n_labels, det_positions, det_offsets[k],
-                                            det_offsets[k + 1], r2)
-                    r = -cost + detection * (n_labels - n_before)
-                    if battery <= 0.0 and not unlimited:
-                        battery = 0.0
-                        r += r_empty
-                        term = T_EMPTY
-                        done = True
-                    elif n_labels >= n_goals:
-                        r += r_all
-                        term = T_ALL_FOUND
-                        done = True
-                    else:
-                        if dst == charger:
-                            battery = 100.0
-                            r += r_recharge
-                            recharges += 1
-                        if bits[dst] == 0:
-                            r += r_stuck
-                            term = T_STUCK
-                            done = True
-                truncated = (not done) and max_steps > 0 and steps >= max_steps
+                # -- the environment step: world.dynamics.step --
+                dst, battery, flight, n_labels, steps, r, term, cost, recharged = compiled_step(
+                    cost_table, next_cell, distance, det_offsets, det_positions, charger,
+                    n_goals, rewards, r2, unlimited, max_steps, ground_speed, full,
+                    bits, labels, cell, battery, flight, n_labels, steps, a)
+                recharges += recharged
+                done = term != RUNNING and term != TRUNCATED
                 total += r
                 energy += cost
                 # -- the learner (TabularAgent.select, then TabularAgent.update) --
-                b2 = _battery_bin(battery, bins)
+                b2 = battery_bin(battery, bins)
                 row2 = ((dst * n_winds + w) * bins + b2) * n_actions
                 a2 = -1
                 best2 = 0.0
@@ -386,10 +250,7 @@ def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, ne
                     else:  # Expected SARSA: r + γ E_π Q(s', ·)
                         target = r + gamma * (eps * (tot2 / n_valid2) + (1.0 - eps) * best2)
                     q0[i] = qsa + alpha * (target - qsa)  # Q += α[target − Q]
-                if done:
-                    break
-                if truncated:
-                    term = T_TRUNCATED
+                if term != RUNNING:  # ended, or truncated
                     break
                 cell = dst
                 a = a2
@@ -407,73 +268,21 @@ def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, ne
     return state
 
 
-
 # One kernel per algorithm: `_train_impl` is inlined with a constant `algo`, so each loop
 # is compiled without the other learners' branches (and only when first used).
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _train_q(
-    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
-    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-    out_recharges, out_flight,
-):
-    return _train_impl(
-        tables, 0,
-        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
-        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
-        out_battery, out_recharges, out_flight,
-    )
+def _kernel(algo: int):
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def kernel(tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start, world,
+               state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
+               out_recharges, out_flight):
+        return _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs,
+                           base_bits, start, world, state, out_return, out_steps, out_energy,
+                           out_detected, out_term, out_battery, out_recharges, out_flight)
+
+    return kernel
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _train_sarsa(
-    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
-    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-    out_recharges, out_flight,
-):
-    return _train_impl(
-        tables, 1,
-        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
-        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
-        out_battery, out_recharges, out_flight,
-    )
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _train_expected_sarsa(
-    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
-    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-    out_recharges, out_flight,
-):
-    return _train_impl(
-        tables, 2,
-        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
-        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
-        out_battery, out_recharges, out_flight,
-    )
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _train_double_q(
-    tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-    det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited, max_steps,
-    ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-    out_recharges, out_flight,
-):
-    return _train_impl(
-        tables, 3,
-        alpha, gamma, epsilon, wind_q, cost_idx, costs, next_cell, distance, base_mask,
-        det_offsets, det_positions, start, charger, n_goals, rewards, r2, unlimited,
-        max_steps, ground_speed, state, out_return, out_steps, out_energy, out_detected, out_term,
-        out_battery, out_recharges, out_flight,
-    )
-
-
-_KERNELS = (_train_q, _train_sarsa, _train_expected_sarsa, _train_double_q)
+_KERNELS = tuple(_kernel(code) for code in range(len(ALGO_CODE)))
+TERMINATION_NAMES = np.array([t.name for t in Termination], dtype=object)

@@ -31,10 +31,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from windscout.agents.rng import SplitMix64
-from windscout.config import PAPER_WIND_LEVELS
+from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS
 from windscout.errors import ConfigError
+from windscout.world.dynamics import Termination
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
@@ -47,10 +49,12 @@ def check_algorithm(algo: str) -> str:
     return algo
 
 
+@njit(cache=True, inline="always", error_model="numpy")
 def battery_bin(battery_pct: float, bins: int) -> int:
     """The Q-table's battery index: `bins` equal slices of 0…100 % (100 % in the top one;
-    a battery below 0, possible with battery.unlimited, in the bottom one)."""
-    b = int(battery_pct * bins / 100.0)
+    a battery below 0, possible with battery.unlimited, in the bottom one). Compiled once,
+    called by the reference path and inlined in the compiled kernel."""
+    b = int(battery_pct * bins / FULL_BATTERY_PCT)
     if b >= bins:
         return bins - 1
     return 0 if b < 0 else b
@@ -182,10 +186,6 @@ def as_grid(q: np.ndarray, shape: tuple[int, int, int]) -> np.ndarray:
 
 # -- the reference episode: the agent drives the Gymnasium environment ----------------------
 
-TERMINATION_CODES = ("", "all_found", "battery_empty", "left_domain", "no_valid_actions",
-                     "truncated")
-
-
 def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: float,
                       layout: int, env_seed: int, rng: SplitMix64) -> dict[str, Any]:
     """Train on one episode through `env` (a `SurveyEnv`), step by step; return its record."""
@@ -211,11 +211,11 @@ def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: floa
             a2 = -1 if terminated else agent.select(s2, mask2, epsilon, rng)
             agent.update(s, a, r, s2, a2, mask2, terminated, epsilon, rng)
             if terminated or truncated:
-                termination = info["termination"] or "truncated"
+                termination = info["termination"]
                 break
             s, a = s2, a2
     else:
-        termination = "no_valid_actions"
+        termination = Termination.no_valid_actions.name
     return {
         "return": total, "steps": steps, "energy": energy, "detected": info["detected"],
         "goals": info["goals"], "termination": termination, "battery_end": info["battery"],

@@ -23,14 +23,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from windscout.agents.compiled import TableBuilder, run_compiled
+from windscout.agents.compiled import TERMINATION_NAMES, check_compilable, run_compiled
 from windscout.agents.io import load_agent, save_agent
 from windscout.agents.plots import write_learning_curve
 from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
 from windscout.agents.schedules import SCHEDULES, TrainingPlan, make_plan
 from windscout.agents.tabular import (
     ALGORITHMS,
-    TERMINATION_CODES,
     TabularAgent,
     check_algorithm,
     reference_episode,
@@ -210,13 +209,14 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     e = len(records)
     steps = 0
     learn_s = build_s = 0.0
-    builder = world = env = None
+    env = None
     if settings.engine == "compiled" and e < total:
         t0 = time.perf_counter()
-        builder = TableBuilder(cfg, training_levels(cfg, settings.wind), model)
-        world = builder.tables(int(plan.layout[e]))
-        run_compiled(agent, world, plan.epsilon[:0], plan.wind_level[:0], rng_state)  # load
+        check_compilable(model, training_levels(cfg, settings.wind))
+        _ = model.tables(float(plan.wind_level[e]), int(plan.layout[e])).detection_table
         build_s += time.perf_counter() - t0
+        run_compiled(agent, model, int(plan.layout[e]), plan.epsilon[:0],  # compile / load
+                     plan.wind_level[:0], rng_state)
     elif e < total:
         from windscout.env.survey import SurveyEnv
 
@@ -228,20 +228,20 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
         while (end < limit and plan.layout[end] == layout
                and end - e < MAX_CHUNK[settings.engine]):
             end += 1
-        if builder is not None:
-            if world is None or world.layout != layout:
-                t0 = time.perf_counter()
-                world = builder.tables(layout)
-                build_s += time.perf_counter() - t0
+        if env is None:
             t0 = time.perf_counter()
-            rng_state, arrays = run_compiled(agent, world, plan.epsilon[e:end],
+            tables = model.tables(float(plan.wind_level[e]), layout)
+            _ = tables.detection_table  # the perception table of a new layout: build time
+            build_s += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            rng_state, arrays = run_compiled(agent, model, layout, plan.epsilon[e:end],
                                              plan.wind_level[e:end], rng_state)
             learn_s += time.perf_counter() - t0
             rows = {
                 "return": arrays.returns, "steps": arrays.steps, "energy": arrays.energy,
                 "detected": arrays.detected,
-                "goals": np.full(end - e, world.n_goals, np.int64),
-                "termination": np.array(TERMINATION_CODES, dtype=object)[arrays.termination],
+                "goals": np.full(end - e, tables.n_goals, np.int64),
+                "termination": TERMINATION_NAMES[arrays.termination],
                 "battery_end": arrays.battery_end, "recharges": arrays.recharges,
                 "flight_time_s": arrays.flight_time_s,
             }

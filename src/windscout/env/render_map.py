@@ -41,21 +41,23 @@ def draw_map(env) -> np.ndarray:
     for j in range(ny + 1):
         p = _to_px(env, [[0, j * cy], [width_m, j * cy]], scale, hh)
         cv2.line(canvas, tuple(p[0]), tuple(p[1]), GRID, 1)
-    if env._charger >= 0:
-        c = _to_px(env, grid.centres_m[env._charger, :2], scale, hh)[0]
+    tables, state = env.tables, env.state
+    if tables.charger >= 0:
+        c = _to_px(env, grid.centres_m[tables.charger, :2], scale, hh)[0]
         s = max(4, int(0.3 * cx * scale))
         cv2.rectangle(canvas, tuple(c - s), tuple(c + s), CHARGER, 2)
         cv2.putText(canvas, "C", tuple(c + [-4, 4]), cv2.FONT_HERSHEY_SIMPLEX, 0.4, CHARGER, 1)
-    labels = env.labels.as_array()
-    for (x, y), r in zip(env.perception.balls.positions_m, env.perception.balls.radii_m):
-        found = len(labels) and np.min(np.hypot(*(labels - [x, y]).T)) <= env.labels.radius_m
+    labels = state.labels.as_array()
+    balls = tables.perception.balls
+    for (x, y), r in zip(balls.positions_m, balls.radii_m):
+        found = len(labels) and np.min(np.hypot(*(labels - [x, y]).T)) <= state.labels.radius_m
         p = tuple(_to_px(env, [x, y], scale, hh)[0])
         radius = max(3, int(4 + 4 * r))
         if found:
             cv2.circle(canvas, p, radius, FOUND, -1, cv2.LINE_AA)
         else:
             cv2.circle(canvas, p, radius, MISSED, 2, cv2.LINE_AA)
-    path = _to_px(env, grid.centres_m[env.path, :2], scale, hh)
+    path = _to_px(env, grid.centres_m[state.path, :2], scale, hh)
     if len(path) > 1:
         cv2.polylines(canvas, [path], False, PATH, 2, cv2.LINE_AA)
     drone = tuple(path[-1])
@@ -66,7 +68,7 @@ def draw_map(env) -> np.ndarray:
 
 
 def _wind_arrow(canvas: np.ndarray, env, origin: tuple[int, int]) -> None:
-    wx, wy = env._wind_here(env._centres[env.cell])
+    wx, wy = env.wind_here()
     speed = float(np.hypot(wx, wy))
     end = origin
     if speed > 1e-9:
@@ -78,8 +80,9 @@ def _wind_arrow(canvas: np.ndarray, env, origin: tuple[int, int]) -> None:
 
 
 def _panel(canvas: np.ndarray, env, x0: int) -> None:
-    pose = np.asarray(env._centres[env.cell])
-    balls = env.perception.balls
+    state = env.state
+    pose = env.model.grid.centres_m[state.cell]
+    balls = env.tables.perception.balls
     scene = env.model.renderer.scene(pose, balls)
     seg = env.model.renderer.segmentation(pose, balls)
     boxed = draw_detections(scene, env.model.detector.detect(seg, pose))
@@ -90,13 +93,13 @@ def _panel(canvas: np.ndarray, env, x0: int) -> None:
     y = y0 + cam[0] + 22
     bar_w = cam[1]
     cv2.rectangle(canvas, (x0 + 12, y - 10), (x0 + 12 + bar_w, y + 2), GRID, -1)
-    fill = int(bar_w * max(0.0, min(1.0, env.battery / 100.0)))
-    colour = FOUND if env.battery > 30 else MISSED
+    fill = int(bar_w * max(0.0, min(1.0, state.battery / env.tables.full_battery_pct)))
+    colour = FOUND if state.battery > 30 else MISSED
     cv2.rectangle(canvas, (x0 + 12, y - 10), (x0 + 12 + fill, y + 2), colour, -1)
     lines = [
-        f"battery {env.battery:5.1f} %",
-        f"found {len(env.labels)}/{env.n_goals}   step {env.steps}",
-        f"cell {env._cells[env.cell]}  alt {pose[2]:.0f} m",
+        f"battery {state.battery:5.1f} %",
+        f"found {len(state.labels)}/{env.tables.n_goals}   step {state.steps}",
+        f"cell {env.model.grid.cell(state.cell)}  alt {pose[2]:.0f} m",
     ]
     for n, text in enumerate(lines):
         cv2.putText(canvas, text, (x0 + 12, y + 22 + 18 * n), cv2.FONT_HERSHEY_SIMPLEX, 0.45,

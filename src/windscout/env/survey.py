@@ -10,13 +10,12 @@ import numpy as np
 from gymnasium import spaces
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, check_wind_level, load_scenario
-from windscout.errors import InvalidActionError, WindscoutError
+from windscout.errors import WindscoutError
 from windscout.physics import ConstantWind, make_wind
-from windscout.world.grid import ACTION_NAMES
-from windscout.world.labels import LabelSet
-from windscout.world.model import SurveyModel, wind_index
+from windscout.world.dynamics import EpisodeState, Termination, WorldTables, initial_state, step
+from windscout.world.model import SurveyModel
 
-TERMINATIONS = ("all_found", "battery_empty", "left_domain", "no_valid_actions")
+TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["termination"] ends
 
 
 class SurveyEnv(gym.Env):
@@ -80,7 +79,10 @@ class SurveyEnv(gym.Env):
 
     ## Episode End
     Termination: `info["termination"]` is one of "all_found", "battery_empty", "left_domain",
-    "no_valid_actions". Truncation: after `world.max_steps` steps, if set.
+    "no_valid_actions" (the names of `windscout.world.dynamics.Termination`). Truncation:
+    after `world.max_steps` steps, if set; `info["termination"]` is then "truncated".
+    A move that empties the battery costs what was left (`info["energy"]` is the battery
+    before it), so the energy of an episode always agrees with its battery.
 
     ## Info
     action_mask, battery (percent), energy (this step's cost, battery percent), new_detections,
@@ -96,8 +98,12 @@ class SurveyEnv(gym.Env):
     `render_mode="rgb_array"` draws a top-down map with the camera frame inset.
 
     ## Model
-    `env.unwrapped.model` is the `SurveyModel`: cost tables per wind level, the next-cell
-    table and what each move detects, so a planner can solve the MDP exactly.
+    The rules are `windscout.world.dynamics.step`; this class only turns its state into
+    observations, infos and masks. `env.unwrapped.tables` is the episode's `WorldTables`
+    (costs per cell and action, next cell, base mask, charger, rewards and what each move
+    detects, so a planner can solve the MDP exactly), `env.unwrapped.state` its
+    `EpisodeState` (cell, battery, labels, pruning mask, path, flight time), and
+    `env.unwrapped.model` the `SurveyModel` that builds the tables.
 
     ## Version History
     * v0: initial version.
@@ -126,29 +132,11 @@ class SurveyEnv(gym.Env):
         self.action_space = spaces.Discrete(self.n_actions)
         self.observation_space = spaces.MultiDiscrete([nx, ny, nz, 101, len(PAPER_WIND_LEVELS)])
 
-        # Hot-path tables as Python lists: indexing them is several times faster than numpy.
-        self._next = g.next_cell.tolist()
         self._cells = [tuple(c) for c in g.cells.tolist()]
         self._centres = [tuple(c) for c in g.centres_m.tolist()]
-        self._distance = np.linalg.norm(g.move_vectors_m, axis=2).tolist()
-        base = np.ones((g.n_cells, self.n_actions), np.int8)
-        if self.cfg.world.mask_leaving:
-            base[g.next_cell < 0] = 0
-        self._base_mask = base
-        self._base_remaining = base.sum(axis=1).tolist()
-        self._start = g.index(self.cfg.world.start)
-        charger = self.cfg.world.charger
-        self._charger = g.index(charger) if charger is not None else -1
-        r = self.cfg.reward
-        self._rewards = (r.detection, r.all_found, r.battery_empty, r.left_domain,
-                         r.no_valid_actions, r.recharge)
-        self._unlimited = self.cfg.battery.unlimited
-        self._steady: dict[float, tuple] = {}
         self.episode = -1
-        self.labels = LabelSet(self.cfg.detector.match_radius_m)
-        self._mask = base.copy()
-        self._remaining = list(self._base_remaining)
-        self.path: list[int] = []
+        self.tables: WorldTables | None = None
+        self.state: EpisodeState | None = None
 
     # -- episode ---------------------------------------------------------------------------
 
@@ -166,129 +154,105 @@ class SurveyEnv(gym.Env):
             levels = self.cfg.wind.levels
             level = levels[int(self.np_random.integers(len(levels)))]
         level = check_wind_level(level, "options['wind']")
-        self.wind_level = level
-        self.wind_idx = wind_index(level)
-        if self.cfg.wind.kind == "gusts":  # the episode's gusts come from its seed
-            self.wind = make_wind(self.cfg.wind, level, np.random.default_rng(
-                int(self.np_random.integers(2**63))))
-            self._costs = None
-        else:  # steady: one field and one cost table per level, built once
-            cached = self._steady.get(level)
-            if cached is None:
-                wind = make_wind(self.cfg.wind, level)
-                cached = (wind, self.model.move_costs(wind).tolist())
-                self._steady[level] = cached
-            self.wind, self._costs = cached
         layout = options.get("layout", self.model.layout_index(self.episode))
         if not isinstance(layout, int | np.integer) or layout < 0:
             raise WindscoutError(f"options['layout'] must be an integer >= 0, got {layout!r}")
-        self.layout = int(layout)
-        self.perception = self.model.perception(self.layout, cache=self.perception_cache)
-        self.n_goals = len(self.perception.balls)
-
-        self.cell = self._start
-        self.battery = 100.0
-        self.flight_time_s = 0.0
-        self.steps = 0
-        self.labels.clear()
-        self._mask = self._base_mask.copy()
-        self._remaining = list(self._base_remaining)
-        self.path = [self.cell]
-        self._last_energy = 0.0
+        live = not self.perception_cache
+        if self.cfg.wind.kind == "gusts":  # the episode's gusts come from its seed
+            wind = make_wind(self.cfg.wind, level, np.random.default_rng(
+                int(self.np_random.integers(2**63))))
+            self.tables = self.model.tables(level, int(layout), live=live, wind=wind)
+        else:  # steady: the tables of each level and layout are built once
+            self.tables = self.model.tables(level, int(layout), live=live)
+        self.state = initial_state(self.tables)
         return self._obs(), self._info(0.0, 0, False, None)
 
     def step(self, action):
-        a = int(action)
-        cell = self.cell
-        if not 0 <= a < self.n_actions or not self._mask[cell, a]:
-            raise InvalidActionError(self._invalid_message(a))
-        self._mask[cell, a] = 0
-        self._remaining[cell] -= 1
-        self.steps += 1
-        detection, all_found, empty, left, stuck, recharge = self._rewards
-        dst = self._next[cell][a]
-        termination = None
-        cost = 0.0
-        new = 0
-        recharged = False
-        if dst < 0:
-            reward = left
-            termination = "left_domain"
-        else:
-            if self._costs is not None:
-                cost = self._costs[cell][a]
-            else:
-                cost = float(self.model.move_costs(self.wind, self.flight_time_s,
-                                                   np.array([cell]), np.array([a]))[0])
-            self.flight_time_s += self._distance[cell][a] / self.cfg.uav.ground_speed_mps
-            self.battery -= cost
-            found = self.perception.move(cell, a)
-            new = self.labels.add(found) if len(found) else 0
-            reward = -cost + detection * new
-            self.cell = dst
-            self.path.append(dst)
-            if self.battery <= 0.0 and not self._unlimited:
-                self.battery = 0.0
-                reward += empty
-                termination = "battery_empty"
-            elif len(self.labels) >= self.n_goals:
-                reward += all_found
-                termination = "all_found"
-            else:
-                if dst == self._charger:
-                    self.battery = 100.0
-                    reward += recharge
-                    recharged = True
-                if self._remaining[dst] == 0:
-                    reward += stuck
-                    termination = "no_valid_actions"
-        truncated = termination is None and (
-            self.cfg.world.max_steps is not None and self.steps >= self.cfg.world.max_steps)
-        self._last_energy = cost
-        return (self._obs(), float(reward), termination is not None, truncated,
-                self._info(cost, new, recharged, termination))
+        t = step(self.tables, self.state, action)
+        ended = t.termination
+        name = None if ended is Termination.running else ended.name
+        return (self._obs(), t.reward, ended.terminal, ended is Termination.truncated,
+                self._info(t.cost, t.new_detections, t.recharged, name))
+
+    # -- public views of the episode --------------------------------------------------------
+
+    @property
+    def wind_level(self) -> float:
+        return self.tables.wind_level
+
+    @property
+    def wind(self):
+        return self.tables.wind
+
+    @property
+    def layout(self) -> int:
+        return self.tables.layout
+
+    @property
+    def perception(self):
+        return self.tables.perception
+
+    @property
+    def labels(self):
+        return self.state.labels
+
+    @property
+    def path(self) -> list[int]:
+        return self.state.path
+
+    @property
+    def cell(self) -> int:
+        return self.state.cell
+
+    @property
+    def battery(self) -> float:
+        return self.state.battery
+
+    @property
+    def flight_time_s(self) -> float:
+        return self.state.flight_time_s
+
+    @property
+    def n_goals(self) -> int:
+        return self.tables.n_goals
+
+    def wind_here(self) -> tuple[float, float]:
+        """The wind at the drone now (m/s, x and y)."""
+        if isinstance(self.wind, ConstantWind):
+            return self.wind.vector_mps
+        w = self.wind.velocity(np.array([self._centres[self.state.cell]]),
+                               self.state.flight_time_s)[0]
+        return (float(w[0]), float(w[1]))
 
     # -- helpers ---------------------------------------------------------------------------
 
     def _obs(self) -> np.ndarray:
-        i, j, k = self._cells[self.cell]
-        battery = min(100, max(0, math.ceil(self.battery)))
-        return np.array([i, j, k, battery, self.wind_idx], np.int64)
+        state = self.state
+        i, j, k = self._cells[state.cell]
+        battery = min(100, max(0, math.ceil(state.battery)))
+        return np.array([i, j, k, battery, self.tables.wind_index], np.int64)
 
     def _info(self, cost: float, new: int, recharged: bool, termination: str | None) -> dict:
-        position = self._centres[self.cell]
+        state = self.state
         return {
-            "action_mask": self._mask[self.cell].copy(),
-            "battery": self.battery,
+            "action_mask": state.mask[state.cell].copy(),
+            "battery": state.battery,
             "energy": cost,
             "new_detections": new,
-            "detected": len(self.labels),
-            "goals": self.n_goals,
-            "position_m": position,
-            "wind": self._wind_here(position),
-            "wind_level": self.wind_level,
+            "detected": len(state.labels),
+            "goals": self.tables.n_goals,
+            "position_m": self._centres[state.cell],
+            "wind": self.wind_here(),
+            "wind_level": self.tables.wind_level,
             "recharged": recharged,
             "termination": termination,
-            "flight_time_s": self.flight_time_s,
-            "layout": self.layout,
+            "flight_time_s": state.flight_time_s,
+            "layout": self.tables.layout,
         }
-
-    def _wind_here(self, position) -> tuple[float, float]:
-        if isinstance(self.wind, ConstantWind):
-            return self.wind.vector_mps
-        w = self.wind.velocity(np.array([position]), self.flight_time_s)[0]
-        return (float(w[0]), float(w[1]))
-
-    def _invalid_message(self, a: int) -> str:
-        valid = [f"{i} ({ACTION_NAMES[i]})" for i in np.flatnonzero(self._mask[self.cell])]
-        if not 0 <= a < self.n_actions:
-            return f"action {a} is outside Discrete({self.n_actions}); valid now: {valid}"
-        return (f"action {a} ({ACTION_NAMES[a]}) was already taken from cell "
-                f"{self._cells[self.cell]} this episode (pruned); valid now: {valid}")
 
     def action_masks(self) -> np.ndarray:
         """Valid actions now, as bools (the convention of sb3-contrib's MaskablePPO)."""
-        return self._mask[self.cell].astype(bool)
+        return self.state.mask[self.state.cell].astype(bool)
 
     def geolocation_errors_m(self) -> np.ndarray:
         """Distance from each label to the nearest true ball (m): the geolocation error."""

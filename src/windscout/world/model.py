@@ -10,7 +10,8 @@ from functools import cached_property
 
 import numpy as np
 
-from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.errors import ConfigError
 from windscout.physics import (
     DragTable,
     PaperPowerModel,
@@ -20,9 +21,15 @@ from windscout.physics import (
     make_wind,
 )
 from windscout.vision import ColourDetector, NumpyRenderer, Palette, PinholeCamera
+from windscout.world.dynamics import WorldTables, build_tables
 from windscout.world.goals import goal_layout
 from windscout.world.grid import DOWN, UP, Grid
 from windscout.world.perception import MovePerception
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def wind_index(level: float) -> int:
@@ -60,6 +67,9 @@ class SurveyModel:
         self.detector = ColourDetector(self.camera, d.lower_rgb, d.upper_rgb, d.min_area_px,
                                        d.connectivity)
         self._perception: dict[int, MovePerception] = {}
+        self._winds: dict[float, WindField] = {}
+        self._costs: dict[float, np.ndarray] = {}
+        self._tables: dict[tuple[float, int, bool], WorldTables] = {}
 
     # -- energy ------------------------------------------------------------------------------
 
@@ -110,19 +120,71 @@ class SurveyModel:
         inside = g.next_cell[cells_idx, acts] >= 0
         cost[(acts == UP) & inside] = self.climb_cost
         cost[(acts == DOWN) & inside] = self.climb_cost * self.cfg.power.descend_factor
-        cost *= 100.0 / self.capacity
+        cost *= FULL_BATTERY_PCT / self.capacity
         return cost.reshape(g.n_cells, g.n_actions) if cells is None else cost
 
-    def cost_table(self, level: float) -> np.ndarray:
-        """(n_cells, n_actions) battery percent per move at a steady normalised wind level."""
-        wind = make_wind(self.cfg.wind, level)
-        if not wind.steady:
-            raise ValueError("cost_table needs a steady wind; gusts change every step")
-        return self.move_costs(wind)
+    def wind_field(self, level: float) -> WindField:
+        """The scenario's wind field at a normalised level (steady fields memoised)."""
+        found = self._winds.get(float(level))
+        if found is None:
+            found = make_wind(self.cfg.wind, level)
+            if found.steady:
+                self._winds[float(level)] = found
+        return found
 
-    def cost_tables(self) -> np.ndarray:
-        """(5, n_cells, n_actions): the cost table at each paper wind level."""
-        return np.stack([self.cost_table(w) for w in PAPER_WIND_LEVELS])
+    def cost_table(self, level: float) -> np.ndarray:
+        """(n_cells, n_actions) battery percent per move at a steady normalised wind level,
+        memoised (read-only)."""
+        found = self._costs.get(float(level))
+        if found is None:
+            wind = self.wind_field(level)
+            if not wind.steady:
+                raise ConfigError(
+                    f"wind.kind {self.cfg.wind.kind!r} changes with time, so its costs have "
+                    "no table; they are computed at each step (the reference engine)")
+            found = np.ascontiguousarray(self.move_costs(wind))
+            found.flags.writeable = False
+            self._costs[float(level)] = found
+        return found
+
+    # -- the fixed tables of the grid (read-only arrays shared by every episode) -------------
+
+    @cached_property
+    def next_cell(self) -> np.ndarray:
+        """(n_cells, n_actions) int64: the cell each move reaches, −1 where it leaves."""
+        return _frozen(np.ascontiguousarray(self.grid.next_cell, dtype=np.int64))
+
+    @cached_property
+    def distance_m(self) -> np.ndarray:
+        """(n_cells, n_actions) metres flown by each move (0 where it leaves)."""
+        return _frozen(np.ascontiguousarray(np.linalg.norm(self.grid.move_vectors_m, axis=2)))
+
+    @cached_property
+    def base_mask(self) -> np.ndarray:
+        """(n_cells, n_actions) int8: the valid actions at the start of an episode (all, but
+        with `world.mask_leaving` not those that leave the grid)."""
+        base = np.ones((self.grid.n_cells, self.grid.n_actions), np.int8)
+        if self.cfg.world.mask_leaving:
+            base[self.grid.next_cell < 0] = 0
+        return _frozen(base)
+
+    def tables(self, wind_level: float, layout: int = 0, *, live: bool = False,
+               wind: WindField | None = None) -> WorldTables:
+        """The frozen tables of one wind level and goal layout (`world.dynamics`), memoised
+        for steady winds; `wind` gives this episode's own field (gusts), `live` renders and
+        detects when a move is flown."""
+        if wind is not None:
+            return build_tables(self, wind_level, layout, wind=wind, live=live)
+        key = (float(wind_level), int(layout), bool(live))
+        found = self._tables.get(key)
+        if found is None:
+            found = build_tables(self, wind_level, layout, live=live)
+            if found.costs is None:  # a field that changes with time: nothing to memoise
+                return found
+            if len(self._tables) >= 16:  # the paper's 5 levels x a few layouts; drop the oldest
+                self._tables.pop(next(iter(self._tables)))
+            self._tables[key] = found
+        return found
 
     # -- perception --------------------------------------------------------------------------
 

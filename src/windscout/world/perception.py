@@ -38,6 +38,7 @@ class MovePerception:
         self._moves: dict[int, np.ndarray] = {}
         self._poses: dict[tuple[float, float, float], np.ndarray] = {}
         self._empty_view: np.ndarray | None = None
+        self._table: tuple[np.ndarray, np.ndarray] | None = None
         n = frames_per_move
         self._fractions = np.array([1.0]) if n == 1 else np.linspace(0.0, 1.0, n)
 
@@ -67,6 +68,12 @@ class MovePerception:
         return found
 
     def table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every move's detections, built once per layout (see `_build_table`)."""
+        if self._table is None:
+            self._table = self._build_table()
+        return self._table
+
+    def _build_table(self) -> tuple[np.ndarray, np.ndarray]:
         """Every move's detections: `offsets` (n_cells·n_actions + 1,) into `positions` (m, 2),
         move (cell, action) owning positions[offsets[c·A + a] : offsets[c·A + a + 1]].
 
@@ -93,7 +100,8 @@ class MovePerception:
             chunks.append(chunk)
         counts = np.array([len(ch) for ch in chunks], np.int64)
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        positions = np.concatenate(chunks + [_EMPTY]).reshape(-1, 2)
+        positions = np.ascontiguousarray(np.concatenate(chunks + [_EMPTY]).reshape(-1, 2),
+                                         dtype=np.float64)
         return offsets, positions
 
     def _all_poses(self) -> np.ndarray:

@@ -1,0 +1,302 @@
+"""The rules of a survey flight, stated once (SPEC §4): frozen tables, an episode state, `step`.
+
+As in gymnax (`EnvParams`, `EnvState`, one pure `step_env`) and Gymnasium toy-text (`P[s][a]`):
+`WorldTables` holds everything fixed for an episode — one scenario, one wind, one goal
+layout — as arrays a planner can read; `EpisodeState` holds everything that changes; `step`
+is the transition. The Gymnasium environment (env/survey.py), the compiled trainer
+(agents/compiled.py, through the numba twin `world.compiled.compiled_step`), the baselines and
+every planner call these and write no rule again.
+
+One step, `step(tables, state, action)`, in this order:
+
+    #  rule (SPEC §4)                                          reward           ends with
+    1  the action is out of range or pruned: InvalidActionError
+    2  prune (cell, action) for the rest of the episode;
+       steps += 1
+    3  the move leaves the grid: the drone stays, flies and     left_domain      left_domain
+       pays nothing
+    4  otherwise fly: pay the move's cost (battery %), add      −cost
+       its flight time, move to the next cell, credit the       + detection·new
+       move's detections (one farther than match_radius
+       from every label is a new label)
+    5  battery at or below 0 (never with battery.unlimited):    + battery_empty  battery_empty
+       the move drew only what was left, so its cost is the
+       battery before it, and the battery is 0
+    6  else every goal labelled                                 + all_found      all_found
+    7  else entering the charger refills to FULL_BATTERY_PCT    + recharge
+    8  then no valid action left in the new cell                + no_valid_actions
+                                                                                 no_valid_actions
+    9  not ended, and world.max_steps steps taken                                truncated
+
+Rule 5 is the battery rule: the energy a flight reports always agrees with its battery
+(with no recharge, energy = FULL_BATTERY_PCT − battery at the end), so no flight reports more
+than a battery's worth on one battery. Winds that change with time (gusts) have no cost table
+(`tables.costs` is None): the cost of a move is computed when it is flown, at the midpoint of
+the move at the flight time so far.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from functools import cached_property
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from windscout.config import FULL_BATTERY_PCT, RewardConfig
+from windscout.errors import InvalidActionError
+from windscout.physics import WindField
+from windscout.world.grid import ACTION_NAMES, Grid
+from windscout.world.labels import LabelSet
+from windscout.world.perception import MovePerception
+
+if TYPE_CHECKING:
+    from windscout.world.model import SurveyModel
+
+
+class Termination(IntEnum):
+    """How an episode ended; the names are the strings users see in info, records and files.
+
+    `running` is the code of an episode that has not ended (never written to a file);
+    `truncated` is the end by `world.max_steps` (Gymnasium's truncation, not a termination);
+    `plan_done` ends a flight whose planner had no more moves (a sweep at its last cell)."""
+
+    running = 0
+    all_found = 1
+    battery_empty = 2
+    left_domain = 3
+    no_valid_actions = 4
+    truncated = 5
+    plan_done = 6
+
+    @property
+    def terminal(self) -> bool:
+        """An end of the MDP (Gymnasium `terminated`): bootstraps nothing."""
+        return self in _TERMINAL
+
+
+_TERMINAL = frozenset({Termination.all_found, Termination.battery_empty,
+                       Termination.left_domain, Termination.no_valid_actions})
+
+
+@dataclass(frozen=True, eq=False)
+class WorldTables:
+    """One scenario, one wind, one goal layout, as frozen tables (built by `build_tables`).
+
+    Shapes: n = grid.n_cells, A = grid.n_actions. `costs` (n, A) battery percent per move
+    (0 where the move leaves the grid), or None when the wind changes with time; `next_cell`
+    (n, A) the cell each move reaches, −1 where it leaves; `distance_m` (n, A); `base_mask`
+    (n, A) int8, the valid actions at the start of an episode; `perception` what every move
+    detects (`perception.move(cell, action)`, (m, 2) ground positions in metres, and
+    `detection_table` for all moves at once)."""
+
+    grid: Grid
+    wind_level: float
+    wind_index: int
+    wind: WindField
+    layout: int
+    costs: np.ndarray | None
+    next_cell: np.ndarray
+    distance_m: np.ndarray
+    base_mask: np.ndarray
+    start: int
+    charger: int  # −1: no charger
+    rewards: RewardConfig
+    match_radius_m: float
+    unlimited: bool
+    max_steps: int | None
+    ground_speed_mps: float
+    perception: MovePerception
+    model: SurveyModel = field(repr=False)
+    full_battery_pct: float = FULL_BATTERY_PCT
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.perception.balls)
+
+    @property
+    def n_actions(self) -> int:
+        return self.next_cell.shape[1]
+
+    @property
+    def detection_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every move's detections at once: `offsets` (n·A + 1,) into `positions` (m, 2);
+        move (c, a) owns positions[offsets[c·A + a] : offsets[c·A + a + 1]]."""
+        return self.perception.table()
+
+    @cached_property
+    def reward_values(self) -> np.ndarray:
+        """The rewards as one array, in the order the compiled step reads them."""
+        r = self.rewards
+        return np.array([r.detection, r.all_found, r.battery_empty, r.left_domain,
+                         r.no_valid_actions, r.recharge], np.float64)
+
+    def move_cost(self, cell: int, action: int, flight_time_s: float) -> float:
+        """Battery percent of one move flown at `flight_time_s` (tables or the wind now)."""
+        if self.costs is not None:
+            return float(self.costs[cell, action])
+        return float(self.model.move_costs(self.wind, flight_time_s, np.array([cell]),
+                                           np.array([action]))[0])
+
+    @cached_property
+    def _lists(self) -> tuple[list, list | None, list, list[int]]:
+        # The hot path indexes Python lists: several times faster than numpy scalars.
+        costs = None if self.costs is None else self.costs.tolist()
+        return (self.next_cell.tolist(), costs, self.distance_m.tolist(),
+                self.base_mask.sum(axis=1).tolist())
+
+
+def build_tables(model: SurveyModel, wind_level: float, layout: int, *,
+                 wind: WindField | None = None, live: bool = False) -> WorldTables:
+    """The tables of `model`'s scenario at normalised `wind_level` on goal layout `layout`.
+
+    `wind` overrides the scenario's field for this level (a gust field drawn for one
+    episode); `live` renders and detects every frame when a move is flown instead of
+    reusing what each camera pose saw (the detections are the same)."""
+    from windscout.world.model import wind_index
+
+    cfg, grid = model.cfg, model.grid
+    field_ = wind if wind is not None else model.wind_field(wind_level)
+    charger = cfg.world.charger
+    return WorldTables(
+        grid=grid, wind_level=float(wind_level), wind_index=wind_index(wind_level),
+        wind=field_, layout=int(layout),
+        costs=model.cost_table(wind_level) if field_.steady and wind is None else (
+            model.move_costs(field_) if field_.steady else None),
+        next_cell=model.next_cell, distance_m=model.distance_m, base_mask=model.base_mask,
+        start=grid.index(cfg.world.start),
+        charger=grid.index(charger) if charger is not None else -1,
+        rewards=cfg.reward, match_radius_m=cfg.detector.match_radius_m,
+        unlimited=bool(cfg.battery.unlimited), max_steps=cfg.world.max_steps,
+        ground_speed_mps=cfg.uav.ground_speed_mps,
+        perception=model.perception(layout, cache=not live), model=model,
+    )
+
+
+@dataclass(slots=True, eq=False)
+class EpisodeState:
+    """Everything that changes in an episode. `path` lists the cells flown, start first;
+    `battery_trace` the battery at each of them; `detections` the new labels of each step;
+    `mask` (n, A) int8 the valid actions (pruned pairs are 0); `remaining` per cell the
+    number of valid actions left."""
+
+    cell: int
+    battery: float
+    labels: LabelSet
+    mask: np.ndarray
+    remaining: list[int]
+    path: list[int]
+    battery_trace: list[float]
+    detections: list[int] = field(default_factory=list)
+    steps: int = 0
+    flight_time_s: float = 0.0
+    energy: float = 0.0
+    recharges: int = 0
+    termination: Termination = Termination.running
+
+    def copy(self) -> EpisodeState:
+        """An independent copy (a planner branching from this state)."""
+        labels = LabelSet(self.labels.radius_m)
+        labels.positions = list(self.labels.positions)
+        return EpisodeState(self.cell, self.battery, labels, self.mask.copy(),
+                            list(self.remaining), list(self.path), list(self.battery_trace),
+                            list(self.detections), self.steps, self.flight_time_s,
+                            self.energy, self.recharges, self.termination)
+
+    @property
+    def valid_actions(self) -> np.ndarray:
+        """int8 (A,): the actions valid now."""
+        return self.mask[self.cell]
+
+
+class Transition(NamedTuple):
+    """What one `step` did: its reward, how it ended the episode (or `running`), the
+    battery percent it cost, the new labels it found and whether it recharged."""
+
+    reward: float
+    termination: Termination
+    cost: float
+    new_detections: int
+    recharged: bool
+
+
+def initial_state(tables: WorldTables) -> EpisodeState:
+    """The start of an episode: the start cell, a full battery, nothing found or pruned."""
+    start = tables.start
+    return EpisodeState(cell=start, battery=tables.full_battery_pct,
+                        labels=LabelSet(tables.match_radius_m), mask=tables.base_mask.copy(),
+                        remaining=list(tables._lists[3]), path=[start],
+                        battery_trace=[tables.full_battery_pct])
+
+
+def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
+    """Fly `action` from `state` under the rules of the module docstring's table.
+
+    Updates `state` in place (copy it first to branch) and returns the `Transition`."""
+    a = int(action)
+    cell = state.cell
+    if not 0 <= a < tables.n_actions or not state.mask[cell, a]:
+        raise InvalidActionError(invalid_action_message(tables, state, a))
+    state.mask[cell, a] = 0
+    state.remaining[cell] -= 1
+    state.steps += 1
+    r = tables.rewards
+    next_cell, costs, distance, _ = tables._lists
+    dst = next_cell[cell][a]
+    termination = Termination.running
+    cost = 0.0
+    new = 0
+    recharged = False
+    if dst < 0:  # rule 3: the drone stays, nothing is flown
+        reward = r.left_domain
+        termination = Termination.left_domain
+    else:  # rule 4
+        cost = costs[cell][a] if costs is not None else tables.move_cost(cell, a,
+                                                                          state.flight_time_s)
+        state.flight_time_s += distance[cell][a] / tables.ground_speed_mps
+        state.battery -= cost
+        found = tables.perception.move(cell, a)
+        new = state.labels.add(found) if len(found) else 0
+        state.cell = dst
+        state.path.append(dst)
+        if state.battery <= 0.0 and not tables.unlimited:  # rule 5
+            state.battery = 0.0
+            reward = -cost + r.detection * new + r.battery_empty
+            termination = Termination.battery_empty
+        else:
+            reward = -cost + r.detection * new
+            if len(state.labels) >= tables.n_goals:  # rule 6
+                reward += r.all_found
+                termination = Termination.all_found
+            else:
+                if dst == tables.charger:  # rule 7
+                    state.battery = tables.full_battery_pct
+                    reward += r.recharge
+                    recharged = True
+                    state.recharges += 1
+                if state.remaining[dst] == 0:  # rule 8
+                    reward += r.no_valid_actions
+                    termination = Termination.no_valid_actions
+    if (termination is Termination.running and tables.max_steps is not None
+            and state.steps >= tables.max_steps):  # rule 9
+        termination = Termination.truncated
+    state.energy += cost
+    state.battery_trace.append(state.battery)
+    state.detections.append(new)
+    state.termination = termination
+    return Transition(float(reward), termination, cost, new, recharged)
+
+
+def invalid_action_message(tables: WorldTables, state: EpisodeState, a: int) -> str:
+    """What to tell a caller whose action is not valid now, with the valid ones."""
+    valid = [f"{i} ({ACTION_NAMES[i]})" for i in np.flatnonzero(state.mask[state.cell])]
+    n = tables.n_actions
+    if not 0 <= a < n:
+        return f"action {a} is outside Discrete({n}); valid now: {valid}"
+    return (f"action {a} ({ACTION_NAMES[a]}) was already taken from cell "
+            f"{tables.grid.cell(state.cell)} this episode (pruned); valid now: {valid}")
+
+
+__all__ = ["EpisodeState", "Termination", "Transition", "WorldTables", "build_tables",
+           "initial_state", "invalid_action_message", "step"]
