@@ -36,6 +36,7 @@ def run_dir(app, tmp_path_factory):
 def test_train_writes_the_run(run_dir):
     for name in ("episodes.parquet", "agent.npz", "learning_curve.png"):
         assert (run_dir / name).exists()
+    assert (run_dir / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     saved = load_agent(run_dir)
     assert saved.episodes_done == 10000 and saved.settings["wind"] is None
 

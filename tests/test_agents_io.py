@@ -42,7 +42,7 @@ def saved_run(planar, tmp_path_factory):
 
 def test_training_writes_its_files(saved_run):
     out, result = saved_run
-    for name in (AGENT_FILE, EPISODES_FILE, "learning_curve.png"):
+    for name in (AGENT_FILE, EPISODES_FILE):  # the learning curve is the CLI's (viz)
         assert (out / name).stat().st_size > 0
     import pandas as pd
 
@@ -50,7 +50,6 @@ def test_training_writes_its_files(saved_run):
     assert len(records) == SETTINGS.episodes
     assert {"episode", "phase", "wind_level", "epsilon", "return", "steps", "energy",
             "detected", "termination"} <= set(records.columns)
-    assert (out / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_save_load_round_trip_gives_the_same_greedy_policy(saved_run, planar):

@@ -111,7 +111,8 @@ def train_cmd(
     Without --wind, the paper's two-phase training: constant epsilon per wind level, then all
     winds with the episodic epsilon. Shows a progress bar; writes DIR/episodes.parquet,
     DIR/agent.npz and DIR/learning_curve.png; --resume continues a stopped run."""
-    from windscout.agents.training import train
+    from windscout.agents.training import CURVE_FILE, train
+    from windscout.viz import write_learning_curve
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
@@ -135,6 +136,7 @@ def train_cmd(
                        eps=float(last["epsilon"]), found=f"{last['detected']}/{last['goals']}")
 
         result = train(cfg, settings, out, resume=resume, progress=progress)
+    write_learning_curve(out / CURVE_FILE, result.records, f"{cfg.name}: {settings.algo}")
     rec = result.records
     tail = rec.tail(max(1, len(rec) // 10))
     if result.steps:
@@ -211,7 +213,7 @@ def coverage_cmd(
     The same environment as the planners (energy, battery, camera, detector); it stops when
     the battery ends. --overlap flies the lawnmower variant instead."""
     from windscout.agents.coverage import fly_coverage
-    from windscout.agents.plots import write_paths_figure
+    from windscout.viz import write_paths_figure
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
@@ -253,8 +255,8 @@ def compare_cmd(
     from windscout.agents.coverage import fly_coverage
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.plots import write_paths_figure
     from windscout.agents.training import AGENT_FILE, TrainSettings, train
+    from windscout.viz import write_paths_figure
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)

@@ -10,7 +10,7 @@
 - `training`: the driver (checkpoints, resume, records, learning curve).
 - `evaluate`: greedy rollouts through the real environment with live perception.
 - `coverage`: the boustrophedon sweep and the lawnmower baseline.
-- `io`: the agent file (.npz, no pickle). `plots`: learning curve and path figures.
+- `io`: the agent file (.npz, no pickle). (Figures of runs and flights are in `viz`.)
 
     >>> from windscout.config import load_scenario
     >>> from windscout.agents.training import TrainSettings, train

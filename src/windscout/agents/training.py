@@ -25,7 +25,6 @@ import pandas as pd
 
 from windscout.agents.compiled import TableBuilder, run_compiled
 from windscout.agents.io import load_agent, save_agent
-from windscout.agents.plots import write_learning_curve
 from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
 from windscout.agents.schedules import SCHEDULES, TrainingPlan, make_plan
 from windscout.agents.tabular import (
@@ -268,7 +267,6 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
         columns=RECORD_COLUMNS)
     if out is not None:
         _write_outputs(out, agent, cfg, settings, records, rng_state)
-        write_learning_curve(out / CURVE_FILE, records, f"{cfg.name}: {settings.algo}")
     return TrainResult(agent=agent, records=records, rng_state=rng_state, steps=steps,
                        learn_s=learn_s, build_s=build_s, out=out)
 

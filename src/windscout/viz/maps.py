@@ -1,0 +1,258 @@
+"""The one map drawer: the field seen from above, with the saved flights over it.
+
+`draw_map(ax, cfg, layout, wind_level, paths)` draws on a matplotlib `ax` (metres, north up)
+the cell grid, the goal balls (filled where the paths' detector labels found them, hollow where
+they missed), the charger, the wind arrow with its speed and every path: a line coloured by the
+battery left (one 0–100 % scale for all paths; planners told apart by line style), arrows for
+the direction of flight, start and end markers and, on 3-D grids, the altitude (marker size
+and a label where the altitude changes). Every map figure is panels of it: `paths_figure` for
+the report, `write_paths_figure` for `compare --png` and `coverage --png`.
+
+The drawer reads what a flight saved (`Rollout.path_m`, `battery_pct`, `labels_m`); it never
+flies or trains.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
+from matplotlib.patheffects import Normal, Stroke
+
+from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
+from windscout.files import write_figure
+from windscout.vision import Balls
+from windscout.viz._pyplot import pyplot
+from windscout.world.goals import goal_layout
+from windscout.world.grid import Grid
+from windscout.world.rollout import Rollout
+
+BATTERY_CMAP = "plasma"
+PLANNER_STYLES = {"rl": "-", "coverage": "--", "lawnmower": ":"}  # line style per policy
+MAX_DIRECTION_ARROWS = 12  # per path: enough to read the direction, few enough to see the line
+PATH_OFFSET_CELLS = 0.05  # the n-th path of a panel is shifted n·this cell, so lines stay apart
+PANEL_WIDTH_IN = 5.2  # of which about 0.9 in goes to the y axis' ticks and label
+MARGIN_HEIGHT_IN = 2.1  # above and below a map: figure and panel titles, x axis, legend
+
+OUTLINE = (Stroke(linewidth=3.6, foreground="0.25"), Normal())
+Path3 = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
+
+
+def battery_scale() -> ScalarMappable:
+    """The colour scale of every path: battery left, 0 (empty) to 100 % (full)."""
+    return ScalarMappable(Normalize(0.0, FULL_BATTERY_PCT), BATTERY_CMAP)
+
+
+def goals_found(balls: Balls, labels_m, match_radius_m: float) -> np.ndarray:
+    """(n_balls,) bool: a detector label lies within `match_radius_m` of the ball (the label
+    matching rule of SPEC §3)."""
+    labels = np.asarray(labels_m, float).reshape(-1, 2)
+    if not len(labels):
+        return np.zeros(len(balls.positions_m), bool)
+    gaps_m = np.hypot(*(balls.positions_m[:, None, :] - labels[None, :, :]).transpose(2, 0, 1))
+    return gaps_m.min(axis=1) <= match_radius_m
+
+
+def draw_map(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
+             paths: Sequence[Path3] = (), labels_m=None, legend: bool = True) -> ScalarMappable:
+    """Draw the field of `layout` at `wind_level` (w/Wmax) and the `paths` over it on `ax`.
+
+    `paths` are (label, rollout, line style); each rollout must have been flown on this layout
+    and wind. Balls are drawn found or missed from the paths' `labels_m` (or from `labels_m`
+    when given); with several paths, a ball some of them found is drawn pale. Returns the
+    battery colour scale, for a colorbar."""
+    grid = Grid.from_config(cfg.world)
+    balls = goal_layout(cfg, layout)
+    for label, ro, _ in paths:
+        if ro.layout != layout or not math.isclose(ro.wind_level, wind_level, abs_tol=1e-9):
+            raise ValueError(f"path {label!r} was flown on layout {ro.layout} at wind "
+                             f"{ro.wind_level:+g}, not on the map's layout {layout} at wind "
+                             f"{wind_level:+g}; draw it on its own map")
+    if labels_m is not None:
+        share = goals_found(balls, labels_m, cfg.detector.match_radius_m).astype(float)
+    elif paths:
+        share = np.mean([goals_found(balls, ro.labels_m, cfg.detector.match_radius_m)
+                         for _, ro, _ in paths], axis=0)
+    else:
+        share = None
+    _draw_field(ax, cfg, grid, balls, share, wind_level)
+    scale = battery_scale()
+    for n, (label, ro, style) in enumerate(paths):
+        _draw_path(ax, grid, ro, label, style, scale, PATH_OFFSET_CELLS * n * min(grid.cell_m))
+    if grid.shape[2] > 1 and any(len(ro.path) for _, ro, _ in paths):
+        for k, alt_m in enumerate(grid.altitudes_m):  # the marker size of each layer
+            ax.scatter([], [], s=_layer_size(k), c="0.6", edgecolors="k", linewidths=0.4,
+                       label=f"at {alt_m:.0f} m")
+    if legend:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=4,
+                  frameon=False)
+    return scale
+
+
+def draw_field(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
+               labels_m=None) -> Grid:
+    """The field alone on `ax` (cells, balls, charger, wind arrow; no paths, no legend); with
+    `labels_m`, balls found or missed. Kept for `experiments/figures.path_figure`; new figures
+    call `draw_map`."""
+    draw_map(ax, cfg, layout, wind_level, labels_m=labels_m, legend=False)
+    return Grid.from_config(cfg.world)
+
+
+def _draw_field(ax, cfg: ScenarioConfig, grid: Grid, balls: Balls, share: np.ndarray | None,
+                wind_level: float) -> None:
+    """Grid lines, balls (`share`: the fraction of paths that found each; None: not known),
+    charger, wind arrow and the axes in metres."""
+    width_m, height_m = grid.size_m
+    for i in range(grid.shape[0] + 1):
+        ax.axvline(i * grid.cell_m[0], color="0.85", lw=0.6, zorder=0)
+    for j in range(grid.shape[1] + 1):
+        ax.axhline(j * grid.cell_m[1], color="0.85", lw=0.6, zorder=0)
+    size = 30 + 60 * balls.radii_m  # marker area grows with the ball's radius
+    # balls and charger above the paths and their start and end markers: they are what a
+    # reader looks for
+    if share is None:
+        kinds = [(np.ones(len(size), bool), {"c": "tab:orange", "edgecolors": "k"}, "ball")]
+    else:
+        some = "ball, found by some paths"
+        kinds = [(share >= 1.0, {"c": "tab:orange", "edgecolors": "k"}, "ball, found"),
+                 ((share > 0) & (share < 1), {"c": "navajowhite", "edgecolors": "tab:orange",
+                                              "linewidths": 1.5}, some),
+                 (share <= 0, {"facecolors": "white", "edgecolors": "tab:orange",
+                               "linewidths": 1.5}, "ball, missed")]
+    for mask, style, label in kinds:
+        if mask.any():
+            ax.scatter(*balls.positions_m[mask].T, s=size[mask], zorder=8, label=label,
+                       **style)
+    if cfg.world.charger is not None:
+        c = grid.centre_m(cfg.world.charger)
+        ax.scatter([c[0]], [c[1]], marker="s", s=140, facecolors="none", edgecolors="tab:blue",
+                   lw=2, zorder=8, label="charger")
+    _draw_wind(ax, cfg, wind_level)
+    ax.set_xlim(0, width_m)
+    ax.set_ylim(0, height_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+
+
+def _draw_wind(ax, cfg: ScenarioConfig, wind_level: float) -> None:
+    """The wind arrow (length grows with |w/Wmax|) and its speed, in the lower right corner."""
+    speed_mps = wind_level * cfg.wind.max_mps
+    if abs(speed_mps) <= 1e-9:
+        ax.text(0.86, 0.08, "no wind", transform=ax.transAxes, ha="center", fontsize=7,
+                zorder=9, bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
+        return
+    a = np.radians(cfg.wind.direction_deg) + (np.pi if speed_mps < 0 else 0.0)
+    length = 0.12 * min(1.0, abs(wind_level)) + 0.04
+    x0, y0 = 0.86 - 0.5 * length * np.cos(a), 0.08 - 0.5 * length * np.sin(a)
+    ax.annotate("", xy=(x0 + length * np.cos(a), y0 + length * np.sin(a)), xytext=(x0, y0),
+                xycoords="axes fraction", textcoords="axes fraction",
+                arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "k"}, zorder=9)
+    ax.text(0.86, 0.15, f"wind {abs(speed_mps):.0f} m/s", transform=ax.transAxes, ha="center",
+            fontsize=7, zorder=9, bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
+
+
+def _layer_size(k: int) -> float:
+    """Marker area of a path cell in altitude layer k: higher flies bigger."""
+    return 10.0 + 26.0 * k
+
+
+def _draw_path(ax, grid: Grid, ro: Rollout, label: str, style: str, scale: ScalarMappable,
+               offset_m: float) -> None:
+    """One flight: battery-coloured segments, direction arrows, start and end, altitudes."""
+    cells = np.asarray(ro.path, int)
+    battery = np.asarray(ro.battery_pct, float)
+    if len(battery) != len(cells):
+        raise ValueError(f"path {label!r} has {len(cells)} cells but {len(battery)} battery "
+                         "values; the rollout must record battery_pct at every path cell")
+    xy = (np.asarray(ro.path_m, float).reshape(-1, 3)[:, :2] if len(ro.path_m)
+          else grid.centres_m[cells, :2]) + offset_m
+    ax.plot([], [], color="0.3", lw=2, ls=style, label=label)  # legend: the planner's style
+    if not len(xy):
+        return
+    if len(xy) > 1:
+        lc = LineCollection(np.stack([xy[:-1], xy[1:]], axis=1), cmap=scale.get_cmap(),
+                            norm=scale.norm, lw=2.5, linestyles=style, zorder=3,
+                            path_effects=OUTLINE)  # so the pale full-battery end shows on white
+        lc.set_array(battery[1:])  # a move is coloured by the battery left on arriving
+        ax.add_collection(lc)
+        _draw_directions(ax, xy, battery[1:], scale)
+    if grid.shape[2] > 1:
+        layers = grid.cells[cells, 2]
+        ax.scatter(xy[:, 0], xy[:, 1], s=_layer_size(layers), c=battery, cmap=scale.get_cmap(),
+                   norm=scale.norm, edgecolors="k", linewidths=0.4, zorder=4)
+        changed = np.flatnonzero(np.diff(layers, prepend=0))  # where the altitude changes
+        for n in changed:
+            ax.annotate(f"{grid.altitudes_m[layers[n]]:.0f} m", xy[n], xytext=(4, 4),
+                        textcoords="offset points", fontsize=6, zorder=8)
+    ax.scatter(*xy[0], marker="^", s=70, c="k", zorder=7,
+               label="start" if "start" not in _legend_labels(ax) else None)
+    ax.scatter(*xy[-1], marker="X", s=80, c="w", edgecolors="k", zorder=7,
+               label="end" if "end" not in _legend_labels(ax) else None)
+
+
+def _draw_directions(ax, xy: np.ndarray, battery_pct: np.ndarray,
+                     scale: ScalarMappable) -> None:
+    """Arrow heads at the middle of evenly spaced lateral moves, coloured like the move."""
+    moves = np.flatnonzero(np.hypot(*np.diff(xy, axis=0).T) > 1e-9)  # up/down moves: none
+    for n in moves[:: max(1, math.ceil(len(moves) / MAX_DIRECTION_ARROWS))]:
+        mid, step = 0.5 * (xy[n] + xy[n + 1]), 0.08 * (xy[n + 1] - xy[n])
+        ax.annotate("", xy=mid + step, xytext=mid - step, zorder=5,
+                    arrowprops={"arrowstyle": "-|>", "fc": scale.to_rgba(battery_pct[n]),
+                                "ec": "k", "lw": 0.5, "mutation_scale": 16})
+
+
+def _legend_labels(ax) -> list[str]:
+    return ax.get_legend_handles_labels()[1]
+
+
+def map_figure(panels: Sequence[dict], title: str = ""):
+    """A figure of one map per panel, side by side, a battery colorbar for all and `title`
+    above. A panel is {cfg, wind, layout, title, paths: [(label, Rollout, line style)]}."""
+    plt = pyplot()
+    n = max(1, len(panels))
+    width_m, height_m = Grid.from_config(panels[0]["cfg"].world).size_m if panels else (1, 1)
+    fig, axes = plt.subplots(1, n, squeeze=False, constrained_layout=True,
+                             figsize=(PANEL_WIDTH_IN * n + 1.0,  # + the colorbar
+                                      (PANEL_WIDTH_IN - 0.9) * height_m / width_m
+                                      + MARGIN_HEIGHT_IN))
+    scale = battery_scale()
+    for ax, panel in zip(axes[0], panels):
+        draw_map(ax, panel["cfg"], panel["layout"], panel["wind"], panel.get("paths", ()))
+        ax.set_title(panel.get("title", ""), fontsize=9)
+    fig.colorbar(scale, ax=axes[0].tolist(), shrink=0.7, label="battery left (%)")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def paths_figure(panels: Sequence[dict], path: str | Path, title: str) -> list[Path]:
+    """The report's path figure: `map_figure(panels, title)` saved as PNG and SVG at `path`
+    (its suffix replaced); returns both paths."""
+    fig = map_figure(panels, title)
+    path = Path(path)
+    out = [write_figure(path.with_suffix(".png"), fig, dpi=110),
+           write_figure(path.with_suffix(".svg"), fig)]
+    pyplot().close(fig)
+    return out
+
+
+def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: Sequence[Rollout],
+                       title: str = "") -> Path:
+    """One panel per flight (the `compare` and `coverage --png` figure): the map with its
+    path, and the flight's figures in the panel title. Writes a PNG at `path`."""
+    panels = [{"cfg": cfg, "wind": ro.wind_level, "layout": ro.layout,
+               "paths": [(ro.policy, ro, PLANNER_STYLES.get(ro.policy, "-"))],
+               "title": (f"{ro.policy}: {ro.detected_one_battery}/{ro.goals} found on one "
+                         f"battery, {ro.energy:.1f} % energy,\n{ro.steps} steps, "
+                         f"{ro.flight_time_s:.0f} s, {ro.termination}")}
+              for ro in rollouts]
+    fig = map_figure(panels, title)
+    path = write_figure(path, fig, dpi=110)
+    pyplot().close(fig)
+    return path
