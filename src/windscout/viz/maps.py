@@ -40,7 +40,7 @@ PANEL_WIDTH_IN = 5.2  # of which about 0.9 in goes to the y axis' ticks and labe
 MARGIN_HEIGHT_IN = 2.1  # above and below a map: figure and panel titles, x axis, legend
 
 OUTLINE = (Stroke(linewidth=3.6, foreground="0.25"), Normal())
-Path3 = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
+LabelledPath = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
 
 
 def battery_scale() -> ScalarMappable:
@@ -59,7 +59,8 @@ def goals_found(balls: Balls, labels_m, match_radius_m: float) -> np.ndarray:
 
 
 def draw_map(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
-             paths: Sequence[Path3] = (), labels_m=None, legend: bool = True) -> ScalarMappable:
+             paths: Sequence[LabelledPath] = (), labels_m=None,
+             legend: bool = True) -> ScalarMappable:
     """Draw the field of `layout` at `wind_level` (w/Wmax) and the `paths` over it on `ax`.
 
     `paths` are (label, rollout, line style); each rollout must have been flown on this layout
