@@ -125,15 +125,18 @@ def test_left_domain_reward_and_no_cost():
 def test_battery_empty_reward():
     env = SurveyEnv("planar-5x5", {"world.start": [4, 0, 0], "goals.cells": [[4, 4]]})
     env.reset(seed=0, options={"wind": 1.0})
-    battery, reward, info = 100.0, 0.0, {}
+    battery, reward, info, move_cost = 100.0, 0.0, {}, 0.0
     for a in (W, W, W, W, N, E, E, E, E, N, W):  # headwind legs cost 18.5 each
+        move_cost = float(env.tables.costs[env.state.cell, a])
         _, reward, terminated, _, info = env.step(a)
         if terminated:
             break
         battery = info["battery"]
     assert info["termination"] == "battery_empty" and info["battery"] == 0.0
-    assert battery - info["energy"] <= 0 < battery
-    assert reward == pytest.approx(-info["energy"] - 100.0)
+    assert battery - move_cost <= 0 < battery
+    # the battery rule: the last move draws what was left; its reward keeps its full cost
+    assert info["energy"] == battery
+    assert reward == pytest.approx(-move_cost - 100.0)
 
 
 def test_all_found_reward_and_detection_reward():

@@ -27,7 +27,7 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
     """Fly `choose(obs, info) -> action` (None stops the flight) until the episode ends."""
     obs, info = env.reset(seed=seed, options={"wind": float(wind_level), "layout": int(layout)})
     out = Rollout(policy=policy, wind_level=float(wind_level), layout=int(layout),
-                  goals=int(info["goals"]), battery_pct=[float(info["battery"])])
+                  goals=int(info["goals"]))
     termination = "plan_done"
     while True:
         action = choose(obs, info)
@@ -37,8 +37,6 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
         out.return_ += reward
         out.energy += info["energy"]
         out.steps += 1
-        out.battery_pct.append(float(info["battery"]))
-        out.detections.append(int(info["new_detections"]))
         if out.recharges == 0:  # this move still flew on the first battery
             out.detected_one_battery = int(info["detected"])
             out.energy_one_battery = out.energy
@@ -55,7 +53,10 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
     if len(errors):
         out.geolocation_error_m = float(np.mean(errors))
         out.geolocation_error_max_m = float(np.max(errors))
-    out.path = [int(c) for c in env.path]
+    state = env.state
+    out.path = [int(c) for c in state.path]
+    out.battery_pct = [float(b) for b in state.battery_trace]
+    out.detections = [int(n) for n in state.detections]
     out.path_m = env.model.grid.centres_m[out.path].tolist()
     out.labels_m = env.labels.as_array().tolist()
     return out

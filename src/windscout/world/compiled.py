@@ -71,7 +71,7 @@ def compiled_step(cost_table, next_cell, distance, det_offsets, det_positions, c
                   bits, labels, cell, battery, flight, n_labels, steps, a):
     """One `dynamics.step` of a valid action `a` (the caller checks validity). Updates
     `bits` (pruning) and `labels` in place; returns (cell, battery, flight time, labels
-    found, steps, reward, termination, cost, recharged)."""
+    found, steps, reward, termination, energy drawn, recharged)."""
     n_actions = next_cell.shape[1]
     bits[cell] &= ~(np.int64(1) << a)
     steps += 1
@@ -86,6 +86,7 @@ def compiled_step(cost_table, next_cell, distance, det_offsets, det_positions, c
     else:  # rule 4
         cost = cost_table[cell, a]
         flight += distance[cell, a] / ground_speed
+        before = battery
         battery -= cost
         k = cell * n_actions + a
         n_before = n_labels
@@ -93,8 +94,9 @@ def compiled_step(cost_table, next_cell, distance, det_offsets, det_positions, c
                                 det_offsets[k + 1], r2)
         new = n_labels - n_before
         if battery <= 0.0 and not unlimited:  # rule 5
-            battery = 0.0
             reward = -cost + rewards[0] * new + rewards[2]
+            cost = before
+            battery = 0.0
             term = BATTERY_EMPTY
         else:
             reward = -cost + rewards[0] * new

@@ -20,8 +20,9 @@ One step, `step(tables, state, action)`, in this order:
        move's detections (one farther than match_radius
        from every label is a new label)
     5  battery at or below 0 (never with battery.unlimited):    + battery_empty  battery_empty
-       the move drew only what was left, so its cost is the
-       battery before it, and the battery is 0
+       the move drew only what was left: the energy it
+       reports is the battery before it, and the battery is 0
+       (its reward keeps the move's full cost)
     6  else every goal labelled                                 + all_found      all_found
     7  else entering the charger refills to FULL_BATTERY_PCT    + recharge
     8  then no valid action left in the new cell                + no_valid_actions
@@ -30,9 +31,12 @@ One step, `step(tables, state, action)`, in this order:
 
 Rule 5 is the battery rule: the energy a flight reports always agrees with its battery
 (with no recharge, energy = FULL_BATTERY_PCT − battery at the end), so no flight reports more
-than a battery's worth on one battery. Winds that change with time (gusts) have no cost table
-(`tables.costs` is None): the cost of a move is computed when it is flown, at the midpoint of
-the move at the flight time so far.
+than a battery's worth on one battery. The reward of that move still charges its full cost:
+like the paper's r_movement it stays a function of the move and the wind alone, not of a
+battery level the Q-table (without battery bins) cannot see.
+
+Winds that change with time (gusts) have no cost table (`tables.costs` is None): the cost of
+a move is computed when it is flown, at the midpoint of the move at the flight time so far.
 """
 
 from __future__ import annotations
@@ -177,7 +181,8 @@ def build_tables(model: SurveyModel, wind_level: float, layout: int, *,
 @dataclass(slots=True, eq=False)
 class EpisodeState:
     """Everything that changes in an episode. `path` lists the cells flown, start first;
-    `battery_trace` the battery at each of them; `detections` the new labels of each step;
+    `battery_trace` the battery at each of them (on arrival); `detections` the new labels of
+    each step (a step that leaves the grid adds to `detections`, not to `path`);
     `mask` (n, A) int8 the valid actions (pruned pairs are 0); `remaining` per cell the
     number of valid actions left."""
 
@@ -212,7 +217,8 @@ class EpisodeState:
 
 class Transition(NamedTuple):
     """What one `step` did: its reward, how it ended the episode (or `running`), the
-    battery percent it cost, the new labels it found and whether it recharged."""
+    battery percent it drew (the energy it reports), the new labels it found and whether
+    it recharged."""
 
     reward: float
     termination: Termination
@@ -255,14 +261,16 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
         cost = costs[cell][a] if costs is not None else tables.move_cost(cell, a,
                                                                           state.flight_time_s)
         state.flight_time_s += distance[cell][a] / tables.ground_speed_mps
+        before = state.battery
         state.battery -= cost
         found = tables.perception.move(cell, a)
         new = state.labels.add(found) if len(found) else 0
         state.cell = dst
         state.path.append(dst)
         if state.battery <= 0.0 and not tables.unlimited:  # rule 5
-            state.battery = 0.0
             reward = -cost + r.detection * new + r.battery_empty
+            cost = before
+            state.battery = 0.0
             termination = Termination.battery_empty
         else:
             reward = -cost + r.detection * new
@@ -282,7 +290,8 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
             and state.steps >= tables.max_steps):  # rule 9
         termination = Termination.truncated
     state.energy += cost
-    state.battery_trace.append(state.battery)
+    if dst >= 0:
+        state.battery_trace.append(state.battery)
     state.detections.append(new)
     state.termination = termination
     return Transition(float(reward), termination, cost, new, recharged)
