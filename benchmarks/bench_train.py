@@ -24,12 +24,24 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
 
 from windscout.agents.compiled import TableBuilder, run_compiled  # noqa: E402
 from windscout.agents.rng import SplitMix64, seed_state  # noqa: E402
-from windscout.agents.schedules import make_plan  # noqa: E402
 from windscout.agents.tabular import ALGORITHMS, TabularAgent, reference_episode  # noqa: E402
+from windscout.agents.training import TrainSettings, training_plan  # noqa: E402
 from windscout.config import load_scenario  # noqa: E402
 from windscout.env.survey import SurveyEnv  # noqa: E402
 
 SCENARIO = "exploration-630"
+
+
+def settings(episodes: int, algo: str = "q") -> TrainSettings:
+    """The default training settings, on goal layout 0 throughout."""
+    return TrainSettings(algo=algo, episodes=episodes, layout=0)
+
+
+def new_agent(cfg, next_cell, algo: str) -> TabularAgent:
+    """A fresh agent as `train` builds it from the default settings."""
+    s = settings(0, algo)
+    return TabularAgent.create(next_cell, s.algo, s.alpha, s.gamma, s.battery_bins,
+                               cfg.reward.leaving_q_init)
 
 
 def compiled_rate(builder: TableBuilder, world, plan, algo: str, repeats: int) -> dict:
@@ -37,7 +49,7 @@ def compiled_rate(builder: TableBuilder, world, plan, algo: str, repeats: int) -
     steps = 0
     elapsed = 0.0
     for _ in range(repeats):
-        agent = TabularAgent.create(builder.model.grid.next_cell, algo)
+        agent = new_agent(builder.model.cfg, builder.model.grid.next_cell, algo)
         t0 = time.perf_counter()
         _, out = run_compiled(agent, world, plan.epsilon, plan.wind_level, seed_state(0))
         dt = time.perf_counter() - t0
@@ -49,7 +61,7 @@ def compiled_rate(builder: TableBuilder, world, plan, algo: str, repeats: int) -
 
 def reference_rate(cfg, plan, budget_s: float) -> dict:
     env = SurveyEnv(config=cfg)
-    agent = TabularAgent.create(env.model.grid.next_cell, "q")
+    agent = new_agent(cfg, env.model.grid.next_cell, "q")
     rng = SplitMix64(seed_state(0))
     steps = episodes = 0
     t0 = time.perf_counter()
@@ -102,15 +114,15 @@ def main() -> None:
     t0 = time.perf_counter()
     builder.tables(1)
     layout_s = time.perf_counter() - t0
-    plan = make_plan(args.episodes, cfg.wind.levels, 0, lambda e: 0)
+    plan = training_plan(cfg, settings(args.episodes), builder.model)
     print(f"{SCENARIO}: {builder.model.grid.n_cells} cells x {builder.model.grid.n_actions} "
           f"actions x 5 winds; plan: {args.episodes} episodes, two-phase, all winds")
     print(f"world tables: first build {build_s:.2f} s (cost tables + layout 0); one more "
           f"layout's perception table {layout_s:.2f} s")
 
-    warm = make_plan(20, cfg.wind.levels, 0, lambda e: 0)
+    warm = training_plan(cfg, settings(20), builder.model)
     t0 = time.perf_counter()
-    run_compiled(TabularAgent.create(builder.model.grid.next_cell, "q"), world, warm.epsilon,
+    run_compiled(new_agent(cfg, builder.model.grid.next_cell, "q"), world, warm.epsilon,
                  warm.wind_level, 1)
     print(f"compiled kernel ready in {time.perf_counter() - t0:.2f} s (numba, cached on disk)")
     rates = {}

@@ -4,13 +4,17 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+import typing
 
 import pytest
 import typer
 from typer.testing import CliRunner
 
 from windscout.agents.io import load_agent
-from windscout.cli_learn import register
+from windscout.agents.settings import TrainSettings
+from windscout.cli_learn import register, train_cmd
 from windscout.errors import DataFileError, WindscoutError
 
 runner = CliRunner()
@@ -95,7 +99,12 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
 
 @pytest.mark.parametrize("args,match", [
     (["train", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'; allowed: q, sarsa"),
-    (["train", "planar-5x5", "--episodes", "-5"], "--episodes -5: must be >= 0"),
+    (["train", "planar-5x5", "--episodes", "-5"], "episodes: must be >= 0, got -5"),
+    (["train", "planar-5x5", "--alpha", "2"], "alpha: must be in (0, 1], got 2"),
+    (["train", "planar-5x5", "--epsilon-init", "1"], "epsilon_init: must be in (0, 1), got 1"),
+    (["train", "planar-5x5", "--schedule", "linear"], "unknown schedule 'linear'"),
+    (["compare", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'"),
+    (["compare", "planar-5x5", "--episodes", "-1"], "episodes: must be >= 0, got -1"),
     (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
     (["train", "nowhere-9x9"], "unknown scenario"),
     (["train", "planar-5x5", "--set", "world.size=3"], "unknown override key"),
@@ -119,3 +128,22 @@ def test_corrupted_agent_file_is_a_clear_error(app, run_dir, tmp_path):
     result = runner.invoke(app, ["evaluate", str(bad)])
     assert isinstance(result.exception, DataFileError)
     assert "corrupted or truncated" in str(result.exception)
+
+
+def test_bad_training_settings_exit_2_with_one_line(tmp_path):
+    """The real `windscout` entry point: a one-line error on stderr, exit code 2."""
+    result = subprocess.run([sys.executable, "-m", "windscout", "train", "planar-5x5",
+                             "--alpha", "2", "--out", str(tmp_path / "x")], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr == "error: training settings: alpha: must be in (0, 1], got 2\n"
+    assert "Traceback" not in result.stdout + result.stderr and not (tmp_path / "x").exists()
+
+
+def test_train_options_are_the_settings_fields():
+    """Every TrainSettings field is a `train` option, documented by the field itself."""
+    hints = typing.get_type_hints(train_cmd, include_extras=True)
+    for name in TrainSettings.model_fields:
+        option = hints[name].__metadata__[0]
+        assert option.help == TrainSettings.option_help(name)
+    assert "ε_init⁰ = 1" in TrainSettings.option_help("epsilon_init")

@@ -61,6 +61,8 @@ def test_every_shipped_experiment_validates():
      "unknown schedule 'sometimes'"),
     (("options: {schedule: constant, epsilon: 0.1}", "options: {shedule: constant}"),
      r"options \['shedule'\]: known are"),
+    (("options: {schedule: constant, epsilon: 0.1}", "options: {alpha: 2}"),
+     r"variant default: training settings: alpha: must be in \(0, 1\], got 2"),
     (("winds: [1.0]", "winds: [.nan]"), "finite and within"),
     (("episodes: 40", "episodes: 40\nquick: {seeds: -1}"), "quick.seeds: .*at least 1"),
 ])

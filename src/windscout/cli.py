@@ -32,6 +32,8 @@ app = typer.Typer(
     add_completion=False,
 )
 _scenario = scenario_from_cli
+# render --gif's own training default (not `train`'s): a short run at one wind, episodic ε
+GIF_EPISODES = 300
 
 
 @app.command()
@@ -74,7 +76,7 @@ def render(
     agent: Annotated[Path | None, typer.Option(help="Agent folder or .npz for --gif; "
                                                "without it one is trained first.")] = None,
     episodes: Annotated[int, typer.Option(min=1, help="Episodes to train for --gif "
-                                          "without --agent.")] = 300,
+                                          "without --agent.")] = GIF_EPISODES,
     set_: SetOption = None,
 ) -> None:
     """Render the map and the segmentation, depth and scene streams (with detection boxes)

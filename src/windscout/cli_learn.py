@@ -13,7 +13,6 @@ Bad input raises `WindscoutError`, which the CLI's main prints as one line (exit
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -21,6 +20,7 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from windscout.agents.settings import TrainSettings
 from windscout.cli_options import (
     JsonOption,
     ScenarioArg,
@@ -33,6 +33,15 @@ from windscout.config import check_wind_level
 from windscout.errors import ConfigError
 
 _scenario = scenario_from_cli
+# compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
+# and should have converged there
+COMPARE_EPISODES = 3000
+
+
+def _setting(name: str) -> Any:
+    """A `train` option whose help is the `TrainSettings` field's description and default
+    (the option itself defaults to None: not given)."""
+    return typer.Option(help=TrainSettings.option_help(name))
 
 
 def _write_json(path: Path, data: Any) -> None:
@@ -65,52 +74,43 @@ def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
     """TrainSettings from the options given, the checkpoint in `out` (on --resume) for the
     ones not given, and the defaults for the rest."""
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, TrainSettings
+    from windscout.agents.training import AGENT_FILE
 
-    base: dict[str, Any] = asdict(TrainSettings())
+    base: dict[str, Any] = {}
     if resume and (out / AGENT_FILE).exists():
         base.update(TrainSettings.from_dict(load_agent(out / AGENT_FILE).settings).result_keys())
     base.update({k: v for k, v in given.items() if v is not None})
-    episodes = base["episodes"]
-    if int(episodes) < 0:
-        raise ConfigError(f"--episodes {episodes}: must be >= 0")
     return TrainSettings(**base)
 
 
 def train_cmd(
     scenario: ScenarioArg,
-    algo: Annotated[str | None, typer.Option(
-        help="q (Q-learning), sarsa, expected-sarsa or double-q. (default: q)")] = None,
-    episodes: Annotated[int | None, typer.Option(help="Episodes to train. (default: 1000)")]
-    = None,
-    wind: WindOption = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of the run. (default: 0)")] = None,
-    layout: Annotated[int | None, typer.Option(
-        help="Train on this goal layout only (default: the scenario's relocation).")] = None,
+    algo: Annotated[str | None, _setting("algo")] = None,
+    episodes: Annotated[int | None, _setting("episodes")] = None,
+    wind: Annotated[float | None, _setting("wind")] = None,
+    seed: Annotated[int | None, _setting("seed")] = None,
+    layout: Annotated[int | None, _setting("layout")] = None,
     out: Annotated[Path, typer.Option(help="Folder for episodes.parquet, agent.npz and "
                                       "learning_curve.png.")] = Path("runs/train"),
-    engine: Annotated[str, typer.Option(help="compiled (numba) or reference (drives the "
-                                        "Gymnasium env; same result, slower).")] = "compiled",
-    resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out.")] = False,
-    schedule: Annotated[str | None, typer.Option(
-        help="two-phase (paper), episodic or constant. (default: two-phase)")] = None,
-    epsilon: Annotated[float | None, typer.Option(
-        help="Constant ε (and phase 1 of two-phase). (default: 0.1)")] = None,
-    epsilon_init: Annotated[float | None, typer.Option(
-        help="ε_init of the episodic schedule. (default: 0.1)")] = None,
-    alpha: Annotated[float | None, typer.Option(help="Learning rate. (default: 0.5)")] = None,
-    gamma: Annotated[float | None, typer.Option(help="Discount. (default: 1)")] = None,
-    battery_bins: Annotated[int | None, typer.Option(
-        help="Battery bins in the Q-table state. (default: 1)")] = None,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint agent.npz every this many episodes.")] = 500,
+    engine: Annotated[str | None, _setting("engine")] = None,
+    resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out (its "
+                                        "settings, unless given again).")] = False,
+    schedule: Annotated[str | None, _setting("schedule")] = None,
+    epsilon: Annotated[float | None, _setting("epsilon")] = None,
+    epsilon_init: Annotated[float | None, _setting("epsilon_init")] = None,
+    phase1_share: Annotated[float | None, _setting("phase1_share")] = None,
+    alpha: Annotated[float | None, _setting("alpha")] = None,
+    gamma: Annotated[float | None, _setting("gamma")] = None,
+    battery_bins: Annotated[int | None, _setting("battery_bins")] = None,
+    checkpoint_every: Annotated[int | None, _setting("checkpoint_every")] = None,
     set_: SetOption = None,
 ) -> None:
     """Train a tabular planner (Q-learning, SARSA, Expected SARSA, Double Q).
 
     Without --wind, the paper's two-phase training: constant epsilon per wind level, then all
-    winds with the episodic epsilon. Shows a progress bar; writes DIR/episodes.parquet,
-    DIR/agent.npz and DIR/learning_curve.png; --resume continues a stopped run."""
+    winds with the episodic epsilon, which starts at 1 (see --epsilon-init). Shows a progress
+    bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
+    continues a stopped run."""
     from windscout.agents.training import train
 
     _check_wind(wind)
@@ -118,8 +118,9 @@ def train_cmd(
     settings = _train_settings(out, resume, {
         "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "layout": layout,
         "engine": engine,
-        "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init, "alpha": alpha,
-        "gamma": gamma, "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
+        "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init,
+        "phase1_share": phase1_share, "alpha": alpha, "gamma": gamma,
+        "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
     console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
                   f"seed {settings.seed}, {settings.engine} engine) into {out}")
@@ -237,9 +238,12 @@ def compare_cmd(
     out: Annotated[Path | None, typer.Option(
         help="Where to train when no --agent is given, reused if it holds that run "
         "(default: runs/compare/<scenario>_<algo>_w<W>_layout<L>_seed<S>).")] = None,
-    algo: Annotated[str, typer.Option(help="Algorithm when training first.")] = "q",
-    episodes: Annotated[int, typer.Option(help="Episodes when training first.")] = 3000,
-    seed: Annotated[int, typer.Option(help="Seed when training first.")] = 0,
+    algo: Annotated[str, typer.Option(help="Algorithm when training first.")]
+    = TrainSettings.default_of("algo"),
+    episodes: Annotated[int, typer.Option(help="Episodes when training first.")]
+    = COMPARE_EPISODES,
+    seed: Annotated[int, typer.Option(help="Seed when training first.")]
+    = TrainSettings.default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
     axis: Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")] = "x",
     layer: Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")] = 0,
@@ -254,7 +258,7 @@ def compare_cmd(
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.plots import write_paths_figure
-    from windscout.agents.training import AGENT_FILE, TrainSettings, train
+    from windscout.agents.training import AGENT_FILE, train
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
@@ -264,15 +268,13 @@ def compare_cmd(
         folder = _agent_dir(agent)
         trained = load_agent(folder / AGENT_FILE).agent
     else:
-        if episodes < 0:
-            raise ConfigError(f"--episodes {episodes}: must be >= 0")
+        settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
+                                 layout=layout)
         folder = out if out is not None else (
             Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
         again = (folder / AGENT_FILE).exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
-        settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
-                                 layout=layout)
         trained = train(cfg, settings, folder, resume=again).agent
     rl = evaluate(trained, cfg, wind, layout)
     cov = fly_coverage(cfg, wind, layout, axis, layer)

@@ -522,14 +522,18 @@ def apply_overrides(
     return out
 
 
-def format_validation_error(exc: ValidationError, source: str) -> str:
-    """One line per problem: the dotted field, what is wrong, and the value given."""
+def format_validation_error(
+    exc: ValidationError, source: str,
+    unknown: str = "unknown field; check the spelling against `windscout show`",
+) -> str:
+    """One line per problem: the dotted field, what is wrong, and the value given
+    (`unknown`: what to say of a field the model does not have)."""
     lines = []
     for err in exc.errors():
         loc = ".".join(str(p) for p in err["loc"]) or "scenario"
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
-            msg = "unknown field; check the spelling against `windscout show`"
+            msg = unknown
         lines.append(f"{source}: {loc}: {msg}")
     return "; ".join(lines)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,12 +27,12 @@ from windscout.agents.compiled import TableBuilder, run_compiled
 from windscout.agents.io import load_agent, save_agent
 from windscout.agents.plots import write_learning_curve
 from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
-from windscout.agents.schedules import SCHEDULES, TrainingPlan, make_plan
+from windscout.agents.schedules import TrainingPlan, make_plan
+from windscout.agents.settings import ENGINES, TrainSettings
 from windscout.agents.tabular import (
     ALGORITHMS,
     TERMINATION_CODES,
     TabularAgent,
-    check_algorithm,
     reference_episode,
 )
 from windscout.config import ScenarioConfig, scenario_to_yaml
@@ -40,7 +40,6 @@ from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write
 from windscout.world.model import SurveyModel, wind_index
 
-ENGINES = ("compiled", "reference")
 AGENT_FILE = "agent.npz"
 EPISODES_FILE = "episodes.parquet"
 CURVE_FILE = "learning_curve.png"
@@ -49,56 +48,6 @@ ENV_SEED_STREAM = 2
 RECORD_COLUMNS = ("episode", "phase", "wind_level", "wind_index", "layout", "epsilon", "return",
                   "steps", "energy", "detected", "goals", "termination", "battery_end",
                   "recharges", "flight_time_s")
-
-
-@dataclass(frozen=True)
-class TrainSettings:
-    """Everything that decides a run's result (except `engine` and `checkpoint_every`,
-    which change how it is computed, not what)."""
-
-    algo: str = "q"
-    episodes: int = 1000
-    wind: float | None = None  # one normalised level, or None: all of the scenario's levels
-    layout: int | None = None  # one goal layout throughout, or None: the scenario's relocation
-    seed: int = 0
-    alpha: float = 0.5
-    gamma: float = 1.0
-    schedule: str = "two-phase"
-    epsilon: float = 0.1  # constant ε (schedule constant, and phase 1 of two-phase)
-    epsilon_init: float = 0.1  # ε_init of the episodic schedule, eq:episodic
-    phase1_share: float = 0.5  # share of the episodes in phase 1 of two-phase
-    battery_bins: int = 1
-    engine: str = "compiled"
-    checkpoint_every: int = 500
-
-    def __post_init__(self) -> None:
-        check_algorithm(self.algo)
-        if self.engine not in ENGINES:
-            raise ConfigError(f"unknown engine {self.engine!r}; allowed: {', '.join(ENGINES)}")
-        if self.schedule not in SCHEDULES:
-            raise ConfigError(f"unknown schedule {self.schedule!r}; allowed: "
-                              f"{', '.join(SCHEDULES)}")
-        if self.episodes < 0:
-            raise ConfigError(f"episodes must be >= 0, got {self.episodes}")
-        if self.checkpoint_every < 1:
-            raise ConfigError(f"checkpoint_every must be >= 1, got {self.checkpoint_every}")
-        if self.wind is not None and not np.isfinite(self.wind):
-            raise ConfigError(f"wind must be a finite normalised level, got {self.wind}")
-        if self.layout is not None and self.layout < 0:
-            raise ConfigError(f"layout must be an index >= 0, got {self.layout}")
-        if self.battery_bins < 1:
-            raise ConfigError(f"battery_bins must be >= 1, got {self.battery_bins}")
-
-    def result_keys(self) -> dict[str, Any]:
-        d = asdict(self)
-        d.pop("engine")
-        d.pop("checkpoint_every")
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> TrainSettings:
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in names})
 
 
 @dataclass
@@ -154,7 +103,7 @@ def _write_outputs(out: Path, agent: TabularAgent, cfg: ScenarioConfig,
                    settings: TrainSettings, records: pd.DataFrame, rng_state: int) -> None:
     # The parquet goes first: the agent file is the commit point of a checkpoint.
     atomic_write(out / EPISODES_FILE, lambda tmp: records.to_parquet(tmp, index=False))
-    save_agent(out / AGENT_FILE, agent, cfg, asdict(settings), len(records), rng_state)
+    save_agent(out / AGENT_FILE, agent, cfg, settings.model_dump(), len(records), rng_state)
 
 
 def _resume(out: Path, cfg: ScenarioConfig, settings: TrainSettings

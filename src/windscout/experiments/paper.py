@@ -12,7 +12,7 @@ import pandas as pd
 
 from windscout.experiments.figures import curve, flight_paths, path_figure, policy_heatmaps, save
 from windscout.experiments.report import Claim, Estimate, Section
-from windscout.experiments.spec import ExperimentConfig, cell_scenario
+from windscout.experiments.spec import ExperimentConfig, cell_scenario, train_settings
 
 ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected SARSA",
               "double-q": "Double Q-learning"}
@@ -178,11 +178,8 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, out: Path,
     cell = (int(x // cfg.world.cell_m[0]), int(y // cfg.world.cell_m[1]), 0)
     figures = save(camera_figure(env, cell), out / "planar_camera")
     episodes = int(table["episode"].max()) + 1
-    options = spec["options"]
-    agent = train(cfg, TrainSettings(algo=exp.algorithms[0], episodes=episodes, wind=wind,
-                                     seed=spec["seed"],
-                                     schedule=options.get("schedule", "two-phase"),
-                                     epsilon=float(options.get("epsilon", 0.1)))).agent
+    agent = train(cfg, TrainSettings(**train_settings(spec["options"], exp.algorithms[0],
+                                                      episodes, wind, spec["seed"]))).agent
     figures.append(greedy_flight_gif(cfg, agent, out / "planar_flight.gif", wind))
     return figures
 

@@ -17,9 +17,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from windscout.agents.tabular import ALGORITHMS
 from windscout.config import (
     _check_level,
     _read_yaml,
@@ -29,7 +29,6 @@ from windscout.config import (
 )
 from windscout.errors import ConfigError
 
-ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ANALYSES = ("planar", "sparse", "altitude", "altitude-paths", "exploration", "none")
 
 
@@ -177,19 +176,17 @@ class ExperimentConfig(BaseModel):
                 raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
 
 
-CELL_OPTIONS = {"schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins",
-                "layout_seed_from_seed", "coverage", "coverage_axis", "eval_winds"}
+TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
+CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
+                "eval_winds"}
 
 
 def train_settings(options: dict[str, Any], algo: str, episodes: int, wind: float | None,
                    seed: int) -> dict[str, Any]:
-    """The `TrainSettings` fields of a cell."""
+    """The `TrainSettings` fields a cell sets: its own, and the training options it gives
+    (`TRAIN_OPTIONS`); `TrainSettings` supplies the defaults of the rest."""
     return {"algo": algo, "episodes": int(episodes), "wind": wind, "seed": int(seed),
-            "schedule": options.get("schedule", "two-phase"),
-            "epsilon": float(options.get("epsilon", 0.1)),
-            "epsilon_init": float(options.get("epsilon_init", 0.1)),
-            "alpha": float(options.get("alpha", 0.5)), "gamma": float(options.get("gamma", 1.0)),
-            "battery_bins": int(options.get("battery_bins", 1)), "engine": "compiled"}
+            **{k: options[k] for k in TRAIN_OPTIONS if k in options}}
 
 
 def cell_scenario(spec: dict[str, Any]):
@@ -264,7 +261,3 @@ def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
         raise ConfigError(format_validation_error(exc, source)) from None
     exp.check()
     return exp
-
-
-def experiment_to_yaml(exp: ExperimentConfig) -> str:
-    return yaml.safe_dump(exp.model_dump(), sort_keys=False)

@@ -80,10 +80,6 @@ class Balls:
     def __len__(self) -> int:
         return int(self.radii_m.shape[0])
 
-    def subset(self, index: ArrayLike) -> Balls:
-        """The balls selected by a boolean mask or an index array."""
-        return Balls(self.positions_m[index], self.radii_m[index])
-
 
 @dataclass(frozen=True)
 class Palette:

@@ -1,0 +1,139 @@
+"""The training settings: one validated model, the one place each default is documented.
+
+`TrainSettings` is everything that decides a training run's result (plus `engine` and
+`checkpoint_every`, which change how it is computed, not what). The CLI's help and option
+defaults, the experiment cells and the benchmarks read their defaults from here. It lives
+apart from `agents/training.py` (which re-exports it) so the CLI can show its help without
+loading the compiled engine.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
+
+from windscout.agents.schedules import SCHEDULES
+from windscout.agents.tabular import ALGORITHMS, check_algorithm
+from windscout.config import format_validation_error
+from windscout.errors import ConfigError
+
+ENGINES = ("compiled", "reference")
+NOT_RESULT_KEYS = ("engine", "checkpoint_every")  # how a run is computed, not what it computes
+
+_CHOICES = {"schedule": SCHEDULES, "engine": ENGINES}
+# Allowed intervals of the bounded numbers: (low, high, low allowed, high allowed).
+_INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
+              "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
+              "phase1_share": (0.0, 1.0, True, True)}
+_MINIMA = {"episodes": 0, "layout": 0, "battery_bins": 1, "checkpoint_every": 1}
+
+
+class TrainSettings(BaseModel):
+    """Everything that decides a run's result (except `engine` and `checkpoint_every`,
+    which change how it is computed, not what). Invalid values raise `ConfigError` with one
+    line naming the field and what is allowed."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    algo: str = Field("q", description="the TD learner: q (Q-learning, eq:QQQ), sarsa "
+                      "(eq:sars), expected-sarsa or double-q")
+    episodes: int = Field(1000, description="episodes to train")
+    wind: float | None = Field(None, description="train at this one normalised wind level "
+                               "w/Wmax; none: all of the scenario's levels")
+    layout: int | None = Field(None, description="train on this goal layout only; none: the "
+                               "scenario's relocation")
+    seed: int = Field(0, description="seed of the run (exploration, wind draws, env resets)")
+    alpha: float = Field(0.5, description="learning rate α, in (0, 1]")
+    gamma: float = Field(1.0, description="discount γ, in [0, 1]")
+    schedule: str = Field("two-phase", description="the ε schedule: two-phase (the paper: "
+                          "constant ε per wind level, then all winds with the episodic ε), "
+                          "episodic or constant")
+    epsilon: float = Field(0.1, description="constant ε, in [0, 1]: the constant schedule, "
+                           "and phase 1 of two-phase")
+    epsilon_init: float = Field(
+        0.1, description="ε_init of the episodic ε, in (0, 1): ε_e = "
+        "ε_init^((e/E)/(1−e/E)) over the E episodes it covers (eq:episodic), so ε is "
+        "ε_init⁰ = 1 at e = 0, ε_init at e = E/2 and 0 at e = E; with two-phase, phase 2 "
+        "starts at ε = 1, not at ε_init")
+    phase1_share: float = Field(0.5, description="share of the episodes in phase 1 of "
+                                "two-phase, in [0, 1]")
+    battery_bins: int = Field(1, description="battery bins in the Q-table's state")
+    engine: str = Field("compiled", description="compiled (numba over the world's tables) or "
+                        "reference (drives the Gymnasium env; the same Q-table, slower)")
+    checkpoint_every: int = Field(500, description="checkpoint agent.npz every this many "
+                                  "episodes")
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            known = ", ".join(type(self).model_fields)
+            raise ConfigError(format_validation_error(
+                exc, "training settings", unknown=f"unknown setting; known: {known}")) from None
+
+    @field_validator("algo")
+    @classmethod
+    def _algo(cls, v: str) -> str:
+        return check_algorithm(v)
+
+    @field_validator(*_CHOICES)
+    @classmethod
+    def _one_of(cls, v: str, info: ValidationInfo) -> str:
+        allowed = _CHOICES[info.field_name]
+        if v not in allowed:
+            raise ValueError(f"unknown {info.field_name} {v!r}; allowed: {', '.join(allowed)}")
+        return v
+
+    @field_validator("wind")
+    @classmethod
+    def _wind(cls, v: float | None) -> float | None:
+        if v is not None and not math.isfinite(v):
+            raise ValueError(f"must be a finite normalised level w/Wmax, got {v}")
+        return v
+
+    @field_validator(*_INTERVALS)
+    @classmethod
+    def _in_interval(cls, v: float, info: ValidationInfo) -> float:
+        low, high, low_ok, high_ok = _INTERVALS[info.field_name]
+        if not ((low <= v if low_ok else low < v) and (v <= high if high_ok else v < high)):
+            raise ValueError(f"must be in {'[' if low_ok else '('}{low:g}, {high:g}"
+                             f"{']' if high_ok else ')'}, got {v:g}")
+        return v
+
+    @field_validator(*_MINIMA)
+    @classmethod
+    def _at_least(cls, v: int | None, info: ValidationInfo) -> int | None:
+        if v is not None and v < _MINIMA[info.field_name]:
+            raise ValueError(f"must be >= {_MINIMA[info.field_name]}, got {v}")
+        return v
+
+    def result_keys(self) -> dict[str, Any]:
+        """The settings that decide the result (a resumed run must match them)."""
+        return self.model_dump(exclude=set(NOT_RESULT_KEYS))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> TrainSettings:
+        """The settings saved in an agent file's meta (`model_dump()`, or `asdict` of the
+        older dataclass: the same keys); keys this version does not know are ignored, and
+        keys an older file lacks take their defaults."""
+        return cls(**{k: v for k, v in d.items() if k in cls.model_fields})
+
+    @classmethod
+    def default_of(cls, name: str) -> Any:
+        """The default of the field `name`."""
+        return cls.model_fields[name].default
+
+    @classmethod
+    def option_help(cls, name: str) -> str:
+        """The field's description and default, as a CLI option's help."""
+        text = cls.model_fields[name].description or ""
+        default = cls.default_of(name)
+        shown = "none" if default is None else f"{default:g}" if isinstance(
+            default, float) else str(default)
+        text = text[:1].upper() + text[1:] if text[:1].isascii() else text  # not "Ε_init"
+        return f"{text}. (default: {shown})"
+
+
+__all__ = ["ALGORITHMS", "ENGINES", "TrainSettings"]
