@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 import typing
+from pathlib import Path
 
 import pytest
 import typer
@@ -16,8 +17,19 @@ from windscout.agents.io import load_agent
 from windscout.agents.settings import TrainSettings
 from windscout.cli_learn import register, train_cmd
 from windscout.errors import DataFileError, WindscoutError
+from windscout.world.rollout import Rollout
 
 runner = CliRunner()
+DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "sweep"}
+
+
+def _document(path: Path) -> dict:
+    """A command's --json file, checked: the one shape, and every record round-trips."""
+    data = json.loads(path.read_text())
+    assert set(data) == DOCUMENT_KEYS
+    for record in data["rollouts"]:
+        assert Rollout.from_dict(record).as_dict() == record
+    return data
 
 
 @pytest.fixture(scope="module")
@@ -54,9 +66,11 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
     result = runner.invoke(app, ["evaluate", str(run_dir), "--json", str(tmp_path / "e.json")],
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
-    data = json.loads((tmp_path / "e.json").read_text())
+    data = _document(tmp_path / "e.json")
     assert [r["wind_level"] for r in data["rollouts"]] == [-1.0, -0.5, 0.0, 0.5, 1.0]
     assert all(r["detected"] == 4 for r in data["rollouts"])
+    assert data["agent"] == str(run_dir / "agent.npz") and data["sweep"] is None
+    assert (data["scenario"], data["wind"], data["layout"]) == ("planar-5x5", None, 0)
     assert "all_found" in result.output
 
 
@@ -65,24 +79,54 @@ def test_coverage_command(app, tmp_path):
                                  str(tmp_path / "c.json"), "--png", str(tmp_path / "c.png")],
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
-    data = json.loads((tmp_path / "c.json").read_text())
-    assert data["termination"] == "battery_empty" and data["detected"] == 1
+    data = _document(tmp_path / "c.json")
+    [flight] = data["rollouts"]
+    assert flight["termination"] == "battery_empty" and flight["detected"] == 1
+    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    assert data["agent"] is None and data["wind"] == -1.0
+    assert "sweep along x, layer 0, every line" in result.output
     assert (tmp_path / "c.png").exists()
+
+
+def test_coverage_lawnmower_names_its_overlap(app, tmp_path):
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--overlap", "0.6", "--axis", "y",
+                                 "--json", str(tmp_path / "l.json")], env={"COLUMNS": "160"})
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "l.json")
+    assert data["sweep"] == {"axis": "y", "layer": 0, "overlap": 0.6}
+    assert data["rollouts"][0]["policy"] == "lawnmower"
+    assert "sweep along y, layer 0, overlap 0.6" in result.output
 
 
 def test_compare_with_an_agent(app, run_dir, tmp_path):
     out = tmp_path / "cmp.json"
     result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "-1", "--agent",
                                  str(run_dir), "--json", str(out), "--png",
-                                 str(tmp_path / "cmp.png")])
+                                 str(tmp_path / "cmp.png")], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
-    data = json.loads(out.read_text())
-    assert set(data) == {"rl", "coverage"}
-    for key in ("detected", "energy", "steps", "flight_time_s", "detected_one_battery",
-                "termination", "path"):
-        assert key in data["rl"] and key in data["coverage"]
-    assert data["rl"]["detected_one_battery"] > data["coverage"]["detected_one_battery"]
+    data = _document(out)
+    rl, cov = data["rollouts"]
+    assert (rl["policy"], cov["policy"]) == ("rl", "coverage")
+    assert rl["detected_one_battery"] > cov["detected_one_battery"]
+    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    assert data["agent"] == str(run_dir / "agent.npz") and data["wind"] == -1.0
+    assert "sweep along x, layer 0, every line" in result.output
     assert (tmp_path / "cmp.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_loads_the_agent_file_it_is_given(app, run_dir, tmp_path):
+    """--agent DIR/other.npz flies other.npz, not DIR/agent.npz (here a damaged file)."""
+    folder = tmp_path / "x"
+    folder.mkdir()
+    other = folder / "other.npz"
+    other.write_bytes((run_dir / "agent.npz").read_bytes())
+    (folder / "agent.npz").write_bytes(other.read_bytes()[:500])
+    result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "-1", "--agent", str(other),
+                                 "--json", str(tmp_path / "o.json")])
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "o.json")
+    assert data["agent"] == str(other) and data["rollouts"][0]["detected"] == 4
+    assert (folder / "compare_w-1.png").exists()
 
 
 def test_compare_trains_first_without_an_agent(app, tmp_path):
@@ -92,6 +136,7 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
     assert result.exit_code == 0, result.output
     assert (tmp_path / "t" / "agent.npz").exists()
     assert (tmp_path / "t" / "compare_w+0.5.png").exists()
+    assert _document(tmp_path / "j.json")["agent"] == str(tmp_path / "t" / "agent.npz")
     again = runner.invoke(app, ["compare", "planar-5x5", "--wind", "0.5", "--episodes", "500",
                                 "--out", str(tmp_path / "t")])
     assert again.exit_code == 0, again.output  # the finished run is reused

@@ -29,13 +29,19 @@ from windscout.cli_options import (
     console,
     scenario_from_cli,
 )
-from windscout.config import check_wind_level
+from windscout.config import ScenarioConfig, check_wind_level
 from windscout.errors import ConfigError
 
 _scenario = scenario_from_cli
 # compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
 # and should have converged there
 COMPARE_EPISODES = 3000
+
+AxisOption = Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")]
+LayerOption = Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")]
+OverlapOption = Annotated[float | None, typer.Option(
+    help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera footprint "
+    "(default: every line, the sweep through all cell centres).")]
 
 
 def _setting(name: str) -> Any:
@@ -44,11 +50,28 @@ def _setting(name: str) -> Any:
     return typer.Option(help=TrainSettings.option_help(name))
 
 
-def _write_json(path: Path, data: Any) -> None:
+def _sweep(axis: str, layer: int, overlap: float | None) -> dict[str, Any]:
+    """The coverage baseline's choices, written beside its flights and printed beside it."""
+    return {"axis": axis, "layer": layer, "overlap": overlap}
+
+
+def _sweep_label(sweep: dict[str, Any]) -> str:
+    lines = "every line" if sweep["overlap"] is None else f"overlap {sweep['overlap']:g}"
+    return f"sweep along {sweep['axis']}, layer {sweep['layer']}, {lines}"
+
+
+def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
+                    layout: int, agent: Path | None = None,
+                    sweep: dict[str, Any] | None = None) -> None:
+    """The flights as `rollouts_document`: the same keys from every command (null where a
+    command has no agent or no sweep; `wind` null: each record's own wind_level)."""
     from windscout.agents.evaluate import json_safe
     from windscout.files import write_text
+    from windscout.world.rollout import rollouts_document
 
-    write_text(path, json.dumps(json_safe(data), indent=2) + "\n")
+    doc = rollouts_document(rollouts, scenario=cfg.name, wind=wind, layout=layout,
+                            agent=None if agent is None else str(agent), sweep=sweep)
+    write_text(path, json.dumps(json_safe(doc), indent=2) + "\n")
     console.print(f"wrote {path}")
 
 
@@ -149,17 +172,18 @@ def train_cmd(
         console.print(f"wrote {out / name}")
 
 
-def _agent_dir(path: Path) -> Path:
+def _agent_file(path: Path) -> Path:
+    """The agent file `path` names: that file, or the agent.npz of a run folder."""
     from windscout.agents.training import AGENT_FILE
 
     if path.is_file():
-        return path.parent
+        return path
     if not path.is_dir():
         raise ConfigError(f"{path} does not exist; give the --out folder of `windscout train`")
     if not (path / AGENT_FILE).exists():
         raise ConfigError(f"{path} holds no {AGENT_FILE}; give the --out folder of "
                           "`windscout train`")
-    return path
+    return path / AGENT_FILE
 
 
 def evaluate_cmd(
@@ -177,11 +201,11 @@ def evaluate_cmd(
     and on one battery), energy, steps, flight time, geolocation error and termination."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, training_levels
+    from windscout.agents.training import training_levels
 
     _check_wind(wind)
-    folder = _agent_dir(run)
-    saved = load_agent(run if run.is_file() else folder / AGENT_FILE)
+    path = _agent_file(run)
+    saved = load_agent(path)
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
     levels = [wind] if wind is not None else list(
@@ -191,17 +215,15 @@ def evaluate_cmd(
     console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
                                  f"({done})", rollouts))
     if json_ is not None:
-        _write_json(json_, {"agent": str(folder), "rollouts": [r.as_dict() for r in rollouts]})
+        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path)
 
 
 def coverage_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
-    axis: Annotated[str, typer.Option(help="Sweep lines along x or y.")] = "x",
-    layer: Annotated[int, typer.Option(help="Altitude layer of the sweep.")] = 0,
-    overlap: Annotated[float | None, typer.Option(
-        help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera "
-        "footprint (default: every line, the sweep through all cell centres).")] = None,
+    axis: AxisOption = "x",
+    layer: LayerOption = 0,
+    overlap: OverlapOption = None,
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(help="Also draw the path as PNG.")] = None,
@@ -218,10 +240,12 @@ def coverage_cmd(
     cfg = _scenario(scenario, set_)
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
-    ro = fly_coverage(cfg, wind, layout, axis, layer, overlap)
-    console.print(_rollout_table(f"coverage sweep on {cfg.name}, layout {layout}", [ro]))
+    sweep = _sweep(axis, layer, overlap)
+    ro = fly_coverage(cfg, wind, layout, **sweep)
+    console.print(_rollout_table(f"{ro.policy} on {cfg.name}, layout {layout} "
+                                 f"({_sweep_label(sweep)})", [ro]))
     if json_ is not None:
-        _write_json(json_, ro.as_dict())
+        _write_rollouts(json_, [ro], cfg, wind, layout, sweep=sweep)
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -230,8 +254,8 @@ def compare_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
     agent: Annotated[Path | None, typer.Option(
-        help="A trained run folder; without it, an agent is trained first at --wind on "
-        "--layout.")] = None,
+        help="A trained run folder or agent file (.npz); without it, an agent is trained "
+        "first at --wind on --layout.")] = None,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(
         help="PNG of both paths (default: compare_w<W>.png in the agent folder).")] = None,
@@ -245,15 +269,17 @@ def compare_cmd(
     seed: Annotated[int, typer.Option(help="Seed when training first.")]
     = TrainSettings.default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
-    axis: Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")] = "x",
-    layer: Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")] = 0,
+    axis: AxisOption = "x",
+    layer: LayerOption = 0,
+    overlap: OverlapOption = None,
     set_: SetOption = None,
 ) -> None:
     """Compare the RL planner with the coverage sweep on one layout and wind.
 
     A table of objects found within one battery, energy, flight time and steps, a PNG of both
-    paths over the map with the wind arrow, and with --json the same figures as
-    {"rl": {...}, "coverage": {...}}. Without --agent it trains one first."""
+    paths over the map with the wind arrow, and with --json the two flights (RL first) as
+    {"rollouts": [...], "scenario", "wind", "layout", "agent", "sweep"}. Without --agent it
+    trains one first."""
     from windscout.agents.coverage import fly_coverage
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
@@ -265,25 +291,27 @@ def compare_cmd(
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
     if agent is not None:
-        folder = _agent_dir(agent)
-        trained = load_agent(folder / AGENT_FILE).agent
+        path = _agent_file(agent)
+        trained = load_agent(path).agent
     else:
         settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
                                  layout=layout)
         folder = out if out is not None else (
             Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
-        again = (folder / AGENT_FILE).exists()
+        path = folder / AGENT_FILE
+        again = path.exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
         trained = train(cfg, settings, folder, resume=again).agent
+    sweep = _sweep(axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
-    cov = fly_coverage(cfg, wind, layout, axis, layer)
-    console.print(_rollout_table(f"RL vs coverage on {cfg.name}, wind {wind:+g}, layout "
-                                 f"{layout}", [rl, cov]))
-    png = png if png is not None else folder / f"compare_w{wind:+g}.png"
+    cov = fly_coverage(cfg, wind, layout, **sweep)
+    console.print(_rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
+                                 f"{layout} ({_sweep_label(sweep)})", [rl, cov]))
+    png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
-        _write_json(json_, {"rl": rl.as_dict(), "coverage": cov.as_dict()})
+        _write_rollouts(json_, [rl, cov], cfg, wind, layout, agent=path, sweep=sweep)
 
 
 def register(app: typer.Typer) -> None:
