@@ -4,16 +4,32 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+import typing
+from pathlib import Path
 
 import pytest
 import typer
 from typer.testing import CliRunner
 
 from windscout.agents.io import load_agent
-from windscout.cli_learn import register
+from windscout.agents.settings import TrainSettings
+from windscout.cli_learn import register, train_cmd
 from windscout.errors import DataFileError, WindscoutError
+from windscout.world.rollout import Rollout
 
 runner = CliRunner()
+DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "sweep"}
+
+
+def _document(path: Path) -> dict:
+    """A command's --json file, checked: the one shape, and every record round-trips."""
+    data = json.loads(path.read_text())
+    assert set(data) == DOCUMENT_KEYS
+    for record in data["rollouts"]:
+        assert Rollout.from_dict(record).as_dict() == record
+    return data
 
 
 @pytest.fixture(scope="module")
@@ -51,9 +67,11 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
     result = runner.invoke(app, ["evaluate", str(run_dir), "--json", str(tmp_path / "e.json")],
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
-    data = json.loads((tmp_path / "e.json").read_text())
+    data = _document(tmp_path / "e.json")
     assert [r["wind_level"] for r in data["rollouts"]] == [-1.0, -0.5, 0.0, 0.5, 1.0]
     assert all(r["detected"] == 4 for r in data["rollouts"])
+    assert data["agent"] == str(run_dir / "agent.npz") and data["sweep"] is None
+    assert (data["scenario"], data["wind"], data["layout"]) == ("planar-5x5", None, 0)
     assert "all_found" in result.output
 
 
@@ -62,24 +80,54 @@ def test_coverage_command(app, tmp_path):
                                  str(tmp_path / "c.json"), "--png", str(tmp_path / "c.png")],
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
-    data = json.loads((tmp_path / "c.json").read_text())
-    assert data["termination"] == "battery_empty" and data["detected"] == 1
+    data = _document(tmp_path / "c.json")
+    [flight] = data["rollouts"]
+    assert flight["termination"] == "battery_empty" and flight["detected"] == 1
+    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    assert data["agent"] is None and data["wind"] == -1.0
+    assert "sweep along x, layer 0, every line" in result.output
     assert (tmp_path / "c.png").exists()
+
+
+def test_coverage_lawnmower_names_its_overlap(app, tmp_path):
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--overlap", "0.6", "--axis", "y",
+                                 "--json", str(tmp_path / "l.json")], env={"COLUMNS": "160"})
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "l.json")
+    assert data["sweep"] == {"axis": "y", "layer": 0, "overlap": 0.6}
+    assert data["rollouts"][0]["policy"] == "lawnmower"
+    assert "sweep along y, layer 0, overlap 0.6" in result.output
 
 
 def test_compare_with_an_agent(app, run_dir, tmp_path):
     out = tmp_path / "cmp.json"
     result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "-1", "--agent",
                                  str(run_dir), "--json", str(out), "--png",
-                                 str(tmp_path / "cmp.png")])
+                                 str(tmp_path / "cmp.png")], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
-    data = json.loads(out.read_text())
-    assert set(data) == {"rl", "coverage"}
-    for key in ("detected", "energy", "steps", "flight_time_s", "detected_one_battery",
-                "termination", "path"):
-        assert key in data["rl"] and key in data["coverage"]
-    assert data["rl"]["detected_one_battery"] > data["coverage"]["detected_one_battery"]
+    data = _document(out)
+    rl, cov = data["rollouts"]
+    assert (rl["policy"], cov["policy"]) == ("rl", "coverage")
+    assert rl["detected_one_battery"] > cov["detected_one_battery"]
+    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    assert data["agent"] == str(run_dir / "agent.npz") and data["wind"] == -1.0
+    assert "sweep along x, layer 0, every line" in result.output
     assert (tmp_path / "cmp.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_loads_the_agent_file_it_is_given(app, run_dir, tmp_path):
+    """--agent DIR/other.npz flies other.npz, not DIR/agent.npz (here a damaged file)."""
+    folder = tmp_path / "x"
+    folder.mkdir()
+    other = folder / "other.npz"
+    other.write_bytes((run_dir / "agent.npz").read_bytes())
+    (folder / "agent.npz").write_bytes(other.read_bytes()[:500])
+    result = runner.invoke(app, ["compare", "planar-5x5", "--wind", "-1", "--agent", str(other),
+                                 "--json", str(tmp_path / "o.json")])
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "o.json")
+    assert data["agent"] == str(other) and data["rollouts"][0]["detected"] == 4
+    assert (folder / "compare_w-1.png").exists()
 
 
 def test_compare_trains_first_without_an_agent(app, tmp_path):
@@ -89,6 +137,7 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
     assert result.exit_code == 0, result.output
     assert (tmp_path / "t" / "agent.npz").exists()
     assert (tmp_path / "t" / "compare_w+0.5.png").exists()
+    assert _document(tmp_path / "j.json")["agent"] == str(tmp_path / "t" / "agent.npz")
     again = runner.invoke(app, ["compare", "planar-5x5", "--wind", "0.5", "--episodes", "500",
                                 "--out", str(tmp_path / "t")])
     assert again.exit_code == 0, again.output  # the finished run is reused
@@ -96,7 +145,12 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
 
 @pytest.mark.parametrize("args,match", [
     (["train", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'; allowed: q, sarsa"),
-    (["train", "planar-5x5", "--episodes", "-5"], "--episodes -5: must be >= 0"),
+    (["train", "planar-5x5", "--episodes", "-5"], "episodes: must be >= 0, got -5"),
+    (["train", "planar-5x5", "--alpha", "2"], "alpha: must be in (0, 1], got 2"),
+    (["train", "planar-5x5", "--epsilon-init", "1"], "epsilon_init: must be in (0, 1), got 1"),
+    (["train", "planar-5x5", "--schedule", "linear"], "unknown schedule 'linear'"),
+    (["compare", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'"),
+    (["compare", "planar-5x5", "--episodes", "-1"], "episodes: must be >= 0, got -1"),
     (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
     (["train", "nowhere-9x9"], "unknown scenario"),
     (["train", "planar-5x5", "--set", "world.size=3"], "unknown override key"),
@@ -120,3 +174,22 @@ def test_corrupted_agent_file_is_a_clear_error(app, run_dir, tmp_path):
     result = runner.invoke(app, ["evaluate", str(bad)])
     assert isinstance(result.exception, DataFileError)
     assert "corrupted or truncated" in str(result.exception)
+
+
+def test_bad_training_settings_exit_2_with_one_line(tmp_path):
+    """The real `windscout` entry point: a one-line error on stderr, exit code 2."""
+    result = subprocess.run([sys.executable, "-m", "windscout", "train", "planar-5x5",
+                             "--alpha", "2", "--out", str(tmp_path / "x")], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr == "error: training settings: alpha: must be in (0, 1], got 2\n"
+    assert "Traceback" not in result.stdout + result.stderr and not (tmp_path / "x").exists()
+
+
+def test_train_options_are_the_settings_fields():
+    """Every TrainSettings field is a `train` option, documented by the field itself."""
+    hints = typing.get_type_hints(train_cmd, include_extras=True)
+    for name in TrainSettings.model_fields:
+        option = hints[name].__metadata__[0]
+        assert option.help == TrainSettings.option_help(name)
+    assert "ε_init⁰ = 1" in TrainSettings.option_help("epsilon_init")

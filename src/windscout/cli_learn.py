@@ -13,7 +13,6 @@ Bad input raises `WindscoutError`, which the CLI's main prints as one line (exit
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -21,6 +20,7 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from windscout.agents.settings import TrainSettings
 from windscout.cli_options import (
     JsonOption,
     ScenarioArg,
@@ -29,17 +29,49 @@ from windscout.cli_options import (
     console,
     scenario_from_cli,
 )
-from windscout.config import check_wind_level
+from windscout.config import ScenarioConfig, check_wind_level
 from windscout.errors import ConfigError
 
 _scenario = scenario_from_cli
+# compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
+# and should have converged there
+COMPARE_EPISODES = 3000
+
+AxisOption = Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")]
+LayerOption = Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")]
+OverlapOption = Annotated[float | None, typer.Option(
+    help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera footprint "
+    "(default: every line, the sweep through all cell centres).")]
 
 
-def _write_json(path: Path, data: Any) -> None:
+def _setting(name: str) -> Any:
+    """A `train` option whose help is the `TrainSettings` field's description and default
+    (the option itself defaults to None: not given)."""
+    return typer.Option(help=TrainSettings.option_help(name))
+
+
+def _sweep(axis: str, layer: int, overlap: float | None) -> dict[str, Any]:
+    """The coverage baseline's choices, written beside its flights and printed beside it."""
+    return {"axis": axis, "layer": layer, "overlap": overlap}
+
+
+def _sweep_label(sweep: dict[str, Any]) -> str:
+    lines = "every line" if sweep["overlap"] is None else f"overlap {sweep['overlap']:g}"
+    return f"sweep along {sweep['axis']}, layer {sweep['layer']}, {lines}"
+
+
+def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
+                    layout: int, agent: Path | None = None,
+                    sweep: dict[str, Any] | None = None) -> None:
+    """The flights as `rollouts_document`: the same keys from every command (null where a
+    command has no agent or no sweep; `wind` null: each record's own wind_level)."""
     from windscout.agents.evaluate import json_safe
     from windscout.files import write_text
+    from windscout.world.rollout import rollouts_document
 
-    write_text(path, json.dumps(json_safe(data), indent=2) + "\n")
+    doc = rollouts_document(rollouts, scenario=cfg.name, wind=wind, layout=layout,
+                            agent=None if agent is None else str(agent), sweep=sweep)
+    write_text(path, json.dumps(json_safe(doc), indent=2) + "\n")
     console.print(f"wrote {path}")
 
 
@@ -65,52 +97,43 @@ def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
     """TrainSettings from the options given, the checkpoint in `out` (on --resume) for the
     ones not given, and the defaults for the rest."""
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, TrainSettings
+    from windscout.agents.training import AGENT_FILE
 
-    base: dict[str, Any] = asdict(TrainSettings())
+    base: dict[str, Any] = {}
     if resume and (out / AGENT_FILE).exists():
         base.update(TrainSettings.from_dict(load_agent(out / AGENT_FILE).settings).result_keys())
     base.update({k: v for k, v in given.items() if v is not None})
-    episodes = base["episodes"]
-    if int(episodes) < 0:
-        raise ConfigError(f"--episodes {episodes}: must be >= 0")
     return TrainSettings(**base)
 
 
 def train_cmd(
     scenario: ScenarioArg,
-    algo: Annotated[str | None, typer.Option(
-        help="q (Q-learning), sarsa, expected-sarsa or double-q. (default: q)")] = None,
-    episodes: Annotated[int | None, typer.Option(help="Episodes to train. (default: 1000)")]
-    = None,
-    wind: WindOption = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of the run. (default: 0)")] = None,
-    layout: Annotated[int | None, typer.Option(
-        help="Train on this goal layout only (default: the scenario's relocation).")] = None,
+    algo: Annotated[str | None, _setting("algo")] = None,
+    episodes: Annotated[int | None, _setting("episodes")] = None,
+    wind: Annotated[float | None, _setting("wind")] = None,
+    seed: Annotated[int | None, _setting("seed")] = None,
+    layout: Annotated[int | None, _setting("layout")] = None,
     out: Annotated[Path, typer.Option(help="Folder for episodes.parquet, agent.npz and "
                                       "learning_curve.png.")] = Path("runs/train"),
-    engine: Annotated[str, typer.Option(help="compiled (numba) or reference (drives the "
-                                        "Gymnasium env; same result, slower).")] = "compiled",
-    resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out.")] = False,
-    schedule: Annotated[str | None, typer.Option(
-        help="two-phase (paper), episodic or constant. (default: two-phase)")] = None,
-    epsilon: Annotated[float | None, typer.Option(
-        help="Constant ε (and phase 1 of two-phase). (default: 0.1)")] = None,
-    epsilon_init: Annotated[float | None, typer.Option(
-        help="ε_init of the episodic schedule. (default: 0.1)")] = None,
-    alpha: Annotated[float | None, typer.Option(help="Learning rate. (default: 0.5)")] = None,
-    gamma: Annotated[float | None, typer.Option(help="Discount. (default: 1)")] = None,
-    battery_bins: Annotated[int | None, typer.Option(
-        help="Battery bins in the Q-table state. (default: 1)")] = None,
-    checkpoint_every: Annotated[int, typer.Option(
-        help="Checkpoint agent.npz every this many episodes.")] = 500,
+    engine: Annotated[str | None, _setting("engine")] = None,
+    resume: Annotated[bool, typer.Option(help="Continue the run stopped in --out (its "
+                                        "settings, unless given again).")] = False,
+    schedule: Annotated[str | None, _setting("schedule")] = None,
+    epsilon: Annotated[float | None, _setting("epsilon")] = None,
+    epsilon_init: Annotated[float | None, _setting("epsilon_init")] = None,
+    phase1_share: Annotated[float | None, _setting("phase1_share")] = None,
+    alpha: Annotated[float | None, _setting("alpha")] = None,
+    gamma: Annotated[float | None, _setting("gamma")] = None,
+    battery_bins: Annotated[int | None, _setting("battery_bins")] = None,
+    checkpoint_every: Annotated[int | None, _setting("checkpoint_every")] = None,
     set_: SetOption = None,
 ) -> None:
     """Train a tabular planner (Q-learning, SARSA, Expected SARSA, Double Q).
 
     Without --wind, the paper's two-phase training: constant epsilon per wind level, then all
-    winds with the episodic epsilon. Shows a progress bar; writes DIR/episodes.parquet,
-    DIR/agent.npz and DIR/learning_curve.png; --resume continues a stopped run."""
+    winds with the episodic epsilon, which starts at 1 (see --epsilon-init). Shows a progress
+    bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
+    continues a stopped run."""
     from windscout.agents.training import CURVE_FILE, train
     from windscout.viz import write_learning_curve
 
@@ -119,8 +142,9 @@ def train_cmd(
     settings = _train_settings(out, resume, {
         "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "layout": layout,
         "engine": engine,
-        "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init, "alpha": alpha,
-        "gamma": gamma, "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
+        "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init,
+        "phase1_share": phase1_share, "alpha": alpha, "gamma": gamma,
+        "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
     console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
                   f"seed {settings.seed}, {settings.engine} engine) into {out}")
@@ -150,17 +174,18 @@ def train_cmd(
         console.print(f"wrote {out / name}")
 
 
-def _agent_dir(path: Path) -> Path:
+def _agent_file(path: Path) -> Path:
+    """The agent file `path` names: that file, or the agent.npz of a run folder."""
     from windscout.agents.training import AGENT_FILE
 
     if path.is_file():
-        return path.parent
+        return path
     if not path.is_dir():
         raise ConfigError(f"{path} does not exist; give the --out folder of `windscout train`")
     if not (path / AGENT_FILE).exists():
         raise ConfigError(f"{path} holds no {AGENT_FILE}; give the --out folder of "
                           "`windscout train`")
-    return path
+    return path / AGENT_FILE
 
 
 def evaluate_cmd(
@@ -178,11 +203,11 @@ def evaluate_cmd(
     and on one battery), energy, steps, flight time, geolocation error and termination."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, training_levels
+    from windscout.agents.training import training_levels
 
     _check_wind(wind)
-    folder = _agent_dir(run)
-    saved = load_agent(run if run.is_file() else folder / AGENT_FILE)
+    path = _agent_file(run)
+    saved = load_agent(path)
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
     levels = [wind] if wind is not None else list(
@@ -192,17 +217,15 @@ def evaluate_cmd(
     console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
                                  f"({done})", rollouts))
     if json_ is not None:
-        _write_json(json_, {"agent": str(folder), "rollouts": [r.as_dict() for r in rollouts]})
+        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path)
 
 
 def coverage_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
-    axis: Annotated[str, typer.Option(help="Sweep lines along x or y.")] = "x",
-    layer: Annotated[int, typer.Option(help="Altitude layer of the sweep.")] = 0,
-    overlap: Annotated[float | None, typer.Option(
-        help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera "
-        "footprint (default: every line, the sweep through all cell centres).")] = None,
+    axis: AxisOption = "x",
+    layer: LayerOption = 0,
+    overlap: OverlapOption = None,
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(help="Also draw the path as PNG.")] = None,
@@ -219,10 +242,12 @@ def coverage_cmd(
     cfg = _scenario(scenario, set_)
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
-    ro = fly_coverage(cfg, wind, layout, axis, layer, overlap)
-    console.print(_rollout_table(f"coverage sweep on {cfg.name}, layout {layout}", [ro]))
+    sweep = _sweep(axis, layer, overlap)
+    ro = fly_coverage(cfg, wind, layout, **sweep)
+    console.print(_rollout_table(f"{ro.policy} on {cfg.name}, layout {layout} "
+                                 f"({_sweep_label(sweep)})", [ro]))
     if json_ is not None:
-        _write_json(json_, ro.as_dict())
+        _write_rollouts(json_, [ro], cfg, wind, layout, sweep=sweep)
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -231,31 +256,36 @@ def compare_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
     agent: Annotated[Path | None, typer.Option(
-        help="A trained run folder; without it, an agent is trained first at --wind on "
-        "--layout.")] = None,
+        help="A trained run folder or agent file (.npz); without it, an agent is trained "
+        "first at --wind on --layout.")] = None,
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(
         help="PNG of both paths (default: compare_w<W>.png in the agent folder).")] = None,
     out: Annotated[Path | None, typer.Option(
         help="Where to train when no --agent is given, reused if it holds that run "
         "(default: runs/compare/<scenario>_<algo>_w<W>_layout<L>_seed<S>).")] = None,
-    algo: Annotated[str, typer.Option(help="Algorithm when training first.")] = "q",
-    episodes: Annotated[int, typer.Option(help="Episodes when training first.")] = 3000,
-    seed: Annotated[int, typer.Option(help="Seed when training first.")] = 0,
+    algo: Annotated[str, typer.Option(help="Algorithm when training first.")]
+    = TrainSettings.default_of("algo"),
+    episodes: Annotated[int, typer.Option(help="Episodes when training first.")]
+    = COMPARE_EPISODES,
+    seed: Annotated[int, typer.Option(help="Seed when training first.")]
+    = TrainSettings.default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
-    axis: Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")] = "x",
-    layer: Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")] = 0,
+    axis: AxisOption = "x",
+    layer: LayerOption = 0,
+    overlap: OverlapOption = None,
     set_: SetOption = None,
 ) -> None:
     """Compare the RL planner with the coverage sweep on one layout and wind.
 
     A table of objects found within one battery, energy, flight time and steps, a PNG of both
-    paths over the map with the wind arrow, and with --json the same figures as
-    {"rl": {...}, "coverage": {...}}. Without --agent it trains one first."""
+    paths over the map with the wind arrow, and with --json the two flights (RL first) as
+    {"rollouts": [...], "scenario", "wind", "layout", "agent", "sweep"}. Without --agent it
+    trains one first."""
     from windscout.agents.coverage import fly_coverage
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, TrainSettings, train
+    from windscout.agents.training import AGENT_FILE, train
     from windscout.viz import write_paths_figure
 
     _check_wind(wind)
@@ -263,27 +293,27 @@ def compare_cmd(
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
     if agent is not None:
-        folder = _agent_dir(agent)
-        trained = load_agent(folder / AGENT_FILE).agent
+        path = _agent_file(agent)
+        trained = load_agent(path).agent
     else:
-        if episodes < 0:
-            raise ConfigError(f"--episodes {episodes}: must be >= 0")
-        folder = out if out is not None else (
-            Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
-        again = (folder / AGENT_FILE).exists()
-        console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
-                      f"{wind:+g} ({episodes} episodes) in {folder}")
         settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
                                  layout=layout)
+        folder = out if out is not None else (
+            Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
+        path = folder / AGENT_FILE
+        again = path.exists()
+        console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
+                      f"{wind:+g} ({episodes} episodes) in {folder}")
         trained = train(cfg, settings, folder, resume=again).agent
+    sweep = _sweep(axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
-    cov = fly_coverage(cfg, wind, layout, axis, layer)
-    console.print(_rollout_table(f"RL vs coverage on {cfg.name}, wind {wind:+g}, layout "
-                                 f"{layout}", [rl, cov]))
-    png = png if png is not None else folder / f"compare_w{wind:+g}.png"
+    cov = fly_coverage(cfg, wind, layout, **sweep)
+    console.print(_rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
+                                 f"{layout} ({_sweep_label(sweep)})", [rl, cov]))
+    png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
-        _write_json(json_, {"rl": rl.as_dict(), "coverage": cov.as_dict()})
+        _write_rollouts(json_, [rl, cov], cfg, wind, layout, agent=path, sweep=sweep)
 
 
 def register(app: typer.Typer) -> None:
