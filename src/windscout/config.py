@@ -10,17 +10,53 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from windscout.errors import ConfigError
 
 PAPER_WIND_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 FULL_BATTERY_PCT = 100.0  # a full battery, in battery percent: the unit of every energy figure
+
+
+def rule(ok: Callable[[Any], bool], text: str) -> AfterValidator:
+    """A field's rule, stated once beside the field: the value (None passes: null is the
+    field's own "not set") must satisfy `ok`, else the one-line error "<text>, got <value>"."""
+
+    def check(v: Any) -> Any:
+        if v is not None and not ok(v):
+            raise ValueError(f"{text}, got {list(v) if isinstance(v, tuple) else v}")
+        return v
+
+    return AfterValidator(check)
+
+
+Positive = Annotated[float, rule(lambda v: v > 0, "must be positive")]
+NonNegative = Annotated[float, rule(lambda v: v >= 0, "must be >= 0")]
+Pixels = Annotated[int, rule(lambda v: v >= 8, "must be at least 8 px")]
+GridSize = Annotated[tuple[int, int], rule(
+    lambda v: min(v) >= 1, "must be at least 1 cell along each axis")]
+CellSize = Annotated[tuple[float, float], rule(lambda v: min(v) > 0, "must be positive metres")]
+StepLimit = Annotated[int | None, rule(
+    lambda v: v >= 1, "must be a positive number of steps or null")]
+RadiusRange = Annotated[tuple[float, float], rule(
+    lambda v: 0 < v[0] <= v[1], "must be [min, max] with 0 < min <= max")]
+EpisodesOrNull = Annotated[int | None, rule(
+    lambda v: v >= 1, "must be a positive number of episodes or null")]
+FramesPerMove = Annotated[int, rule(lambda v: v >= 1, "must be at least 1 frame per move")]
 
 
 def _inside(cell: tuple[int, ...], shape: tuple[int, int, int]) -> bool:
@@ -60,31 +96,17 @@ class WorldConfig(_Model):
     """The grid world (SPEC §1): cell (i, j, k) has its centre at
     ((i + 0.5)·cell_x_m, (j + 0.5)·cell_y_m, altitudes_m[k])."""
 
-    size_cells: tuple[int, int] = Field((5, 5), description="cells along x and y")
-    cell_m: tuple[float, float] = Field((62.0, 62.0), description="cell size along x, y (m)")
+    size_cells: GridSize = Field((5, 5), description="cells along x and y")
+    cell_m: CellSize = Field((62.0, 62.0), description="cell size along x, y (m)")
     altitudes_m: tuple[float, ...] = Field((30.0,), description="altitude layers, rising (m)")
     start: tuple[int, int, int] = Field((0, 0, 0), description="start cell (i, j, k)")
     charger: tuple[int, int, int] | None = Field(None, description="charging-spot cell or none")
-    max_steps: int | None = Field(None, description="truncate episodes after this many steps")
+    max_steps: StepLimit = Field(None, description="truncate episodes after this many steps")
     mask_leaving: bool = Field(
         False,
         description="hide domain-leaving actions from the action mask (the paper allows "
         "them and punishes them with the left-domain reward)",
     )
-
-    @field_validator("size_cells")
-    @classmethod
-    def _positive_size(cls, v: tuple[int, int]) -> tuple[int, int]:
-        if min(v) < 1:
-            raise ValueError(f"must be at least 1 cell along each axis, got {list(v)}")
-        return v
-
-    @field_validator("cell_m")
-    @classmethod
-    def _positive_cell(cls, v: tuple[float, float]) -> tuple[float, float]:
-        if min(v) <= 0:
-            raise ValueError(f"must be positive metres, got {list(v)}")
-        return v
 
     @field_validator("altitudes_m")
     @classmethod
@@ -95,13 +117,6 @@ class WorldConfig(_Model):
             raise ValueError(f"altitudes must be above the ground (> 0 m), got {list(v)}")
         if any(b <= a for a, b in zip(v, v[1:])):
             raise ValueError(f"altitudes must rise strictly, got {list(v)}")
-        return v
-
-    @field_validator("max_steps")
-    @classmethod
-    def _positive_steps(cls, v: int | None) -> int | None:
-        if v is not None and v < 1:
-            raise ValueError(f"must be a positive number of steps or null, got {v}")
         return v
 
     @property
@@ -127,30 +142,16 @@ class WindConfig(_Model):
     direction_deg is 0. `level: null` draws a level from `levels` each episode."""
 
     kind: Literal["constant", "shear", "gridded", "gusts"] = "constant"
-    max_mps: float = Field(10.0, description="Wmax (m/s), the paper's")
+    max_mps: Positive = Field(10.0, description="Wmax (m/s), the paper's")
     levels: tuple[float, ...] = Field(PAPER_WIND_LEVELS, description="levels drawn per episode")
     level: float | None = Field(None, description="fixed normalised level for every episode")
     direction_deg: float = Field(0.0, description="direction the wind blows toward, from +x")
-    reference_height_m: float = Field(30.0, description="shear: height where speed = level·Wmax")
+    reference_height_m: Positive = Field(30.0, description="shear: height where speed = level·Wmax")
     shear_exponent: float = Field(1.0 / 7.0, description="shear: power-law exponent")
     grid_file: str | None = Field(None, description="gridded: .npz with x_m, y_m, u_mps, v_mps")
-    gust_mps: float = Field(2.0, description="gusts: amplitude of the gust component (m/s)")
-    gust_period_s: float = Field(20.0, description="gusts: typical gust period (s)")
-    gust_length_m: float = Field(200.0, description="gusts: typical gust length scale (m)")
-
-    @field_validator("max_mps", "reference_height_m", "gust_period_s", "gust_length_m")
-    @classmethod
-    def _positive(cls, v: float) -> float:
-        if not v > 0:
-            raise ValueError(f"must be positive, got {v}")
-        return v
-
-    @field_validator("gust_mps")
-    @classmethod
-    def _non_negative(cls, v: float) -> float:
-        if v < 0:
-            raise ValueError(f"must be >= 0, got {v}")
-        return v
+    gust_mps: NonNegative = Field(2.0, description="gusts: amplitude of the gust component (m/s)")
+    gust_period_s: Positive = Field(20.0, description="gusts: typical gust period (s)")
+    gust_length_m: Positive = Field(200.0, description="gusts: typical gust length scale (m)")
 
     @field_validator("levels")
     @classmethod
@@ -178,14 +179,7 @@ class WindConfig(_Model):
 class UAVConfig(_Model):
     """The drone's motion (paper §2: constant ground speed)."""
 
-    ground_speed_mps: float = Field(22.0, description="constant ground speed V_g (m/s)")
-
-    @field_validator("ground_speed_mps")
-    @classmethod
-    def _positive(cls, v: float) -> float:
-        if not v > 0:
-            raise ValueError(f"must be positive m/s, got {v}")
-        return v
+    ground_speed_mps: Positive = Field(22.0, description="constant ground speed V_g (m/s)")
 
 
 class PowerConfig(_Model):
@@ -195,62 +189,28 @@ class PowerConfig(_Model):
 
     model: Literal["paper", "rotary"] = "paper"
     drag_file: str | None = Field(None, description="drag CSV; null = the paper's, shipped")
-    headwind_cost: float = Field(18.5, description="paper: cost of a straight cell into Wmax")
-    climb_cost: float | None = Field(None, description="one layer up; null = no-wind straight")
-    descend_factor: float = Field(0.5, description="descending costs this share of climbing")
-    battery_wh: float = Field(89.2, description="rotary: battery energy (Wh)")
-
-    @field_validator("headwind_cost", "battery_wh")
-    @classmethod
-    def _positive(cls, v: float) -> float:
-        if not v > 0:
-            raise ValueError(f"must be positive, got {v}")
-        return v
-
-    @field_validator("climb_cost")
-    @classmethod
-    def _climb(cls, v: float | None) -> float | None:
-        if v is not None and v < 0:
-            raise ValueError(f"must be >= 0 or null, got {v}")
-        return v
-
-    @field_validator("descend_factor")
-    @classmethod
-    def _factor(cls, v: float) -> float:
-        if v < 0:
-            raise ValueError(f"must be >= 0, got {v}")
-        return v
+    headwind_cost: Positive = Field(18.5, description="paper: cost of a straight cell into Wmax")
+    climb_cost: Annotated[float | None, rule(lambda v: v >= 0, "must be >= 0 or null")] = Field(
+        None, description="one layer up; null = no-wind straight")
+    descend_factor: NonNegative = Field(0.5, description="descending costs this share of climbing")
+    battery_wh: Positive = Field(89.2, description="rotary: battery energy (Wh)")
 
 
 class BatteryConfig(_Model):
     """The battery s_b in percent (paper §3.1). Step costs are in units of a reference
     battery; `capacity` says how many such units this battery holds (100 = the paper's)."""
 
-    capacity: float = Field(100.0, description="cost units held by a full battery")
+    capacity: Positive = Field(100.0, description="cost units held by a full battery")
     scale_to_sweep: bool = Field(
         False, description="size the battery so the no-wind sweep at the lowest layer uses it"
     )
-    sweep_margin: float = Field(
+    sweep_margin: Annotated[float, rule(lambda v: 0 <= v < 1, "must be in [0, 1)")] = Field(
         1e-6, description="with scale_to_sweep: spare share so the sweep's last move lands"
     )
     unlimited: bool = Field(
         False, description="never end an episode on an empty battery (the paper's 'unlimited "
         "battery' flight-time experiment); costs are still charged and rewarded"
     )
-
-    @field_validator("capacity")
-    @classmethod
-    def _positive(cls, v: float) -> float:
-        if not v > 0:
-            raise ValueError(f"must be positive, got {v}")
-        return v
-
-    @field_validator("sweep_margin")
-    @classmethod
-    def _margin(cls, v: float) -> float:
-        if not 0 <= v < 1:
-            raise ValueError(f"must be in [0, 1), got {v}")
-        return v
 
 
 class GoalsConfig(_Model):
@@ -259,36 +219,16 @@ class GoalsConfig(_Model):
     a new layout every `relocate_every` episodes."""
 
     layout: Literal["fixed", "random"] = "random"
-    count: int = Field(4, description="number of balls (random layouts)")
+    count: Annotated[int, rule(lambda v: v >= 1, "must be at least 1 goal")] = Field(
+        4, description="number of balls (random layouts)")
     cells: tuple[tuple[int, int], ...] | None = Field(None, description="fixed: cells (i, j)")
     positions_m: tuple[tuple[float, float], ...] | None = Field(None, description="fixed: x, y")
-    radius_m: tuple[float, float] = Field((0.4, 0.4), description="radius range (m)")
+    radius_m: RadiusRange = Field((0.4, 0.4), description="radius range (m)")
     radii_m: tuple[float, ...] | None = Field(
         None, description="fixed: one radius per ball (cells first, then positions_m)")
     on_cell_centres: bool = Field(True, description="random: snap balls to cell centres")
-    relocate_every: int | None = Field(None, description="episodes per layout; null = never")
+    relocate_every: EpisodesOrNull = Field(None, description="episodes per layout; null = never")
     seed: int = Field(0, description="seed of the layout generator")
-
-    @field_validator("count")
-    @classmethod
-    def _count(cls, v: int) -> int:
-        if v < 1:
-            raise ValueError(f"must be at least 1 goal, got {v}")
-        return v
-
-    @field_validator("radius_m")
-    @classmethod
-    def _radius(cls, v: tuple[float, float]) -> tuple[float, float]:
-        if not 0 < v[0] <= v[1]:
-            raise ValueError(f"must be [min, max] with 0 < min <= max, got {list(v)}")
-        return v
-
-    @field_validator("relocate_every")
-    @classmethod
-    def _relocate(cls, v: int | None) -> int | None:
-        if v is not None and v < 1:
-            raise ValueError(f"must be a positive number of episodes or null, got {v}")
-        return v
 
     @model_validator(mode="after")
     def _fixed_has_places(self) -> GoalsConfig:
@@ -313,32 +253,12 @@ class GoalsConfig(_Model):
 class CameraConfig(_Model):
     """The nadir pinhole camera (SPEC §3): f = width / 2 / tan(hfov / 2) = 128 px."""
 
-    width_px: int = 256
-    height_px: int = 144
-    hfov_deg: float = 90.0
-    frames_per_move: int = Field(3, description="frames along each move: start, middle, end")
+    width_px: Pixels = 256
+    height_px: Pixels = 144
+    hfov_deg: Annotated[float, rule(lambda v: 0 < v < 180, "must be in (0, 180) degrees")] = 90.0
+    frames_per_move: FramesPerMove = Field(
+        3, description="frames along each move: start, middle, end")
     texture_seed: int = Field(0, description="seed of the ground texture in the scene stream")
-
-    @field_validator("width_px", "height_px")
-    @classmethod
-    def _pixels(cls, v: int) -> int:
-        if v < 8:
-            raise ValueError(f"must be at least 8 px, got {v}")
-        return v
-
-    @field_validator("hfov_deg")
-    @classmethod
-    def _fov(cls, v: float) -> float:
-        if not 0 < v < 180:
-            raise ValueError(f"must be in (0, 180) degrees, got {v}")
-        return v
-
-    @field_validator("frames_per_move")
-    @classmethod
-    def _frames(cls, v: int) -> int:
-        if v < 1:
-            raise ValueError(f"must be at least 1 frame per move, got {v}")
-        return v
 
 
 class DetectorConfig(_Model):
@@ -346,23 +266,11 @@ class DetectorConfig(_Model):
 
     lower_rgb: tuple[int, int, int] = Field((200, 80, 0), description="inRange lower bound")
     upper_rgb: tuple[int, int, int] = Field((255, 160, 60), description="inRange upper bound")
-    min_area_px: int = Field(4, description="components smaller than this are dropped")
+    min_area_px: Annotated[int, rule(lambda v: v >= 1, "must be at least 1 px")] = Field(
+        4, description="components smaller than this are dropped")
     connectivity: Literal[4, 8] = 8
-    match_radius_m: float = Field(5.0, description="a detection this close to a label is it")
-
-    @field_validator("min_area_px")
-    @classmethod
-    def _area(cls, v: int) -> int:
-        if v < 1:
-            raise ValueError(f"must be at least 1 px, got {v}")
-        return v
-
-    @field_validator("match_radius_m")
-    @classmethod
-    def _radius(cls, v: float) -> float:
-        if not v > 0:
-            raise ValueError(f"must be positive metres, got {v}")
-        return v
+    match_radius_m: Annotated[float, rule(lambda v: v > 0, "must be positive metres")] = Field(
+        5.0, description="a detection this close to a label is it")
 
     @model_validator(mode="after")
     def _range(self) -> DetectorConfig:

@@ -18,6 +18,11 @@ from windscout.world.model import SurveyModel
 TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["termination"] ends
 
 
+def _view(owner: str, name: str, doc: str) -> property:
+    """A read-only attribute of the env that reads `self.<owner>.<name>`."""
+    return property(lambda self: getattr(getattr(self, owner), name), doc=doc)
+
+
 class SurveyEnv(gym.Env):
     """
     ## Description
@@ -176,45 +181,17 @@ class SurveyEnv(gym.Env):
 
     # -- public views of the episode --------------------------------------------------------
 
-    @property
-    def wind_level(self) -> float:
-        return self.tables.wind_level
-
-    @property
-    def wind(self):
-        return self.tables.wind
-
-    @property
-    def layout(self) -> int:
-        return self.tables.layout
-
-    @property
-    def perception(self):
-        return self.tables.perception
-
-    @property
-    def labels(self):
-        return self.state.labels
-
-    @property
-    def path(self) -> list[int]:
-        return self.state.path
-
-    @property
-    def cell(self) -> int:
-        return self.state.cell
-
-    @property
-    def battery(self) -> float:
-        return self.state.battery
-
-    @property
-    def flight_time_s(self) -> float:
-        return self.state.flight_time_s
-
-    @property
-    def n_goals(self) -> int:
-        return self.tables.n_goals
+    # Read-only views of the episode's tables and state, for viewers and users.
+    wind_level = _view("tables", "wind_level", "the episode's normalised wind level")
+    wind = _view("tables", "wind", "the episode's wind field")
+    layout = _view("tables", "layout", "the goal layout index")
+    perception = _view("tables", "perception", "what every move detects in this layout")
+    n_goals = _view("tables", "n_goals", "balls in the layout")
+    cell = _view("state", "cell", "the drone's cell index")
+    battery = _view("state", "battery", "battery percent")
+    labels = _view("state", "labels", "the labels found so far")
+    path = _view("state", "path", "the cells flown, start first")
+    flight_time_s = _view("state", "flight_time_s", "flight time so far (s)")
 
     def wind_here(self) -> tuple[float, float]:
         """The wind at the drone now (m/s, x and y)."""
