@@ -41,8 +41,9 @@ def settings(episodes: int, algo: str = "q") -> TrainSettings:
 def new_agent(cfg, next_cell, algo: str) -> TabularAgent:
     """A fresh agent as `train` builds it from the default settings."""
     s = settings(0, algo)
-    return TabularAgent.create(next_cell, s.algo, s.alpha, s.gamma, s.battery_bins,
-                               cfg.reward.leaving_q_init)
+    return TabularAgent.create(next_cell, s.algo, alpha=s.alpha, gamma=s.gamma,
+                               battery_bins=s.battery_bins,
+                               leaving_q_init=cfg.reward.leaving_q_init)
 
 
 def compiled_rate(model: SurveyModel, plan, algo: str, repeats: int) -> dict:

@@ -10,13 +10,18 @@ from hypothesis import strategies as st
 
 from windscout.agents.rng import SplitMix64, hashed_uniform, nb_index, nb_uniform, seed_state
 from windscout.agents.schedules import episodic_epsilon, make_plan
+from windscout.agents.settings import TrainSettings
 from windscout.agents.tabular import TabularAgent, as_grid, battery_bin
-from windscout.config import load_scenario
+from windscout.config import RewardConfig, load_scenario
 from windscout.errors import ConfigError
 from windscout.world.compiled import match_labels
 from windscout.world.grid import Grid
 from windscout.world.labels import LabelSet
 from windscout.world.model import SurveyModel
+
+_DEFAULTS = TrainSettings()
+AGENT = {"alpha": _DEFAULTS.alpha, "gamma": _DEFAULTS.gamma, "battery_bins": 1,
+         "leaving_q_init": RewardConfig().leaving_q_init}  # the defaults of a training run
 
 
 @given(st.integers(0, 2**64 - 1), st.integers(1, 12))
@@ -100,7 +105,7 @@ def test_compiled_label_matching_equals_labelset(points, radius):
 def test_q_table_starts_at_minus_100_for_leaving_actions():
     cfg = load_scenario("planar-5x5")
     grid = Grid.from_config(cfg.world)
-    agent = TabularAgent.create(grid.next_cell, "double-q", battery_bins=3)
+    agent = TabularAgent.create(grid.next_cell, "double-q", **{**AGENT, "battery_bins": 3})
     assert agent.tables.shape == (2, 25, 5, 3, 8)
     leaving = grid.next_cell < 0
     q = agent.q.transpose(0, 3, 1, 2)  # (cell, action, wind, bins)
@@ -121,14 +126,14 @@ def test_battery_bins():
 def test_agent_rejects_bad_settings():
     next_cell = SurveyModel(load_scenario("planar-5x5")).grid.next_cell
     with pytest.raises(ConfigError, match="allowed: q, sarsa, expected-sarsa, double-q"):
-        TabularAgent.create(next_cell, "dqn")
+        TabularAgent.create(next_cell, "dqn", **AGENT)
     with pytest.raises(ConfigError, match="alpha"):
-        TabularAgent.create(next_cell, "q", alpha=0.0)
+        TabularAgent.create(next_cell, "q", **{**AGENT, "alpha": 0.0})
 
 
 def test_greedy_and_epsilon_greedy_choose_valid_actions_only():
     next_cell = Grid.from_config(load_scenario("planar-5x5").world).next_cell
-    agent = TabularAgent.create(next_cell, "q")
+    agent = TabularAgent.create(next_cell, "q", **AGENT)
     s = (12, 2, 0)
     agent.tables[0, 12, 2, 0] = [5, 9, 1, 9, 0, 0, 0, 0]
     mask = np.array([1, 0, 1, 1, 1, 1, 1, 1], np.int8)  # action 1 pruned

@@ -19,6 +19,7 @@ import numpy as np
 from windscout.agents.tabular import TabularAgent
 from windscout.config import ScenarioConfig
 from windscout.env.survey import SurveyEnv
+from windscout.world.dynamics import Termination
 from windscout.world.rollout import Rollout
 
 
@@ -28,7 +29,7 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
     obs, info = env.reset(seed=seed, options={"wind": float(wind_level), "layout": int(layout)})
     out = Rollout(policy=policy, wind_level=float(wind_level), layout=int(layout),
                   goals=int(info["goals"]))
-    termination = "plan_done"
+    termination = Termination.plan_done.name
     while True:
         action = choose(obs, info)
         if action is None:
@@ -43,7 +44,7 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
         if info["recharged"]:
             out.recharges += 1
         if terminated or truncated:
-            termination = info["termination"] or "truncated"
+            termination = info["termination"]
             break
     out.termination = termination
     out.detected = int(info["detected"])
@@ -64,13 +65,13 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
 
 def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:
     """The agent's greedy choice among the valid actions (ties to the lowest index)."""
-    nx, ny, _ = env.model.grid.shape
+    grid = env.model.grid
 
     def choose(obs: np.ndarray, info: dict) -> int | None:
         mask = info["action_mask"]
         if not mask.any():
             return None
-        cell = (int(obs[2]) * ny + int(obs[1])) * nx + int(obs[0])
+        cell = grid.index((int(obs[0]), int(obs[1]), int(obs[2])))
         return agent.greedy_action(agent.state(cell, int(obs[4]), info["battery"]), mask)
 
     return choose

@@ -67,15 +67,15 @@ class TabularAgent:
 
     algo: str
     tables: np.ndarray
-    alpha: float = 0.5
-    gamma: float = 1.0
+    alpha: float
+    gamma: float
     meta: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def create(cls, next_cell: np.ndarray, algo: str = "q", alpha: float = 0.5,
-               gamma: float = 1.0, battery_bins: int = 1, leaving_q_init: float = -100.0
-               ) -> TabularAgent:
-        """Zeros, with `leaving_q_init` on every action whose `next_cell` is −1."""
+    def create(cls, next_cell: np.ndarray, algo: str, *, alpha: float, gamma: float,
+               battery_bins: int, leaving_q_init: float) -> TabularAgent:
+        """Zeros, with `leaving_q_init` on every action whose `next_cell` is −1. The values
+        come from `TrainSettings` and `reward.leaving_q_init`, whose defaults are the ones."""
         check_algorithm(algo)
         if not 0.0 < alpha <= 1.0:
             raise ConfigError(f"alpha must be in (0, 1], got {alpha}")
@@ -192,8 +192,7 @@ def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: floa
     obs, info = env.reset(seed=env_seed, options={"wind": float(wind_level),
                                                   "layout": int(layout)})
     grid = env.model.grid
-    nx, ny, _ = grid.shape
-    cell_of = lambda o: (int(o[2]) * ny + int(o[1])) * nx + int(o[0])  # noqa: E731
+    cell_of = lambda o: grid.index((int(o[0]), int(o[1]), int(o[2])))  # noqa: E731
     s = agent.state(cell_of(obs), int(obs[4]), info["battery"])
     mask = info["action_mask"]
     total, energy, steps, recharges = 0.0, 0.0, 0, 0

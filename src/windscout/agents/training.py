@@ -148,9 +148,9 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
                               "the run without --resume")
         agent, rng_state, records = _resume(out, cfg, settings)
     else:
-        agent = TabularAgent.create(model.grid.next_cell, settings.algo, settings.alpha,
-                                    settings.gamma, settings.battery_bins,
-                                    cfg.reward.leaving_q_init)
+        agent = TabularAgent.create(model.grid.next_cell, settings.algo, alpha=settings.alpha,
+                                    gamma=settings.gamma, battery_bins=settings.battery_bins,
+                                    leaving_q_init=cfg.reward.leaving_q_init)
         rng_state = seed_state(settings.seed)
         records = pd.DataFrame()
     parts = [records] if len(records) else []

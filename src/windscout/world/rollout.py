@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from windscout.config import FULL_BATTERY_PCT
+
 
 @dataclass
 class Rollout:
@@ -35,7 +37,7 @@ class Rollout:
     detected_one_battery: int = 0
     energy_one_battery: float = 0.0
     recharges: int = 0
-    battery_end: float = 100.0
+    battery_end: float = FULL_BATTERY_PCT
     geolocation_error_m: float | None = None
     geolocation_error_max_m: float | None = None
     termination: str = ""
