@@ -1,8 +1,10 @@
 """Experiments (issue 4): the runner's resumability and backends, bad experiment files, and
-the quick reproduction end to end."""
+the quick reproduction end to end; the store's saved agents and flights, which analyses read
+instead of training or flying again (issue 6)."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -13,9 +15,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from windscout.errors import ConfigError
-from windscout.experiments.runner import ResultStore, run_experiment
+from tests import failing_cell
+from windscout.agents.io import load_agent
+from windscout.errors import ConfigError, DataFileError
+from windscout.experiments.paper import ANALYSES, analyse
+from windscout.experiments.runner import run_experiment
 from windscout.experiments.spec import load_experiment, shipped_experiments
+from windscout.experiments.store import ResultStore
 
 SMALL = """
 name: small
@@ -62,6 +68,9 @@ def test_every_shipped_experiment_validates():
     (("options: {schedule: constant, epsilon: 0.1}", "options: {shedule: constant}"),
      r"options \['shedule'\]: known are"),
     (("winds: [1.0]", "winds: [.nan]"), "finite and within"),
+    (("analysis: planar", "analysis: planer"),
+     "unknown analysis 'planer'; allowed: planar, sparse, altitude, altitude-paths, "
+     "exploration, none"),
     (("episodes: 40", "episodes: 40\nquick: {seeds: -1}"), "quick.seeds: .*at least 1"),
 ])
 def test_bad_experiment_file_fails_before_any_work(tmp_path, change, pattern):
@@ -110,13 +119,29 @@ def test_kill_half_way_then_resume_matches_uninterrupted(small, tmp_path):
 
 def test_a_failing_cell_is_retried_once_and_loses_nothing(small, tmp_path):
     exp = load_experiment(small)
-    table, report = run_experiment(exp, tmp_path, workers=1,
-                                   function="tests.failing_cell:run_cell")
+    table, report = run_experiment(exp, tmp_path, workers=1, cell=failing_cell.run_cell)
     assert len(report.failed) == 3  # the sarsa cells always fail
     assert all("deliberate" in v for v in report.failed.values())
     assert len(report.ran) == 3 and set(table["algo"]) == {"q"}
     store = ResultStore(tmp_path / "small")
     assert sum(store.done(c) for c in exp.cells()) == 3
+
+
+@pytest.mark.parametrize(("backend", "workers"), [("local", 1), ("local", 2), ("ray", 2)])
+def test_a_cell_failing_once_is_retried_once_and_lands(small, tmp_path, monkeypatch,
+                                                        backend, workers):
+    if backend == "ray":
+        pytest.importorskip("ray")
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    attempts = tmp_path / "attempts"
+    attempts.mkdir()
+    monkeypatch.setenv(failing_cell.ATTEMPTS_DIR, str(attempts))
+    exp = load_experiment(small)
+    table, report = run_experiment(exp, tmp_path / "out", backend=backend, workers=workers,
+                                   cell=failing_cell.flaky_cell)
+    assert not report.failed and len(report.ran) == 2
+    assert set(table["algo"]) == {"q", "sarsa"}
+    assert sorted(len(p.read_text().splitlines()) for p in attempts.iterdir()) == [2, 2]
 
 
 def test_local_process_pool_and_ray_give_identical_results(small, tmp_path):
@@ -133,6 +158,18 @@ def test_quick_reproduction_end_to_end(tmp_path):
 
     md, html, reports, wall = reproduce(tmp_path, quick=True)
     assert not any(r.failed for r in reports.values())
+    _check_report(md, html, tmp_path)
+    first = md.read_text()
+    with pytest.MonkeyPatch.context() as patch:  # the report again: no training, no flying
+        _forbid_training_and_flying(patch)
+        md, html, reports, _ = reproduce(tmp_path, quick=True)
+    assert all(not r.ran and not r.rerun for r in reports.values())
+    _check_report(md, html, tmp_path)
+    claims = [line for line in first.splitlines() if line.startswith("| 4.")]
+    assert claims == [line for line in md.read_text().splitlines() if line.startswith("| 4.")]
+
+
+def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
     text = md.read_text()
     rows = [line for line in text.splitlines() if line.startswith("| 4.")]
     assert len(rows) >= 10
@@ -142,3 +179,116 @@ def test_quick_reproduction_end_to_end(tmp_path):
     assert html.read_text().count("data:image/png;base64,") >= 5
     figures = list((tmp_path / "figures").glob("*.png"))
     assert len(figures) >= 8 and all(p.with_suffix(".svg").exists() for p in figures)
+
+
+def test_cells_save_their_agent_and_every_flight(small, tmp_path):
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    exp = load_experiment(small)
+    table, _ = run_experiment(exp, tmp_path, workers=1)
+    store = ResultStore.of(exp, tmp_path)
+    for cell in exp.cells():
+        rows = table[table["cell_id"] == cell.id]
+        saved = load_agent(store.agent_path(cell.id))
+        assert saved.complete and saved.settings["algo"] == cell.algo
+        doc = json.loads(store.flights_path(cell.id).read_text())
+        assert doc["cell_id"] == cell.id and doc["records"] == ["eval", "coverage"]
+        for (_, row), record in zip(rows[rows["record"] != "episode"].iterrows(),
+                                    doc["rollouts"]):
+            flight = store.flight(row)
+            assert flight.as_dict() == record
+            assert flight.path == json.loads(row["path"])
+            assert len(flight.battery_pct) == len(flight.path) == len(flight.detections) + 1
+            assert flight.battery_pct[-1] == pytest.approx(row["battery_end"])
+            assert flight.energy == pytest.approx(row["energy"])
+
+
+def _forbid_training_and_flying(monkeypatch) -> None:
+    """Every way a report could train an agent or fly a path raises."""
+    from windscout.agents import coverage, evaluate, training
+    from windscout.env import SurveyEnv
+    from windscout.experiments import cells
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("an analysis over finished cells trained or flew")
+
+    for module, name in ((training, "train"), (evaluate, "evaluate"), (evaluate, "rollout"),
+                         (coverage, "fly_coverage"), (cells, "train"), (cells, "evaluate"),
+                         (cells, "fly_coverage")):
+        monkeypatch.setattr(module, name, forbidden)
+    monkeypatch.setattr(SurveyEnv, "step", forbidden)
+
+
+def test_a_rerun_over_finished_cells_trains_and_flies_nothing(small, tmp_path, monkeypatch):
+    exp = load_experiment(small)
+    first, _ = run_experiment(exp, tmp_path, workers=1)
+    _forbid_training_and_flying(monkeypatch)
+    again, report = run_experiment(exp, tmp_path, workers=1)
+    assert report.ran == [] and not report.rerun
+    pd.testing.assert_frame_equal(first, again)
+    section = analyse(exp, again, ResultStore.of(exp, tmp_path), tmp_path / "figures")
+    names = {p.name for p in section.figures}
+    assert {"planar_paths.png", "planar_policy.png", "planar_flight.gif"} <= names
+    assert section.claims
+
+
+def _damage(path: Path, how: str) -> None:
+    if how == "missing":
+        path.unlink()
+    else:
+        path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
+
+
+@pytest.mark.parametrize("how", ["missing", "truncated"])
+@pytest.mark.parametrize("which", ["agent", "flights", "rows"])
+def test_a_damaged_cell_is_run_again_not_used(small, tmp_path, which, how):
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    exp = load_experiment(small)
+    first, _ = run_experiment(exp, tmp_path, workers=1)
+    store = ResultStore.of(exp, tmp_path)
+    cell = exp.cells()[1]
+    path = {"agent": store.agent_path, "flights": store.flights_path,
+            "rows": lambda i: store.cells_dir / f"{i}.parquet"}[which](cell.id)
+    _damage(path, how)
+    again, report = run_experiment(exp, tmp_path, workers=1)
+    assert report.ran == [cell.label] and report.skipped == [exp.cells()[0].label]
+    if which != "rows" or how != "missing":
+        assert str(path) in report.rerun[cell.label]
+    pd.testing.assert_frame_equal(first, again)
+
+
+def test_flights_of_another_cell_are_not_used(small, tmp_path):
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    exp = load_experiment(small)
+    run_experiment(exp, tmp_path, workers=1)
+    store = ResultStore.of(exp, tmp_path)
+    a, b = exp.cells()
+    doc = json.loads(store.flights_path(b.id).read_text()) | {"cell_id": a.id}
+    store.flights_path(a.id).write_text(json.dumps(doc))
+    assert "does not hold the flights" in ResultStore.of(exp, tmp_path).problem(a)
+    _, report = run_experiment(exp, tmp_path, workers=1)
+    assert report.ran == [a.label]
+
+
+@pytest.mark.parametrize("which", ["agent", "flights"])
+@pytest.mark.parametrize("how", ["missing", "truncated"])
+def test_reading_a_damaged_artefact_names_the_file_and_what_to_do(small, tmp_path, which, how):
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    exp = load_experiment(small)
+    table, _ = run_experiment(exp, tmp_path, workers=1)
+    store = ResultStore.of(exp, tmp_path)
+    cell = exp.cells()[0]
+    path = store.agent_path(cell.id) if which == "agent" else store.flights_path(cell.id)
+    _damage(path, how)
+    read = ResultStore.of(exp, tmp_path)
+    with pytest.raises(DataFileError) as err:
+        if which == "agent":
+            read.agent(cell.id)
+        else:
+            read.flight(table[(table["cell_id"] == cell.id) & (table["record"] == "eval")].iloc[0])
+    message = str(err.value)
+    assert str(path) in message and "run the experiment again" in message
+    assert "\n" not in message
+
+
+def test_every_analysis_of_the_shipped_experiments_is_registered():
+    assert set(ANALYSES) >= {load_experiment(n).analysis for n in shipped_experiments()}

@@ -176,12 +176,14 @@ def experiment(
     from windscout.experiments.paper import analyse
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
+    from windscout.experiments.store import ResultStore
 
     exp = load_experiment(file)
     with _cell_progress() as progress:
         table, report = run_experiment(exp, out, quick=quick, backend=backend, address=address,
                                        workers=workers, progress=progress)
-    section = analyse(exp, table, out / exp.name / "figures")
+    store = ResultStore.of(exp, out)
+    section = analyse(exp, table, store, store.folder / "figures")
     _print_run(exp.name, report)
     for claim in section.claims:
         console.print(f"  {claim.statement}: paper {claim.paper}; ours {claim.ours}")
@@ -219,6 +221,8 @@ def reproduce(
 def _print_run(name: str, report) -> None:
     console.print(f"{name}: {len(report.ran)} cells run, {len(report.skipped)} already done"
                   + (f", [red]{len(report.failed)} failed[/]" if report.failed else ""))
+    for label, why in report.rerun.items():
+        console.print(f"  run again {label}: {why}")
     for label, error in report.failed.items():
         console.print(f"  [red]failed[/] {label}: {error}")
 

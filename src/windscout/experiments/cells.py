@@ -1,14 +1,19 @@
 """One experiment cell: train an agent (compiled engine), then fly its greedy plan and the
-coverage sweep through the real environment (live perception), as rows of one tidy table.
+coverage sweep through the real environment (live perception).
+
+`run_cell` returns a `CellResult`: the rows of one tidy table, and what produced them — the
+trained agent and every flight as a full rollout record — which the runner saves beside the
+rows (`store.ResultStore`) so that analyses and figures never train or fly again.
 
 Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight) or
 "coverage" (the sweep), with the same metric columns where they apply. Paths are JSON lists
-of cell indices.
+of cell indices. `CellResult.flights` lists the flights in the order of their rows.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,13 +21,28 @@ import pandas as pd
 
 from windscout.agents.coverage import fly_coverage
 from windscout.agents.evaluate import evaluate
+from windscout.agents.tabular import TabularAgent
 from windscout.agents.training import TrainSettings, train
+from windscout.config import ScenarioConfig
 from windscout.experiments.spec import cell_scenario, train_settings
 from windscout.world.rollout import Rollout
 
 FLIGHT_COLUMNS = ("return", "energy", "steps", "flight_time_s", "detected", "goals",
                   "detected_one_battery", "energy_one_battery", "recharges", "battery_end",
                   "geolocation_error_m", "termination", "layout")
+
+
+@dataclass
+class CellResult:
+    """What one cell produced: its rows, its agent (with the scenario and settings it trained
+    on, and the generator state), and its flights as (record kind, rollout), in row order."""
+
+    rows: pd.DataFrame
+    agent: TabularAgent
+    cfg: ScenarioConfig
+    settings: dict[str, Any]
+    rng_state: int
+    flights: list[tuple[str, Rollout]]
 
 
 def _flight_row(kind: str, flight: Rollout, charger: int, episodes: int) -> dict[str, Any]:
@@ -32,12 +52,12 @@ def _flight_row(kind: str, flight: Rollout, charger: int, episodes: int) -> dict
     return row
 
 
-def run_cell(spec: dict[str, Any]) -> pd.DataFrame:
+def run_cell(spec: dict[str, Any]) -> CellResult:
     """Run the cell described by `Cell.as_dict()`; see the module docstring."""
     cfg = cell_scenario(spec)
     options = spec["options"]
-    settings = TrainSettings(**train_settings(options, spec["algo"], spec["episodes"],
-                                              spec["wind"], spec["seed"]))
+    kwargs = train_settings(options, spec["algo"], spec["episodes"], spec["wind"], spec["seed"])
+    settings = TrainSettings(**kwargs)
     result = train(cfg, settings)
     episodes = result.records.copy()
     episodes["record"] = "episode"
@@ -49,15 +69,14 @@ def run_cell(spec: dict[str, Any]) -> pd.DataFrame:
         from windscout.world.grid import Grid
 
         charger = Grid.from_config(cfg.world).index(cfg.world.charger)
-    rows = []
+    flights = []
     for level in levels:
-        flight = evaluate(result.agent, cfg, float(level), layout, live=True)
-        rows.append(_flight_row("eval", flight, charger, settings.episodes))
+        flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True)))
         if options.get("coverage", True):
-            sweep = fly_coverage(cfg, float(level), layout, axis=options.get("coverage_axis", "x"))
-            rows.append(_flight_row("coverage", sweep, charger, settings.episodes))
-    flights = pd.DataFrame(rows)
-    table = pd.concat([episodes, flights], ignore_index=True)
+            flights.append(("coverage", fly_coverage(cfg, float(level), layout,
+                                                     axis=options.get("coverage_axis", "x"))))
+    rows = pd.DataFrame([_flight_row(kind, f, charger, settings.episodes) for kind, f in flights])
+    table = pd.concat([episodes, rows], ignore_index=True)
     table["termination"] = table["termination"].astype(str)
     for col in ("path",):
         if col in table:
@@ -66,4 +85,5 @@ def run_cell(spec: dict[str, Any]) -> pd.DataFrame:
         table["visited_charger"] = table["visited_charger"].astype(float)
     table["geolocation_error_m"] = pd.to_numeric(table.get("geolocation_error_m"),
                                                  errors="coerce").astype(np.float64)
-    return table
+    return CellResult(rows=table, agent=result.agent, cfg=cfg, settings=kwargs,
+                      rng_state=result.rng_state, flights=flights)

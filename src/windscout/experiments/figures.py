@@ -1,10 +1,13 @@
 """Figures people would rather look at than read: learning curves with confidence bands,
 paths over the map (wind arrow, goals, charger, battery along the path), Q-value and
-greedy-policy heatmaps per altitude layer and wind level."""
+greedy-policy heatmaps per altitude layer and wind level, and a flight as a GIF.
+
+Every figure is drawn from data a run saved — rows, rollouts (`windscout.world.rollout`),
+agents — never by flying or training again."""
 
 from __future__ import annotations
 
-import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -17,9 +20,10 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
-from windscout.files import write_figure  # noqa: E402
+from windscout.files import write_figure, write_gif  # noqa: E402
 from windscout.viz import draw_field  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS, Grid  # noqa: E402
+from windscout.world.rollout import Rollout  # noqa: E402
 
 
 def save(fig, path: Path) -> list[Path]:
@@ -57,31 +61,14 @@ def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
     ax.fill_between(x, low, high, alpha=0.25, color=line.get_color())
 
 
-def battery_trace(cfg: ScenarioConfig, path: list[int], wind_level: float,
-                  layout: int) -> np.ndarray:
-    """Battery percent at each cell of `path`, replayed through the environment."""
-    from windscout.env import SurveyEnv
-
-    env = SurveyEnv(config=cfg)
-    _, info = env.reset(seed=0, options={"wind": float(wind_level), "layout": int(layout)})
-    grid = env.model.grid
-    out = [info["battery"]]
-    for a, b in zip(path, path[1:]):
-        action = int(np.flatnonzero(grid.next_cell[a] == b)[0])
-        _, _, terminated, _, info = env.step(action)
-        out.append(info["battery"])
-        if terminated:
-            break
-    return np.array(out)
-
-
-def draw_path(ax, cfg: ScenarioConfig, path: list[int], wind_level: float, layout: int,
-              label: str, style: str = "-", offset: float = 0.0):
-    """A path coloured by the battery left along it (one colour scale for every path, the
-    planner told apart by line style); returns the line collection."""
+def draw_path(ax, cfg: ScenarioConfig, path: list[int], battery_pct: list[float], label: str,
+              style: str = "-", offset: float = 0.0):
+    """A path coloured by the battery left along it (`battery_pct`, one value per cell of the
+    path, as a rollout records it; one colour scale for every path, the planner told apart by
+    line style); returns the line collection."""
     grid = Grid.from_config(cfg.world)
     xy = grid.centres_m[path, :2] + offset
-    battery = battery_trace(cfg, path, wind_level, layout)[: len(xy)]
+    battery = np.asarray(battery_pct, float)[: len(xy)]
     segments = np.stack([xy[:-1], xy[1:]], axis=1)
     lc = LineCollection(segments, cmap="plasma", norm=plt.Normalize(0, 100), lw=2.5, zorder=3,
                         linestyles=style)
@@ -99,14 +86,15 @@ def draw_path(ax, cfg: ScenarioConfig, path: list[int], wind_level: float, layou
 
 
 def path_figure(panels: list[dict], path: Path, title: str) -> list[Path]:
-    """One map per panel: {cfg, wind, layout, title, paths: [(label, cells, line style)]}."""
+    """One map per panel: {cfg, wind, layout, title, paths: [(label, rollout, line style)]},
+    each path and its battery taken from the saved rollout."""
     fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 5.0),
                              constrained_layout=True, squeeze=False)
     lc = None
     for ax, panel in zip(axes[0], panels):
         draw_field(ax, panel["cfg"], panel["layout"], panel["wind"])
-        for n, (label, cells, style) in enumerate(panel["paths"]):
-            lc = draw_path(ax, panel["cfg"], cells, panel["wind"], panel["layout"], label, style,
+        for n, (label, flight, style) in enumerate(panel["paths"]):
+            lc = draw_path(ax, panel["cfg"], flight.path, flight.battery_pct, label, style,
                            offset=4.0 * n)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.12), ncol=4)
         ax.set_title(panel.get("title", ""), fontsize=9, loc="left")
@@ -116,11 +104,12 @@ def path_figure(panels: list[dict], path: Path, title: str) -> list[Path]:
     return save(fig, path)
 
 
-def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path,
-                    title: str) -> list[Path]:
+def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: str,
+                    wind_levels: Sequence[float] = PAPER_WIND_LEVELS) -> list[Path]:
     """max_a Q and the greedy action per altitude layer (rows) and wind level (columns).
 
-    q_grid is [x, y, z, wind, action] (battery bins folded by max)."""
+    q_grid is [x, y, z, wind, action] (battery bins folded by max); `wind_levels` names its
+    wind columns (w/Wmax)."""
     nx, ny, nz = cfg.world.shape
     n_w = q_grid.shape[3]
     fig, axes = plt.subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),
@@ -147,7 +136,7 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path,
             ax.set_xticks([])
             ax.set_yticks([])
             if k == nz - 1:
-                ax.set_xlabel(f"w/Wmax {PAPER_WIND_LEVELS[w]:+g}", fontsize=8)
+                ax.set_xlabel(f"w/Wmax {wind_levels[w]:+g}", fontsize=8)
             if w == 0:
                 ax.set_ylabel(f"{cfg.world.altitudes_m[k]:.0f} m", fontsize=8)
     fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.6, label="max_a Q")
@@ -155,7 +144,31 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path,
     return save(fig, path)
 
 
-def flight_paths(table: pd.DataFrame, record: str) -> pd.DataFrame:
-    rows = table[table["record"] == record].copy()
-    rows["cells"] = rows["path"].map(json.loads)
-    return rows
+def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: Path, fps: float = 3.0) -> Path:
+    """An animated GIF of a saved flight, a frame per move: the map (`draw_field`, balls
+    found so far, `draw_path` so far) beside the camera's scene at that cell with the
+    detector's boxes. Drawn from the rollout: nothing is flown again."""
+    from windscout.vision import draw_detections
+    from windscout.world.goals import goal_layout
+    from windscout.world.model import SurveyModel
+
+    model = SurveyModel(cfg)
+    balls = goal_layout(cfg, flight.layout)
+    found = np.concatenate([[0], np.cumsum(flight.detections)]).astype(int)
+    frames = []
+    for n in range(min(2, len(flight.path)), len(flight.path) + 1):
+        fig, (ax, cam) = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80,
+                                      constrained_layout=True)
+        draw_field(ax, cfg, flight.layout, flight.wind_level,
+                   labels_m=np.asarray(flight.labels_m, float)[: found[n - 1]])
+        draw_path(ax, cfg, flight.path[:n], flight.battery_pct[:n], flight.policy)
+        pose = np.asarray(flight.path_m[n - 1], float)
+        frame = model.renderer.render(pose, balls)
+        cam.imshow(draw_detections(frame.scene, model.detector.detect(frame.segmentation, pose)))
+        cam.set_axis_off()
+        cam.set_title(f"move {n - 1}: battery {flight.battery_pct[n - 1]:.0f} %", fontsize=9)
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+        plt.close(fig)
+    frames += [frames[-1]] * int(2 * fps)  # hold the last frame
+    return write_gif(path, frames, fps)

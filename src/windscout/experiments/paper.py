@@ -1,18 +1,30 @@
-"""The paper's section 4, one analysis per experiment: from the tidy results table to its
-figures, its table of numbers and its claims (paper's number, ours with a 95 % CI, verdict).
+"""The paper's section 4, one analysis per experiment: from the tidy results table and what
+its cells saved (agents, flights: `store.ResultStore`) to its figures, its table of numbers
+and its claims (paper's number, ours with a 95 % CI, verdict). Analyses never train or fly:
+a path is drawn from the cell's saved rollout, a policy from its saved agent.
+
+`ANALYSES` at the end is the one registry of analyses by name; experiment files name one
+(`ExperimentConfig.analysis`, validated against it). This module does not import the specs,
+so the spec can read the registry without an import cycle.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from windscout.experiments.figures import curve, flight_paths, path_figure, policy_heatmaps, save
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.experiments.figures import curve, flight_gif, path_figure, policy_heatmaps, save
 from windscout.experiments.report import Claim, Estimate, Section
-from windscout.experiments.spec import ExperimentConfig, cell_scenario
+from windscout.experiments.store import ResultStore
+
+if TYPE_CHECKING:
+    from windscout.experiments.spec import ExperimentConfig
 
 ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected SARSA",
               "double-q": "Double Q-learning"}
@@ -30,13 +42,9 @@ def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
     return rows
 
 
-def _cell_spec(exp: ExperimentConfig, table: pd.DataFrame, **where) -> dict:
-    rows = table
-    for k, v in where.items():
-        rows = rows[rows[k] == v]
-    variant = exp.resolved_variants()[rows["variant"].iloc[0]]
-    return {"scenario": exp.scenario, "overrides": variant.overrides,
-            "seed": int(rows["seed"].iloc[0]), "options": {**exp.options, **variant.options}}
+def _scenario(store: ResultStore, rows: pd.DataFrame) -> ScenarioConfig:
+    """The resolved scenario of the first cell among `rows`, as its saved agent holds it."""
+    return store.agent(str(rows["cell_id"].iloc[0])).cfg
 
 
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
@@ -98,7 +106,8 @@ def _variant(table: pd.DataFrame, name: str) -> pd.DataFrame:
     return rows if len(rows) else table
 
 
-def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
+def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+           out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     learning, converged = _variant(table, "constant"), _variant(table, "episodic")
     winds = sorted({float(w) for w in table["wind"].dropna()}, reverse=True)
@@ -134,18 +143,16 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     sec.claims.append(Claim("4.1", "the learned greedy path finds all 4 balls at every wind",
                             "all", f"{ok:.0%} of greedy flights", bool(ok == 1.0)))
 
-    cfg = cell_scenario(_cell_spec(exp, converged))
+    cfg = _scenario(store, converged)
     panels = []
     for w in winds:
-        rl = flight_paths(converged, "eval")
-        rl = rl[np.isclose(rl["wind"], w)].iloc[0]
-        sweep = flight_paths(converged, "coverage")
-        sweep = sweep[np.isclose(sweep["wind"], w)].iloc[0]
+        rl = _flights(converged, "eval", wind=w).iloc[0]
+        sweep = _flights(converged, "coverage", wind=w).iloc[0]
         panels.append({"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
                        "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} %\n"
                                 f"sweep {sweep['steps']} moves, {sweep['energy']:.0f} %",
-                       "paths": [("RL greedy", rl["cells"], "-"),
-                                 ("coverage sweep", sweep["cells"], "--")]})
+                       "paths": [("RL greedy", store.flight(rl), "-"),
+                                 ("coverage sweep", store.flight(sweep), "--")]})
     sec.figures += path_figure(panels, out / "planar_paths",
                                "The RL planner's path against the complete-coverage sweep")
     rows = []
@@ -157,59 +164,63 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
                          Estimate.of(f["steps"]).text(1), Estimate.of(f["flight_time_s"]).text(0)])
     sec.tables.append(_md_table(["w/Wmax", "planner", "balls found", "energy %", "moves",
                                  "flight time s"], rows))
-    sec.figures += _heatmaps(exp, converged, out, "planar")
-    sec.figures += _camera_and_gif(exp, converged, out, high)
+    sec.figures += _heatmaps(exp, converged, store, out, "planar")
+    sec.figures += _camera_and_gif(exp, converged, store, out, high)
     return sec
 
 
-def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, out: Path,
-                    wind: float) -> list[Path]:
+def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+                    out: Path, wind: float) -> list[Path]:
     """The camera's three streams with the detector's boxes above a ball, and a GIF of the
-    greedy flight (map + camera inset), as in the paper's simulation figure and demo."""
-    from windscout.agents.training import TrainSettings, train
+    greedy flight (map + camera inset) of the first seed's cell at `wind`, as in the paper's
+    simulation figure and demo."""
     from windscout.env import SurveyEnv
-    from windscout.viz import camera_figure, greedy_flight_gif
+    from windscout.viz import camera_figure
 
-    spec = _cell_spec(exp, table)
-    cfg = cell_scenario(spec)
+    rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])
+    row = rows.sort_values("seed", kind="stable").iloc[0]
+    cfg = store.agent(str(row["cell_id"])).cfg
     env = SurveyEnv(config=cfg)
     env.reset(seed=0, options={"wind": wind})
     x, y = env.perception.balls.positions_m[0]
     cell = (int(x // cfg.world.cell_m[0]), int(y // cfg.world.cell_m[1]), 0)
     figures = save(camera_figure(env, cell), out / "planar_camera")
-    episodes = int(table["episode"].max()) + 1
-    options = spec["options"]
-    agent = train(cfg, TrainSettings(algo=exp.algorithms[0], episodes=episodes, wind=wind,
-                                     seed=spec["seed"],
-                                     schedule=options.get("schedule", "two-phase"),
-                                     epsilon=float(options.get("epsilon", 0.1)))).agent
-    figures.append(greedy_flight_gif(cfg, agent, out / "planar_flight.gif", wind))
+    figures.append(flight_gif(cfg, store.flight(row), out / "planar_flight.gif"))
     return figures
 
 
-def _heatmaps(exp: ExperimentConfig, table: pd.DataFrame, out: Path, name: str) -> list[Path]:
-    """Retrain seed 0 of the first variant across all winds (deterministic, compiled) and
-    draw its value and greedy-policy maps."""
+def _heatmaps(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore, out: Path,
+              name: str) -> list[Path]:
+    """Max Q and greedy action of the saved agents of the first variant, algorithm and seed:
+    per wind level, the agent of the cell trained at that level (a cell trained on all winds
+    fills every level it trained on)."""
     from windscout.agents.tabular import as_grid
-    from windscout.agents.training import TrainSettings, train
 
-    spec = _cell_spec(exp, table)
-    cfg = cell_scenario(spec)
-    episodes = int(table["episode"].max()) + 1
-    result = train(cfg, TrainSettings(algo=exp.algorithms[0], episodes=max(episodes, 200),
-                                      seed=0, schedule="two-phase"))
-    q = as_grid(result.agent.q, cfg.world.shape)
-    if q.ndim == 6:  # battery bins: take the best bin
-        q = q.max(axis=4)
-    return policy_heatmaps(q, cfg, out / f"{name}_policy",
-                           f"{cfg.name}: max Q and greedy action per layer and wind "
-                           "(all winds, two-phase training)")
+    episodes = _episodes(table, algo=exp.algorithms[0])
+    episodes = episodes[(episodes["variant"] == episodes["variant"].iloc[0])
+                        & (episodes["seed"] == episodes["seed"].min())]
+    columns: dict[int, np.ndarray] = {}
+    for cell_id, rows in episodes.groupby("cell_id", sort=False):
+        saved = store.agent(str(cell_id))
+        q = as_grid(saved.agent.q, saved.cfg.world.shape)
+        if q.ndim == 6:  # battery bins: take the best bin
+            q = q.max(axis=4)
+        for w in sorted(set(rows["wind_index"])):
+            columns.setdefault(int(w), q[:, :, :, int(w)])
+    levels = sorted(columns)
+    seed = int(episodes["seed"].iloc[0])
+    return policy_heatmaps(np.stack([columns[w] for w in levels], axis=3), saved.cfg,
+                           out / f"{name}_policy",
+                           f"{saved.cfg.name}: max Q and greedy action per layer and wind "
+                           f"(the saved agents of seed {seed}, one per wind it trained at)",
+                           [PAPER_WIND_LEVELS[w] for w in levels])
 
 
 # -- §4.2 -----------------------------------------------------------------------------------
 
 
-def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
+def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+           out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     default = table[table["variant"] == "default"]
     winds = sorted({float(w) for w in default["wind"].dropna()})
@@ -288,16 +299,15 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
         ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algos[0]]}", fontsize=10)
         ax.legend(fontsize=8)
         sec.figures += save(fig, out / "sparse_charger_moved")
-    cfg = cell_scenario(_cell_spec(exp, default))
+    cfg = _scenario(store, default)
     panels = []
     for algo in algos:
-        fl = flight_paths(default, "eval")
-        fl = fl[(fl["algo"] == algo) & np.isclose(fl["wind"], 0.5 if half else wmax)]
+        fl = _flights(default, "eval", algo=algo, wind=0.5 if half else wmax)
         if len(fl):
             r = fl.iloc[0]
             panels.append({"cfg": cfg, "wind": float(r["wind"]), "layout": int(r["layout"]),
                            "title": f"{ALGO_NAMES[algo]}, seed {int(r['seed'])}",
-                           "paths": [(f"{ALGO_NAMES[algo]} greedy", r["cells"], "-")]})
+                           "paths": [(f"{ALGO_NAMES[algo]} greedy", store.flight(r), "-")]})
     if panels:
         sec.figures += path_figure(panels, out / "sparse_paths",
                                    "Greedy paths at w/Wmax = +0.5 (charger: blue square)")
@@ -307,7 +317,8 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
 # -- §4.3 -----------------------------------------------------------------------------------
 
 
-def altitude(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
+def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+             out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
     late = {}
@@ -340,9 +351,10 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
     return sec
 
 
-def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
+def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+                   out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
-    ev = flight_paths(table, "eval")
+    ev = _flights(table, "eval")
     steps = {}
     for variant in ("3d", "planar"):
         f = ev[(ev["variant"] == variant) & (ev["detected"] >= ev["goals"])]
@@ -359,21 +371,22 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sec
         if not len(f):
             continue
         r = f.iloc[0]
-        cfg = cell_scenario(_cell_spec(exp, table, variant=variant))
-        panels.append({"cfg": cfg, "wind": float(r["wind"]), "layout": int(r["layout"]),
+        panels.append({"cfg": _scenario(store, f), "wind": float(r["wind"]),
+                       "layout": int(r["layout"]),
                        "title": f"{variant}: {int(r['steps'])} moves, {int(r['detected'])}/"
                                 f"{int(r['goals'])} found (z1, z2: upper layers)",
-                       "paths": [(f"{variant} greedy", r["cells"], "-")]})
+                       "paths": [(f"{variant} greedy", store.flight(r), "-")]})
     sec.figures += path_figure(panels, out / "altitude_paths",
                                "Greedy paths with and without altitude changes (altitude-3d)")
-    sec.figures += _heatmaps(exp, table, out, "altitude3d")
+    sec.figures += _heatmaps(exp, table, store, out, "altitude3d")
     return sec
 
 
 # -- §4.4 -----------------------------------------------------------------------------------
 
 
-def exploration(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
+def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+                out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     winds = sorted({float(w) for w in table["wind"].dropna()})
     algos = [a for a in exp.algorithms if a in set(table["algo"])]
@@ -451,28 +464,35 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Sectio
                 "where 10 random objects lie; its greedy flight still explores"))
     if len(one):
         w = winds[-1]
-        rl = flight_paths(one, "eval")
-        rl = rl[np.isclose(rl["wind"], w) & (rl["algo"] == algos[-1])].iloc[0]
-        cfg = cell_scenario(_cell_spec(exp, one, seed=rl["seed"]))
-        cov = flight_paths(one, "coverage")
-        cov = cov[np.isclose(cov["wind"], w) & (cov["seed"] == rl["seed"])].iloc[0]
-        panel = {"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
+        rl = _flights(one, "eval", wind=w, algo=algos[-1]).iloc[0]
+        cov = _flights(one, "coverage", wind=w, seed=rl["seed"]).iloc[0]
+        panel = {"cfg": store.agent(str(rl["cell_id"])).cfg, "wind": w,
+                 "layout": int(rl["layout"]),
                  "title": f"w/Wmax {w:g}, layout {int(rl['seed'])}: {ALGO_NAMES[algos[-1]]} "
                           f"finds {int(rl['detected_one_battery'])}, sweep "
                           f"{int(cov['detected_one_battery'])} in one battery",
-                 "paths": [("RL greedy", rl["cells"], "-"), ("coverage sweep", cov["cells"], "--")]}
+                 "paths": [("RL greedy", store.flight(rl), "-"),
+                           ("coverage sweep", store.flight(cov), "--")]}
         sec.figures += path_figure([panel], out / "exploration_paths",
                                    "One battery on the 630 m field")
     return sec
 
 
-ANALYSES = {"planar": planar, "sparse": sparse, "altitude": altitude,
-            "altitude-paths": altitude_paths, "exploration": exploration}
+Analysis = Callable[["ExperimentConfig", pd.DataFrame, ResultStore, Path], Section]
+
+ANALYSES: dict[str, Analysis | None] = {
+    "planar": planar, "sparse": sparse, "altitude": altitude,
+    "altitude-paths": altitude_paths, "exploration": exploration,
+    "none": None,  # the cells only: no figures, no claims
+}
 
 
-def analyse(exp: ExperimentConfig, table: pd.DataFrame, out: Path) -> Section:
-    fn = ANALYSES.get(exp.analysis)
+def analyse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
+            out: Path) -> Section:
+    """The section of `exp`: its analysis over the results `table` and what the cells saved
+    in `store`."""
+    fn = ANALYSES[exp.analysis]
     if fn is None or not len(table):
         return Section(exp.title, exp.claim)
     out.mkdir(parents=True, exist_ok=True)
-    return fn(exp, table, out)
+    return fn(exp, table, store, out)

@@ -17,6 +17,7 @@ from windscout.experiments.runner import (
     start_ray,
 )
 from windscout.experiments.spec import load_experiment
+from windscout.experiments.store import ResultStore
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
 
@@ -27,6 +28,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               progress: Callable[[str, int, int], None] | None = None,
               ) -> tuple[Path, Path, dict[str, RunReport], float]:
     """Run (or resume) the paper's experiments into `out` and write report.md / report.html.
+    Over finished cells this trains and flies nothing: the figures read what the cells saved.
 
     Returns the two report paths, what each experiment ran, and the wall time (s)."""
     out = Path(out)
@@ -43,7 +45,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                                            workers=workers, address=address,
                                            progress=progress, pool=pool)
             reports[exp.name] = report
-            section = analyse(exp, table, out / "figures")
+            section = analyse(exp, table, ResultStore.of(exp, out / "results"), out / "figures")
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())

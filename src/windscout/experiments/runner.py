@@ -1,18 +1,31 @@
 """Run an experiment's cells in parallel — a local process pool or Ray — into a results store.
 
-The store is a folder: one Parquet file per finished cell (`cells/<id>.parquet`, written
-atomically), and `results.parquet`, the tidy table of all finished cells in cell order.
-Rerunning an experiment skips the cells already there, so an interrupted sweep resumes and
-finishes with the same table; a failing cell is reported and retried once and never loses
-the others.
+The store (`store.ResultStore`) is a folder: per finished cell its rows
+(`cells/<id>.parquet`), its trained agent and its flights (`cells/<id>/agent.npz`,
+`cells/<id>/flights.json`), and `results.parquet`, the tidy table of all finished cells in
+cell order. Rerunning an experiment skips the cells already there, so an interrupted sweep
+resumes and finishes with the same table; a cell whose files are missing or damaged is run
+again; a failing cell is reported and retried once and never loses the others.
+
+Who writes the store: the parent. A worker (pool process or Ray task) returns its
+`CellResult` — rows, agent, flights; at most about a megabyte — and the parent saves it.
+Ray workers on a cluster (`--address`) need not see the driver's disk, so a worker cannot
+be trusted to write into the store; with one writer the order that makes a cell count as
+done (agent and flights first, the Parquet rows last) is kept in one place, and a worker
+killed half-way leaves nothing behind.
+
+The cell function is passed as a callable (default `cells.run_cell`); it must be a
+module-level function, which pickles by reference for the process pool and for Ray.
+Retries: on Ray, Ray's own task retry (`max_retries=1, retry_exceptions=True`); locally one
+loop of two rounds, the second in a fresh pool so that a crashed worker cannot take the
+retries with it.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -23,55 +36,14 @@ from typing import Any
 import pandas as pd
 
 from windscout.errors import WindscoutError
+from windscout.experiments.cells import CellResult, run_cell
 from windscout.experiments.spec import Cell, ExperimentConfig
-from windscout.files import atomic_write, write_text
+from windscout.experiments.store import ResultStore
+from windscout.files import write_text
 
-CELL_FUNCTION = "windscout.experiments.cells:run_cell"
-
-
-def _resolve(path: str) -> Callable[[dict[str, Any]], pd.DataFrame]:
-    module, _, name = path.partition(":")
-    return getattr(importlib.import_module(module), name)
-
-
-def execute_cell(spec: dict[str, Any], function: str = CELL_FUNCTION) -> pd.DataFrame:
-    """Run one cell in whatever process (pool worker, Ray worker, or this one)."""
-    return _resolve(function)(spec)
-
-
-class ResultStore:
-    """Finished cells of one experiment, on disk."""
-
-    def __init__(self, folder: str | Path) -> None:
-        self.folder = Path(folder)
-        self.cells_dir = self.folder / "cells"
-
-    def path(self, cell: Cell) -> Path:
-        return self.cells_dir / f"{cell.id}.parquet"
-
-    def done(self, cell: Cell) -> bool:
-        return self.path(cell).is_file()
-
-    def write(self, cell: Cell, frame: pd.DataFrame) -> None:
-        frame = frame.copy()
-        for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
-                           ("variant", cell.variant), ("algo", cell.algo),
-                           ("wind", float("nan") if cell.wind is None else cell.wind),
-                           ("seed", cell.seed)):
-            frame[key] = value
-        atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False))
-
-    def read(self, cell: Cell) -> pd.DataFrame:
-        return pd.read_parquet(self.path(cell))
-
-    def table(self, cells: list[Cell]) -> pd.DataFrame:
-        """The tidy table of the finished cells, in cell order (so it is reproducible)."""
-        frames = [self.read(c) for c in cells if self.done(c)]
-        table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-        if frames:
-            atomic_write(self.folder / "results.parquet",
-                         lambda tmp: table.to_parquet(tmp, index=False))
-        return table
+CellFunction = Callable[[dict[str, Any]], CellResult]
+Finished = Iterator[tuple[Cell, CellResult | None, str | None]]  # (cell, result, error)
+ATTEMPTS = 2  # a failing cell is tried twice, then reported
 
 
 @dataclass
@@ -79,6 +51,7 @@ class RunReport:
     ran: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
+    rerun: dict[str, str] = field(default_factory=dict)  # damaged cells run again: why
 
 
 def run_experiment(
@@ -90,7 +63,7 @@ def run_experiment(
     workers: int | None = None,
     address: str | None = None,
     progress: Callable[[str, int, int], None] | None = None,
-    function: str = CELL_FUNCTION,
+    cell: CellFunction = run_cell,
     pool: ProcessPoolExecutor | None = None,
 ) -> tuple[pd.DataFrame, RunReport]:
     """Run the cells not yet in the store; return the results table and what happened.
@@ -99,15 +72,18 @@ def run_experiment(
     its warm workers); retries always get a fresh one."""
     if backend not in ("local", "ray"):
         raise WindscoutError(f"--backend {backend!r}: allowed are 'local' and 'ray'")
-    store = ResultStore(Path(out) / exp.name)
+    store = ResultStore.of(exp, out)
     cells = exp.cells(quick)
     report = RunReport()
     todo = []
     for c in cells:
-        if store.done(c):
+        problem = store.problem(c)
+        if problem is None:
             report.skipped.append(c.label)
-        else:
-            todo.append(c)
+            continue
+        if store.path(c).exists():
+            report.rerun[c.label] = problem
+        todo.append(c)
     write_text(store.folder / "experiment.json", json.dumps(
         {"name": exp.name, "quick": quick, "cells": [c.as_dict() | {"id": c.id} for c in cells]},
         indent=1, default=str))
@@ -116,15 +92,15 @@ def run_experiment(
         progress(exp.name, done, len(cells))
     workers = workers or default_workers()
     if backend == "ray":
-        finished = _run_ray(todo, workers, address, function)
+        finished = _run_ray(todo, workers, address, cell)
     else:
-        finished = _run_local(todo, workers, function, pool)
-    for cell, result, error in finished:
+        finished = _run_local(todo, workers, cell, pool)
+    for c, result, error in finished:
         if error is not None:
-            report.failed[cell.label] = error
+            report.failed[c.label] = error
         else:
-            store.write(cell, result)
-            report.ran.append(cell.label)
+            store.write(c, result)
+            report.ran.append(c.label)
         done += 1
         if progress:
             progress(exp.name, done, len(cells))
@@ -140,55 +116,59 @@ def new_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
 
 
-def _run_local(cells: list[Cell], workers: int, function: str,
-               lent: ProcessPoolExecutor | None = None):
-    """Yield (cell, frame, error) as cells finish. Two rounds: every cell (in the lent pool,
-    if any), then the ones that failed (a crashed worker fails the cells it held) in a fresh
-    pool, so a broken pool cannot take the retries with it."""
+def _run_local(cells: list[Cell], workers: int, cell: CellFunction,
+               lent: ProcessPoolExecutor | None = None) -> Finished:
+    """Yield (cell, result, error) as cells finish: every cell (in the lent pool, if any),
+    then the ones that failed (a crashed worker fails the cells it held) in a fresh pool."""
+    todo = list(cells)
+    for attempt in range(ATTEMPTS):
+        failed: list[tuple[Cell, str]] = []
+        pool = lent if attempt == 0 else None
+        for c, result, error in _round(todo, workers, cell, pool):
+            if error is None:
+                yield c, result, None
+            else:
+                failed.append((c, error))
+        if not failed or attempt == ATTEMPTS - 1:
+            yield from ((c, None, error) for c, error in failed)
+            return
+        todo = [c for c, _ in failed]
+
+
+def _round(cells: list[Cell], workers: int, cell: CellFunction,
+           lent: ProcessPoolExecutor | None) -> Finished:
+    """One attempt at every cell: in this process (one worker, no pool lent), else in the
+    lent pool or a fresh one."""
     if not cells:
         return
     if workers <= 1 and lent is None:
-        for cell in cells:
-            yield _attempt_inline(cell, function)
+        for c in cells:
+            yield _outcome(c, lambda: cell(c.as_dict()))  # noqa: B023 (called at once)
         return
-    todo = list(cells)
-    for attempt in range(2):
-        failed: list[tuple[Cell, str]] = []
-        pool = lent if attempt == 0 and lent is not None else new_pool(workers)
+    pool = lent if lent is not None else new_pool(workers)
+    try:
         try:
-            futures = {pool.submit(execute_cell, c.as_dict(), function): c for c in todo}
+            futures = {pool.submit(cell, c.as_dict()): c for c in cells}
         except BrokenProcessPool as exc:
             futures = {}
-            failed = [(c, f"BrokenProcessPool: {exc}") for c in todo]
-        try:
-            while futures:
-                finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    cell = futures.pop(fut)
-                    try:
-                        result = fut.result()
-                    except Exception as exc:  # a cell's failure must not lose the others
-                        failed.append((cell, f"{type(exc).__name__}: {exc}"))
-                        continue
-                    yield cell, result, None
-        finally:
-            if pool is not lent:
-                pool.shutdown()
-        if attempt == 1 or not failed:
-            for cell, error in failed:
-                yield cell, None, error
-            return
-        todo = [cell for cell, _ in failed]
+            for c in cells:
+                yield c, None, f"BrokenProcessPool: {exc}"
+        while futures:
+            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                yield _outcome(futures.pop(fut), fut.result)
+    finally:
+        if pool is not lent:
+            pool.shutdown()
 
 
-def _attempt_inline(cell: Cell, function: str):
-    error = None
-    for _ in range(2):
-        try:
-            return cell, execute_cell(cell.as_dict(), function), None
-        except Exception as exc:  # retried once, then reported
-            error = f"{type(exc).__name__}: {exc}"
-    return cell, None, error
+def _outcome(c: Cell, get: Callable[[], CellResult]) -> tuple[Cell, CellResult | None,
+                                                                 str | None]:
+    """(cell, result, None), or (cell, None, error) if `get()` raises."""
+    try:
+        return c, get(), None
+    except Exception as exc:  # a cell's failure must not lose the others
+        return c, None, f"{type(exc).__name__}: {exc}"
 
 
 def start_ray(workers: int, address: str | None) -> bool:
@@ -205,27 +185,20 @@ def start_ray(workers: int, address: str | None) -> bool:
     return True
 
 
-def _run_ray(cells: list[Cell], workers: int, address: str | None, function: str):
+def _run_ray(cells: list[Cell], workers: int, address: str | None,
+             cell: CellFunction) -> Finished:
+    """Yield (cell, result, error) as Ray tasks finish; Ray retries a failing task once."""
     if not cells:
         return
     started = start_ray(workers, address)
     import ray
 
     try:
-        remote = ray.remote(max_retries=0)(execute_cell)
-        pending = {remote.remote(c.as_dict(), function): (c, 0) for c in cells}
+        remote = ray.remote(max_retries=ATTEMPTS - 1, retry_exceptions=True)(cell)
+        pending = {remote.remote(c.as_dict()): c for c in cells}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
-            cell, tries = pending.pop(ready[0])
-            try:
-                result = ray.get(ready[0])
-            except Exception as exc:  # retried once, then reported
-                if tries == 0:
-                    pending[remote.remote(cell.as_dict(), function)] = (cell, 1)
-                else:
-                    yield cell, None, f"{type(exc).__name__}: {exc}"
-                continue
-            yield cell, result, None
+            yield _outcome(pending.pop(ready[0]), lambda: ray.get(ready[0]))  # noqa: B023
     finally:
         if started:
             ray.shutdown()

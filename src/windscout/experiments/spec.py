@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
@@ -30,7 +30,6 @@ from windscout.config import (
 from windscout.errors import ConfigError
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
-ANALYSES = ("planar", "sparse", "altitude", "altitude-paths", "exploration", "none")
 
 
 class QuickConfig(BaseModel):
@@ -74,8 +73,7 @@ class ExperimentConfig(BaseModel):
     name: str = Field(description="short id, also the results folder name")
     title: str = ""
     claim: str = Field("", description="the paper's statement this experiment checks")
-    analysis: Literal[
-        "planar", "sparse", "altitude", "altitude-paths", "exploration", "none"] = "none"
+    analysis: str = Field("none", description="a name of `paper.ANALYSES`, the registry")
     scenario: str
     algorithms: list[str] = ["q"]
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
@@ -93,6 +91,17 @@ class ExperimentConfig(BaseModel):
         bad = [a for a in v if a not in ALGORITHMS]
         if bad or not v:
             raise ValueError(f"unknown algorithm(s) {bad}; allowed: {', '.join(ALGORITHMS)}")
+        return v
+
+    @field_validator("analysis")
+    @classmethod
+    def _analysis(cls, v: str) -> str:
+        # The registry lives beside the analyses; paper.py never imports this module, so
+        # reading it here makes no import cycle.
+        from windscout.experiments.paper import ANALYSES
+
+        if v not in ANALYSES:
+            raise ValueError(f"unknown analysis {v!r}; allowed: {', '.join(ANALYSES)}")
         return v
 
     @field_validator("seeds")

@@ -1,0 +1,169 @@
+"""The results store of one experiment: everything its finished cells produced, on disk.
+
+    <out>/<experiment>/
+        experiment.json          the cells of the last run (each cell's spec and id)
+        results.parquet          the tidy table of all finished cells, in cell order
+        cells/<id>.parquet       the rows of one cell (`cells.run_cell`); written last
+        cells/<id>/agent.npz     the agent the cell trained (`windscout.agents.io` format)
+        cells/<id>/flights.json  every greedy and coverage flight the cell flew, as rollout
+                                 records: {"rollouts": [...], "cell_id": id,
+                                 "records": ["eval", "coverage", ...]} (`rollouts_document`)
+
+Every file is written atomically, the Parquet file last: it is the commit point, so a cell
+killed half-way leaves no Parquet file and counts as not done. A cell counts as finished only
+when all three files exist and load, and its flights are the flights its rows describe (same
+kinds, same paths); a damaged cell is run again, never silently used. Analyses read agents and
+flights through `agent()` and `flight()`, which raise a one-line `DataFileError` naming the
+file and what to do.
+
+This module knows cells only by their id and their rows (`cell_id`, `record`, `wind_level`,
+`path`), so the analyses can read it without importing the experiment specs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from windscout.agents.evaluate import json_safe
+from windscout.agents.io import SavedAgent, load_agent, save_agent
+from windscout.errors import DataFileError, WindscoutError
+from windscout.files import atomic_write, write_text
+from windscout.world.rollout import Rollout, rollouts_document
+
+if TYPE_CHECKING:
+    from windscout.experiments.cells import CellResult
+    from windscout.experiments.spec import Cell, ExperimentConfig
+
+AGENT_FILE = "agent.npz"
+FLIGHTS_FILE = "flights.json"
+RECOMPUTE = ("run the experiment again with the same --out (`windscout experiment` or "
+             "`windscout reproduce`) to recompute that cell")
+
+
+class ResultStore:
+    """Finished cells of one experiment, on disk (see the module docstring)."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+        self.cells_dir = self.folder / "cells"
+        self._agents: dict[str, SavedAgent] = {}
+        self._flights: dict[str, list[tuple[str, Rollout]]] = {}
+
+    @classmethod
+    def of(cls, exp: ExperimentConfig, out: str | Path) -> ResultStore:
+        """The store of experiment `exp` under the results folder `out`."""
+        return cls(Path(out) / exp.name)
+
+    def path(self, cell: Cell) -> Path:
+        return self.cells_dir / f"{cell.id}.parquet"
+
+    def agent_path(self, cell_id: str) -> Path:
+        return self.cells_dir / cell_id / AGENT_FILE
+
+    def flights_path(self, cell_id: str) -> Path:
+        return self.cells_dir / cell_id / FLIGHTS_FILE
+
+    # -- writing ------------------------------------------------------------------------------
+
+    def write(self, cell: Cell, result: CellResult) -> None:
+        """Save the cell's agent and flights, then its rows (the commit point)."""
+        self._agents.pop(cell.id, None)
+        self._flights.pop(cell.id, None)
+        save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
+                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state)
+        doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
+                                records=[kind for kind, _ in result.flights])
+        write_text(self.flights_path(cell.id), json.dumps(json_safe(doc)))
+        frame = result.rows.copy()
+        for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
+                           ("variant", cell.variant), ("algo", cell.algo),
+                           ("wind", float("nan") if cell.wind is None else cell.wind),
+                           ("seed", cell.seed)):
+            frame[key] = value
+        atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False))
+
+    # -- reading ------------------------------------------------------------------------------
+
+    def problem(self, cell: Cell) -> str | None:
+        """Why `cell` is not a finished cell of this store (None if it is)."""
+        if not self.path(cell).is_file():
+            return "not run yet"
+        try:
+            rows = self.read(cell)
+            self.agent(cell.id)
+            flights = self.flights(cell.id)
+        except WindscoutError as exc:
+            return str(exc)
+        described = rows[rows["record"] != "episode"]
+        saved = [(kind, r.path) for kind, r in flights]
+        if saved != [(k, json.loads(p)) for k, p in zip(described["record"], described["path"])]:
+            return (f"{self.flights_path(cell.id)} does not hold the flights of "
+                    f"{self.path(cell).name}; {RECOMPUTE}")
+        return None
+
+    def done(self, cell: Cell) -> bool:
+        return self.problem(cell) is None
+
+    def read(self, cell: Cell) -> pd.DataFrame:
+        path = self.path(cell)
+        try:
+            return pd.read_parquet(path)
+        except Exception as exc:  # pyarrow raises many types for a damaged file
+            raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
+                                f"{RECOMPUTE}") from None
+
+    def table(self, cells: list[Cell]) -> pd.DataFrame:
+        """The tidy table of the finished cells, in cell order (so it is reproducible)."""
+        frames = [self.read(c) for c in cells if self.done(c)]
+        table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+        if frames:
+            atomic_write(self.folder / "results.parquet",
+                         lambda tmp: table.to_parquet(tmp, index=False))
+        return table
+
+    def agent(self, cell_id: str) -> SavedAgent:
+        """The agent cell `cell_id` trained (with the resolved scenario it trained on)."""
+        if cell_id not in self._agents:
+            path = self.agent_path(cell_id)
+            if not path.is_file():
+                raise DataFileError(f"the saved agent {path} is missing; {RECOMPUTE}")
+            try:
+                self._agents[cell_id] = load_agent(path)
+            except DataFileError as exc:
+                why = str(exc).split("; ")[0]
+                raise DataFileError(f"{why}; {RECOMPUTE}") from None
+        return self._agents[cell_id]
+
+    def flights(self, cell_id: str) -> list[tuple[str, Rollout]]:
+        """The (record kind, rollout) pairs of cell `cell_id`, in the order of its rows."""
+        if cell_id not in self._flights:
+            self._flights[cell_id] = self._read_flights(self.flights_path(cell_id), cell_id)
+        return self._flights[cell_id]
+
+    @staticmethod
+    def _read_flights(path: Path, cell_id: str) -> list[tuple[str, Rollout]]:
+        if not path.is_file():
+            raise DataFileError(f"the saved flights {path} are missing; {RECOMPUTE}")
+        try:
+            doc: dict[str, Any] = json.loads(path.read_text())
+            rollouts = [Rollout.from_dict(d) for d in doc["rollouts"]]
+            kinds = [str(k) for k in doc["records"]]
+            if doc["cell_id"] != cell_id or len(kinds) != len(rollouts):
+                raise ValueError("cell id or record list does not match")
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+            raise DataFileError(f"the saved flights {path} are damaged ({type(exc).__name__}: "
+                                f"{exc}); {RECOMPUTE}") from None
+        return list(zip(kinds, rollouts))
+
+    def flight(self, row: pd.Series) -> Rollout:
+        """The saved rollout of one "eval" or "coverage" row of the results table."""
+        for kind, r in self.flights(str(row["cell_id"])):
+            if kind == row["record"] and np.isclose(r.wind_level, float(row["wind_level"])):
+                return r
+        raise DataFileError(f"{self.flights_path(str(row['cell_id']))} holds no {row['record']} "
+                            f"flight at w/Wmax {float(row['wind_level']):+g}; {RECOMPUTE}")
