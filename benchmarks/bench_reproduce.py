@@ -3,7 +3,9 @@
     .venv/bin/python benchmarks/bench_reproduce.py [--quick-only] [--backends local,ray] [--json]
 
 Each run starts from an empty results folder (nothing to resume), so the figure is the whole
-pipeline: every cell trained and evaluated, every figure drawn, the report written.
+pipeline: every cell trained and evaluated, every figure drawn, the report written. It then
+runs again over the finished folder ("rerun"): no cell trained or flown, the report drawn
+from what the cells saved.
 """
 
 from __future__ import annotations
@@ -18,15 +20,20 @@ from pathlib import Path
 from windscout.experiments.reproduce import reproduce
 
 
-def _time(quick: bool, backend: str) -> tuple[float, str]:
+def _time(quick: bool, backend: str) -> list[tuple[float, str]]:
+    """(wall s, note) of a fresh run and of a rerun over its results."""
     folder = Path(tempfile.mkdtemp(prefix="windscout-bench-"))
+    out = []
     try:
-        start = time.perf_counter()
-        md, _, reports, _ = reproduce(folder, quick=quick, backend=backend)
-        wall = time.perf_counter() - start
-        failed = sum(len(r.failed) for r in reports.values())
-        claims = [ln for ln in md.read_text().splitlines() if ln.startswith("| 4.")]
-        return wall, f"{len(claims)} claims, {failed} failed cells"
+        for _ in ("fresh", "rerun"):
+            start = time.perf_counter()
+            md, _, reports, _ = reproduce(folder, quick=quick, backend=backend)
+            wall = time.perf_counter() - start
+            failed = sum(len(r.failed) for r in reports.values())
+            ran = sum(len(r.ran) for r in reports.values())
+            claims = [ln for ln in md.read_text().splitlines() if ln.startswith("| 4.")]
+            out.append((wall, f"{len(claims)} claims, {ran} cells run, {failed} failed"))
+        return out
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -40,11 +47,10 @@ def main() -> None:
     results = {}
     for backend in args.backends.split(","):
         for quick in (True,) if args.quick_only else (True, False):
-            label = f"{'quick' if quick else 'full'}_{backend}_s"
-            wall, note = _time(quick, backend)
-            results[label] = wall
-            print(f"reproduce {'--quick' if quick else '(full)':8} backend {backend:5}: "
-                  f"{wall:7.1f} s  ({note})")
+            for run, (wall, note) in zip(("", "_rerun"), _time(quick, backend)):
+                results[f"{'quick' if quick else 'full'}_{backend}{run}_s"] = wall
+                print(f"reproduce {'--quick' if quick else '(full)':8} backend {backend:5}"
+                      f"{' rerun' if run else '      '}: {wall:7.1f} s  ({note})")
     if args.json:
         print(json.dumps(results))
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -181,11 +182,9 @@ def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
     assert len(figures) >= 8 and all(p.with_suffix(".svg").exists() for p in figures)
 
 
-def test_cells_save_their_agent_and_every_flight(small, tmp_path):
-    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
-    exp = load_experiment(small)
-    table, _ = run_experiment(exp, tmp_path, workers=1)
-    store = ResultStore.of(exp, tmp_path)
+def test_cells_save_their_agent_and_every_flight(two_cells):
+    exp, table, out = two_cells
+    store = ResultStore.of(exp, out)
     for cell in exp.cells():
         rows = table[table["cell_id"] == cell.id]
         saved = load_agent(store.agent_path(cell.id))
@@ -231,60 +230,68 @@ def test_a_rerun_over_finished_cells_trains_and_flies_nothing(small, tmp_path, m
     assert section.claims
 
 
-def _damage(path: Path, how: str) -> None:
+@pytest.fixture(scope="module")
+def _two_cells_once(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("two-cells")
+    (folder / "small.yaml").write_text(SMALL.replace("seeds: 3", "seeds: 1"))
+    run_experiment(load_experiment(folder / "small.yaml"), folder / "out", workers=1)
+    return folder
+
+
+@pytest.fixture
+def two_cells(_two_cells_once, tmp_path):
+    """A finished store of two cells (q, sarsa), a fresh copy per test: (exp, table, out)."""
+    shutil.copytree(_two_cells_once, tmp_path, dirs_exist_ok=True)
+    exp = load_experiment(tmp_path / "small.yaml")
+    return exp, pd.read_parquet(tmp_path / "out" / exp.name / "results.parquet"), tmp_path / "out"
+
+
+def _damage(store: ResultStore, cell_id: str, which: str, how: str) -> Path:
+    path = {"agent": store.agent_path, "flights": store.flights_path,
+            "rows": lambda i: store.cells_dir / f"{i}.parquet"}[which](cell_id)
     if how == "missing":
         path.unlink()
     else:
         path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
+    return path
 
 
 @pytest.mark.parametrize("how", ["missing", "truncated"])
 @pytest.mark.parametrize("which", ["agent", "flights", "rows"])
-def test_a_damaged_cell_is_run_again_not_used(small, tmp_path, which, how):
-    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
-    exp = load_experiment(small)
-    first, _ = run_experiment(exp, tmp_path, workers=1)
-    store = ResultStore.of(exp, tmp_path)
-    cell = exp.cells()[1]
-    path = {"agent": store.agent_path, "flights": store.flights_path,
-            "rows": lambda i: store.cells_dir / f"{i}.parquet"}[which](cell.id)
-    _damage(path, how)
-    again, report = run_experiment(exp, tmp_path, workers=1)
-    assert report.ran == [cell.label] and report.skipped == [exp.cells()[0].label]
+def test_a_damaged_cell_is_run_again_not_used(two_cells, which, how):
+    exp, first, out = two_cells
+    keep, cell = exp.cells()
+    path = _damage(ResultStore.of(exp, out), cell.id, which, how)
+    again, report = run_experiment(exp, out, workers=1)
+    assert report.ran == [cell.label] and report.skipped == [keep.label]
     if which != "rows" or how != "missing":
         assert str(path) in report.rerun[cell.label]
     pd.testing.assert_frame_equal(first, again)
 
 
-def test_flights_of_another_cell_are_not_used(small, tmp_path):
-    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
-    exp = load_experiment(small)
-    run_experiment(exp, tmp_path, workers=1)
-    store = ResultStore.of(exp, tmp_path)
+def test_flights_of_another_cell_are_not_used(two_cells):
+    exp, _, out = two_cells
+    store = ResultStore.of(exp, out)
     a, b = exp.cells()
     doc = json.loads(store.flights_path(b.id).read_text()) | {"cell_id": a.id}
     store.flights_path(a.id).write_text(json.dumps(doc))
-    assert "does not hold the flights" in ResultStore.of(exp, tmp_path).problem(a)
-    _, report = run_experiment(exp, tmp_path, workers=1)
+    assert "does not hold the flights" in store.problem(a)
+    _, report = run_experiment(exp, out, workers=1)
     assert report.ran == [a.label]
 
 
 @pytest.mark.parametrize("which", ["agent", "flights"])
 @pytest.mark.parametrize("how", ["missing", "truncated"])
-def test_reading_a_damaged_artefact_names_the_file_and_what_to_do(small, tmp_path, which, how):
-    small.write_text(SMALL.replace("seeds: 3", "seeds: 1"))
-    exp = load_experiment(small)
-    table, _ = run_experiment(exp, tmp_path, workers=1)
-    store = ResultStore.of(exp, tmp_path)
+def test_reading_a_damaged_artefact_names_the_file_and_what_to_do(two_cells, which, how):
+    exp, table, out = two_cells
+    store = ResultStore.of(exp, out)
     cell = exp.cells()[0]
-    path = store.agent_path(cell.id) if which == "agent" else store.flights_path(cell.id)
-    _damage(path, how)
-    read = ResultStore.of(exp, tmp_path)
+    path = _damage(store, cell.id, which, how)
     with pytest.raises(DataFileError) as err:
         if which == "agent":
-            read.agent(cell.id)
+            store.agent(cell.id)
         else:
-            read.flight(table[(table["cell_id"] == cell.id) & (table["record"] == "eval")].iloc[0])
+            store.flight(table[(table["cell_id"] == cell.id) & (table["record"] == "eval")].iloc[0])
     message = str(err.value)
     assert str(path) in message and "run the experiment again" in message
     assert "\n" not in message

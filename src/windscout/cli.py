@@ -205,7 +205,8 @@ def reproduce(
 ) -> None:
     """Reproduce every result of the paper's section 4 and write report.md and report.html:
     for each claim the paper's number, ours with a 95 % CI over seeds, and the verdict.
-    Rerunning resumes: finished cells are not recomputed."""
+    Rerunning resumes: finished cells are not recomputed, and the report is drawn from
+    what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
 
     with _cell_progress() as progress:

@@ -51,6 +51,8 @@ class ResultStore:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self.cells_dir = self.folder / "cells"
+        # what has been read, so checking a cell and then using it reads each file once
+        self._rows: dict[str, pd.DataFrame] = {}
         self._agents: dict[str, SavedAgent] = {}
         self._flights: dict[str, list[tuple[str, Rollout]]] = {}
 
@@ -72,8 +74,8 @@ class ResultStore:
 
     def write(self, cell: Cell, result: CellResult) -> None:
         """Save the cell's agent and flights, then its rows (the commit point)."""
-        self._agents.pop(cell.id, None)
-        self._flights.pop(cell.id, None)
+        for cache in (self._rows, self._agents, self._flights):
+            cache.pop(cell.id, None)
         save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
                    len(result.rows[result.rows["record"] == "episode"]), result.rng_state)
         doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
@@ -110,12 +112,15 @@ class ResultStore:
         return self.problem(cell) is None
 
     def read(self, cell: Cell) -> pd.DataFrame:
-        path = self.path(cell)
-        try:
-            return pd.read_parquet(path)
-        except Exception as exc:  # pyarrow raises many types for a damaged file
-            raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
-                                f"{RECOMPUTE}") from None
+        """The rows of `cell`."""
+        if cell.id not in self._rows:
+            path = self.path(cell)
+            try:
+                self._rows[cell.id] = pd.read_parquet(path)
+            except Exception as exc:  # pyarrow raises many types for a damaged file
+                raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
+                                    f"{RECOMPUTE}") from None
+        return self._rows[cell.id]
 
     def table(self, cells: list[Cell]) -> pd.DataFrame:
         """The tidy table of the finished cells, in cell order (so it is reproducible)."""
