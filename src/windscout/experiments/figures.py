@@ -155,10 +155,12 @@ def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: Path, fps: float = 3.
     model = SurveyModel(cfg)
     balls = goal_layout(cfg, flight.layout)
     found = np.concatenate([[0], np.cumsum(flight.detections)]).astype(int)
+    fig, (ax, cam) = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80)  # one figure, redrawn
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.92, wspace=0.1)
     frames = []
     for n in range(min(2, len(flight.path)), len(flight.path) + 1):
-        fig, (ax, cam) = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80,
-                                      constrained_layout=True)
+        ax.clear()
+        cam.clear()
         draw_field(ax, cfg, flight.layout, flight.wind_level,
                    labels_m=np.asarray(flight.labels_m, float)[: found[n - 1]])
         draw_path(ax, cfg, flight.path[:n], flight.battery_pct[:n], flight.policy)
@@ -169,6 +171,6 @@ def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: Path, fps: float = 3.
         cam.set_title(f"move {n - 1}: battery {flight.battery_pct[n - 1]:.0f} %", fontsize=9)
         fig.canvas.draw()
         frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-        plt.close(fig)
+    plt.close(fig)
     frames += [frames[-1]] * int(2 * fps)  # hold the last frame
     return write_gif(path, frames, fps)
