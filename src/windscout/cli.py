@@ -81,7 +81,7 @@ def render(
 ) -> None:
     """Render the map and the segmentation, depth and scene streams (with detection boxes)
     at the start cell and above the first goals; with --gif, an animated greedy flight."""
-    from windscout.viz import greedy_flight_gif, render_scenario
+    from windscout.viz import flight_gif, render_scenario
 
     check_wind_level(wind)
     cfg = _scenario(scenario, set_)
@@ -100,7 +100,10 @@ def render(
                           f"w/Wmax {wind:+g} (pass --agent DIR to use yours)")
             learner = train(cfg, TrainSettings(episodes=episodes, wind=wind,
                                                schedule="episodic")).agent
-        written.append(greedy_flight_gif(cfg, learner, out / "flight.gif", wind))
+        from windscout.agents.evaluate import evaluate
+
+        flight = evaluate(learner, cfg, wind, live=False)
+        written.append(flight_gif(cfg, flight, out / "flight.gif"))
     for path in written:
         console.print(f"wrote {path}")
 

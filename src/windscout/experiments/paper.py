@@ -19,9 +19,10 @@ import numpy as np
 import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
-from windscout.experiments.figures import curve, flight_gif, path_figure, policy_heatmaps, save
+from windscout.experiments.figures import curve, policy_heatmaps, save
 from windscout.experiments.report import Claim, Estimate, Section
 from windscout.experiments.store import ResultStore
+from windscout.viz import flight_gif, paths_figure
 
 if TYPE_CHECKING:
     from windscout.experiments.spec import ExperimentConfig
@@ -153,7 +154,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                                 f"sweep {sweep['steps']} moves, {sweep['energy']:.0f} %",
                        "paths": [("RL greedy", store.flight(rl), "-"),
                                  ("coverage sweep", store.flight(sweep), "--")]})
-    sec.figures += path_figure(panels, out / "planar_paths",
+    sec.figures += paths_figure(panels, out / "planar_paths",
                                "The RL planner's path against the complete-coverage sweep")
     rows = []
     for w in winds:
@@ -309,7 +310,7 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                            "title": f"{ALGO_NAMES[algo]}, seed {int(r['seed'])}",
                            "paths": [(f"{ALGO_NAMES[algo]} greedy", store.flight(r), "-")]})
     if panels:
-        sec.figures += path_figure(panels, out / "sparse_paths",
+        sec.figures += paths_figure(panels, out / "sparse_paths",
                                    "Greedy paths at w/Wmax = +0.5 (charger: blue square)")
     return sec
 
@@ -376,7 +377,7 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
                        "title": f"{variant}: {int(r['steps'])} moves, {int(r['detected'])}/"
                                 f"{int(r['goals'])} found (z1, z2: upper layers)",
                        "paths": [(f"{variant} greedy", store.flight(r), "-")]})
-    sec.figures += path_figure(panels, out / "altitude_paths",
+    sec.figures += paths_figure(panels, out / "altitude_paths",
                                "Greedy paths with and without altitude changes (altitude-3d)")
     sec.figures += _heatmaps(exp, table, store, out, "altitude3d")
     return sec
@@ -473,7 +474,7 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                           f"{int(cov['detected_one_battery'])} in one battery",
                  "paths": [("RL greedy", store.flight(rl), "-"),
                            ("coverage sweep", store.flight(cov), "--")]}
-        sec.figures += path_figure([panel], out / "exploration_paths",
+        sec.figures += paths_figure([panel], out / "exploration_paths",
                                    "One battery on the 630 m field")
     return sec
 

@@ -95,15 +95,6 @@ def draw_map(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
     return scale
 
 
-def draw_field(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
-               labels_m=None) -> Grid:
-    """The field alone on `ax` (cells, balls, charger, wind arrow; no paths, no legend); with
-    `labels_m`, balls found or missed. Kept for `experiments/figures.path_figure`; new figures
-    call `draw_map`."""
-    draw_map(ax, cfg, layout, wind_level, labels_m=labels_m, legend=False)
-    return Grid.from_config(cfg.world)
-
-
 def _draw_field(ax, cfg: ScenarioConfig, grid: Grid, balls: Balls, share: np.ndarray | None,
                 wind_level: float) -> None:
     """Grid lines, balls (`share`: the fraction of paths that found each; None: not known),

@@ -1,16 +1,19 @@
 """A scenario as pictures: the camera streams at chosen cells, the rendered map, and an
-animated greedy flight."""
+animated flight drawn from its rollout."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from windscout.config import ScenarioConfig
-from windscout.files import write_figure, write_png
+from windscout.files import write_figure, write_gif, write_png
 from windscout.vision import draw_detections
 from windscout.viz._pyplot import pyplot
+from windscout.viz.maps import draw_map
+from windscout.world.rollout import Rollout
 
 
 def camera_positions(env, n_goals: int = 3) -> list[tuple[int, int, int]]:
@@ -71,25 +74,38 @@ def render_scenario(cfg: ScenarioConfig, out: str | Path, wind: float = 0.0) -> 
     return written
 
 
-def greedy_flight_gif(cfg: ScenarioConfig, agent, out: str | Path, wind: float = 0.0,
-                      layout: int = 0, fps: float = 3.0) -> Path:
-    """An animated GIF of the agent's greedy flight: the map with the camera inset, a frame
-    per move."""
-    from windscout.agents.evaluate import greedy_policy
-    from windscout.env import SurveyEnv
-    from windscout.files import write_gif
+def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: str | Path,
+               fps: float = 3.0) -> Path:
+    """An animated GIF of a flight, a frame per move: the map (`draw_map`: the path so far,
+    the balls found so far) beside the camera's scene at that cell with the detector's
+    boxes. Drawn from the rollout: nothing is flown again."""
+    from windscout.world.goals import goal_layout
+    from windscout.world.model import SurveyModel
 
-    env = SurveyEnv(config=cfg, render_mode="rgb_array")
-    obs, info = env.reset(seed=0, options={"wind": wind, "layout": layout})
-    choose = greedy_policy(agent, env)
-    frames = [env.render()]
-    while True:
-        action = choose(obs, info)
-        if action is None:
-            break
-        obs, _, terminated, truncated, info = env.step(action)
-        frames.append(env.render())
-        if terminated or truncated:
-            break
+    plt = pyplot()
+    model = SurveyModel(cfg)
+    balls = goal_layout(cfg, flight.layout)
+    # labels found on arrival at each path cell (a final step off the grid finds nothing)
+    found = np.concatenate([[0], np.cumsum(flight.detections)]).astype(int)
+    fig, (ax, cam) = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80)  # one figure, redrawn
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.92, wspace=0.1)
+    frames = []
+    for n in range(1, len(flight.path) + 1):
+        ax.clear()
+        cam.clear()
+        so_far = replace(flight, path=flight.path[:n], path_m=flight.path_m[:n],
+                         battery_pct=flight.battery_pct[:n],
+                         labels_m=flight.labels_m[: found[n - 1]])
+        draw_map(ax, cfg, flight.layout, flight.wind_level,
+                 [(flight.policy, so_far, "-")], legend=False)
+        pose = np.asarray(flight.path_m[n - 1], float)
+        frame = model.renderer.render(pose, balls)
+        cam.imshow(draw_detections(frame.scene, model.detector.detect(frame.segmentation, pose)))
+        cam.set_axis_off()
+        cam.set_title(f"move {n - 1}: battery {flight.battery_pct[n - 1]:.0f} %, "
+                      f"{found[n - 1]}/{flight.goals} found", fontsize=9)
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
     frames += [frames[-1]] * int(2 * fps)  # hold the last frame
-    return write_gif(Path(out), frames, fps)
+    return write_gif(Path(path), frames, fps)
