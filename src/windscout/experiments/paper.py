@@ -23,6 +23,7 @@ from windscout.experiments.figures import curve, policy_heatmaps, save
 from windscout.experiments.report import Claim, Estimate, Section
 from windscout.experiments.store import ResultStore
 from windscout.viz import flight_gif, paths_figure
+from windscout.world.dynamics import Termination
 
 if TYPE_CHECKING:
     from windscout.experiments.spec import ExperimentConfig
@@ -128,13 +129,17 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     sec.figures += save(fig, out / "planar_rewards")
 
     cov = _flights(learning, "coverage", wind=high)
-    cov_reward = Estimate.of(cov["return"] + cov["energy"])
+    rewards = _scenario(store, cov).reward
+    # the paper's reward without step costs: C_r per detection plus the ending's reward
+    cov_reward = Estimate.of(cov["detected"] * rewards.detection + cov["termination"].map(
+        lambda end: Termination[end].reward(rewards)))
     sec.claims.append(Claim(
         "4.1", "in high wind the sweep runs out just after the first ball: reward "
         "(detections + terminal) about −50", "−50",
         f"{cov_reward.text(1)}; balls found {Estimate.of(cov['detected']).text(1)}",
         bool(abs(cov_reward.mean + 50) < 1e-6 and (cov["termination"] == "battery_empty").all()),
-        "ours counts the step costs in the return too; this row is return + energy"))
+        "ours counts the step costs in the return too; this row is C_r·detections + the "
+        "ending's reward"))
     first = Estimate.of(first_all_found(_episodes(learning, wind=high)))
     sec.claims.append(Claim(
         "4.1", "the RL planner finds all balls within about 10 episodes", "≈ 10",

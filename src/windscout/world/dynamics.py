@@ -79,6 +79,11 @@ class Termination(IntEnum):
         """An end of the MDP (Gymnasium `terminated`): bootstraps nothing."""
         return self in _TERMINAL
 
+    def reward(self, rewards: RewardConfig) -> float:
+        """The reward this ending adds on its step (0 for an ending that is not terminal):
+        the `reward` field of the same name."""
+        return float(getattr(rewards, self.name)) if self.terminal else 0.0
+
 
 _TERMINAL = frozenset({Termination.all_found, Termination.battery_empty,
                        Termination.left_domain, Termination.no_valid_actions})
