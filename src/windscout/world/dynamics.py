@@ -41,10 +41,11 @@ a move is computed when it is flown, at the midpoint of the move at the flight t
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from functools import cached_property
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,9 +55,6 @@ from windscout.physics import WindField
 from windscout.world.grid import ACTION_NAMES, Grid
 from windscout.world.labels import LabelSet
 from windscout.world.perception import MovePerception
-
-if TYPE_CHECKING:
-    from windscout.world.model import SurveyModel
 
 
 class Termination(IntEnum):
@@ -91,7 +89,8 @@ _TERMINAL = frozenset({Termination.all_found, Termination.battery_empty,
 
 @dataclass(frozen=True, eq=False)
 class WorldTables:
-    """One scenario, one wind, one goal layout, as frozen tables (built by `build_tables`).
+    """One scenario, one wind, one goal layout, as frozen tables (built by
+    `SurveyModel.tables`, the one builder).
 
     Shapes: n = grid.n_cells, A = grid.n_actions. `costs` (n, A) battery percent per move
     (0 where the move leaves the grid), or None when the wind changes with time; `next_cell`
@@ -117,7 +116,7 @@ class WorldTables:
     max_steps: int | None
     ground_speed_mps: float
     perception: MovePerception
-    model: SurveyModel = field(repr=False)
+    cost_at: Callable[[int, int, float], float] | None = field(default=None, repr=False)
     full_battery_pct: float = FULL_BATTERY_PCT
 
     @property
@@ -142,11 +141,11 @@ class WorldTables:
                          r.no_valid_actions, r.recharge], np.float64)
 
     def move_cost(self, cell: int, action: int, flight_time_s: float) -> float:
-        """Battery percent of one move flown at `flight_time_s` (tables or the wind now)."""
+        """Battery percent of one move flown at `flight_time_s`: from `costs`, or for a wind
+        that changes with time from `cost_at(cell, action, t)`, the wind at that moment."""
         if self.costs is not None:
             return float(self.costs[cell, action])
-        return float(self.model.move_costs(self.wind, flight_time_s, np.array([cell]),
-                                           np.array([action]))[0])
+        return float(self.cost_at(cell, action, flight_time_s))
 
     @cached_property
     def _lists(self) -> tuple[list, list | None, list, list[int]]:
@@ -154,33 +153,6 @@ class WorldTables:
         costs = None if self.costs is None else self.costs.tolist()
         return (self.next_cell.tolist(), costs, self.distance_m.tolist(),
                 self.base_mask.sum(axis=1).tolist())
-
-
-def build_tables(model: SurveyModel, wind_level: float, layout: int, *,
-                 wind: WindField | None = None, live: bool = False) -> WorldTables:
-    """The tables of `model`'s scenario at normalised `wind_level` on goal layout `layout`.
-
-    `wind` overrides the scenario's field for this level (a gust field drawn for one
-    episode); `live` renders and detects every frame when a move is flown instead of
-    reusing what each camera pose saw (the detections are the same)."""
-    from windscout.world.model import wind_index
-
-    cfg, grid = model.cfg, model.grid
-    field_ = wind if wind is not None else model.wind_field(wind_level)
-    charger = cfg.world.charger
-    return WorldTables(
-        grid=grid, wind_level=float(wind_level), wind_index=wind_index(wind_level),
-        wind=field_, layout=int(layout),
-        costs=model.cost_table(wind_level) if field_.steady and wind is None else (
-            model.move_costs(field_) if field_.steady else None),
-        next_cell=model.next_cell, distance_m=model.distance_m, base_mask=model.base_mask,
-        start=grid.index(cfg.world.start),
-        charger=grid.index(charger) if charger is not None else -1,
-        rewards=cfg.reward, match_radius_m=cfg.detector.match_radius_m,
-        unlimited=bool(cfg.battery.unlimited), max_steps=cfg.world.max_steps,
-        ground_speed_mps=cfg.uav.ground_speed_mps,
-        perception=model.perception(layout, cache=not live), model=model,
-    )
 
 
 @dataclass(slots=True, eq=False)
@@ -312,5 +284,5 @@ def invalid_action_message(tables: WorldTables, state: EpisodeState, a: int) -> 
             f"{tables.grid.cell(state.cell)} this episode (pruned); valid now: {valid}")
 
 
-__all__ = ["EpisodeState", "Termination", "Transition", "WorldTables", "build_tables",
-           "initial_state", "invalid_action_message", "step"]
+__all__ = ["EpisodeState", "Termination", "Transition", "WorldTables", "initial_state",
+           "invalid_action_message", "step"]

@@ -21,7 +21,7 @@ from windscout.physics import (
     make_wind,
 )
 from windscout.vision import ColourDetector, NumpyRenderer, Palette, PinholeCamera
-from windscout.world.dynamics import WorldTables, build_tables
+from windscout.world.dynamics import WorldTables
 from windscout.world.goals import goal_layout
 from windscout.world.grid import DOWN, UP, Grid
 from windscout.world.perception import MovePerception
@@ -208,3 +208,31 @@ class SurveyModel:
     def layout_index(self, episode: int) -> int:
         every = self.cfg.goals.relocate_every
         return 0 if every is None or self.cfg.goals.layout == "fixed" else episode // every
+
+
+def build_tables(model: SurveyModel, wind_level: float, layout: int, *,
+                 wind: WindField | None = None, live: bool = False) -> WorldTables:
+    """The tables of `model`'s scenario at normalised `wind_level` on goal layout `layout`.
+
+    `wind` overrides the scenario's field for this level (a gust field drawn for one
+    episode); `live` renders and detects every frame when a move is flown instead of
+    reusing what each camera pose saw (the detections are the same)."""
+    cfg, grid = model.cfg, model.grid
+    field_ = wind if wind is not None else model.wind_field(wind_level)
+    charger = cfg.world.charger
+    return WorldTables(
+        grid=grid, wind_level=float(wind_level), wind_index=wind_index(wind_level),
+        wind=field_, layout=int(layout),
+        costs=model.cost_table(wind_level) if field_.steady and wind is None else (
+            model.move_costs(field_) if field_.steady else None),
+        next_cell=model.next_cell, distance_m=model.distance_m, base_mask=model.base_mask,
+        start=grid.index(cfg.world.start),
+        charger=grid.index(charger) if charger is not None else -1,
+        rewards=cfg.reward, match_radius_m=cfg.detector.match_radius_m,
+        unlimited=bool(cfg.battery.unlimited), max_steps=cfg.world.max_steps,
+        ground_speed_mps=cfg.uav.ground_speed_mps,
+        perception=model.perception(layout, cache=not live),
+        cost_at=None if field_.steady else (
+            lambda cell, action, t: model.move_costs(field_, t, np.array([cell]),
+                                                     np.array([action]))[0]),
+    )
