@@ -159,3 +159,25 @@ def test_a_copied_state_branches_without_touching_the_original():
     step(tables, branch, 0)
     assert state.steps == 1 and branch.steps == 2
     assert state.mask[state.cell, 0] == 1 and len(state.path) == 2
+
+
+def test_gusts_cost_each_move_at_the_time_it_is_flown():
+    """Winds that change with time go through the same step: no cost table, the cost of a
+    move is the power model's at the flight time it is flown; same seed, same gusts."""
+    from windscout.env import SurveyEnv
+
+    costs = []
+    for _ in range(2):
+        env = SurveyEnv("planar-5x5", {"wind.kind": "gusts"})
+        env.reset(seed=5, options={"wind": 1.0})
+        assert env.tables.costs is None
+        run = []
+        for a in (0, 0, 2, 2):
+            cell, t = env.state.cell, env.state.flight_time_s
+            expected = env.model.move_costs(env.wind, t, np.array([cell]), np.array([a]))[0]
+            _, reward, _, _, info = env.step(a)
+            assert info["energy"] == expected
+            assert reward == pytest.approx(-expected + 50.0 * info["new_detections"], abs=1e-12)
+            run.append(info["energy"])
+        costs.append(run)
+    assert costs[0] == costs[1] and len(set(costs[0])) > 1
