@@ -81,10 +81,15 @@ def run_compiled(agent: TabularAgent, model: SurveyModel, layout: int, epsilon: 
         wind_q[here] = tables.wind_index
         cost_idx[here] = i
     first = per_level[0]
+    n_cells, n_actions = first.next_cell.shape
+    world = step_arrays(first)
+    work = (np.zeros(n_cells, np.int64), np.zeros(n_cells * n_actions + 1, np.int64),
+            np.zeros((max(1, len(world[3])), 2)))  # pruning bits, cells touched, labels
+    flat = agent.tables.reshape(len(agent.tables), -1)  # views: the tables are C-contiguous
     state = _KERNELS[ALGO_CODE[agent.algo]](
-        agent.tables, agent.alpha, agent.gamma,
+        agent.tables, flat[0], flat[-1], agent.alpha, agent.gamma,
         np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, costs,
-        mask_bits(first.base_mask), first.start, step_arrays(first),
+        mask_bits(first.base_mask), first.start, world, work,
         np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
         out.termination, out.battery_end, out.recharges, out.flight_time_s)
     return int(state), out
@@ -169,20 +174,18 @@ def _value(q0, q1, double, i):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start,
-                world, state, out_return, out_steps, out_energy, out_detected, out_term,
-                out_battery, out_recharges, out_flight):
+def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits,
+                start, world, work, state, out_return, out_steps, out_energy, out_detected,
+                out_term, out_battery, out_recharges, out_flight):
     (next_cell, distance, det_offsets, det_positions, charger, n_goals, rewards, r2, unlimited,
      max_steps, ground_speed, full) = world
     n_cells, n_actions = next_cell.shape
     n_winds = tables.shape[2]
     bins = tables.shape[3]
     double = algo == 3
-    q0 = tables[0].ravel()  # views: tables is C-contiguous
-    q1 = tables[tables.shape[0] - 1].ravel()
-    bits = base_bits.copy()
-    touched = np.empty(n_cells * n_actions + 1, np.int64)
-    labels = np.zeros((max(1, det_positions.shape[0]), 2))
+    bits, touched, labels = work  # the kernel allocates nothing (it runs without NRT)
+    for c in range(n_cells):
+        bits[c] = base_bits[c]
     for e in range(epsilon.shape[0]):
         eps = epsilon[e]
         w = wind_q[e]
@@ -273,13 +276,16 @@ def _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, ba
 
 
 def _kernel(algo: int):
-    @njit(cache=True, nogil=True, error_model="numpy")
-    def kernel(tables, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start, world,
-               state, out_return, out_steps, out_energy, out_detected, out_term, out_battery,
-               out_recharges, out_flight):
-        return _train_impl(tables, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs,
-                           base_bits, start, world, state, out_return, out_steps, out_energy,
-                           out_detected, out_term, out_battery, out_recharges, out_flight)
+    # _nrt=False: no reference counting in the hot loop. With it, every array handed to the
+    # inlined compiled_step costs an incref/decref pair per step (about 28 % of the speed).
+    @njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+    def kernel(tables, q0, q1, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start,
+               world, work, state, out_return, out_steps, out_energy, out_detected, out_term,
+               out_battery, out_recharges, out_flight):
+        return _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs,
+                           base_bits, start, world, work, state, out_return, out_steps,
+                           out_energy, out_detected, out_term, out_battery, out_recharges,
+                           out_flight)
 
     return kernel
 
