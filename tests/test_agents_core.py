@@ -22,6 +22,8 @@ from windscout.world.model import SurveyModel
 _DEFAULTS = TrainSettings()
 AGENT = {"alpha": _DEFAULTS.alpha, "gamma": _DEFAULTS.gamma, "battery_bins": 1,
          "leaving_q_init": RewardConfig().leaving_q_init}  # the defaults of a training run
+PLAN = {"schedule": _DEFAULTS.schedule, "epsilon": _DEFAULTS.epsilon,
+        "epsilon_init": _DEFAULTS.epsilon_init, "phase1_share": _DEFAULTS.phase1_share}
 
 
 @given(st.integers(0, 2**64 - 1), st.integers(1, 12))
@@ -70,18 +72,18 @@ def test_episodic_epsilon_is_a_probability(total, eps_init):
 
 def test_two_phase_plan():
     levels = (-1.0, -0.5, 0.0, 0.5, 1.0)
-    plan = make_plan(1000, levels, 0, lambda e: e // 100, epsilon=0.1)
+    plan = make_plan(1000, levels, 0, lambda e: e // 100, **PLAN)
     assert (plan.phase[:500] == 1).all() and (plan.phase[500:] == 2).all()
     for n, level in enumerate(levels):  # phase 1: one block per wind level, constant ε
         assert (plan.wind_level[n * 100:(n + 1) * 100] == level).all()
     assert (plan.epsilon[:500] == 0.1).all()
-    np.testing.assert_array_equal(plan.epsilon[500:], episodic_epsilon(np.arange(500), 500))
+    np.testing.assert_array_equal(plan.epsilon[500:], episodic_epsilon(np.arange(500), 500, 0.1))
     assert set(plan.wind_level[500:]) == set(levels)  # phase 2: all winds, drawn per episode
     np.testing.assert_array_equal(plan.layout, np.arange(1000) // 100)
-    again = make_plan(1000, levels, 0, lambda e: e // 100, epsilon=0.1)
+    again = make_plan(1000, levels, 0, lambda e: e // 100, **PLAN)
     np.testing.assert_array_equal(plan.wind_level, again.wind_level)
     with pytest.raises(ConfigError, match="schedule"):
-        make_plan(10, levels, 0, lambda e: 0, schedule="linear")
+        make_plan(10, levels, 0, lambda e: 0, **{**PLAN, "schedule": "linear"})
 
 
 @given(st.lists(st.tuples(st.floats(-20, 20), st.floats(-20, 20)), max_size=30),

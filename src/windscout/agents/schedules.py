@@ -18,7 +18,7 @@ SCHEDULES = ("two-phase", "episodic", "constant")
 WIND_STREAM = 1  # the counter-based stream that draws each phase-2 episode's wind
 
 
-def episodic_epsilon(e: int | np.ndarray, total: int, epsilon_init: float = 0.1) -> np.ndarray:
+def episodic_epsilon(e: int | np.ndarray, total: int, epsilon_init: float) -> np.ndarray:
     """The paper's episodic ε: ε_e = ε_init^((e/E) / (1 − e/E)), eq:episodic.
 
     ε is 1 at e = 0 (ε_init⁰) and falls to 0 as e → E; at e ≥ E (the exponent's pole and
@@ -50,12 +50,14 @@ def make_plan(
     levels: tuple[float, ...],
     seed: int,
     layout_of,
-    schedule: str = "two-phase",
-    epsilon: float = 0.1,
-    epsilon_init: float = 0.1,
-    phase1_share: float = 0.5,
+    *,
+    schedule: str,
+    epsilon: float,
+    epsilon_init: float,
+    phase1_share: float,
 ) -> TrainingPlan:
-    """The plan of a run of `episodes` episodes over the wind `levels`.
+    """The plan of a run of `episodes` episodes over the wind `levels` (the values come from
+    `TrainSettings`, whose defaults are the ones).
 
     - ``constant``: ε = `epsilon` throughout; each episode's wind drawn from `levels`.
     - ``episodic``: ε from eq:episodic over all episodes; wind drawn per episode.

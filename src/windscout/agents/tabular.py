@@ -104,7 +104,8 @@ class TabularAgent:
         return self.tables[0] if len(self.tables) == 1 else 0.5 * (self.tables[0] + self.tables[1])
 
     def state(self, cell: int, wind_idx: int, battery_pct: float) -> tuple[int, int, int]:
-        return (int(cell), int(wind_idx), battery_bin(battery_pct, self.battery_bins))
+        # the plain-Python body of the same function: a dispatcher call costs more than it
+        return (int(cell), int(wind_idx), battery_bin.py_func(battery_pct, self.battery_bins))
 
     def values(self, s: tuple[int, int, int]) -> list[float]:
         """Q(s, ·) as the policy sees it (Double Q: QA + QB, whose argmax is the mean's)."""

@@ -77,8 +77,8 @@ def training_plan(cfg: ScenarioConfig, settings: TrainSettings,
     fixed = settings.layout
     layout_of = model.layout_index if fixed is None else (lambda e: fixed)
     return make_plan(settings.episodes, training_levels(cfg, settings.wind), settings.seed,
-                     layout_of, settings.schedule, settings.epsilon,
-                     settings.epsilon_init, settings.phase1_share)
+                     layout_of, schedule=settings.schedule, epsilon=settings.epsilon,
+                     epsilon_init=settings.epsilon_init, phase1_share=settings.phase1_share)
 
 
 def env_seed(seed: int, episode: int) -> int:

@@ -12,10 +12,20 @@ from gymnasium import spaces
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, check_wind_level, load_scenario
 from windscout.errors import WindscoutError
 from windscout.physics import ConstantWind, make_wind
-from windscout.world.dynamics import EpisodeState, Termination, WorldTables, initial_state, step
+from windscout.world.dynamics import (
+    IS_TERMINAL,
+    NAMES,
+    EpisodeState,
+    Termination,
+    WorldTables,
+    initial_state,
+    step,
+)
 from windscout.world.model import SurveyModel
 
 TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["termination"] ends
+_INFO_NAMES = (None,) + NAMES[1:]  # info["termination"] by code: None while running
+_TRUNCATED = int(Termination.truncated)
 
 
 def _view(owner: str, name: str, doc: str) -> property:
@@ -175,9 +185,8 @@ class SurveyEnv(gym.Env):
     def step(self, action):
         t = step(self.tables, self.state, action)
         ended = t.termination
-        name = None if ended is Termination.running else ended.name
-        return (self._obs(), t.reward, ended.terminal, ended is Termination.truncated,
-                self._info(t.cost, t.new_detections, t.recharged, name))
+        return (self._obs(), t.reward, IS_TERMINAL[ended], ended == _TRUNCATED,
+                self._info(t.cost, t.new_detections, t.recharged, _INFO_NAMES[ended]))
 
     # -- public views of the episode --------------------------------------------------------
 

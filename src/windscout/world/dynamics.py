@@ -85,6 +85,12 @@ class Termination(IntEnum):
 
 _TERMINAL = frozenset({Termination.all_found, Termination.battery_empty,
                        Termination.left_domain, Termination.no_valid_actions})
+# The hot path reads plain module constants, not enum class attributes.
+_RUNNING, _ALL_FOUND, _BATTERY_EMPTY, _LEFT_DOMAIN, _NO_VALID, _TRUNCATED = (
+    Termination.running, Termination.all_found, Termination.battery_empty,
+    Termination.left_domain, Termination.no_valid_actions, Termination.truncated)
+NAMES = tuple(t.name for t in Termination)  # NAMES[code]: the string users see
+IS_TERMINAL = tuple(t.terminal for t in Termination)  # IS_TERMINAL[code]
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,11 +125,11 @@ class WorldTables:
     cost_at: Callable[[int, int, float], float] | None = field(default=None, repr=False)
     full_battery_pct: float = FULL_BATTERY_PCT
 
-    @property
+    @cached_property
     def n_goals(self) -> int:
         return len(self.perception.balls)
 
-    @property
+    @cached_property
     def n_actions(self) -> int:
         return self.next_cell.shape[1]
 
@@ -227,13 +233,13 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
     r = tables.rewards
     next_cell, costs, distance, _ = tables._lists
     dst = next_cell[cell][a]
-    termination = Termination.running
+    termination = _RUNNING
     cost = 0.0
     new = 0
     recharged = False
     if dst < 0:  # rule 3: the drone stays, nothing is flown
         reward = r.left_domain
-        termination = Termination.left_domain
+        termination = _LEFT_DOMAIN
     else:  # rule 4
         cost = costs[cell][a] if costs is not None else tables.move_cost(cell, a,
                                                                           state.flight_time_s)
@@ -248,12 +254,12 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
             reward = -cost + r.detection * new + r.battery_empty
             cost = before
             state.battery = 0.0
-            termination = Termination.battery_empty
+            termination = _BATTERY_EMPTY
         else:
             reward = -cost + r.detection * new
             if len(state.labels) >= tables.n_goals:  # rule 6
                 reward += r.all_found
-                termination = Termination.all_found
+                termination = _ALL_FOUND
             else:
                 if dst == tables.charger:  # rule 7
                     state.battery = tables.full_battery_pct
@@ -262,10 +268,10 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
                     state.recharges += 1
                 if state.remaining[dst] == 0:  # rule 8
                     reward += r.no_valid_actions
-                    termination = Termination.no_valid_actions
-    if (termination is Termination.running and tables.max_steps is not None
+                    termination = _NO_VALID
+    if (termination is _RUNNING and tables.max_steps is not None
             and state.steps >= tables.max_steps):  # rule 9
-        termination = Termination.truncated
+        termination = _TRUNCATED
     state.energy += cost
     if dst >= 0:
         state.battery_trace.append(state.battery)
