@@ -181,3 +181,21 @@ def test_gusts_cost_each_move_at_the_time_it_is_flown():
             run.append(info["energy"])
         costs.append(run)
     assert costs[0] == costs[1] and len(set(costs[0])) > 1
+
+
+@pytest.mark.parametrize(("scenario", "level"), [("planar-5x5", 1.0), ("sparse-charging", -1.0),
+                                                 ("altitude-3d", 0.0)])
+def test_a_plan_flown_on_the_tables_is_the_plan_flown_through_the_env(scenario, level):
+    """world.rollout.fly (dynamics.step directly) and the env driver give one record."""
+    from windscout.agents.coverage import fly_coverage, plan_actions, sweep_cells
+    from windscout.world.rollout import fly
+
+    cfg = load_scenario(scenario)
+    model = SurveyModel(cfg)
+    grid = model.grid
+    actions = plan_actions(grid, grid.index(cfg.world.start),
+                           sweep_cells(grid, "x", 0, cfg.world.start))
+    direct = fly(model.tables(level, 0), actions, policy="coverage")
+    through_env = fly_coverage(cfg, level, 0, live=False)
+    assert direct.as_dict() == through_env.as_dict()
+    assert direct.energy <= FULL_BATTERY_PCT * (direct.recharges + 1)

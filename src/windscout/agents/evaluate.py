@@ -20,47 +20,26 @@ from windscout.agents.tabular import TabularAgent
 from windscout.config import ScenarioConfig
 from windscout.env.survey import SurveyEnv
 from windscout.world.dynamics import Termination
-from windscout.world.rollout import Rollout
+from windscout.world.rollout import FlightLog, Rollout
 
 
 def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wind_level: float,
             layout: int = 0, policy: str = "policy", seed: int = 0) -> Rollout:
-    """Fly `choose(obs, info) -> action` (None stops the flight) until the episode ends."""
+    """Fly `choose(obs, info) -> action` (None stops the flight) through the Gymnasium env
+    until the episode ends; the record of `world.rollout.FlightLog`."""
     obs, info = env.reset(seed=seed, options={"wind": float(wind_level), "layout": int(layout)})
-    out = Rollout(policy=policy, wind_level=float(wind_level), layout=int(layout),
-                  goals=int(info["goals"]))
+    log = FlightLog(policy, wind_level, layout, info["goals"])
     termination = Termination.plan_done.name
     while True:
         action = choose(obs, info)
         if action is None:
             break
         obs, reward, terminated, truncated, info = env.step(action)
-        out.return_ += reward
-        out.energy += info["energy"]
-        out.steps += 1
-        if out.recharges == 0:  # this move still flew on the first battery
-            out.detected_one_battery = int(info["detected"])
-            out.energy_one_battery = out.energy
-        if info["recharged"]:
-            out.recharges += 1
+        log.add(reward, info["energy"], info["recharged"], info["detected"])
         if terminated or truncated:
             termination = info["termination"]
             break
-    out.termination = termination
-    out.detected = int(info["detected"])
-    out.flight_time_s = float(info["flight_time_s"])
-    out.battery_end = float(info["battery"])
-    errors = env.geolocation_errors_m()
-    if len(errors):
-        out.geolocation_error_m = float(np.mean(errors))
-        out.geolocation_error_max_m = float(np.max(errors))
-    state = env.state
-    out.path = [int(c) for c in state.path]
-    out.battery_pct = [float(b) for b in state.battery_trace]
-    out.detections = [int(n) for n in state.detections]
-    out.path_m = env.model.grid.centres_m[out.path].tolist()
-    out.labels_m = env.labels.as_array().tolist()
-    return out
+    return log.finish(env.tables, env.state, termination)
 
 
 def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:

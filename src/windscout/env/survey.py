@@ -22,6 +22,7 @@ from windscout.world.dynamics import (
     step,
 )
 from windscout.world.model import SurveyModel
+from windscout.world.rollout import geolocation_errors_m
 
 TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["termination"] ends
 _INFO_NAMES = (None,) + NAMES[1:]  # info["termination"] by code: None while running
@@ -242,12 +243,8 @@ class SurveyEnv(gym.Env):
 
     def geolocation_errors_m(self) -> np.ndarray:
         """Distance from each label to the nearest true ball (m): the geolocation error."""
-        labels = self.labels.as_array()
-        balls = self.perception.balls.positions_m
-        if not len(labels) or not len(balls):
-            return np.zeros(0)
-        d = np.linalg.norm(labels[:, None, :] - balls[None, :, :], axis=2)
-        return d.min(axis=1)
+        return geolocation_errors_m(self.state.labels.as_array(),
+                                    self.tables.perception.balls.positions_m)
 
     def render(self):
         if self.render_mode != "rgb_array":
