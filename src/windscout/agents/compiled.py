@@ -27,7 +27,7 @@ from windscout.world.compiled import (
     mask_bits,
     step_arrays,
 )
-from windscout.world.dynamics import Termination
+from windscout.world.dynamics import NAMES
 from windscout.world.model import SurveyModel
 
 
@@ -291,4 +291,4 @@ def _kernel(algo: int):
 
 
 _KERNELS = tuple(_kernel(code) for code in range(len(ALGO_CODE)))
-TERMINATION_NAMES = np.array([t.name for t in Termination], dtype=object)
+TERMINATION_NAMES = np.array(NAMES, dtype=object)  # a kernel's termination code -> its name

@@ -137,7 +137,8 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         "4.1", "in high wind the sweep runs out just after the first ball: reward "
         "(detections + terminal) about −50", "−50",
         f"{cov_reward.text(1)}; balls found {Estimate.of(cov['detected']).text(1)}",
-        bool(abs(cov_reward.mean + 50) < 1e-6 and (cov["termination"] == "battery_empty").all()),
+        bool(abs(cov_reward.mean + 50) < 1e-6
+             and (cov["termination"] == Termination.battery_empty.name).all()),
         "ours counts the step costs in the return too; this row is C_r·detections + the "
         "ending's reward"))
     first = Estimate.of(first_all_found(_episodes(learning, wind=high)))
