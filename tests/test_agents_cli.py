@@ -20,7 +20,12 @@ from windscout.errors import DataFileError, WindscoutError
 from windscout.world.rollout import Rollout
 
 runner = CliRunner()
-DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "sweep"}
+DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines"}
+
+
+def _flat(output: str) -> str:
+    """A table's text without spaces and cell borders, so a wrapped cell reads as one."""
+    return "".join(ch for ch in output if not ch.isspace() and ch not in "│┃")
 
 
 def _document(path: Path) -> dict:
@@ -68,11 +73,18 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "e.json")
-    assert [r["wind_level"] for r in data["rollouts"]] == [-1.0, -0.5, 0.0, 0.5, 1.0]
-    assert all(r["detected"] == 4 for r in data["rollouts"])
-    assert data["agent"] == str(run_dir / "agent.npz") and data["sweep"] is None
+    levels = [-1.0, -0.5, 0.0, 0.5, 1.0]
+    rl, sweeps = data["rollouts"][:5], data["rollouts"][5:]
+    assert [r["wind_level"] for r in rl] == levels and {r["policy"] for r in rl} == {"rl"}
+    assert all(r["detected"] == 4 for r in rl)
+    # beside each wind, the sweep along the axis the energy model says is cheaper
+    assert [r["wind_level"] for r in sweeps] == levels
+    assert [b["rollout"] for b in data["baselines"]] == [5, 6, 7, 8, 9]
+    for b in data["baselines"]:
+        assert b["axis_choice"] == "best" and b["axis"] == min("xy", key=b["axis_energy"].get)
+    assert data["agent"] == str(run_dir / "agent.npz")
     assert (data["scenario"], data["wind"], data["layout"]) == ("planar-5x5", None, 0)
-    assert "all_found" in result.output
+    assert "all_found" in result.output and "xwouldcost" in _flat(result.output)
 
 
 def test_coverage_command(app, tmp_path):
@@ -82,11 +94,36 @@ def test_coverage_command(app, tmp_path):
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "c.json")
     [flight] = data["rollouts"]
-    assert flight["termination"] == "battery_empty" and flight["detected"] == 1
-    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    # the default axis is best: y, not the paper's x sweep that runs dry after one ball
+    assert flight["detected"] == 4 and flight["policy"] == "coverage"
+    [choice] = data["baselines"]
+    assert choice["axis"] == "y" and choice["axis_choice"] == "best"
+    assert choice["axis_energy"]["y"] < choice["axis_energy"]["x"]
+    assert (choice["rollout"], choice["layer"], choice["altitude_m"], choice["overlap"]) == (
+        0, 0, 30.0, None)
     assert data["agent"] is None and data["wind"] == -1.0
-    assert "sweep along x, layer 0, every line" in result.output
+    assert "axisy(xwouldcost240.9%,y165.0%),layer0(30m),everyline" in _flat(result.output)
     assert (tmp_path / "c.png").exists()
+
+
+def test_coverage_along_x_is_the_papers_sweep(app, tmp_path):
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--wind", "-1", "--axis", "x",
+                                 "--json", str(tmp_path / "c.json")])
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "c.json")
+    [flight] = data["rollouts"]
+    assert flight["termination"] == "battery_empty" and flight["detected"] == 1
+    assert data["baselines"][0]["axis_choice"] == "given"
+
+
+def test_coverage_greedy(app, tmp_path):
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--planner", "greedy", "--json",
+                                 str(tmp_path / "g.json")], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    data = _document(tmp_path / "g.json")
+    assert data["rollouts"][0]["policy"] == "greedy" and data["rollouts"][0]["detected"] == 4
+    assert data["baselines"][0]["policy"] == "greedy"
+    assert "cheapestunseencellnext" in _flat(result.output)
 
 
 def test_coverage_lawnmower_names_its_overlap(app, tmp_path):
@@ -94,9 +131,10 @@ def test_coverage_lawnmower_names_its_overlap(app, tmp_path):
                                  "--json", str(tmp_path / "l.json")], env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "l.json")
-    assert data["sweep"] == {"axis": "y", "layer": 0, "overlap": 0.6}
+    choice = data["baselines"][0]
+    assert (choice["axis"], choice["layer"], choice["overlap"]) == ("y", 0, 0.6)
     assert data["rollouts"][0]["policy"] == "lawnmower"
-    assert "sweep along y, layer 0, overlap 0.6" in result.output
+    assert "axisy,layer0(30m),overlap0.6" in _flat(result.output)
 
 
 def test_compare_with_an_agent(app, run_dir, tmp_path):
@@ -108,10 +146,10 @@ def test_compare_with_an_agent(app, run_dir, tmp_path):
     data = _document(out)
     rl, cov = data["rollouts"]
     assert (rl["policy"], cov["policy"]) == ("rl", "coverage")
-    assert rl["detected_one_battery"] > cov["detected_one_battery"]
-    assert data["sweep"] == {"axis": "x", "layer": 0, "overlap": None}
+    assert rl["detected_one_battery"] >= cov["detected_one_battery"]
+    assert data["baselines"][0]["axis"] == "y" and data["baselines"][0]["rollout"] == 1
     assert data["agent"] == str(run_dir / "agent.npz") and data["wind"] == -1.0
-    assert "sweep along x, layer 0, every line" in result.output
+    assert "axisy(xwouldcost240.9%,y165.0%),layer0(30m),everyline" in _flat(result.output)
     assert (tmp_path / "cmp.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -156,6 +194,13 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
     (["train", "planar-5x5", "--set", "world.size=3"], "unknown override key"),
     (["evaluate", "NO_SUCH_DIR"], "NO_SUCH_DIR does not exist"),
     (["coverage", "planar-5x5", "--axis", "z"], "sweep axis 'z'"),
+    (["coverage", "planar-5x5", "--overlap", "1"], "side overlap 1.0: allowed 0 <= overlap < 1"),
+    (["coverage", "planar-5x5", "--overlap", "-0.1"], "side overlap -0.1"),
+    (["coverage", "planar-5x5", "--layer", "1"], "layer 1 is not an altitude layer"),
+    (["coverage", "altitude-3d", "--layer", "3"], "allowed 0..2"),
+    (["coverage", "planar-5x5", "--planner", "spiral"], "baseline planner 'spiral'"),
+    (["coverage", "planar-5x5", "--planner", "sweep", "--overlap", "0.5"], "the lawnmower's"),
+    (["compare", "planar-5x5", "--axis", "diagonal"], "sweep axis 'diagonal'"),
     (["compare", "planar-5x5", "--agent", "NO_SUCH_DIR"], "does not exist"),
 ])
 def test_bad_arguments_raise_clear_errors(app, tmp_path, args, match):
@@ -184,6 +229,18 @@ def test_bad_training_settings_exit_2_with_one_line(tmp_path):
     assert result.returncode == 2
     assert result.stderr == "error: training settings: alpha: must be in (0, 1], got 2\n"
     assert "Traceback" not in result.stdout + result.stderr and not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--axis", "z"], "error: sweep axis 'z': allowed are 'x', 'y', 'best'"),
+    (["--overlap", "1.5"], "error: side overlap 1.5: allowed 0 <= overlap < 1"),
+    (["--layer", "4"], "error: layer 4 is not an altitude layer; allowed 0..0"),
+])
+def test_bad_baseline_choices_exit_2_with_one_line(args, message):
+    result = subprocess.run([sys.executable, "-m", "windscout", "coverage", "planar-5x5", *args],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
 
 
 def test_train_options_are_the_settings_fields():

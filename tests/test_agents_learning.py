@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from windscout.agents.coverage import fly_coverage
 from windscout.agents.evaluate import evaluate
 from windscout.agents.training import TrainSettings, train
 from windscout.config import load_scenario
+from windscout.planners.coverage import fly_coverage
 from windscout.world.labels import LabelSet
 from windscout.world.model import SurveyModel
 

@@ -186,8 +186,11 @@ def test_gusts_cost_each_move_at_the_time_it_is_flown():
 @pytest.mark.parametrize(("scenario", "level"), [("planar-5x5", 1.0), ("sparse-charging", -1.0),
                                                  ("altitude-3d", 0.0)])
 def test_a_plan_flown_on_the_tables_is_the_plan_flown_through_the_env(scenario, level):
-    """world.rollout.fly (dynamics.step directly) and the env driver give one record."""
-    from windscout.agents.coverage import fly_coverage, plan_actions, sweep_cells
+    """world.rollout.fly (dynamics.step directly) and the env driver give one record, and
+    the sweep baseline (which flies through fly) is that record."""
+    from windscout.agents.evaluate import rollout
+    from windscout.env.survey import SurveyEnv
+    from windscout.planners.coverage import fly_coverage, plan_actions, sweep_cells
     from windscout.world.rollout import fly
 
     cfg = load_scenario(scenario)
@@ -196,6 +199,9 @@ def test_a_plan_flown_on_the_tables_is_the_plan_flown_through_the_env(scenario, 
     actions = plan_actions(grid, grid.index(cfg.world.start),
                            sweep_cells(grid, "x", 0, cfg.world.start))
     direct = fly(model.tables(level, 0), actions, policy="coverage")
-    through_env = fly_coverage(cfg, level, 0, live=False)
+    moves = iter(actions)
+    through_env = rollout(SurveyEnv(config=cfg, perception_cache=True),
+                          lambda obs, info: next(moves, None), level, 0, policy="coverage")
     assert direct.as_dict() == through_env.as_dict()
+    assert fly_coverage(cfg, level, 0, live=False).as_dict() == direct.as_dict()
     assert direct.energy <= FULL_BATTERY_PCT * (direct.recharges + 1)

@@ -205,9 +205,10 @@ def test_cells_save_their_agent_and_every_flight(two_cells):
 
 def _forbid_training_and_flying(monkeypatch) -> None:
     """Every way a report could train an agent or fly a path raises."""
-    from windscout.agents import coverage, evaluate, training
+    from windscout.agents import evaluate, training
     from windscout.env import SurveyEnv
     from windscout.experiments import cells
+    from windscout.planners import coverage
 
     def forbidden(*args, **kwargs):
         raise AssertionError("an analysis over finished cells trained or flew")

@@ -18,8 +18,8 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
-from windscout.agents.coverage import fly_coverage  # noqa: E402
 from windscout.config import load_scenario  # noqa: E402
+from windscout.planners.coverage import fly_coverage  # noqa: E402
 from windscout.viz import (  # noqa: E402
     draw_map,
     goals_found,

@@ -17,8 +17,17 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "DataFileError", "InvalidActionError", "ScenarioConfig", "WindscoutError",
-    "load_scenario", "preset_names", "register_envs",
+    "evaluate_policy", "load_scenario", "preset_names", "register_envs",
 ]
+
+
+def __getattr__(name: str):
+    # `evaluate_policy` loads the agents (and numba) on first use, not on `import windscout`.
+    if name == "evaluate_policy":
+        from windscout.agents.evaluate import evaluate_policy
+
+        return evaluate_policy
+    raise AttributeError(f"module 'windscout' has no attribute {name!r}")
 
 
 def register_envs() -> None:

@@ -4,7 +4,8 @@
     windscout train planar-5x5 --algo sarsa --wind 1 --out runs/s1        one wind level
     windscout train planar-5x5 --out runs/q --resume                      continue a stopped run
     windscout evaluate runs/q                                             greedy flights, each wind
-    windscout coverage planar-5x5 --wind 1                                the sweep baseline
+    windscout coverage planar-5x5 --wind 1                                the sweep, best axis
+    windscout coverage planar-5x5 --planner greedy                        the greedy baseline
     windscout compare planar-5x5 --wind -1 --json cmp.json                RL against the sweep
 
 Bad input raises `WindscoutError`, which the CLI's main prints as one line (exit code 2).
@@ -37,11 +38,17 @@ _scenario = scenario_from_cli
 # and should have converged there
 COMPARE_EPISODES = 3000
 
-AxisOption = Annotated[str, typer.Option(help="Coverage sweep lines along x or y.")]
-LayerOption = Annotated[int, typer.Option(help="Altitude layer of the coverage sweep.")]
+PlannerOption = Annotated[str | None, typer.Option(
+    help="Baseline: sweep (every cell centre of a layer), lawnmower (lines spaced by the "
+    "camera footprint and --overlap) or greedy (the cheapest unseen cell next). Default: "
+    "sweep, or lawnmower when --overlap is given.")]
+AxisOption = Annotated[str, typer.Option(
+    help="Sweep/lawnmower lines along x, y, or best: the axis the energy model says is "
+    "cheaper for this wind.")]
+LayerOption = Annotated[int, typer.Option(help="Altitude layer of the sweep/lawnmower.")]
 OverlapOption = Annotated[float | None, typer.Option(
-    help="Lawnmower: side overlap 0.4-0.8 sets the line spacing from the camera footprint "
-    "(default: every line, the sweep through all cell centres).")]
+    help="Lawnmower: side overlap in [0, 1) (the paper's 0.4-0.8) sets the line spacing "
+    "from the camera footprint (default 0.6 with --planner lawnmower).")]
 
 
 def _setting(name: str) -> Any:
@@ -50,42 +57,65 @@ def _setting(name: str) -> Any:
     return typer.Option(help=TrainSettings.option_help(name))
 
 
-def _sweep(axis: str, layer: int, overlap: float | None) -> dict[str, Any]:
-    """The coverage baseline's choices, written beside its flights and printed beside it."""
-    return {"axis": axis, "layer": layer, "overlap": overlap}
+def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
+               axis: str, layer: int, overlap: float | None, live: bool = True) -> list:
+    """The baseline `planner` flown at each wind (`planners.baselines.Baseline`: the flight,
+    its choices and their label). Without a planner: the sweep, or the lawnmower when an
+    overlap is given."""
+    from windscout.planners.baselines import fly_baseline
+    from windscout.world.model import SurveyModel
 
-
-def _sweep_label(sweep: dict[str, Any]) -> str:
-    lines = "every line" if sweep["overlap"] is None else f"overlap {sweep['overlap']:g}"
-    return f"sweep along {sweep['axis']}, layer {sweep['layer']}, {lines}"
+    planner = planner if planner is not None else ("sweep" if overlap is None else "lawnmower")
+    model = SurveyModel(cfg)
+    return [fly_baseline(model.tables(w, layout, live=live), planner, axis, layer, overlap)
+            for w in winds]
 
 
 def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
-                    layout: int, agent: Path | None = None,
-                    sweep: dict[str, Any] | None = None) -> None:
+                    layout: int, agent: Path | None = None, baselines: list | None = None
+                    ) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
-    command has no agent or no sweep; `wind` null: each record's own wind_level)."""
+    command has no agent; `wind` null: each record's own wind_level). `baselines` lists the
+    choices of each baseline flight (`rollout`: its index in `rollouts`)."""
     from windscout.agents.evaluate import json_safe
     from windscout.files import write_text
     from windscout.world.rollout import rollouts_document
 
-    doc = rollouts_document(rollouts, scenario=cfg.name, wind=wind, layout=layout,
-                            agent=None if agent is None else str(agent), sweep=sweep)
+    flights = list(rollouts) + [b.rollout for b in baselines or []]
+    choices = [{"rollout": len(rollouts) + n, **b.choices} for n, b in enumerate(baselines or [])]
+    doc = rollouts_document(flights, scenario=cfg.name, wind=wind, layout=layout,
+                            agent=None if agent is None else str(agent), baselines=choices)
     write_text(path, json.dumps(json_safe(doc), indent=2) + "\n")
     console.print(f"wrote {path}")
 
 
-def _rollout_table(title: str, rollouts) -> Table:
+# The columns of every flight table. The optimum's row and a "gap %" column (energy above
+# the optimum's, per wind) go in here when planners/optimum lands; nothing fills them yet.
+TABLE_COLUMNS = ("planner", "wind", "found", "1 battery", "energy %", "steps", "time s",
+                 "return", "error m", "end", "plan")
+
+
+def _rollout_table(title: str, rows: list[tuple[Any, str]]) -> Table:
+    """One row per (rollout, plan label): the label says what a baseline chose."""
     table = Table(title=title)
-    for col in ("planner", "wind", "found", "1 battery", "energy %", "steps", "time s",
-                "return", "error m", "end"):
-        table.add_column(col, justify="right")
-    for r in rollouts:
+    for col in TABLE_COLUMNS:
+        table.add_column(col, justify="left" if col == "plan" else "right")
+    for r, plan in rows:
         err = "" if r.geolocation_error_m is None else f"{r.geolocation_error_m:.2f}"
         table.add_row(r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
                       f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}", str(r.steps),
-                      f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination)
+                      f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination, plan)
     return table
+
+
+def _beside(rl: list, baselines: list, rl_label: str) -> list[tuple[Any, str]]:
+    """Table rows wind by wind: each RL flight, then the baseline flown at its wind."""
+    rows: list[tuple[Any, str]] = []
+    for n, r in enumerate(rl):
+        rows.append((r, rl_label))
+        if n < len(baselines):
+            rows.append((baselines[n].rollout, baselines[n].label))
+    return rows
 
 
 def _check_wind(wind: float | None) -> None:
@@ -195,12 +225,17 @@ def evaluate_cmd(
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
     live: Annotated[bool, typer.Option(help="Render and detect every frame (no cache).")]
     = True,
+    baselines: Annotated[bool, typer.Option(
+        help="Also fly the sweep along the cheaper axis at each wind, as a row beside.")]
+    = True,
     json_: JsonOption = None,
 ) -> None:
     """Fly a trained agent greedily, with the live camera and detector.
 
     At --wind, or at every wind level it was trained on; prints return, objects found (in all
-    and on one battery), energy, steps, flight time, geolocation error and termination."""
+    and on one battery), energy, steps, flight time, geolocation error and termination, and
+    beside each wind the sweep along the axis cheaper for it (with the axes' planned costs).
+    With --json the agent's flights first, then the sweeps ("baselines": their choices)."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import training_levels
@@ -213,17 +248,20 @@ def evaluate_cmd(
     levels = [wind] if wind is not None else list(
         training_levels(saved.cfg, saved.settings.get("wind")))
     rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live) for w in levels]
+    sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
+        baselines) else []
     done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
     console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
-                                 f"({done})", rollouts))
+                                 f"({done})", _beside(rollouts, sweeps, "greedy on Q")))
     if json_ is not None:
-        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path)
+        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps)
 
 
 def coverage_cmd(
     scenario: ScenarioArg,
     wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
-    axis: AxisOption = "x",
+    planner: PlannerOption = None,
+    axis: AxisOption = "best",
     layer: LayerOption = 0,
     overlap: OverlapOption = None,
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
@@ -231,23 +269,24 @@ def coverage_cmd(
     png: Annotated[Path | None, typer.Option(help="Also draw the path as PNG.")] = None,
     set_: SetOption = None,
 ) -> None:
-    """Fly the complete-coverage sweep (boustrophedon) as the baseline.
+    """Fly a baseline: the complete-coverage sweep (boustrophedon), the lawnmower or greedy.
 
-    The same environment as the planners (energy, battery, camera, detector); it stops when
-    the battery ends. --overlap flies the lawnmower variant instead."""
-    from windscout.agents.coverage import fly_coverage
+    The same rules as the planners (energy, battery, camera, detector; world.dynamics.step);
+    it stops when the battery ends or every goal is found. The sweep and the lawnmower fly
+    along --axis (default best: the axis of lower planned energy for this wind); the choices
+    print beside the result and go into the --json metadata ("baselines")."""
     from windscout.viz import write_paths_figure
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
     if layout < 0:
         raise ConfigError(f"--layout {layout}: must be >= 0")
-    sweep = _sweep(axis, layer, overlap)
-    ro = fly_coverage(cfg, wind, layout, **sweep)
-    console.print(_rollout_table(f"{ro.policy} on {cfg.name}, layout {layout} "
-                                 f"({_sweep_label(sweep)})", [ro]))
+    [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
+    ro = base.rollout
+    console.print(_rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
+                                 [(ro, base.label)]))
     if json_ is not None:
-        _write_rollouts(json_, [ro], cfg, wind, layout, sweep=sweep)
+        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base])
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -271,18 +310,19 @@ def compare_cmd(
     seed: Annotated[int, typer.Option(help="Seed when training first.")]
     = TrainSettings.default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
-    axis: AxisOption = "x",
+    planner: PlannerOption = None,
+    axis: AxisOption = "best",
     layer: LayerOption = 0,
     overlap: OverlapOption = None,
     set_: SetOption = None,
 ) -> None:
-    """Compare the RL planner with the coverage sweep on one layout and wind.
+    """Compare the RL planner with a baseline (default: the sweep along the cheaper axis) on
+    one layout and wind.
 
-    A table of objects found within one battery, energy, flight time and steps, a PNG of both
-    paths over the map with the wind arrow, and with --json the two flights (RL first) as
-    {"rollouts": [...], "scenario", "wind", "layout", "agent", "sweep"}. Without --agent it
-    trains one first."""
-    from windscout.agents.coverage import fly_coverage
+    A table of objects found within one battery, energy, flight time and steps (the
+    baseline's choices beside it), a PNG of both paths over the map with the wind arrow, and
+    with --json the two flights (RL first) as {"rollouts": [...], "scenario", "wind",
+    "layout", "agent", "baselines"}. Without --agent it trains one first."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import AGENT_FILE, train
@@ -305,15 +345,15 @@ def compare_cmd(
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
         trained = train(cfg, settings, folder, resume=again).agent
-    sweep = _sweep(axis, layer, overlap)
+    bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
-    cov = fly_coverage(cfg, wind, layout, **sweep)
+    cov = bases[0].rollout
     console.print(_rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
-                                 f"{layout} ({_sweep_label(sweep)})", [rl, cov]))
+                                 f"{layout}", _beside([rl], bases, "greedy on Q")))
     png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
-        _write_rollouts(json_, [rl, cov], cfg, wind, layout, agent=path, sweep=sweep)
+        _write_rollouts(json_, [rl], cfg, wind, layout, agent=path, baselines=bases)
 
 
 def register(app: typer.Typer) -> None:

@@ -9,7 +9,6 @@
 - `rng`: SplitMix64, written once in Python and once in numba.
 - `training`: the driver (checkpoints, resume, records, learning curve).
 - `evaluate`: greedy rollouts through the real environment with live perception.
-- `coverage`: the boustrophedon sweep and the lawnmower baseline.
 - `io`: the agent file (.npz, no pickle). (Figures of runs and flights are in `viz`.)
 
     >>> from windscout.config import load_scenario

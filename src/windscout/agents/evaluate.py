@@ -6,19 +6,24 @@ flight time (distance / ground speed), objects detected (in all, and within the 
 battery), geolocation error of the labels, termination reason and the path. `evaluate` rolls
 out a learned agent greedily with live perception (every frame rendered and detected, no
 cache), so the figures come from the camera pipeline, not from the training tables.
+`evaluate_policy` gives any outside agent (an SB3 model, a hand-written rule) the same
+rollouts, over winds and goal layouts.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from windscout.agents.tabular import TabularAgent
-from windscout.config import ScenarioConfig
+from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
+from windscout.errors import ConfigError
 from windscout.world.dynamics import Termination
 from windscout.world.rollout import FlightLog, Rollout
 
@@ -65,8 +70,58 @@ def evaluate(agent: TabularAgent, cfg: ScenarioConfig, wind_level: float, layout
     return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
 
 
+Policy = Callable[[np.ndarray, dict], int | None]
+TABLE_COLUMNS = ("policy", "wind_level", "layout", "detected", "goals", "detected_one_battery",
+                 "energy", "steps", "flight_time_s", "return_", "geolocation_error_m",
+                 "termination")
+
+
+@dataclass
+class PolicyEvaluation:
+    """The flights of `evaluate_policy`, one per (wind, layout), winds outermost."""
+
+    rollouts: list[Rollout]
+
+    def table(self) -> pd.DataFrame:
+        """One row per flight: the figures of `windscout evaluate` (energy in battery %)."""
+        rows = [{c: getattr(r, c) for c in TABLE_COLUMNS} for r in self.rollouts]
+        return pd.DataFrame(rows, columns=list(TABLE_COLUMNS)).rename(
+            columns={"return_": "return"})
+
+
+def evaluate_policy(policy: Policy, scenario: str | ScenarioConfig,
+                    winds: Iterable[float] | None = None, layouts: Iterable[int] = (0,),
+                    overrides: dict[str, Any] | None = None, *, name: str = "policy",
+                    live: bool = True) -> PolicyEvaluation:
+    """Fly `policy(obs, info) -> action` (None stops the flight) through the Gymnasium env
+    exactly as `evaluate` flies a trained agent: one rollout per wind level and goal layout.
+
+    `scenario` is a preset name, a YAML path or a `ScenarioConfig`; `overrides` dotted keys
+    (`{"world.start": [2, 2, 0]}`, not with a ready config); `winds` normalised levels
+    (default: the scenario's training levels); `live` renders and detects every frame
+    (the figures are the same either way). `obs`/`info` are the env's (`info["action_mask"]`
+    the valid actions)."""
+    if isinstance(scenario, ScenarioConfig):
+        if overrides:
+            raise ConfigError("overrides apply to a scenario name or file; a ScenarioConfig "
+                              "is already complete")
+        cfg = scenario
+    else:
+        cfg = load_scenario(scenario, overrides)
+    if winds is None:
+        from windscout.agents.training import training_levels
+
+        winds = training_levels(cfg, None)
+    levels = [check_wind_level(w, "winds") for w in winds]
+    layouts = [int(n) for n in layouts]
+    if any(n < 0 for n in layouts):
+        raise ConfigError(f"layouts {layouts}: every layout index must be >= 0")
+    env = SurveyEnv(config=cfg, perception_cache=not live)
+    return PolicyEvaluation([rollout(env, policy, w, n, policy=name)
+                             for w in levels for n in layouts])
+
+
 def check_agent_fits(agent: TabularAgent, cfg: ScenarioConfig) -> None:
-    from windscout.errors import ConfigError
     from windscout.world.grid import Grid
 
     grid = Grid.from_config(cfg.world)

@@ -19,12 +19,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from windscout.agents.coverage import fly_coverage
 from windscout.agents.evaluate import evaluate
 from windscout.agents.tabular import TabularAgent
 from windscout.agents.training import TrainSettings, train
 from windscout.config import ScenarioConfig
 from windscout.experiments.spec import cell_scenario, train_settings
+from windscout.planners.coverage import fly_coverage
 from windscout.world.rollout import Rollout
 
 FLIGHT_COLUMNS = ("return", "energy", "steps", "flight_time_s", "detected", "goals",

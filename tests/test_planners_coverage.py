@@ -7,15 +7,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from windscout.agents.coverage import (
+from windscout.config import load_scenario
+from windscout.errors import ConfigError
+from windscout.planners.coverage import (
     fly_coverage,
     lawnmower_cells,
     lawnmower_lines,
     plan_actions,
     sweep_cells,
 )
-from windscout.config import load_scenario
-from windscout.errors import ConfigError
 from windscout.vision import PinholeCamera
 from windscout.world.grid import Grid
 
