@@ -163,6 +163,9 @@ def _register_learning_commands() -> None:
     from windscout import cli_learn  # train, evaluate, coverage, compare
 
     cli_learn.register(app)
+    from windscout import cli_plan  # optimum
+
+    cli_plan.register(app)
 
 
 _register_learning_commands()

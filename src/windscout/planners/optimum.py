@@ -1,0 +1,402 @@
+"""The exact optimum with known goals: the least battery energy that finds every goal under
+the environment's own rules (the clairvoyant reference of the issue "How good is a plan").
+
+The planner reads `SurveyModel.tables(wind, layout)` — move costs, next cells, the camera's
+detections per move (as goal sets, `planners.goal_sets`), the charger and the battery — and
+restates no rule: every plan it returns is its action list flown through
+`world.rollout.fly` (`world.dynamics.step`), and the flight's energy is the one reported.
+
+The method, in three named steps (as in OR-Tools' examples):
+
+1. Label setting over states (cell, goals found): a label is one partial flight with its
+   energy used (the objective) and battery left (the resource: rule 5 of `step` ends a
+   flight whose battery reaches 0 before rule 6 can count the last goal, so every move must
+   leave the battery > 0; entering the charger refills it, rule 7). Labels are popped by
+   energy plus an admissible, consistent bound on the energy still needed (A*: the farthest
+   missing goal's cheapest sighting); a label is dropped when a popped label of its state
+   has at most its energy and at least its battery (Pareto). The first popped label with
+   every goal found is optimal. Without a charger the battery only falls, one label per
+   state suffices, and a numba Dijkstra does the same search for large grids
+   (`_dijkstra_compiled`, tested equal to the reference on random grids).
+2. The pruning rule (rule 1–2: no (cell, action) twice in a flight) is not part of those
+   states. Where the optimum reuses a pair (its replay would be refused), the search runs
+   again with each label's used pairs as a third resource (a label also dominates only where
+   its pairs are a subset) and with rule 8 (a cell whose actions are all used ends the
+   flight): the optimum under the paper's pruning rule, reported beside the optimum without
+   it (`relaxed_energy`).
+3. Replay: `fly(tables, actions, policy="optimum")`, which must end `all_found` with the
+   reported energy.
+
+`proven` is true where the search finished and goal sets summarise labels exactly
+(`GoalSets.exact`); `lower_bound` is the least energy any flight can need.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from windscout.errors import ConfigError, WindscoutError
+from windscout.planners.goal_sets import GoalSets, goal_sets
+from windscout.world.dynamics import WorldTables
+from windscout.world.model import SurveyModel
+from windscout.world.rollout import Rollout, fly
+
+POLICY = "optimum"
+# Above this many (cell, goal set) states, a flight without a charger is searched by the
+# numba Dijkstra; the reference label setting stays the description and the small-grid path.
+COMPILED_STATES = 20_000
+# The most (cell, goal set) states the exact search holds (int32 parents, ~30 B per state).
+MAX_STATES = 60_000_000
+# The record keys `Optimum.record` adds to `Rollout.as_dict()`; pop them before
+# `Rollout.from_dict`.
+EXTRA_KEYS = ("proven", "lower_bound", "solver", "seconds")
+
+
+@dataclass
+class Optimum:
+    """The optimum of one scenario, wind and layout.
+
+    `rollout` the replayed flight (policy "optimum"); `proven` whether its energy is the
+    least possible under the environment's rules; `lower_bound` the least energy any flight
+    that finds every goal can use (= rollout.energy where proven); `solver` the method that
+    found it; `seconds` its wall time; `actions` the plan; `relaxed_energy` the optimum
+    without the pruning rule (None where the same plan respects it); `labels_exact` and
+    `note` whether, and why not, goal sets summarise the environment's labels."""
+
+    rollout: Rollout
+    proven: bool
+    lower_bound: float
+    solver: str
+    seconds: float
+    actions: list[int] = field(default_factory=list)
+    relaxed_energy: float | None = None
+    labels_exact: bool = True
+    note: str = ""
+
+    @property
+    def energy(self) -> float:
+        return self.rollout.energy
+
+    def record(self) -> dict[str, Any]:
+        """The rollout record with `EXTRA_KEYS` added (what `optimum --json` writes)."""
+        return {**self.rollout.as_dict(), "proven": self.proven,
+                "lower_bound": self.lower_bound, "solver": self.solver,
+                "seconds": self.seconds}
+
+
+@dataclass
+class _Search:
+    """What one search returns: the plan (None: none exists, or none found in time),
+    its energy, a lower bound, and whether the search finished."""
+
+    actions: list[int] | None
+    energy: float
+    lower_bound: float
+    complete: bool
+
+
+def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
+                  time_limit_s: float = 60.0) -> Optimum:
+    """The least-energy flight that finds every goal of `layout` at `wind_level`.
+
+    Raises `WindscoutError` for a layout index < 0, a wind that changes with time (no cost
+    table), a goal no camera move detects, a goal set no flight can find on the battery
+    (naming the goal and why), an instance too large for the exact search, or a search that
+    found no plan within `time_limit_s`."""
+    t0 = time.perf_counter()
+    if layout < 0:
+        raise ConfigError(f"layout {layout}: must be >= 0")
+    tables = model.tables(wind_level, layout)
+    if tables.costs is None:
+        raise ConfigError(f"wind.kind {model.cfg.wind.kind!r} changes with time: the "
+                          "optimum needs fixed move costs (a steady wind)")
+    gs = goal_sets(tables)
+    _check_seen(tables, gs)
+    deadline = t0 + time_limit_s
+    n_states = tables.grid.n_cells << gs.n_goals
+    if n_states > MAX_STATES:
+        raise WindscoutError(
+            f"{tables.grid.n_cells} cells x 2^{gs.n_goals} goal sets = {n_states} states: too "
+            f"large for the exact optimum (at most {MAX_STATES})")
+    h = sighting_bounds(tables, gs)
+    if tables.charger < 0 and n_states > COMPILED_STATES:
+        found, solver = _search_compiled(tables, gs), "dijkstra (numba)"
+    else:
+        found, solver = label_setting(tables, gs, h, deadline=deadline), "label setting"
+    if found.actions is None:
+        _no_plan(tables, gs, h, found, deadline, time_limit_s)
+    relaxed = None
+    plan = found
+    if _reuses_a_pair(tables, found.actions) or not _replays(tables, found.actions):
+        relaxed = found.energy
+        plan = label_setting(tables, gs, h, prune=True, deadline=deadline,
+                             lower=found.energy)
+        solver += ", pruning rule"
+        if plan.actions is None:
+            _no_plan(tables, gs, h, plan, deadline, time_limit_s)
+    rollout = fly(tables, plan.actions, policy=POLICY)
+    if rollout.termination != "all_found" or rollout.energy != plan.energy:
+        raise AssertionError(f"the optimum's plan replays to {rollout.termination} with "
+                             f"{rollout.energy!r} %, not all_found with {plan.energy!r} %")
+    proven = plan.complete and found.complete and gs.exact
+    return Optimum(rollout=rollout, proven=proven,
+                   lower_bound=plan.energy if proven else min(plan.lower_bound, rollout.energy),
+                   solver=solver, seconds=time.perf_counter() - t0, actions=plan.actions,
+                   relaxed_energy=relaxed, labels_exact=gs.exact, note=gs.why_not)
+
+
+# -- 1. label setting (the reference) ---------------------------------------------------------
+
+def label_setting(tables: WorldTables, gs: GoalSets, h: np.ndarray | None = None, *,
+                  prune: bool = False, deadline: float = math.inf,
+                  lower: float = 0.0) -> _Search:
+    """A* label setting over (cell, goals found) with Pareto labels (energy, battery)
+    and, with `prune`, the used (cell, action) pairs (see the module docstring).
+
+    `h` (n_goals, n_cells) the cheapest energy from each cell to a move that sees each goal
+    (`sighting_bounds`; None: zero). Stops at `deadline` (time.perf_counter) with no plan
+    and the bound reached so far."""
+    if h is None:
+        h = np.zeros((gs.n_goals, tables.grid.n_cells))
+    nxt = tables.next_cell.tolist()
+    costs = tables.costs.tolist()
+    found = gs.found.tolist()
+    valid = (tables.base_mask.astype(bool) & (tables.next_cell >= 0)).tolist()
+    n_valid = tables.base_mask.sum(axis=1).tolist()
+    full, charger, unlimited = gs.full, tables.charger, tables.unlimited
+    full_battery = tables.full_battery_pct
+    hcol = h.T.tolist()  # hcol[cell][goal]
+
+    def bound(cell: int, have: int) -> float:
+        row = hcol[cell]
+        return max((row[g] for g in range(gs.n_goals) if not have >> g & 1), default=0.0)
+
+    # label i: parents[i], actions[i]; heap entries (f, energy, -battery, i, cell, set, used)
+    parents: list[int] = [-1]
+    actions: list[int] = [-1]
+    start = tables.start
+    heap = [(bound(start, 0), 0.0, -full_battery, 0, start, 0, frozenset())]
+    popped: dict[tuple[int, int], list] = {}
+    f_reached = max(lower, heap[0][0])
+    pops = 0
+    while heap:
+        f, energy, neg_battery, i, cell, have, used = heapq.heappop(heap)
+        f_reached = max(f_reached, f)
+        pops += 1
+        if pops % 4096 == 0 and time.perf_counter() > deadline:
+            return _Search(None, math.inf, f_reached, False)
+        battery = -neg_battery
+        if have == full:
+            return _Search(_backtrack(parents, actions, i), energy, energy, True)
+        before = popped.setdefault((cell, have), [])
+        if any(b >= battery and u <= used for b, u in before):
+            continue  # dominated by a popped label of no more energy
+        before.append((battery, used))
+        for a in range(len(costs[cell])):
+            if not valid[cell][a] or (prune and (cell, a) in used):
+                continue
+            cost = costs[cell][a]
+            e2, b2, dst = energy + cost, battery - cost, nxt[cell][a]
+            if b2 <= 0.0 and not unlimited:
+                continue  # rule 5 ends the flight before rule 6 can count a goal
+            s2 = have | found[cell][a]
+            u2 = used | {(cell, a)} if prune else used
+            if s2 != full:
+                if dst == charger:
+                    b2 = full_battery  # rule 7
+                if prune and sum(c == dst for c, _ in u2) >= n_valid[dst]:
+                    continue  # rule 8: no action left in dst
+            if unlimited:
+                b2 = full_battery  # the battery never binds: labels differ by energy only
+            parents.append(i)
+            actions.append(a)
+            heapq.heappush(heap, (e2 + bound(dst, s2), e2, -b2, len(parents) - 1, dst, s2,
+                                  u2))
+    return _Search(None, math.inf, math.inf, True)
+
+
+def _backtrack(parents: list[int], actions: list[int], i: int) -> list[int]:
+    out = []
+    while parents[i] >= 0:
+        out.append(actions[i])
+        i = parents[i]
+    return out[::-1]
+
+
+def sighting_bounds(tables: WorldTables, gs: GoalSets) -> np.ndarray:
+    """(n_goals, n_cells): the least energy from each cell to the end of a move that sees
+    each goal (inf where none can be reached). A flight still missing goal g from cell c
+    spends at least h[g, c], so the max over missing goals bounds what is left (A*)."""
+    n = tables.grid.n_cells
+    valid = tables.base_mask.astype(bool) & (tables.next_cell >= 0)
+    src, act = np.nonzero(valid)
+    dst = tables.next_cell[src, act]
+    w = tables.costs[src, act]
+    out = np.empty((gs.n_goals, n))
+    for g in range(gs.n_goals):
+        sees = gs.seen_by(g) & valid
+        last = np.where(sees, tables.costs, np.inf).min(axis=1)  # cheapest sighting move
+        ends = np.flatnonzero(np.isfinite(last))
+        # reversed cell graph plus one virtual node n reached from each sighting cell
+        rows = np.concatenate([dst, np.full(len(ends), n)])
+        cols = np.concatenate([src, ends])
+        weights = np.concatenate([w, last[ends]])
+        graph = csr_matrix((np.maximum(weights, 1e-300), (rows, cols)), shape=(n + 1, n + 1))
+        out[g] = dijkstra(graph, indices=n)[:n]
+    return out
+
+
+def _replays(tables: WorldTables, actions: list[int]) -> bool:
+    ro = fly(tables, actions, policy=POLICY)
+    return ro.termination == "all_found" and ro.steps == len(actions)
+
+
+def _reuses_a_pair(tables: WorldTables, actions: list[int]) -> bool:
+    cell, seen = tables.start, set()
+    for a in actions:
+        if (cell, a) in seen:
+            return True
+        seen.add((cell, a))
+        cell = int(tables.next_cell[cell, a])
+    return False
+
+
+# -- the compiled fast path (no charger) -------------------------------------------------------
+
+def _search_compiled(tables: WorldTables, gs: GoalSets) -> _Search:
+    valid = (tables.base_mask.astype(bool) & (tables.next_cell >= 0))
+    nxt = np.where(valid, tables.next_cell, -1).astype(np.int64)
+    energy, end, parent, action = _dijkstra_compiled(
+        nxt, np.ascontiguousarray(tables.costs, np.float64), gs.found, tables.start,
+        gs.n_goals, tables.full_battery_pct, tables.unlimited)
+    if end < 0:
+        return _Search(None, math.inf, math.inf, True)
+    out = []
+    s = end
+    while parent[s] >= 0:
+        out.append(int(action[s]))
+        s = parent[s]
+    return _Search(out[::-1], float(energy), float(energy), True)
+
+
+@njit(cache=True)
+def _dijkstra_compiled(nxt, costs, found, start, n_goals, full_battery, unlimited):
+    """Dijkstra over states cell·2^G + set (lazy binary heap): the label setting without a
+    charger, where one label per state suffices. Returns (energy, end state or −1,
+    parent state (−1 at the start), action into each state)."""
+    n, n_actions = nxt.shape
+    n_sets = 1 << n_goals
+    full = n_sets - 1
+    n_states = n * n_sets
+    dist = np.full(n_states, np.inf)
+    battery = np.zeros(n_states)
+    parent = np.full(n_states, -1, np.int32)
+    action = np.full(n_states, -1, np.int8)
+    done = np.zeros(n_states, np.bool_)
+    cap = max(1024, n_states)
+    heap_e = np.empty(cap)
+    heap_s = np.empty(cap, np.int64)
+    size = 0
+    s0 = start * n_sets
+    dist[s0] = 0.0
+    battery[s0] = full_battery
+    heap_e[0], heap_s[0], size = 0.0, s0, 1
+    while size > 0:
+        e, s = heap_e[0], heap_s[0]
+        size -= 1  # pop: move the last entry to the root and sift it down
+        le, ls = heap_e[size], heap_s[size]
+        i = 0
+        while True:
+            c = 2 * i + 1
+            if c >= size:
+                break
+            if c + 1 < size and heap_e[c + 1] < heap_e[c]:
+                c += 1
+            if heap_e[c] >= le:
+                break
+            heap_e[i], heap_s[i] = heap_e[c], heap_s[c]
+            i = c
+        if size > 0:
+            heap_e[i], heap_s[i] = le, ls
+        if done[s] or e > dist[s]:
+            continue
+        done[s] = True
+        have = s % n_sets
+        if have == full:
+            return e, s, parent, action
+        cell = s // n_sets
+        for a in range(n_actions):
+            dst = nxt[cell, a]
+            if dst < 0:
+                continue
+            e2 = e + costs[cell, a]
+            b2 = battery[s] - costs[cell, a]
+            if b2 <= 0.0 and not unlimited:
+                continue
+            s2 = dst * n_sets + (have | found[cell, a])
+            if done[s2] or e2 >= dist[s2]:
+                continue
+            dist[s2], battery[s2] = e2, b2
+            parent[s2], action[s2] = s, a
+            if size == cap:  # grow the heap
+                cap *= 2
+                grown_e, grown_s = np.empty(cap), np.empty(cap, np.int64)
+                grown_e[:size], grown_s[:size] = heap_e[:size], heap_s[:size]
+                heap_e, heap_s = grown_e, grown_s
+            i = size  # push: sift up
+            size += 1
+            while i > 0:
+                p = (i - 1) // 2
+                if heap_e[p] <= e2:
+                    break
+                heap_e[i], heap_s[i] = heap_e[p], heap_s[p]
+                i = p
+            heap_e[i], heap_s[i] = e2, s2
+    return np.inf, -1, parent, action
+
+
+# -- what to tell a user whose goals cannot all be found ------------------------------------
+
+def _check_seen(tables: WorldTables, gs: GoalSets) -> None:
+    if gs.n_goals == 0:
+        raise ConfigError("the scenario has no goals: nothing for the optimum to find")
+    valid = tables.base_mask.astype(bool) & (tables.next_cell >= 0)
+    balls = tables.perception.balls
+    for g in range(gs.n_goals):
+        if not (gs.seen_by(g) & valid).any():
+            x, y = balls.positions_m[g]
+            raise WindscoutError(
+                f"goal {g} at ({x:.1f}, {y:.1f}) m (radius {balls.radii_m[g]:.2f} m) is never "
+                "detected by the camera from any move at any altitude: no flight finds it")
+
+
+def _no_plan(tables: WorldTables, gs: GoalSets, h: np.ndarray, found: _Search,
+             deadline: float, time_limit_s: float) -> None:
+    if not found.complete:
+        raise WindscoutError(
+            f"the exact optimum found no plan within --time-limit {time_limit_s:g} s "
+            f"(lower bound {found.lower_bound:.2f} %); allow more time")
+    reach = h[:, tables.start]
+    battery = "an unlimited battery" if tables.unlimited else (
+        f"one battery ({tables.full_battery_pct:g} %)" if tables.charger < 0 else
+        f"a battery of {tables.full_battery_pct:g} % recharged at the charger")
+    for g in range(gs.n_goals):
+        alone = GoalSets(np.where(gs.seen_by(g), 1, 0).astype(np.int64), 1, gs.exact)
+        if label_setting(tables, alone, h[g:g + 1], deadline=deadline).actions is None:
+            raise WindscoutError(
+                f"goal {g} cannot be reached on {battery}: its cheapest sighting from the "
+                f"start costs {reach[g]:.1f} % and every flight empties the battery first")
+    raise WindscoutError(f"each goal can be reached alone, but no flight finds all "
+                         f"{gs.n_goals} goals on {battery}")
+
+
+__all__ = ["EXTRA_KEYS", "Optimum", "label_setting", "sighting_bounds", "solve_optimum"]
