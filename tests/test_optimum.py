@@ -96,6 +96,11 @@ def test_the_optimum_equals_brute_force_over_action_sequences(case):
     assert o.proven and o.lower_bound == o.energy
     replay = fly(tables, o.actions, policy="optimum")
     assert replay.termination == "all_found" and replay.energy == o.energy
+    # the search under the pruning rule (used pairs as a resource, rule 8) agrees wherever
+    # the optimum flies no pair twice
+    gs = goal_sets(tables)
+    pruned = label_setting(tables, gs, sighting_bounds(tables, gs), prune=True)
+    assert o.relaxed_energy is None and pruned.energy == pytest.approx(o.energy, abs=1e-9)
 
 
 @given(st.integers(2, 4), st.integers(2, 4), st.integers(0, 2**16), st.sampled_from(

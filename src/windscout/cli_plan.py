@@ -18,26 +18,19 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from windscout.cli_options import (
-    JsonOption,
-    ScenarioArg,
-    SetOption,
-    WindOption,
-    console,
-    scenario_from_cli,
-)
+from windscout import cli_options as opts
 from windscout.config import PAPER_WIND_LEVELS, check_wind_level
 
 
 def optimum_cmd(
-    scenario: ScenarioArg,
-    wind: WindOption = None,
+    scenario: opts.ScenarioArg,
+    wind: opts.WindOption = None,
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
     time_limit: Annotated[float, typer.Option(
         "--time-limit", min=0.0, help="Seconds each wind level's search may take.")] = 60.0,
-    json_: JsonOption = None,
+    json_: opts.JsonOption = None,
     png: Annotated[Path | None, typer.Option(help="Also draw the plans as PNG.")] = None,
-    set_: SetOption = None,
+    set_: opts.SetOption = None,
 ) -> None:
     """The least battery energy that finds every goal with the goals known (the
     clairvoyant reference), under the environment's rules, at --wind or at each of the five
@@ -50,7 +43,7 @@ def optimum_cmd(
 
     if wind is not None:
         check_wind_level(wind)
-    cfg = scenario_from_cli(scenario, set_)
+    cfg = opts.scenario_from_cli(scenario, set_)
     model = SurveyModel(cfg)
     winds = PAPER_WIND_LEVELS if wind is None else (wind,)
     found = [solve_optimum(model, w, layout, time_limit_s=time_limit) for w in winds]
@@ -63,23 +56,23 @@ def optimum_cmd(
         table.add_row(f"{ro.wind_level:+g}", f"{ro.energy:.3f}", f"{ro.detected}/{ro.goals}",
                       str(ro.steps), str(ro.recharges), "yes" if o.proven else "no",
                       f"{o.lower_bound:.3f}", o.solver, f"{o.seconds:.2f}")
-    console.print(table)
+    opts.console.print(table)
     for o in found:
         if o.relaxed_energy is not None:
-            console.print(f"w {o.rollout.wind_level:+g}: without the pruning rule the optimum "
+            opts.console.print(f"w {o.rollout.wind_level:+g}: without the pruning rule the optimum "
                           f"is {o.relaxed_energy:.3f} % (it flies a (cell, action) twice)")
         if o.note:
-            console.print(f"w {o.rollout.wind_level:+g}: not proven: {o.note}")
+            opts.console.print(f"w {o.rollout.wind_level:+g}: not proven: {o.note}")
     rollouts = [o.rollout for o in found]
     if json_ is not None:
         doc = rollouts_document(rollouts, scenario=cfg.name, layout=layout)
         doc["rollouts"] = [o.record() for o in found]
         write_text(json_, json.dumps(json_safe(doc), indent=2) + "\n")
-        console.print(f"wrote {json_}")
+        opts.console.print(f"wrote {json_}")
     if png is not None:
         from windscout.viz import write_paths_figure
 
-        console.print(f"wrote {write_paths_figure(png, cfg, rollouts, cfg.name)}")
+        opts.console.print(f"wrote {write_paths_figure(png, cfg, rollouts, cfg.name)}")
 
 
 def register(app: typer.Typer) -> None:

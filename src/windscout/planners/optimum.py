@@ -54,8 +54,10 @@ POLICY = "optimum"
 # Above this many (cell, goal set) states, a flight without a charger is searched by the
 # numba Dijkstra; the reference label setting stays the description and the small-grid path.
 COMPILED_STATES = 20_000
-# The most (cell, goal set) states the exact search holds (int32 parents, ~30 B per state).
-MAX_STATES = 60_000_000
+# The most (cell, goal set) states the exact search takes on (~30 B each in the compiled
+# search, ~240 MB here; exploration-630 has 2205 x 2^10 = 2.3 million). The compiled search
+# is not interrupted by the time limit: within this size it ends in seconds.
+MAX_STATES = 8_000_000
 # The record keys `Optimum.record` adds to `Rollout.as_dict()`; pop them before
 # `Rollout.from_dict`.
 EXTRA_KEYS = ("proven", "lower_bound", "solver", "seconds")
