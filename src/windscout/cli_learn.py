@@ -71,50 +71,87 @@ def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: st
             for w in winds]
 
 
+def _optima(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float, Any]:
+    """The exact optimum at each wind (planners.optimum), or None with the reason printed."""
+    from windscout.planners.optimum import optimum_or_reason
+    from windscout.world.model import SurveyModel
+
+    model = SurveyModel(cfg)
+    found = {}
+    for w in winds:
+        opt, why = optimum_or_reason(model, w, layout)
+        if opt is None:
+            console.print(f"no optimum at wind {w:+g}: {why}")
+        found[float(w)] = opt
+    return found
+
+
 def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
-                    layout: int, agent: Path | None = None, baselines: list | None = None
-                    ) -> None:
+                    layout: int, agent: Path | None = None, baselines: list | None = None,
+                    optima: dict[float, Any] | None = None) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
     command has no agent; `wind` null: each record's own wind_level). `baselines` lists the
-    choices of each baseline flight (`rollout`: its index in `rollouts`)."""
+    choices of each baseline flight and `optimum` each optimum's proof (`rollout`: its index
+    in `rollouts`); `gap_pct` has one entry per flight: energy above the optimum at its wind
+    (null: no optimum, or not every goal found)."""
     from windscout.agents.evaluate import json_safe
     from windscout.files import write_text
+    from windscout.planners.optimum import gap_pct
     from windscout.world.rollout import rollouts_document
 
-    flights = list(rollouts) + [b.rollout for b in baselines or []]
+    optima = optima or {}
+    solved = [o for o in optima.values() if o is not None]
+    flights = list(rollouts) + [b.rollout for b in baselines or []] + [o.rollout for o in solved]
     choices = [{"rollout": len(rollouts) + n, **b.choices} for n, b in enumerate(baselines or [])]
+    first = len(flights) - len(solved)
+    proofs = [{"rollout": first + n, "proven": o.proven, "lower_bound": o.lower_bound,
+               "solver": o.solver, "seconds": o.seconds} for n, o in enumerate(solved)]
+    gaps = [gap_pct(r, optima.get(float(r.wind_level))) for r in flights]
     doc = rollouts_document(flights, scenario=cfg.name, wind=wind, layout=layout,
-                            agent=None if agent is None else str(agent), baselines=choices)
+                            agent=None if agent is None else str(agent), baselines=choices,
+                            optimum=proofs, gap_pct=gaps)
     write_text(path, json.dumps(json_safe(doc), indent=2) + "\n")
     console.print(f"wrote {path}")
 
 
-# The columns of every flight table. The optimum's row and a "gap %" column (energy above
-# the optimum's, per wind) go in here when planners/optimum lands; nothing fills them yet.
-TABLE_COLUMNS = ("planner", "wind", "found", "1 battery", "energy %", "steps", "time s",
-                 "return", "error m", "end", "plan")
+# The columns of every flight table; "gap %" is the energy above the optimum's at that wind
+# ("—" where the flight did not find every goal or no optimum is computable).
+TABLE_COLUMNS = ("planner", "wind", "found", "1 battery", "energy %", "gap %", "steps",
+                 "time s", "return", "error m", "end", "plan")
 
 
-def _rollout_table(title: str, rows: list[tuple[Any, str]]) -> Table:
+def _rollout_table(title: str, rows: list[tuple[Any, str]],
+                   optima: dict[float, Any] | None = None) -> Table:
     """One row per (rollout, plan label): the label says what a baseline chose."""
+    from windscout.planners.optimum import gap_pct
+
+    optima = optima or {}
     table = Table(title=title)
     for col in TABLE_COLUMNS:
         table.add_column(col, justify="left" if col == "plan" else "right")
     for r, plan in rows:
         err = "" if r.geolocation_error_m is None else f"{r.geolocation_error_m:.2f}"
+        gap = gap_pct(r, optima.get(float(r.wind_level)))
         table.add_row(r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
-                      f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}", str(r.steps),
+                      f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}",
+                      "—" if gap is None else f"{gap:+.1f}", str(r.steps),
                       f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination, plan)
     return table
 
 
-def _beside(rl: list, baselines: list, rl_label: str) -> list[tuple[Any, str]]:
-    """Table rows wind by wind: each RL flight, then the baseline flown at its wind."""
+def _beside(rl: list, baselines: list, rl_label: str,
+            optima: dict[float, Any] | None = None) -> list[tuple[Any, str]]:
+    """Table rows wind by wind: each RL flight, the baseline flown at its wind, and the
+    optimum there (with its proof)."""
     rows: list[tuple[Any, str]] = []
     for n, r in enumerate(rl):
         rows.append((r, rl_label))
         if n < len(baselines):
             rows.append((baselines[n].rollout, baselines[n].label))
+        opt = (optima or {}).get(float(r.wind_level))
+        if opt is not None:
+            proof = "proven" if opt.proven else f"not proven, bound {opt.lower_bound:.1f} %"
+            rows.append((opt.rollout, f"{opt.solver}, {proof}, {opt.seconds:.2f} s"))
     return rows
 
 
@@ -226,7 +263,8 @@ def evaluate_cmd(
     live: Annotated[bool, typer.Option(help="Render and detect every frame (no cache).")]
     = True,
     baselines: Annotated[bool, typer.Option(
-        help="Also fly the sweep along the cheaper axis at each wind, as a row beside.")]
+        help="Also fly the sweep along the cheaper axis and solve the exact optimum at each "
+        "wind, as rows beside (with the gap to the optimum).")]
     = True,
     json_: JsonOption = None,
 ) -> None:
@@ -250,11 +288,14 @@ def evaluate_cmd(
     rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live) for w in levels]
     sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
         baselines) else []
+    optima = _optima(saved.cfg, levels, layout) if baselines else {}
     done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
     console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
-                                 f"({done})", _beside(rollouts, sweeps, "greedy on Q")))
+                                 f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
+                                 optima))
     if json_ is not None:
-        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps)
+        _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps,
+                        optima=optima)
 
 
 def coverage_cmd(
@@ -283,10 +324,12 @@ def coverage_cmd(
         raise ConfigError(f"--layout {layout}: must be >= 0")
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     ro = base.rollout
+    optima = _optima(cfg, [wind], layout)
+    rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in optima.values() if o is not None]
     console.print(_rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
-                                 [(ro, base.label)]))
+                                 rows, optima))
     if json_ is not None:
-        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base])
+        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=optima)
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -348,12 +391,15 @@ def compare_cmd(
     bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
+    optima = _optima(cfg, [wind], layout)
     console.print(_rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
-                                 f"{layout}", _beside([rl], bases, "greedy on Q")))
+                                 f"{layout}", _beside([rl], bases, "greedy on Q", optima),
+                                 optima))
     png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
-        _write_rollouts(json_, [rl], cfg, wind, layout, agent=path, baselines=bases)
+        _write_rollouts(json_, [rl], cfg, wind, layout, agent=path, baselines=bases,
+                        optima=optima)
 
 
 def register(app: typer.Typer) -> None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -78,29 +78,42 @@ TABLE_COLUMNS = ("policy", "wind_level", "layout", "detected", "goals", "detecte
 
 @dataclass
 class PolicyEvaluation:
-    """The flights of `evaluate_policy`, one per (wind, layout), winds outermost."""
+    """The flights of `evaluate_policy`, one per (wind, layout), winds outermost, and the
+    exact optimum of each (wind, layout) where one is computable (`planners.optimum`)."""
 
     rollouts: list[Rollout]
+    optima: dict[tuple[float, int], Any] = field(default_factory=dict)
 
     def table(self) -> pd.DataFrame:
-        """One row per flight: the figures of `windscout evaluate` (energy in battery %)."""
-        rows = [{c: getattr(r, c) for c in TABLE_COLUMNS} for r in self.rollouts]
-        return pd.DataFrame(rows, columns=list(TABLE_COLUMNS)).rename(
-            columns={"return_": "return"})
+        """One row per flight: the figures of `windscout evaluate` (energy in battery %), the
+        optimum's energy and the gap (% above it; NaN where not every goal was found or no
+        optimum is computable)."""
+        from windscout.planners.optimum import gap_pct
+
+        rows = []
+        for r in self.rollouts:
+            opt = self.optima.get((float(r.wind_level), int(r.layout)))
+            gap = gap_pct(r, opt)
+            rows.append({**{c: getattr(r, c) for c in TABLE_COLUMNS},
+                         "optimum_energy": np.nan if opt is None else opt.energy,
+                         "gap_pct": np.nan if gap is None else gap})
+        columns = list(TABLE_COLUMNS) + ["optimum_energy", "gap_pct"]
+        return pd.DataFrame(rows, columns=columns).rename(columns={"return_": "return"})
 
 
 def evaluate_policy(policy: Policy, scenario: str | ScenarioConfig,
                     winds: Iterable[float] | None = None, layouts: Iterable[int] = (0,),
                     overrides: dict[str, Any] | None = None, *, name: str = "policy",
-                    live: bool = True) -> PolicyEvaluation:
+                    live: bool = True, optimum: bool = True) -> PolicyEvaluation:
     """Fly `policy(obs, info) -> action` (None stops the flight) through the Gymnasium env
     exactly as `evaluate` flies a trained agent: one rollout per wind level and goal layout.
 
     `scenario` is a preset name, a YAML path or a `ScenarioConfig`; `overrides` dotted keys
     (`{"world.start": [2, 2, 0]}`, not with a ready config); `winds` normalised levels
     (default: the scenario's training levels); `live` renders and detects every frame
-    (the figures are the same either way). `obs`/`info` are the env's (`info["action_mask"]`
-    the valid actions)."""
+    (the figures are the same either way); `optimum` also solves the exact optimum of each
+    wind and layout, so `.table()` shows every flight's gap to it. `obs`/`info` are the env's
+    (`info["action_mask"]` the valid actions)."""
     if isinstance(scenario, ScenarioConfig):
         if overrides:
             raise ConfigError("overrides apply to a scenario name or file; a ScenarioConfig "
@@ -117,8 +130,15 @@ def evaluate_policy(policy: Policy, scenario: str | ScenarioConfig,
     if any(n < 0 for n in layouts):
         raise ConfigError(f"layouts {layouts}: every layout index must be >= 0")
     env = SurveyEnv(config=cfg, perception_cache=not live)
-    return PolicyEvaluation([rollout(env, policy, w, n, policy=name)
-                             for w in levels for n in layouts])
+    flights = [rollout(env, policy, w, n, policy=name) for w in levels for n in layouts]
+    optima = {}
+    if optimum:
+        from windscout.planners.optimum import optimum_or_reason
+
+        for w in levels:
+            for n in layouts:
+                optima[(float(w), n)] = optimum_or_reason(env.model, w, n)[0]
+    return PolicyEvaluation(flights, optima)
 
 
 def check_agent_fits(agent: TabularAgent, cfg: ScenarioConfig) -> None:

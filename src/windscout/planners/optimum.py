@@ -106,6 +106,25 @@ class _Search:
     complete: bool
 
 
+def gap_pct(rollout: Rollout, optimum: Optimum | None) -> float | None:
+    """How much more energy `rollout` used than the optimum, in % of the optimum's: None
+    where there is no optimum or the flight did not find every goal (it solved a different
+    problem; its goals found say how far it got)."""
+    if optimum is None or rollout.detected < rollout.goals or optimum.energy <= 0:
+        return None
+    return 100.0 * (rollout.energy / optimum.energy - 1.0)
+
+
+def optimum_or_reason(model: SurveyModel, wind_level: float, layout: int = 0, *,
+                      time_limit_s: float = 20.0) -> tuple[Optimum | None, str]:
+    """`solve_optimum`, or None and the one-line reason it has no answer (for tables that
+    show the optimum where one is computable)."""
+    try:
+        return solve_optimum(model, wind_level, layout, time_limit_s=time_limit_s), ""
+    except WindscoutError as exc:
+        return None, str(exc)
+
+
 def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
                   time_limit_s: float = 60.0) -> Optimum:
     """The least-energy flight that finds every goal of `layout` at `wind_level`.
