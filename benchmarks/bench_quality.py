@@ -10,10 +10,11 @@ flight goes through `world.dynamics.step` on goal layout 0 with live perception.
 energy (battery %), goals found, steps, and the seconds RL trained (0 for a baseline). With
 --json the last line is a JSON object {"rows": [...]}.
 
-A planner is one entry of `PLANNERS` (name -> function of the tables, cfg and episodes giving
-a rollout, its train seconds, the label and the JSON-ready choices), a column one entry of
-`COLUMNS`: the optimum and a "gap %" column (energy above the optimum's at the same scenario
-and wind) go in there.
+The first planner is the exact optimum (planners.optimum, proven where it says so); "gap %"
+is every plan's energy above it at the same scenario and wind ("—": the plan did not find
+every goal). A planner is one entry of `PLANNERS` (name -> function of the tables, cfg and
+episodes giving a rollout, its seconds, the label and the JSON-ready choices), a column one
+entry of `COLUMNS`.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from windscout.agents.evaluate import evaluate  # noqa: E402
 from windscout.agents.training import TrainSettings, train  # noqa: E402
 from windscout.config import PAPER_WIND_LEVELS, load_scenario  # noqa: E402
 from windscout.planners.baselines import fly_baseline  # noqa: E402
+from windscout.planners.optimum import gap_pct, solve_optimum  # noqa: E402
 from windscout.world.model import SurveyModel  # noqa: E402
 
 SCENARIOS = ("planar-5x5", "altitude-3d")
@@ -52,7 +54,16 @@ def _rl(tables, cfg, episodes):
             settings)
 
 
+def _optimum(tables, cfg, episodes):
+    opt = solve_optimum(SurveyModel(cfg), tables.wind_level, tables.layout)
+    proof = "proven" if opt.proven else f"bound {opt.lower_bound:.1f} %"
+    label = f"{opt.solver}, {proof}"
+    return opt.rollout, opt.seconds, label, {"proven": opt.proven, "solver": opt.solver,
+                                              "lower_bound": opt.lower_bound}
+
+
 PLANNERS = {
+    "optimum": _optimum,
     "sweep x": _baseline("sweep", axis="x"),
     "sweep y": _baseline("sweep", axis="y"),
     "sweep best": _baseline("sweep", axis="best"),
@@ -63,10 +74,18 @@ PLANNERS = {
 # column -> (header, format, value of a row)
 COLUMNS = {
     "energy": ("energy %", "{:8.1f}", lambda r: r["energy"]),
+    "gap": ("gap %", "{:>7}", lambda r: "—" if r["gap_pct"] is None else f"{r['gap_pct']:+.1f}"),
     "found": ("found", "{:>5}", lambda r: f"{r['detected']}/{r['goals']}"),
     "steps": ("steps", "{:5d}", lambda r: r["steps"]),
-    "train_s": ("train s", "{:7.2f}", lambda r: r["train_s"]),
+    "train_s": ("seconds", "{:7.2f}", lambda r: r["train_s"]),
 }
+
+
+class _Best:
+    """The optimum's energy, as `gap_pct` reads it."""
+
+    def __init__(self, energy: float) -> None:
+        self.energy = energy
 
 
 def rows(episodes: int) -> list[dict]:
@@ -76,10 +95,14 @@ def rows(episodes: int) -> list[dict]:
         model = SurveyModel(cfg)
         for w in PAPER_WIND_LEVELS:
             tables = model.tables(w, 0, live=True)
+            best = None
             for name, run in PLANNERS.items():
                 ro, train_s, label, choices = run(tables, cfg, episodes)
+                if name == "optimum":
+                    best = _Best(ro.energy)
                 out.append({"scenario": scenario, "wind": float(w), "planner": name,
-                            "energy": ro.energy, "detected": ro.detected, "goals": ro.goals,
+                            "energy": ro.energy, "gap_pct": gap_pct(ro, best),
+                            "detected": ro.detected, "goals": ro.goals,
                             "steps": ro.steps, "termination": ro.termination,
                             "train_s": train_s, "label": label, "choices": choices})
     return out

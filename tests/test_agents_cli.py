@@ -20,7 +20,8 @@ from windscout.errors import DataFileError, WindscoutError
 from windscout.world.rollout import Rollout
 
 runner = CliRunner()
-DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines"}
+DOCUMENT_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines", "optimum",
+                 "gap_pct"}
 
 
 def _flat(output: str) -> str:
@@ -74,7 +75,7 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "e.json")
     levels = [-1.0, -0.5, 0.0, 0.5, 1.0]
-    rl, sweeps = data["rollouts"][:5], data["rollouts"][5:]
+    rl, sweeps, optima = data["rollouts"][:5], data["rollouts"][5:10], data["rollouts"][10:]
     assert [r["wind_level"] for r in rl] == levels and {r["policy"] for r in rl} == {"rl"}
     assert all(r["detected"] == 4 for r in rl)
     # beside each wind, the sweep along the axis the energy model says is cheaper
@@ -82,6 +83,14 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
     assert [b["rollout"] for b in data["baselines"]] == [5, 6, 7, 8, 9]
     for b in data["baselines"]:
         assert b["axis_choice"] == "best" and b["axis"] == min("xy", key=b["axis_energy"].get)
+    # and the exact optimum, proven, with every flight's gap to it
+    assert [r["policy"] for r in optima] == ["optimum"] * 5
+    assert [p["rollout"] for p in data["optimum"]] == list(range(10, 15))
+    assert all(p["proven"] for p in data["optimum"])
+    gaps = data["gap_pct"]
+    assert len(gaps) == 15 and gaps[10:] == [0.0] * 5
+    for r, gap, opt in zip(rl, gaps, optima):
+        assert gap == pytest.approx(100 * (r["energy"] / opt["energy"] - 1)) and gap >= 0
     assert data["agent"] == str(run_dir / "agent.npz")
     assert (data["scenario"], data["wind"], data["layout"]) == ("planar-5x5", None, 0)
     assert "all_found" in result.output and "xwouldcost" in _flat(result.output)
@@ -93,9 +102,12 @@ def test_coverage_command(app, tmp_path):
                            env={"COLUMNS": "160"})
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "c.json")
-    [flight] = data["rollouts"]
+    flight, optimum = data["rollouts"]
     # the default axis is best: y, not the paper's x sweep that runs dry after one ball
     assert flight["detected"] == 4 and flight["policy"] == "coverage"
+    # it found the last ball on the move that emptied the battery: no gap to the optimum
+    assert flight["termination"] == "battery_empty" and data["gap_pct"] == [None, 0.0]
+    assert optimum["policy"] == "optimum" and data["optimum"][0]["proven"]
     [choice] = data["baselines"]
     assert choice["axis"] == "y" and choice["axis_choice"] == "best"
     assert choice["axis_energy"]["y"] < choice["axis_energy"]["x"]
@@ -111,7 +123,7 @@ def test_coverage_along_x_is_the_papers_sweep(app, tmp_path):
                                  "--json", str(tmp_path / "c.json")])
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "c.json")
-    [flight] = data["rollouts"]
+    flight = data["rollouts"][0]
     assert flight["termination"] == "battery_empty" and flight["detected"] == 1
     assert data["baselines"][0]["axis_choice"] == "given"
 
@@ -144,8 +156,9 @@ def test_compare_with_an_agent(app, run_dir, tmp_path):
                                  str(tmp_path / "cmp.png")], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
     data = _document(out)
-    rl, cov = data["rollouts"]
-    assert (rl["policy"], cov["policy"]) == ("rl", "coverage")
+    rl, cov, optimum = data["rollouts"]
+    assert (rl["policy"], cov["policy"], optimum["policy"]) == ("rl", "coverage", "optimum")
+    assert rl["energy"] >= optimum["energy"] and data["gap_pct"][2] == 0.0
     assert rl["detected_one_battery"] >= cov["detected_one_battery"]
     assert data["baselines"][0]["axis"] == "y" and data["baselines"][0]["rollout"] == 1
     assert data["agent"] == str(run_dir / "agent.npz") and data["wind"] == -1.0

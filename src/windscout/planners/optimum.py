@@ -46,7 +46,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from windscout.errors import ConfigError, WindscoutError
 from windscout.planners.goal_sets import GoalSets, goal_sets
-from windscout.world.dynamics import WorldTables
+from windscout.world.dynamics import Termination, WorldTables
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import Rollout, fly
 
@@ -108,9 +108,11 @@ class _Search:
 
 def gap_pct(rollout: Rollout, optimum: Optimum | None) -> float | None:
     """How much more energy `rollout` used than the optimum, in % of the optimum's: None
-    where there is no optimum or the flight did not find every goal (it solved a different
-    problem; its goals found say how far it got)."""
-    if optimum is None or rollout.detected < rollout.goals or optimum.energy <= 0:
+    where there is no optimum or the flight did not end `all_found` (it solved a different
+    problem, or found the last goal on the move that emptied its battery; its goals found
+    say how far it got)."""
+    if (optimum is None or rollout.termination != Termination.all_found.name
+            or optimum.energy <= 0):
         return None
     return 100.0 * (rollout.energy / optimum.energy - 1.0)
 
