@@ -152,6 +152,12 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
     (["compare", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'"),
     (["compare", "planar-5x5", "--episodes", "-1"], "episodes: must be >= 0, got -1"),
     (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
+    (["train", "planar-5x5", "--state", "belief"], "unknown state 'belief'; allowed: paper"),
+    (["train", "exploration-630", "--state", "found"],
+     "--state found needs a fixed goal layout of at most 8 goals; exploration-630 has a random"),
+    (["train", "planar-5x5", "--state", "found", "--set",
+      "goals.cells=[[0,0],[0,1],[0,2],[0,3],[0,4],[1,0],[1,1],[1,2],[1,3]]"],
+     "planar-5x5 has a fixed layout of 9"),
     (["train", "nowhere-9x9"], "unknown scenario"),
     (["train", "planar-5x5", "--set", "world.size=3"], "unknown override key"),
     (["evaluate", "NO_SUCH_DIR"], "NO_SUCH_DIR does not exist"),
@@ -184,6 +190,16 @@ def test_bad_training_settings_exit_2_with_one_line(tmp_path):
     assert result.returncode == 2
     assert result.stderr == "error: training settings: alpha: must be in (0, 1], got 2\n"
     assert "Traceback" not in result.stdout + result.stderr and not (tmp_path / "x").exists()
+
+
+def test_a_state_the_scenario_cannot_hold_exits_2_with_one_line(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "windscout", "train", "exploration-630",
+                             "--state", "found", "--out", str(tmp_path / "x")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.startswith("error: --state found needs a fixed goal layout")
+    assert result.stderr.count("\n") == 1 and not result.stdout
+    assert not (tmp_path / "x").exists()
 
 
 def test_train_options_are_the_settings_fields():

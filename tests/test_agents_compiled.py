@@ -17,14 +17,18 @@ from windscout.world.model import SurveyModel
 
 # Three worlds: the paper's planar scenario; a 3-D one with a charger, battery bins,
 # truncation and hidden domain-leaving actions; and exploration-630 (random balls anywhere,
-# false detections possible) relocating its goals every 3 episodes; and an unlimited battery.
+# false detections possible) relocating its goals every 3 episodes; an unlimited battery; and
+# the found-set state (--state found) on the planar scenario and on the 3-D one with a charger.
+_3D_CHARGER = {"world.altitudes_m": [30.0, 60.0], "world.charger": [2, 2, 0],
+               "world.max_steps": 60, "world.mask_leaving": True}
 WORLDS = {
     "planar-5x5": ("planar-5x5", {}, 240, {}),
-    "3d-charger": ("planar-5x5", {"world.altitudes_m": [30.0, 60.0], "world.charger": [2, 2, 0],
-                                  "world.max_steps": 60, "world.mask_leaving": True}, 120,
-                   {"battery_bins": 3}),
+    "3d-charger": ("planar-5x5", _3D_CHARGER, 120, {"battery_bins": 3}),
     "exploration-630": ("exploration-630", {"goals.relocate_every": 3}, 7, {}),
     "unlimited-battery": ("planar-5x5", {"battery.unlimited": True}, 60, {"battery_bins": 2}),
+    "planar-found": ("planar-5x5", {}, 240, {"state": "found", "episodes": 240, "alpha": 0.5,
+                                             "q_init": 0.0, "schedule": "two-phase"}),
+    "3d-charger-found": ("planar-5x5", _3D_CHARGER, 120, {"battery_bins": 3, "state": "found"}),
 }
 
 
@@ -40,7 +44,8 @@ def test_compiled_equals_reference(world, algo):
     cfg, model, episodes, extra = world
     results = {}
     for engine in ("compiled", "reference"):
-        settings = TrainSettings(algo=algo, episodes=episodes, seed=11, engine=engine, **extra)
+        settings = TrainSettings(**{"algo": algo, "episodes": episodes, "seed": 11,
+                                    "engine": engine, **extra})
         results[engine] = train(cfg, settings, model=model)
     fast, ref = results["compiled"], results["reference"]
     assert fast.steps == ref.steps > episodes
@@ -49,6 +54,7 @@ def test_compiled_equals_reference(world, algo):
     pd.testing.assert_frame_equal(fast.records, ref.records, check_exact=True,
                                   check_dtype=False)
     assert (fast.agent.tables != 0).any()
+    assert fast.agent.state_kind == extra.get("state", "paper")
 
 
 def test_the_worlds_reach_every_branch():
@@ -58,7 +64,8 @@ def test_the_worlds_reach_every_branch():
         if name == "exploration-630":
             continue
         cfg = load_scenario(name, overrides)
-        rec = train(cfg, TrainSettings(algo="sarsa", episodes=240, seed=11, **extra)).records
+        settings = {"algo": "sarsa", "episodes": 240, "seed": 11, **extra}
+        rec = train(cfg, TrainSettings(**settings)).records
         seen |= set(rec["termination"])
         if cfg.world.charger is not None:
             assert rec["recharges"].sum() > 0
@@ -93,9 +100,10 @@ def test_compiled_equals_reference_on_random_small_worlds(nx, ny, nz, algo, seed
     model = SurveyModel(cfg)
     bins = data.draw(st.sampled_from([1, 2]))
     schedule = data.draw(st.sampled_from(["two-phase", "episodic", "constant"]))
+    state = data.draw(st.sampled_from(["paper", "found"]))
     tables = []
     for engine in ("compiled", "reference"):
         s = TrainSettings(algo=algo, episodes=30, seed=seed, wind=wind, engine=engine,
-                          battery_bins=bins, schedule=schedule)
+                          battery_bins=bins, schedule=schedule, state=state)
         tables.append(train(cfg, s, model=model).agent.tables)
     np.testing.assert_array_equal(tables[0], tables[1])

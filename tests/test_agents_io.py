@@ -190,3 +190,27 @@ def test_resume_after_an_external_kill_9_of_the_cli(planar, tmp_path):
     whole = train(planar, settings_)
     np.testing.assert_array_equal(resumed.agent.tables, whole.agent.tables)
     assert len(resumed.records) == episodes
+
+
+def test_the_state_kind_is_saved_and_an_older_file_loads_as_the_papers(saved_run, planar,
+                                                                      tmp_path):
+    import json
+
+    out, result = saved_run
+    with np.load(out / AGENT_FILE) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    assert meta["state"] == "paper" and meta["version"] == 1
+    del meta["state"]  # a file written before the found-set state existed
+    arrays["meta"] = np.array(json.dumps(meta))
+    old = tmp_path / "old.npz"
+    np.savez(old, **arrays)
+    assert load_agent(old).agent.state_kind == "paper"
+    found = train(planar, TrainSettings(state="found", episodes=20), tmp_path / "f")
+    saved = load_agent(tmp_path / "f")
+    assert saved.agent.state_kind == "found" and saved.settings["state"] == "found"
+    np.testing.assert_array_equal(saved.agent.tables, found.agent.tables)
+    arrays["meta"] = np.array(json.dumps({**meta, "state": "found"}))  # paper-shaped table
+    np.savez(old, **arrays)
+    with pytest.raises(DataFileError, match="does not fit the scenario and state found"):
+        load_agent(old)

@@ -125,6 +125,8 @@ def train_cmd(
     alpha: Annotated[float | None, _setting("alpha")] = None,
     gamma: Annotated[float | None, _setting("gamma")] = None,
     battery_bins: Annotated[int | None, _setting("battery_bins")] = None,
+    q_init: Annotated[float | None, _setting("q_init")] = None,
+    state: Annotated[str | None, _setting("state")] = None,
     checkpoint_every: Annotated[int | None, _setting("checkpoint_every")] = None,
     set_: SetOption = None,
 ) -> None:
@@ -134,6 +136,7 @@ def train_cmd(
     winds with the episodic epsilon, which starts at 1 (see --epsilon-init). Shows a progress
     bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
     continues a stopped run."""
+    from windscout.agents.tabular import found_sets
     from windscout.agents.training import CURVE_FILE, train
     from windscout.viz import write_learning_curve
 
@@ -144,7 +147,9 @@ def train_cmd(
         "engine": engine,
         "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init,
         "phase1_share": phase1_share, "alpha": alpha, "gamma": gamma,
-        "battery_bins": battery_bins, "checkpoint_every": checkpoint_every})
+        "battery_bins": battery_bins, "q_init": q_init, "state": state,
+        "checkpoint_every": checkpoint_every})
+    found_sets(cfg, settings.state)  # refuse a scenario the state does not fit, before any output
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
     console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
                   f"seed {settings.seed}, {settings.engine} engine) into {out}")

@@ -86,8 +86,11 @@ def run_compiled(agent: TabularAgent, model: SurveyModel, layout: int, epsilon: 
     work = (np.zeros(n_cells, np.int64), np.zeros(n_cells * n_actions + 1, np.int64),
             np.zeros((max(1, len(world[3])), 2)))  # pruning bits, cells touched, labels
     flat = agent.tables.reshape(len(agent.tables), -1)  # views: the tables are C-contiguous
-    state = _KERNELS[ALGO_CODE[agent.algo]](
-        agent.tables, flat[0], flat[-1], agent.alpha, agent.gamma,
+    n_found = agent.n_found
+    found_bits = (first.found_bits if n_found > 1 else first.base_mask[:0]).astype(
+        np.int64).reshape(-1)  # the paper's state reads none
+    state = _KERNELS[ALGO_CODE[agent.algo], n_found > 1](
+        agent.tables, flat[0], flat[-1], n_found, found_bits, agent.alpha, agent.gamma,
         np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, costs,
         mask_bits(first.base_mask), first.start, world, work,
         np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
@@ -97,7 +100,8 @@ def run_compiled(agent: TabularAgent, model: SurveyModel, layout: int, epsilon: 
 
 # -- kernels ----------------------------------------------------------------------------------
 # The valid actions of a cell are the bits of one integer (bit a = action a is valid), and the
-# Q-tables are read through flat views: q[row + a] with row = ((c·5 + w)·bins + b)·A. Pruned
+# Q-tables are read through flat views: q[row + a] with row = (((c·5 + w)·bins + b)·F + f)·A,
+# F the found sets (1 and f = 0 for the paper's state). Pruned
 # cells are restored from the base mask at the end of each episode, so a reset costs O(steps).
 # One pass over the valid actions of the next state (_scan) serves both the ε-greedy choice
 # and the bootstrap of every learner.
@@ -174,9 +178,10 @@ def _value(q0, q1, double, i):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits,
-                start, world, work, state, out_return, out_steps, out_energy, out_detected,
-                out_term, out_battery, out_recharges, out_flight):
+def _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma, epsilon,
+                wind_q, cost_idx, costs, base_bits, start, world, work, state, out_return,
+                out_steps, out_energy, out_detected, out_term, out_battery, out_recharges,
+                out_flight):
     (next_cell, distance, det_offsets, det_positions, charger, n_goals, rewards, r2, unlimited,
      max_steps, ground_speed, full) = world
     n_cells, n_actions = next_cell.shape
@@ -191,6 +196,7 @@ def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, c
         w = wind_q[e]
         cost_table = costs[cost_idx[e]]
         n_labels = 0
+        f = 0  # the found set (the found-set state; stays 0 for the paper's)
         cell = start
         battery = full
         flight = 0.0
@@ -203,7 +209,7 @@ def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, c
             term = NO_VALID_ACTIONS
         else:
             b = battery_bin(battery, bins)
-            row = ((cell * n_winds + w) * bins + b) * n_actions
+            row = (((cell * n_winds + w) * bins + b) * n_found + f) * n_actions
             best, first, n_ties, _, n_valid, _, _ = _scan(q0, q1, double, row, bits[cell],
                                                           n_actions)
             state, a = _select(q0, q1, double, row, bits[cell], n_actions, eps, state, best,
@@ -216,12 +222,14 @@ def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, c
                     n_goals, rewards, r2, unlimited, max_steps, ground_speed, full,
                     bits, labels, cell, battery, flight, n_labels, steps, a)
                 recharges += recharged
+                if found:  # a compile-time constant: the paper's kernel has no such line
+                    f |= found_bits[cell * n_actions + a]
                 done = term != RUNNING and term != TRUNCATED
                 total += r
                 energy += cost
                 # -- the learner (TabularAgent.select, then TabularAgent.update) --
                 b2 = battery_bin(battery, bins)
-                row2 = ((dst * n_winds + w) * bins + b2) * n_actions
+                row2 = (((dst * n_winds + w) * bins + b2) * n_found + f) * n_actions
                 a2 = -1
                 best2 = 0.0
                 tot2 = 0.0
@@ -271,18 +279,20 @@ def _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, c
     return state
 
 
-# One kernel per algorithm: `_train_impl` is inlined with a constant `algo`, so each loop
-# is compiled without the other learners' branches (and only when first used).
+# One kernel per algorithm and state kind: `_train_impl` is inlined with a constant `algo`
+# and `found`, so each loop is compiled without the other learners' branches (and only when
+# first used).
 
 
-def _kernel(algo: int):
+def _kernel(algo: int, found: bool):
     # _nrt=False: no reference counting in the hot loop. With it, every array handed to the
     # inlined compiled_step costs an incref/decref pair per step (about 28 % of the speed).
     @njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
-    def kernel(tables, q0, q1, alpha, gamma, epsilon, wind_q, cost_idx, costs, base_bits, start,
-               world, work, state, out_return, out_steps, out_energy, out_detected, out_term,
-               out_battery, out_recharges, out_flight):
-        return _train_impl(tables, q0, q1, algo, alpha, gamma, epsilon, wind_q, cost_idx, costs,
+    def kernel(tables, q0, q1, n_found, found_bits, alpha, gamma, epsilon, wind_q, cost_idx,
+               costs, base_bits, start, world, work, state, out_return, out_steps, out_energy,
+               out_detected, out_term, out_battery, out_recharges, out_flight):
+        return _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma,
+                           epsilon, wind_q, cost_idx, costs,
                            base_bits, start, world, work, state, out_return, out_steps,
                            out_energy, out_detected, out_term, out_battery, out_recharges,
                            out_flight)
@@ -290,5 +300,6 @@ def _kernel(algo: int):
     return kernel
 
 
-_KERNELS = tuple(_kernel(code) for code in range(len(ALGO_CODE)))
+_KERNELS = {(code, found): _kernel(code, found) for code in range(len(ALGO_CODE))
+            for found in (False, True)}
 TERMINATION_NAMES = np.array([t.name for t in Termination], dtype=object)

@@ -43,15 +43,26 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
 
 
 def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:
-    """The agent's greedy choice among the valid actions (ties to the lowest index)."""
+    """The agent's greedy choice among the valid actions (ties to the lowest index). The
+    found-set state keeps the goals found by the moves this policy chose since the env's
+    last reset (`WorldTables.found_bits`)."""
     grid = env.model.grid
+    found_state = agent.n_found > 1
+    flown = [0, 0, -1, -1]  # steps seen, found set, last cell, last action
 
     def choose(obs: np.ndarray, info: dict) -> int | None:
         mask = info["action_mask"]
         if not mask.any():
             return None
         cell = grid.index((int(obs[0]), int(obs[1]), int(obs[2])))
-        return agent.greedy_action(agent.state(cell, int(obs[4]), info["battery"]), mask)
+        if env.state.steps == 0:  # a new episode
+            flown[1] = 0
+        elif found_state and env.state.steps == flown[0] + 1 and flown[2] >= 0:
+            flown[1] |= int(env.tables.found_bits[flown[2], flown[3]])
+        a = agent.greedy_action(agent.state(cell, int(obs[4]), info["battery"], flown[1]),
+                                mask)
+        flown[:] = [env.state.steps, flown[1], cell, a]
+        return a
 
     return choose
 

@@ -20,14 +20,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, TabularAgent
+from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, STATES, TabularAgent
 from windscout.config import ScenarioConfig, scenario_to_yaml, validate_scenario
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write
 from windscout.world.grid import Grid
 
 FORMAT = "windscout-agent"
-VERSION = 1
+VERSION = 2  # 2 adds the state kind ("found": a found-set axis); files without it: "paper"
 KEYS = ("format", "meta", "config_yaml", "tables", "rng_state")
 
 
@@ -49,8 +49,10 @@ class SavedAgent:
 def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
                settings: dict[str, Any], episodes_done: int, rng_state: int) -> Path:
     """Write the agent file atomically."""
-    meta = {"version": VERSION, "algo": agent.algo, "alpha": agent.alpha, "gamma": agent.gamma,
-            "episodes_done": int(episodes_done), "settings": settings}
+    found = agent.state_kind == "found"
+    meta = {"version": VERSION if found else 1, "algo": agent.algo, "state": agent.state_kind,
+            "alpha": agent.alpha, "gamma": agent.gamma, "episodes_done": int(episodes_done),
+            "settings": settings}
     arrays = {
         "format": np.array(FORMAT),
         "meta": np.array(json.dumps(meta, sort_keys=True)),
@@ -99,6 +101,7 @@ def load_agent(path: str | Path) -> SavedAgent:
         alpha, gamma = float(meta["alpha"]), float(meta["gamma"])
         done = int(meta["episodes_done"])
         version = int(meta["version"])
+        state = str(meta.get("state", "paper"))
     except (ValueError, KeyError, TypeError) as exc:
         raise _bad(path, f"unreadable metadata: {exc}") from None
     if version > VERSION:
@@ -115,9 +118,14 @@ def load_agent(path: str | Path) -> SavedAgent:
     tables = np.ascontiguousarray(arrays["tables"], dtype=np.float64)
     n_tables = 2 if algo == "double-q" else 1
     expected = (n_tables, grid.n_cells, N_WIND_LEVELS)
-    if tables.ndim != 5 or tables.shape[:3] != expected or tables.shape[4] != grid.n_actions:
-        raise _bad(path, f"Q-table shape {tables.shape} does not fit the scenario "
-                         f"({expected} x bins x {grid.n_actions} expected)")
+    if state not in STATES:
+        raise _bad(path, f"unknown state kind {state!r}")
+    found = () if state == "paper" else (2 ** cfg.goals.n_goals,)
+    ndim = 5 + len(found)
+    if (tables.ndim != ndim or tables.shape[:3] != expected
+            or tables.shape[4:] != (*found, grid.n_actions)):
+        raise _bad(path, f"Q-table shape {tables.shape} does not fit the scenario and state "
+                         f"{state} ({expected} x bins x {(*found, grid.n_actions)} expected)")
     if not np.isfinite(tables).all():
         raise _bad(path, "the Q-table holds non-finite values")
     rng = arrays["rng_state"]

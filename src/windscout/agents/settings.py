@@ -15,19 +15,22 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
 from windscout.agents.schedules import SCHEDULES
-from windscout.agents.tabular import ALGORITHMS, check_algorithm
+from windscout.agents.tabular import ALGORITHMS, STATES, check_algorithm
 from windscout.config import format_validation_error
 from windscout.errors import ConfigError
 
 ENGINES = ("compiled", "reference")
 NOT_RESULT_KEYS = ("engine", "checkpoint_every")  # how a run is computed, not what it computes
 
-_CHOICES = {"schedule": SCHEDULES, "engine": ENGINES}
+_CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 # Allowed intervals of the bounded numbers: (low, high, low allowed, high allowed).
 _INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
               "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
               "phase1_share": (0.0, 1.0, True, True)}
 _MINIMA = {"episodes": 0, "layout": 0, "battery_bins": 1, "checkpoint_every": 1}
+# The found-set state's own defaults for the settings not given (measured: see its field).
+FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "epsilon_init": 0.5,
+                  "q_init": 300.0, "checkpoint_every": 50_000}
 
 
 class TrainSettings(BaseModel):
@@ -60,12 +63,22 @@ class TrainSettings(BaseModel):
     phase1_share: float = Field(0.5, description="share of the episodes in phase 1 of "
                                 "two-phase, in [0, 1]")
     battery_bins: int = Field(1, description="battery bins in the Q-table's state")
+    q_init: float = Field(0.0, description="initial value of every action that stays in the "
+                          "grid (above any return: optimistic, exploring what it has not tried)")
+    state: str = Field("paper", description="the Q-table's state: paper ([x, y, z, wind], "
+                       "the paper's) or found (also the set of goals found so far, a bitmask "
+                       "of 2^n_goals entries; fixed goal layouts of at most 8 goals). found "
+                       "brings its own defaults for the settings not given: "
+                       + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                                   for k, v in FOUND_DEFAULTS.items()))
     engine: str = Field("compiled", description="compiled (numba over the world's tables) or "
                         "reference (drives the Gymnasium env; the same Q-table, slower)")
     checkpoint_every: int = Field(500, description="checkpoint agent.npz every this many "
                                   "episodes")
 
     def __init__(self, **data: Any) -> None:
+        if data.get("state") == "found":
+            data = {**FOUND_DEFAULTS, **data}
         try:
             super().__init__(**data)
         except ValidationError as exc:

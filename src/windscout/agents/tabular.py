@@ -6,6 +6,12 @@ w/Wmax ∈ {−1, −0.5, 0, 0.5, 1}, and the battery bin is 0 unless the agent 
 `battery_bins > 1` (the paper's s_b, coarsened). `as_grid` reshapes it to
 [x, y, z, wind, (battery,) action].
 
+The paper's state [x, y, z, wind] is not Markov in a survey: what a cell is worth depends on
+which goals are already found. `state="found"` adds the set of goals found so far as one more
+axis, [cell, wind, battery bin, found set, action], a bitmask of size 2^n_goals (fixed goal
+layouts of at most 8 goals); goal g is found as `WorldTables.found_bits` defines it. The
+environment's observation is unchanged: the learner keeps the set from the moves it flew.
+
 Four learners share one loop; they differ in the bootstrap of the TD target only:
 
 - Q-learning (off-policy), paper eq:QQQ:  Q(s,a) ← Q(s,a) + α[r + γ max_a' Q(s',a') − Q(s,a)]
@@ -34,19 +40,34 @@ import numpy as np
 from numba import njit
 
 from windscout.agents.rng import SplitMix64
-from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS
+from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.errors import ConfigError
 from windscout.world.dynamics import Termination
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
 N_WIND_LEVELS = len(PAPER_WIND_LEVELS)
+STATES = ("paper", "found")
+MAX_FOUND_GOALS = 8  # 2^8 found sets: the table grows 256-fold
 
 
 def check_algorithm(algo: str) -> str:
     if algo not in ALGO_CODE:
         raise ConfigError(f"unknown algorithm {algo!r}; allowed: {', '.join(ALGORITHMS)}")
     return algo
+
+
+def found_sets(cfg: ScenarioConfig, state: str) -> int | None:
+    """The size of the found-set axis of `state` on scenario `cfg` (None: the paper's state,
+    no such axis); ConfigError where the goals cannot be a fixed bitmask."""
+    if state == "paper":
+        return None
+    goals = cfg.goals
+    if goals.layout != "fixed" or goals.n_goals > MAX_FOUND_GOALS:
+        raise ConfigError(
+            f"--state found needs a fixed goal layout of at most {MAX_FOUND_GOALS} goals; "
+            f"{cfg.name} has a {goals.layout} layout of {goals.n_goals}; use --state paper")
+    return 2 ** goals.n_goals
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -63,6 +84,7 @@ def battery_bin(battery_pct: float, bins: int) -> int:
 @dataclass
 class TabularAgent:
     """A tabular TD learner. `tables` is (n_tables, n_cells, 5, battery_bins, n_actions),
+    or (n_tables, n_cells, 5, battery_bins, 2^n_goals, n_actions) for the found-set state;
     n_tables = 2 for Double Q-learning, else 1."""
 
     algo: str
@@ -73,9 +95,11 @@ class TabularAgent:
 
     @classmethod
     def create(cls, next_cell: np.ndarray, algo: str, *, alpha: float, gamma: float,
-               battery_bins: int, leaving_q_init: float) -> TabularAgent:
-        """Zeros, with `leaving_q_init` on every action whose `next_cell` is −1. The values
-        come from `TrainSettings` and `reward.leaving_q_init`, whose defaults are the ones."""
+               battery_bins: int, leaving_q_init: float, q_init: float = 0.0,
+               found_sets: int | None = None) -> TabularAgent:
+        """`q_init`, with `leaving_q_init` on every action whose `next_cell` is −1; a
+        found-set axis of `found_sets` entries if given (see `found_sets`). The values come
+        from `TrainSettings` and `reward.leaving_q_init`, whose defaults are the ones."""
         check_algorithm(algo)
         if not 0.0 < alpha <= 1.0:
             raise ConfigError(f"alpha must be in (0, 1], got {alpha}")
@@ -85,9 +109,11 @@ class TabularAgent:
             raise ConfigError(f"battery_bins must be at least 1, got {battery_bins}")
         n_cells, n_actions = next_cell.shape
         n_tables = 2 if algo == "double-q" else 1
-        tables = np.zeros((n_tables, n_cells, N_WIND_LEVELS, battery_bins, n_actions))
-        leaving = np.broadcast_to((next_cell < 0)[None, :, None, None, :], tables.shape)
-        tables[leaving] = leaving_q_init
+        found_axis = () if found_sets is None else (int(found_sets),)
+        tables = np.full((n_tables, n_cells, N_WIND_LEVELS, battery_bins, *found_axis,
+                          n_actions), float(q_init))
+        leaving = (next_cell < 0).reshape(1, n_cells, 1, 1, *(1 for _ in found_axis), n_actions)
+        tables[np.broadcast_to(leaving, tables.shape)] = leaving_q_init
         return cls(algo=algo, tables=tables, alpha=float(alpha), gamma=float(gamma))
 
     @property
@@ -96,28 +122,43 @@ class TabularAgent:
 
     @property
     def n_actions(self) -> int:
-        return self.tables.shape[4]
+        return self.tables.shape[-1]
+
+    @property
+    def state_kind(self) -> str:
+        """"found" if the table has the found-set axis, else "paper" (STATES)."""
+        return "found" if self.tables.ndim == 6 else "paper"
+
+    @property
+    def n_found(self) -> int:
+        """Entries of the found-set axis (1: the paper's state, which has none)."""
+        return self.tables.shape[4] if self.tables.ndim == 6 else 1
 
     @property
     def q(self) -> np.ndarray:
-        """The action values (n_cells, 5, battery_bins, n_actions); Double Q: the mean."""
+        """The action values (n_cells, 5, battery_bins, [found sets,] n_actions); Double Q:
+        the mean."""
         return self.tables[0] if len(self.tables) == 1 else 0.5 * (self.tables[0] + self.tables[1])
 
-    def state(self, cell: int, wind_idx: int, battery_pct: float) -> tuple[int, int, int]:
+    def state(self, cell: int, wind_idx: int, battery_pct: float, found: int = 0
+              ) -> tuple[int, ...]:
+        """The table index of a state: (cell, wind, battery bin), and the found set (a
+        bitmask of goals, `WorldTables.found_bits`) for the found-set state."""
         # the plain-Python body of the same function: a dispatcher call costs more than it
-        return (int(cell), int(wind_idx), battery_bin.py_func(battery_pct, self.battery_bins))
+        b = battery_bin.py_func(battery_pct, self.battery_bins)
+        if self.tables.ndim == 6:
+            return (int(cell), int(wind_idx), b, int(found))
+        return (int(cell), int(wind_idx), b)
 
-    def values(self, s: tuple[int, int, int]) -> list[float]:
+    def values(self, s: tuple[int, ...]) -> list[float]:
         """Q(s, ·) as the policy sees it (Double Q: QA + QB, whose argmax is the mean's)."""
-        c, w, b = s
         if len(self.tables) == 1:
-            return self.tables[0, c, w, b].tolist()
-        return [x + y for x, y in zip(self.tables[0, c, w, b].tolist(),
-                                      self.tables[1, c, w, b].tolist())]
+            return self.tables[0][s].tolist()
+        return [x + y for x, y in zip(self.tables[0][s].tolist(), self.tables[1][s].tolist())]
 
     # -- acting ------------------------------------------------------------------------------
 
-    def greedy_action(self, s: tuple[int, int, int], mask: np.ndarray) -> int:
+    def greedy_action(self, s: tuple[int, ...], mask: np.ndarray) -> int:
         """The best valid action, ties to the lowest index (deterministic: evaluation)."""
         v = self.values(s)
         valid = [a for a in range(self.n_actions) if mask[a]]
@@ -125,7 +166,7 @@ class TabularAgent:
             raise ValueError("no valid action in this state")
         return max(valid, key=lambda a: (v[a], -a))
 
-    def select(self, s: tuple[int, int, int], mask: np.ndarray, epsilon: float,
+    def select(self, s: tuple[int, ...], mask: np.ndarray, epsilon: float,
                rng: SplitMix64) -> int:
         """ε-greedy over the valid actions; greedy ties broken uniformly at random."""
         valid = [a for a in range(self.n_actions) if mask[a]]
@@ -138,13 +179,12 @@ class TabularAgent:
 
     # -- learning ----------------------------------------------------------------------------
 
-    def update(self, s: tuple[int, int, int], a: int, r: float, s2: tuple[int, int, int],
+    def update(self, s: tuple[int, ...], a: int, r: float, s2: tuple[int, ...],
                a2: int, mask2: np.ndarray, terminal: bool, epsilon: float,
                rng: SplitMix64) -> None:
         """One TD update of Q(s, a) from the transition (s, a, r, s', a')."""
         alpha, gamma = self.alpha, self.gamma
-        c, w, b = s
-        c2, w2, b2 = s2
+        sa = (*s, a)
         valid2 = [x for x in range(self.n_actions) if mask2[x]]
         if self.algo == "double-q":
             # van Hasselt's Double Q: a coin picks the table to update; bootstrap from the
@@ -154,28 +194,28 @@ class TabularAgent:
             if terminal:
                 target = r
             else:
-                row = q[c2, w2, b2].tolist()
+                row = q[s2].tolist()
                 star = max(valid2, key=lambda x: (row[x], -x))
-                target = r + gamma * float(other[c2, w2, b2, star])
-            q[c, w, b, a] = q[c, w, b, a] + alpha * (target - q[c, w, b, a])
+                target = r + gamma * float(other[(*s2, star)])
+            q[sa] = q[sa] + alpha * (target - q[sa])
             return
         q = self.tables[0]
-        qsa = float(q[c, w, b, a])
+        qsa = float(q[sa])
         if terminal:
             target = r  # terminal transitions bootstrap nothing
         elif self.algo == "q":
-            row = q[c2, w2, b2].tolist()
+            row = q[s2].tolist()
             target = r + gamma * max(row[x] for x in valid2)  # eq:QQQ: max_a Q(s', a)
         elif self.algo == "sarsa":
-            target = r + gamma * float(q[c2, w2, b2, a2])  # eq:sars: Q(s', a')
+            target = r + gamma * float(q[(*s2, a2)])  # eq:sars: Q(s', a')
         else:  # expected-sarsa: E_π Q(s', ·) under ε-greedy (greedy mass on the max)
-            row = q[c2, w2, b2].tolist()
+            row = q[s2].tolist()
             total = 0.0
             for x in valid2:
                 total += row[x]
             best = max(row[x] for x in valid2)
             target = r + gamma * (epsilon * (total / len(valid2)) + (1.0 - epsilon) * best)
-        q[c, w, b, a] = qsa + alpha * (target - qsa)  # eq:QQQ / eq:sars: Q += α[target − Q]
+        q[sa] = qsa + alpha * (target - qsa)  # eq:QQQ / eq:sars: Q += α[target − Q]
 
 
 def as_grid(q: np.ndarray, shape: tuple[int, int, int]) -> np.ndarray:
@@ -194,7 +234,10 @@ def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: floa
                                                   "layout": int(layout)})
     grid = env.model.grid
     cell_of = lambda o: grid.index((int(o[0]), int(o[1]), int(o[2])))  # noqa: E731
-    s = agent.state(cell_of(obs), int(obs[4]), info["battery"])
+    found_bits = env.tables.found_bits.tolist() if agent.n_found > 1 else None
+    found = 0
+    cell = cell_of(obs)
+    s = agent.state(cell, int(obs[4]), info["battery"])
     mask = info["action_mask"]
     total, energy, steps, recharges = 0.0, 0.0, 0, 0
     termination = ""
@@ -206,7 +249,10 @@ def reference_episode(env, agent: TabularAgent, epsilon: float, wind_level: floa
             total += r
             energy += info["energy"]
             recharges += int(info["recharged"])
-            s2 = agent.state(cell_of(obs), int(obs[4]), info["battery"])
+            if found_bits is not None:
+                found |= found_bits[cell][a]
+            cell = cell_of(obs)
+            s2 = agent.state(cell, int(obs[4]), info["battery"], found)
             mask2 = info["action_mask"]
             a2 = -1 if terminated else agent.select(s2, mask2, epsilon, rng)
             agent.update(s, a, r, s2, a2, mask2, terminated, epsilon, rng)

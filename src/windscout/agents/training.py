@@ -31,6 +31,7 @@ from windscout.agents.settings import ENGINES, TrainSettings
 from windscout.agents.tabular import (
     ALGORITHMS,
     TabularAgent,
+    found_sets,
     reference_episode,
 )
 from windscout.config import ScenarioConfig, scenario_to_yaml
@@ -137,6 +138,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     may share a `SurveyModel` of `cfg` (and its perception memo) between runs."""
     out = Path(out) if out is not None else None
     model = model if model is not None else SurveyModel(cfg)
+    n_found = found_sets(cfg, settings.state)
     plan = training_plan(cfg, settings, model)
     total = settings.episodes
     if out is not None and (out / AGENT_FILE).exists() and not resume:
@@ -150,7 +152,8 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     else:
         agent = TabularAgent.create(model.grid.next_cell, settings.algo, alpha=settings.alpha,
                                     gamma=settings.gamma, battery_bins=settings.battery_bins,
-                                    leaving_q_init=cfg.reward.leaving_q_init)
+                                    leaving_q_init=cfg.reward.leaving_q_init,
+                                    q_init=settings.q_init, found_sets=n_found)
         rng_state = seed_state(settings.seed)
         records = pd.DataFrame()
     parts = [records] if len(records) else []

@@ -140,6 +140,23 @@ class WorldTables:
         return self.perception.table()
 
     @cached_property
+    def found_bits(self) -> np.ndarray:
+        """(n, A) int64: bit g set where the move detects something within `match_radius_m`
+        of goal g. The one definition of "goal g is found": once a move flown so far has
+        such a detection (the found-set state of the learners, agents/tabular.py)."""
+        offsets, positions = self.detection_table
+        balls = self.perception.balls.positions_m
+        bits = np.zeros(len(offsets) - 1, np.int64)
+        if len(positions) and len(balls):
+            dx = positions[:, None, 0] - balls[None, :, 0]
+            dy = positions[:, None, 1] - balls[None, :, 1]
+            near = dx * dx + dy * dy <= self.match_radius_m * self.match_radius_m
+            weights = np.left_shift(np.int64(1), np.arange(len(balls), dtype=np.int64))
+            move_of = np.repeat(np.arange(len(bits)), np.diff(offsets))
+            np.bitwise_or.at(bits, move_of, (near * weights).sum(axis=1).astype(np.int64))
+        return bits.reshape(self.next_cell.shape)
+
+    @cached_property
     def reward_values(self) -> np.ndarray:
         """The rewards as one array, in the order the compiled step reads them."""
         r = self.rewards
