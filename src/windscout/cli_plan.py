@@ -2,6 +2,12 @@
 
     windscout optimum planar-5x5                         the exact optimum at the five winds
     windscout optimum planar-5x5 --wind 1 --json f.json  one wind, the flight as JSON
+    windscout optimum exploration-630 --ceiling          most goals on one battery (CP-SAT)
+
+Above the exact search's state cap the optimum is CP-SAT's (solver "cp-sat", not proven,
+with a lower bound of the grid problem; `planners.cpsat`). `--ceiling` reports the most
+goals one battery can find (a clairvoyant flight) with its bound; its `--json` records carry
+`planners.cpsat.CEILING_KEYS` instead.
 
 `--json` writes `rollouts_document` like `evaluate --json`; each record also carries the
 optimum's `proven`, `lower_bound`, `solver` and `seconds` (`planners.optimum.EXTRA_KEYS`:
@@ -30,6 +36,8 @@ def optimum_cmd(
         "--time-limit", min=0.0, help="Seconds each wind level's search may take.")] = 60.0,
     json_: opts.JsonOption = None,
     png: Annotated[Path | None, typer.Option(help="Also draw the plans as PNG.")] = None,
+    ceiling: Annotated[bool, typer.Option(
+        "--ceiling", help="The most goals one battery can find instead (CP-SAT).")] = False,
     set_: opts.SetOption = None,
 ) -> None:
     """The least battery energy that finds every goal with the goals known (the
@@ -46,6 +54,9 @@ def optimum_cmd(
     cfg = opts.scenario_from_cli(scenario, set_)
     model = SurveyModel(cfg)
     winds = PAPER_WIND_LEVELS if wind is None else (wind,)
+    if ceiling:
+        _ceiling(model, cfg.name, winds, layout, time_limit, json_)
+        return
     found = [solve_optimum(model, w, layout, time_limit_s=time_limit) for w in winds]
     table = Table(title=f"optimum with known goals on {cfg.name}, layout {layout}")
     for col in ("wind", "energy %", "goals", "steps", "recharges", "proven", "bound %",
@@ -73,6 +84,29 @@ def optimum_cmd(
         from windscout.viz import write_paths_figure
 
         opts.console.print(f"wrote {write_paths_figure(png, cfg, rollouts, cfg.name)}")
+
+
+def _ceiling(model, name: str, winds, layout: int, time_limit: float,
+             json_: Path | None) -> None:
+    from windscout.agents.evaluate import json_safe
+    from windscout.files import write_text
+    from windscout.planners.cpsat import solve_ceiling
+    from windscout.world.rollout import rollouts_document
+
+    found = [solve_ceiling(model, w, layout, time_limit_s=time_limit) for w in winds]
+    table = Table(title=f"most goals on one battery on {name}, layout {layout} (goals known)")
+    for col in ("wind", "goals found", "energy %", "proven", "bound", "solver", "seconds"):
+        table.add_column(col, justify="right")
+    for c in found:
+        table.add_row(f"{c.rollout.wind_level:+g}", f"{c.found}/{c.goals}", f"{c.energy:.3f}",
+                      "yes" if c.proven else "no", str(c.upper_bound), c.solver,
+                      f"{c.seconds:.2f}")
+    opts.console.print(table)
+    if json_ is not None:
+        doc = rollouts_document([c.rollout for c in found], scenario=name, layout=layout)
+        doc["rollouts"] = [c.record() for c in found]
+        write_text(json_, json.dumps(json_safe(doc), indent=2) + "\n")
+        opts.console.print(f"wrote {json_}")
 
 
 def register(app: typer.Typer) -> None:

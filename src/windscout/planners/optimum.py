@@ -126,9 +126,10 @@ def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
     deadline = t0 + time_limit_s
     n_states = tables.grid.n_cells << gs.n_goals
     if n_states > MAX_STATES:
-        raise WindscoutError(
-            f"{tables.grid.n_cells} cells x 2^{gs.n_goals} goal sets = {n_states} states: too "
-            f"large for the exact optimum (at most {MAX_STATES})")
+        # too large for the exact search: CP-SAT on the sighting graph (planners.cpsat)
+        from windscout.planners.cpsat import cpsat_optimum
+
+        return cpsat_optimum(tables, gs, t0=t0, time_limit_s=time_limit_s)
     h = sighting_bounds(tables, gs)
     if tables.charger < 0 and n_states > COMPILED_STATES:
         found, solver = _search_compiled(tables, gs), "dijkstra (numba)"
