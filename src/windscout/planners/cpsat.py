@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -248,7 +247,11 @@ def _solve_circuit(start_cost: np.ndarray, arcs: np.ndarray, goal: np.ndarray, *
     # solve
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = max(time_limit_s, 0.01)
-    solver.parameters.num_workers = max(2, min(8, os.cpu_count() or 2))
+    # One worker and a fixed seed: the same instance gives the same plan whenever the search
+    # ends by itself (status OPTIMAL); a search stopped by the time limit depends on how far
+    # this machine got, and says so (proven false, the bound beside it).
+    solver.parameters.num_workers = 1
+    solver.parameters.random_seed = 0
     status = solver.Solve(model)
     name = solver.StatusName(status)
     bound = solver.BestObjectiveBound()
