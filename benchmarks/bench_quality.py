@@ -4,8 +4,9 @@
 
 Scenarios planar-5x5 and altitude-3d × the paper's five wind levels × planners: the sweep
 along x, along y and along the axis the energy model says is cheaper (`best`), the lawnmower
-(best axis, side overlap 0.6, layer 0 = 30 m), the greedy planner, and RL (Q-learning trained
-at that wind with the default settings, seed 0, then flown greedily by `evaluate`). Every
+(best axis, side overlap 0.6, layer 0 = 30 m), the greedy planner, RL (Q-learning trained
+at that wind with the default settings, seed 0, then flown greedily by `evaluate`) and RL on
+the found-set state (`--state found`, its own defaults, seed 0). Every
 flight goes through `world.dynamics.step` on goal layout 0 with live perception. Columns:
 energy (battery %), goals found, steps, and the seconds RL trained (0 for a baseline). With
 --json the last line is a JSON object {"rows": [...]}.
@@ -54,6 +55,17 @@ def _rl(tables, cfg, episodes):
             settings)
 
 
+def _rl_found(tables, cfg, episodes):
+    """Q-learning on the found-set state with that state's own defaults (--state found)."""
+    settings = TrainSettings(state="found", wind=tables.wind_level, seed=0)
+    t0 = time.perf_counter()
+    agent = train(cfg, settings).agent
+    train_s = time.perf_counter() - t0
+    return (evaluate(agent, cfg, tables.wind_level, tables.layout), train_s,
+            f"q, --state found, {settings.episodes} episodes, seed 0",
+            {"algo": "q", "state": "found", "episodes": settings.episodes, "seed": 0})
+
+
 def _optimum(tables, cfg, episodes):
     opt = solve_optimum(SurveyModel(cfg), tables.wind_level, tables.layout)
     proof = "proven" if opt.proven else f"bound {opt.lower_bound:.1f} %"
@@ -70,6 +82,7 @@ PLANNERS = {
     "lawnmower": _baseline("lawnmower", axis="best"),
     "greedy": _baseline("greedy"),
     "rl": _rl,
+    "rl found": _rl_found,
 }
 # column -> (header, format, value of a row)
 COLUMNS = {
