@@ -48,12 +48,12 @@ from ortools.sat.python import cp_model
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from windscout.errors import ConfigError, WindscoutError
-from windscout.planners.goal_sets import GoalSets, goal_sets
+from windscout.errors import WindscoutError
+from windscout.planners.goal_sets import GoalSets
 from windscout.planners.optimum import (
     POLICY,
     Optimum,
-    _check_seen,
+    prepare,
     sighting_bounds,
 )
 from windscout.world.dynamics import WorldTables
@@ -550,15 +550,7 @@ def solve_ceiling(model: SurveyModel, wind_level: float, layout: int = 0, *,
 
 def _prepare(model: SurveyModel, wind_level: float, layout: int
              ) -> tuple[WorldTables, GoalSets]:
-    if layout < 0:
-        raise ConfigError(f"layout {layout}: must be >= 0")
-    tables = model.tables(wind_level, layout)
-    if tables.costs is None:
-        raise ConfigError(f"wind.kind {model.cfg.wind.kind!r} changes with time: CP-SAT "
-                          "needs fixed move costs (a steady wind)")
-    gs = goal_sets(tables)
-    _check_seen(tables, gs)
-    return tables, gs
+    return prepare(model, wind_level, layout, "CP-SAT")
 
 
 def _left(deadline: float, share: float) -> float:

@@ -127,6 +127,21 @@ def optimum_or_reason(model: SurveyModel, wind_level: float, layout: int = 0, *,
         return None, str(exc)
 
 
+def prepare(model: SurveyModel, wind_level: float, layout: int, what: str
+            ) -> tuple[WorldTables, GoalSets]:
+    """The tables and goal sets of an instance, refusing what no solver can take: a layout
+    index < 0, a wind that changes with time, a goal no camera move detects."""
+    if layout < 0:
+        raise ConfigError(f"layout {layout}: must be >= 0")
+    tables = model.tables(wind_level, layout)
+    if tables.costs is None:
+        raise ConfigError(f"wind.kind {model.cfg.wind.kind!r} changes with time: {what} "
+                          "needs fixed move costs (a steady wind)")
+    gs = goal_sets(tables)
+    _check_seen(tables, gs)
+    return tables, gs
+
+
 def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
                   time_limit_s: float = 60.0) -> Optimum:
     """The least-energy flight that finds every goal of `layout` at `wind_level`.
@@ -136,14 +151,7 @@ def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
     (naming the goal and why), an instance too large for the exact search, or a search that
     found no plan within `time_limit_s`."""
     t0 = time.perf_counter()
-    if layout < 0:
-        raise ConfigError(f"layout {layout}: must be >= 0")
-    tables = model.tables(wind_level, layout)
-    if tables.costs is None:
-        raise ConfigError(f"wind.kind {model.cfg.wind.kind!r} changes with time: the "
-                          "optimum needs fixed move costs (a steady wind)")
-    gs = goal_sets(tables)
-    _check_seen(tables, gs)
+    tables, gs = prepare(model, wind_level, layout, "the optimum")
     deadline = t0 + time_limit_s
     n_states = tables.grid.n_cells << gs.n_goals
     if n_states > MAX_STATES:
