@@ -66,16 +66,7 @@ def _rl_found(tables, cfg, episodes):
             {"algo": "q", "state": "found", "episodes": settings.episodes, "seed": 0})
 
 
-def _optimum(tables, cfg, episodes):
-    opt = solve_optimum(SurveyModel(cfg), tables.wind_level, tables.layout)
-    proof = "proven" if opt.proven else f"bound {opt.lower_bound:.1f} %"
-    label = f"{opt.solver}, {proof}"
-    return opt.rollout, opt.seconds, label, {"proven": opt.proven, "solver": opt.solver,
-                                              "lower_bound": opt.lower_bound}
-
-
 PLANNERS = {
-    "optimum": _optimum,
     "sweep x": _baseline("sweep", axis="x"),
     "sweep y": _baseline("sweep", axis="y"),
     "sweep best": _baseline("sweep", axis="best"),
@@ -94,13 +85,6 @@ COLUMNS = {
 }
 
 
-class _Best:
-    """The optimum's energy, as `gap_pct` reads it."""
-
-    def __init__(self, energy: float) -> None:
-        self.energy = energy
-
-
 def rows(episodes: int) -> list[dict]:
     out = []
     for scenario in SCENARIOS:
@@ -108,13 +92,15 @@ def rows(episodes: int) -> list[dict]:
         model = SurveyModel(cfg)
         for w in PAPER_WIND_LEVELS:
             tables = model.tables(w, 0, live=True)
-            best = None
-            for name, run in PLANNERS.items():
-                ro, train_s, label, choices = run(tables, cfg, episodes)
-                if name == "optimum":
-                    best = _Best(ro.energy)
+            opt = solve_optimum(model, w, 0)
+            proof = "proven" if opt.proven else f"bound {opt.lower_bound:.1f} %"
+            flights = [("optimum", (opt.rollout, opt.seconds, f"{opt.solver}, {proof}",
+                                    {"proven": opt.proven, "solver": opt.solver,
+                                     "lower_bound": opt.lower_bound}))]
+            flights += [(name, run(tables, cfg, episodes)) for name, run in PLANNERS.items()]
+            for name, (ro, train_s, label, choices) in flights:
                 out.append({"scenario": scenario, "wind": float(w), "planner": name,
-                            "energy": ro.energy, "gap_pct": gap_pct(ro, best),
+                            "energy": ro.energy, "gap_pct": gap_pct(ro, opt),
                             "detected": ro.detected, "goals": ro.goals,
                             "steps": ro.steps, "termination": ro.termination,
                             "train_s": train_s, "label": label, "choices": choices})

@@ -424,7 +424,7 @@ def solve_cpsat(model: SurveyModel, wind_level: float, layout: int = 0, *,
     unless the battery is unlimited). Raises `WindscoutError` as `solve_optimum` does, and
     where CP-SAT finds no tour within `time_limit_s`."""
     t0 = time.perf_counter()
-    tables, gs = _prepare(model, wind_level, layout)
+    tables, gs = prepare(model, wind_level, layout, "CP-SAT")
     return cpsat_optimum(tables, gs, t0=t0, time_limit_s=time_limit_s)
 
 
@@ -512,7 +512,7 @@ def solve_ceiling(model: SurveyModel, wind_level: float, layout: int = 0, *,
     if cached is not None and (cached[1].proven or cached[0] >= time_limit_s):
         return cached[1]
     t0 = time.perf_counter()
-    tables, gs = _prepare(model, wind_level, layout)
+    tables, gs = prepare(model, wind_level, layout, "CP-SAT")
     deadline = t0 + time_limit_s
     graph = sighting_graph(tables, gs)
     cap = None if tables.unlimited else tables.full_battery_pct
@@ -547,10 +547,6 @@ def solve_ceiling(model: SurveyModel, wind_level: float, layout: int = 0, *,
 
 
 # -- helpers ----------------------------------------------------------------------------------
-
-def _prepare(model: SurveyModel, wind_level: float, layout: int
-             ) -> tuple[WorldTables, GoalSets]:
-    return prepare(model, wind_level, layout, "CP-SAT")
 
 
 def _left(deadline: float, share: float) -> float:
