@@ -8,7 +8,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from windscout.agents.rng import SplitMix64, hashed_uniform, nb_index, nb_uniform, seed_state
+from windscout.agents.rng import (
+    SplitMix64,
+    hashed_uniform,
+    hashed_uniforms,
+    nb_index,
+    nb_uniform,
+    seed_state,
+)
 from windscout.agents.schedules import episodic_epsilon, make_plan
 from windscout.agents.settings import TrainSettings
 from windscout.agents.tabular import TabularAgent, as_grid, battery_bin
@@ -51,6 +58,13 @@ def test_seeds_and_counters_give_distinct_streams():
     draws = [hashed_uniform(3, 1, e) for e in range(1000)]
     assert len(set(draws)) == 1000 and 0.4 < np.mean(draws) < 0.6
     assert hashed_uniform(3, 1, 17) == draws[17]
+
+
+@given(st.integers(0, 2**31), st.integers(0, 5),
+       st.lists(st.integers(0, 2**40), min_size=1, max_size=20))
+def test_the_batched_counter_draws_equal_the_scalar_ones(seed, stream, counters):
+    batched = hashed_uniforms(seed, stream, np.array(counters, np.uint64))
+    assert batched.tolist() == [hashed_uniform(seed, stream, c) for c in counters]
 
 
 def test_episodic_epsilon_is_the_papers_formula():

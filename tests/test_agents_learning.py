@@ -10,6 +10,7 @@ import pytest
 from windscout.agents.evaluate import evaluate
 from windscout.agents.training import TrainSettings, train
 from windscout.config import load_scenario
+from windscout.errors import ConfigError
 from windscout.planners.coverage import fly_coverage
 from windscout.world.labels import LabelSet
 from windscout.world.model import SurveyModel
@@ -158,3 +159,38 @@ def test_the_found_set_state_plans_a_survey_that_finds_every_goal(tmp_path):
     ro = evaluate(saved.agent, cfg, 1.0)
     assert ro.termination == "all_found" and ro.detected == ro.goals == 4, ro.path
     assert len(set(ro.path)) == len(ro.path)  # no cell twice
+
+
+def test_restarts_keep_the_run_whose_greedy_flight_scores_best(tmp_path):
+    """restarts = k trains k independent runs (restart 0 is the plain run) and keeps the one
+    with the best greedy return; restarts.json says which, and a run stopped between two
+    restarts resumes to the same agent."""
+    import json
+    import shutil
+
+    from windscout.agents.io import load_agent
+    from windscout.agents.training import greedy_score, restart_seed
+
+    cfg = load_scenario("planar-5x5")
+    settings = TrainSettings(state="found", wind=1.0, seed=2, restarts=3)
+    result = train(cfg, settings, tmp_path / "run")
+    runs = [load_agent(tmp_path / "run" / f"restart-{k}") for k in range(3)]
+    assert [r.settings["seed"] for r in runs] == [2, restart_seed(2, 1), restart_seed(2, 2)]
+    scores = [greedy_score(r.agent, cfg, settings) for r in runs]
+    assert len(set(scores)) > 1  # the restarts differ, so the choice means something
+    best = int(np.argmax(scores))
+    np.testing.assert_array_equal(result.agent.tables, runs[best].agent.tables)
+    summary = json.loads((tmp_path / "run" / "restarts.json").read_text())
+    assert summary["chosen"] == best
+    assert [r["greedy_return"] for r in summary["restarts"]] == scores
+
+    stopped = tmp_path / "stopped"  # as if killed after the first restart
+    shutil.copytree(tmp_path / "run", stopped)
+    for name in ("agent.npz", "restarts.json", "episodes.parquet"):
+        (stopped / name).unlink()
+    shutil.rmtree(stopped / "restart-1")
+    shutil.rmtree(stopped / "restart-2")
+    resumed = train(cfg, settings, stopped, resume=True)
+    np.testing.assert_array_equal(resumed.agent.tables, result.agent.tables)
+    with pytest.raises(ConfigError, match="restarts"):
+        TrainSettings(restarts=0)

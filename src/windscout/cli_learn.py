@@ -194,6 +194,7 @@ def train_cmd(
     battery_bins: Annotated[int | None, _setting("battery_bins")] = None,
     q_init: Annotated[float | None, _setting("q_init")] = None,
     state: Annotated[str | None, _setting("state")] = None,
+    restarts: Annotated[int | None, _setting("restarts")] = None,
     checkpoint_every: Annotated[int | None, _setting("checkpoint_every")] = None,
     set_: SetOption = None,
 ) -> None:
@@ -214,7 +215,7 @@ def train_cmd(
         "engine": engine,
         "schedule": schedule, "epsilon": epsilon, "epsilon_init": epsilon_init,
         "phase1_share": phase1_share, "alpha": alpha, "gamma": gamma,
-        "battery_bins": battery_bins, "q_init": q_init, "state": state,
+        "battery_bins": battery_bins, "q_init": q_init, "state": state, "restarts": restarts,
         "checkpoint_every": checkpoint_every})
     found_sets(cfg, settings.state)  # refuse a scenario the state does not fit, before any output
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
@@ -225,7 +226,8 @@ def train_cmd(
         TextColumn("return {task.fields[ret]:>+8.1f}"), TextColumn("ε {task.fields[eps]:.3f}"),
         TextColumn("found {task.fields[found]}"), TimeElapsedColumn(), console=console,
     ) as bar:
-        task = bar.add_task("train", total=settings.episodes, ret=0.0, eps=1.0, found="-")
+        task = bar.add_task("train", total=settings.episodes * settings.restarts, ret=0.0,
+                            eps=1.0, found="-")
 
         def progress(done: int, total: int, last: dict) -> None:
             bar.update(task, completed=done, ret=float(last["return"]),

@@ -27,7 +27,6 @@ from windscout.world.compiled import (
     mask_bits,
     step_arrays,
 )
-from windscout.world.dynamics import NAMES
 from windscout.world.model import SurveyModel
 
 
@@ -302,4 +301,3 @@ def _kernel(algo: int, found: bool):
 
 _KERNELS = {(code, found): _kernel(code, found) for code in range(len(ALGO_CODE))
             for found in (False, True)}
-TERMINATION_NAMES = np.array(NAMES, dtype=object)  # a kernel's termination code -> its name

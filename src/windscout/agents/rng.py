@@ -43,6 +43,12 @@ def hashed_uniform(seed: int, stream: int, counter: int) -> float:
     return (z >> 11) * TWO_POW_M53
 
 
+def hashed_uniforms(seed: int, stream: int, counters: np.ndarray) -> np.ndarray:
+    """`hashed_uniform` of every counter at once (float64, one per counter), in numba."""
+    base = (seed_state(seed, stream) - GOLDEN) & MASK64  # nb_uniform adds GOLDEN back
+    return _hashed_uniforms(np.uint64(base), np.asarray(counters, dtype=np.uint64).ravel())
+
+
 class SplitMix64:
     """The Python generator. `uniform()` gives floats in [0, 1); `state` is the uint64 state."""
 
@@ -92,3 +98,11 @@ def nb_index(state: np.uint64, n: int) -> tuple[np.uint64, int]:
     if k >= n:
         k = n - 1
     return state, k
+
+
+@njit(cache=True, error_model="numpy")
+def _hashed_uniforms(base: np.uint64, counters: np.ndarray) -> np.ndarray:
+    out = np.empty(counters.shape[0])
+    for i in range(counters.shape[0]):
+        _, out[i] = nb_uniform(base + counters[i] * _GOLDEN)
+    return out

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from windscout.agents.rng import hashed_uniform
+from windscout.agents.rng import hashed_uniforms
 from windscout.errors import ConfigError
 
 SCHEDULES = ("two-phase", "episodic", "constant")
@@ -65,7 +65,8 @@ def make_plan(
       per wind level in the order given, at constant ε = `epsilon`; phase 2, the rest, wind
       drawn per episode, ε from eq:episodic over the phase-2 episodes.
 
-    `layout_of(e)` gives episode e's goal layout (relocation every N episodes).
+    `layout_of(e)` gives the goal layout of every episode of the array e (relocation every
+    N episodes); a single number means one layout for all.
     """
     if schedule not in SCHEDULES:
         raise ConfigError(f"schedule {schedule!r}: allowed are {', '.join(SCHEDULES)}")
@@ -81,9 +82,8 @@ def make_plan(
         raise ConfigError("needs at least one wind level")
     n = int(episodes)
     levels_arr = np.asarray(levels, dtype=np.float64)
-    drawn = np.array([levels_arr[min(len(levels) - 1, int(hashed_uniform(seed, WIND_STREAM, e)
-                                                         * len(levels)))] for e in range(n)],
-                     dtype=np.float64).reshape(n)
+    picks = (hashed_uniforms(seed, WIND_STREAM, np.arange(n)) * len(levels)).astype(np.int64)
+    drawn = levels_arr[np.minimum(picks, len(levels) - 1)]
     phase = np.full(n, 2, np.int64)
     wind = drawn.copy()
     if schedule == "constant":
@@ -99,6 +99,6 @@ def make_plan(
         eps = np.empty(n)
         eps[:n1] = float(epsilon)
         eps[n1:] = episodic_epsilon(np.arange(n - n1), max(n - n1, 1), epsilon_init)
-    layout = np.array([int(layout_of(e)) for e in range(n)], np.int64).reshape(n)
+    layout = np.broadcast_to(np.asarray(layout_of(np.arange(n)), np.int64), (n,)).copy()
     return TrainingPlan(phase=phase, wind_level=wind, epsilon=eps.astype(np.float64),
                         layout=layout)

@@ -27,10 +27,10 @@ _CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 _INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
               "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
               "phase1_share": (0.0, 1.0, True, True)}
-_MINIMA = {"episodes": 0, "layout": 0, "battery_bins": 1, "checkpoint_every": 1}
+_MINIMA = {"episodes": 0, "layout": 0, "battery_bins": 1, "checkpoint_every": 1, "restarts": 1}
 # The found-set state's own defaults for the settings not given (measured: see its field).
 FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "epsilon_init": 0.5,
-                  "q_init": 300.0, "checkpoint_every": 50_000}
+                  "q_init": 300.0, "checkpoint_every": 50_000, "restarts": 8}
 
 
 class TrainSettings(BaseModel):
@@ -71,6 +71,10 @@ class TrainSettings(BaseModel):
                        "brings its own defaults for the settings not given: "
                        + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
                                    for k, v in FOUND_DEFAULTS.items()))
+    restarts: int = Field(1, description="independent runs of the learner, restart k >= 1 "
+                          "from a seed drawn from seed and k; the run keeps the one whose "
+                          "greedy flight earns the highest return at the training winds (the "
+                          "env's own reward, nothing from the optimum)")
     engine: str = Field("compiled", description="compiled (numba over the world's tables) or "
                         "reference (drives the Gymnasium env; the same Q-table, slower)")
     checkpoint_every: int = Field(500, description="checkpoint agent.npz every this many "

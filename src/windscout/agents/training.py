@@ -14,6 +14,7 @@ checkpoint with `resume=True` and ends with the same Q-table as a run never stop
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,8 +23,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.compute  # noqa: F401  (pa.compute)
 
-from windscout.agents.compiled import TERMINATION_NAMES, check_compilable, run_compiled
+from windscout.agents.compiled import check_compilable, run_compiled
 from windscout.agents.io import load_agent, save_agent
 from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
 from windscout.agents.schedules import TrainingPlan, make_plan
@@ -37,13 +40,16 @@ from windscout.agents.tabular import (
 from windscout.config import ScenarioConfig, scenario_to_yaml
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write
+from windscout.world.dynamics import NAMES
 from windscout.world.model import SurveyModel, wind_index
 
 AGENT_FILE = "agent.npz"
 EPISODES_FILE = "episodes.parquet"
 CURVE_FILE = "learning_curve.png"
-MAX_CHUNK = {"compiled": 500, "reference": 20}  # episodes between progress reports
+MAX_CHUNK = {"compiled": 5000, "reference": 20}  # episodes between progress reports
 ENV_SEED_STREAM = 2
+RESTART_STREAM = 3  # restart k >= 1 draws its seed from stream RESTART_STREAM + k
+RESTARTS_FILE = "restarts.json"
 RECORD_COLUMNS = ("episode", "phase", "wind_level", "wind_index", "layout", "epsilon", "return",
                   "steps", "energy", "detected", "goals", "termination", "battery_end",
                   "recharges", "flight_time_s")
@@ -87,15 +93,36 @@ def env_seed(seed: int, episode: int) -> int:
     return mix64((seed_state(seed, ENV_SEED_STREAM) + episode) & MASK64) >> 1
 
 
-def _records(plan: TrainingPlan, e0: int, rows: dict[str, np.ndarray]) -> pd.DataFrame:
+def _records(plan: TrainingPlan, e0: int, rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns of episodes e0… (RECORD_COLUMNS), from the plan and an engine's rows."""
     n = len(rows["return"])
     sl = slice(e0, e0 + n)
-    return pd.DataFrame({
+    return {
         "episode": np.arange(e0, e0 + n, dtype=np.int64),
         "phase": plan.phase[sl], "wind_level": plan.wind_level[sl],
-        "wind_index": np.array([wind_index(w) for w in plan.wind_level[sl]], np.int64),
+        "wind_index": wind_index(plan.wind_level[sl]),
         "layout": plan.layout[sl], "epsilon": plan.epsilon[sl], **rows,
-    })
+    }
+
+
+def restart_seed(seed: int, k: int) -> int:
+    """The seed of restart k of a run with `seed`: the run's own for k = 0 (so one restart
+    is the plain run), a counter-based draw for the others."""
+    return int(seed) if k == 0 else int(seed_state(seed, RESTART_STREAM + k) >> 33)
+
+
+def _frame(records: pd.DataFrame, chunks: list[dict[str, np.ndarray]]) -> pd.DataFrame:
+    """The records so far: those resumed from, then the chunks run since (one frame built
+    once, not one per chunk)."""
+    if not chunks:
+        return records if len(records) else pd.DataFrame(columns=RECORD_COLUMNS)
+    columns = {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
+    # termination codes -> names, in arrow (a Python object per episode costs more than
+    # the episode)
+    names = pa.compute.take(pa.array(NAMES, pa.large_string()), pa.array(columns["termination"]))
+    columns["termination"] = pd.array(names, dtype=pd.StringDtype("pyarrow", na_value=np.nan))
+    new = pd.DataFrame(columns)
+    return pd.concat([records, new], ignore_index=True) if len(records) else new
 
 
 def _write_outputs(out: Path, agent: TabularAgent, cfg: ScenarioConfig,
@@ -134,10 +161,12 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
           resume: bool = False, progress: Progress | None = None,
           model: SurveyModel | None = None) -> TrainResult:
     """Train an agent; see the module docstring. `progress(done, total, last_record)` is
-    called after every chunk of episodes (at most 500 compiled or 20 reference). `model`
+    called after every chunk of episodes (at most 5000 compiled or 20 reference). `model`
     may share a `SurveyModel` of `cfg` (and its perception memo) between runs."""
     out = Path(out) if out is not None else None
     model = model if model is not None else SurveyModel(cfg)
+    if settings.restarts > 1:
+        return _train_restarts(cfg, settings, out, resume, progress, model)
     n_found = found_sets(cfg, settings.state)
     plan = training_plan(cfg, settings, model)
     total = settings.episodes
@@ -156,7 +185,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
                                     q_init=settings.q_init, found_sets=n_found)
         rng_state = seed_state(settings.seed)
         records = pd.DataFrame()
-    parts = [records] if len(records) else []
+    chunks: list[dict[str, np.ndarray]] = []
     e = len(records)
     steps = 0
     learn_s = build_s = 0.0
@@ -174,11 +203,10 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
         env = SurveyEnv(config=cfg)
     while e < total:
         layout = int(plan.layout[e])
-        end = e + 1
-        limit = min(total, (e // settings.checkpoint_every + 1) * settings.checkpoint_every)
-        while (end < limit and plan.layout[end] == layout
-               and end - e < MAX_CHUNK[settings.engine]):
-            end += 1
+        limit = min(total, (e // settings.checkpoint_every + 1) * settings.checkpoint_every,
+                    e + MAX_CHUNK[settings.engine])
+        moved = np.flatnonzero(plan.layout[e + 1:limit] != layout)  # the goals relocate
+        end = e + 1 + int(moved[0]) if len(moved) else limit
         if env is None:
             t0 = time.perf_counter()
             tables = model.tables(float(plan.wind_level[e]), layout)
@@ -192,7 +220,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
                 "return": arrays.returns, "steps": arrays.steps, "energy": arrays.energy,
                 "detected": arrays.detected,
                 "goals": np.full(end - e, tables.n_goals, np.int64),
-                "termination": TERMINATION_NAMES[arrays.termination],
+                "termination": arrays.termination,  # codes; names in _frame
                 "battery_end": arrays.battery_end, "recharges": arrays.recharges,
                 "flight_time_s": arrays.flight_time_s,
             }
@@ -205,22 +233,73 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
             learn_s += time.perf_counter() - t0
             rng_state = rng.state
             rows = {key: np.array([r[key] for r in recs]) for key in recs[0]}
-            rows["termination"] = rows["termination"].astype(object)
+            rows["termination"] = np.array([NAMES.index(t) for t in rows["termination"]],
+                                           np.int64)
         chunk = _records(plan, e, rows)
         steps += int(chunk["steps"].sum())
-        parts.append(chunk)
+        chunks.append(chunk)
         e = end
         if progress is not None:
-            progress(e, total, chunk.iloc[-1].to_dict())
+            last = {key: column[-1:].tolist()[0] for key, column in chunk.items()}
+            progress(e, total, {**last, "termination": NAMES[last["termination"]]})
         if out is not None and e % settings.checkpoint_every == 0 and e < total:
-            _write_outputs(out, agent, cfg, settings, pd.concat(parts, ignore_index=True),
-                           rng_state)
-    records = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
-        columns=RECORD_COLUMNS)
+            _write_outputs(out, agent, cfg, settings, _frame(records, chunks), rng_state)
+    records = _frame(records, chunks)
     if out is not None:
         _write_outputs(out, agent, cfg, settings, records, rng_state)
     return TrainResult(agent=agent, records=records, rng_state=rng_state, steps=steps,
                        learn_s=learn_s, build_s=build_s, out=out)
+
+
+def _train_restarts(cfg: ScenarioConfig, settings: TrainSettings, out: Path | None,
+                    resume: bool, progress: Progress | None, model: SurveyModel) -> TrainResult:
+    """`settings.restarts` independent runs (each in out/restart-k, resumable on its own);
+    the one whose greedy flight scores best (`greedy_score`) becomes the run: its agent and
+    records are written to `out` like a single run's, and out/restarts.json says which."""
+    if out is not None and (out / AGENT_FILE).exists() and not resume:
+        raise ConfigError(f"{out} already holds a run ({AGENT_FILE}); pass --resume to "
+                          "continue it, or choose another --out")
+    if resume and (out is None or not ((out / AGENT_FILE).exists()
+                                       or (out / "restart-0" / AGENT_FILE).exists())):
+        raise ConfigError(f"nothing to resume: {out}/{AGENT_FILE} does not exist; start "
+                          "the run without --resume")
+    n, total = settings.restarts, settings.restarts * settings.episodes
+    runs, scores = [], []
+    for k in range(n):
+        sub = settings.model_copy(update={"restarts": 1,
+                                          "seed": restart_seed(settings.seed, k)})
+        sub_out = None if out is None else out / f"restart-{k}"
+        again = resume and sub_out is not None and (sub_out / AGENT_FILE).exists()
+
+        def report(done: int, _: int, last: dict[str, Any], k: int = k) -> None:
+            if progress is not None:
+                progress(k * settings.episodes + done, total, last)
+
+        runs.append(train(cfg, sub, sub_out, resume=again, progress=report, model=model))
+        scores.append(greedy_score(runs[-1].agent, cfg, settings))
+    best = int(np.argmax(scores))  # the first of equals
+    chosen = runs[best]
+    if out is not None:
+        summary = {"chosen": best, "score": "mean greedy return at the training winds",
+                   "restarts": [{"restart": k, "seed": restart_seed(settings.seed, k),
+                                 "greedy_return": scores[k]} for k in range(n)]}
+        atomic_write(out / RESTARTS_FILE,
+                     lambda tmp: tmp.write_text(json.dumps(summary, indent=2) + "\n"))
+        _write_outputs(out, chosen.agent, cfg, settings, chosen.records, chosen.rng_state)
+    return TrainResult(agent=chosen.agent, records=chosen.records, rng_state=chosen.rng_state,
+                       steps=sum(r.steps for r in runs), learn_s=sum(r.learn_s for r in runs),
+                       build_s=sum(r.build_s for r in runs), out=out)
+
+
+def greedy_score(agent: TabularAgent, cfg: ScenarioConfig, settings: TrainSettings) -> float:
+    """The mean return of the agent's greedy flights at the training winds, on the training
+    layout (`settings.layout`, else layout 0): how restarts are ranked."""
+    from windscout.agents.evaluate import evaluate
+
+    layout = 0 if settings.layout is None else settings.layout
+    levels = training_levels(cfg, settings.wind)
+    return float(np.mean([evaluate(agent, cfg, level, layout, live=False).return_
+                          for level in levels]))
 
 
 __all__ = ["ALGORITHMS", "ENGINES", "TrainResult", "TrainSettings", "train", "training_plan"]

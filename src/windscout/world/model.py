@@ -32,9 +32,14 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def wind_index(level: float) -> int:
-    """The Q-table's wind index: the nearest paper level (SPEC §2)."""
-    return int(np.argmin(np.abs(np.asarray(PAPER_WIND_LEVELS) - level)))
+def wind_index(level: float | np.ndarray) -> int | np.ndarray:
+    """The Q-table's wind index: the nearest paper level (SPEC §2); elementwise (int64) for
+    an array of levels."""
+    levels = np.asarray(level, dtype=np.float64)
+    distinct, inverse = np.unique(levels, return_inverse=True)  # a run has a few levels
+    index = np.argmin(np.abs(distinct[:, None] - np.asarray(PAPER_WIND_LEVELS)), axis=1)
+    return int(index[0]) if levels.ndim == 0 else index[inverse].astype(np.int64).reshape(
+        levels.shape)
 
 
 def build_power_model(cfg: ScenarioConfig) -> PowerModel:
@@ -205,7 +210,8 @@ class SurveyModel:
             self._perception[layout_index] = found
         return found
 
-    def layout_index(self, episode: int) -> int:
+    def layout_index(self, episode: int | np.ndarray) -> int | np.ndarray:
+        """The goal layout of episode `episode` (elementwise for an array of episodes)."""
         every = self.cfg.goals.relocate_every
         return 0 if every is None or self.cfg.goals.layout == "fixed" else episode // every
 
