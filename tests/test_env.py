@@ -287,3 +287,69 @@ def test_the_precomputed_perception_table_equals_live_detection(scenario, overri
             expected = live.move(cell, action)
             assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
         assert len(positions) > 0
+
+
+def _random_balls(rng: np.random.Generator, size_m: tuple[float, float]):
+    """A random layout that stresses the batch: clusters (balls touching or sharing rows),
+    balls at the field's edges, radii from under the detector's minimum area to large."""
+    from windscout.vision import Balls
+
+    count = int(rng.integers(1, 25))
+    width, height = size_m
+    positions = rng.uniform([0.0, 0.0], [width, height], size=(count, 2))
+    clustered = rng.random(count) < 0.4
+    anchors = positions[rng.integers(0, count, size=count)]
+    positions[clustered] = anchors[clustered] + rng.normal(0.0, 1.5, size=(clustered.sum(), 2))
+    return Balls(positions, rng.uniform(0.05, 1.4, size=count))
+
+
+def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_layouts():
+    """The fast table (vision.batch: pixel boxes only, compiled labelling) against the
+    renderer and the detector on every distinct pose it holds, bit for bit, on random layouts;
+    the undecided poses (cv2's labelling order) are taken live and counted."""
+    from windscout.vision.batch import detect_poses
+    from windscout.world.model import SurveyModel
+    from windscout.world.perception import MovePerception
+
+    model = SurveyModel(windscout.load_scenario(
+        "exploration-630", {"world.size_cells": [6, 6], "world.altitudes_m": [30.0, 60.0, 90.0]}))
+    grid, poses = model.grid, model.move_poses
+    rng = np.random.default_rng(9)
+    decided = undecided = 0
+    for _ in range(10):
+        balls = _random_balls(rng, grid.size_m)
+        perception = MovePerception(grid, model.renderer, model.detector, balls,
+                                    move_poses=poses)
+        offsets, positions = perception.table()
+        counts, found, open_ = detect_poses(model.renderer, model.detector, poses.unique_m,
+                                            balls)
+        live = [perception.frame_detections(p) for p in poses.unique_m]
+        for p in np.flatnonzero(~open_):
+            assert np.array_equal(found[p, :counts[p]], live[p])
+        decided += int((counts > 0).sum())
+        undecided += int(open_.sum())
+        for move in range(grid.n_cells * grid.n_actions):
+            frames = [live[f] for f in poses.frame_of[move] if f >= 0]
+            expected = np.concatenate(frames) if frames else np.zeros((0, 2))
+            assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
+            assert np.array_equal(perception.move(*divmod(move, grid.n_actions)), expected)
+    assert decided > 100 and undecided > 0  # both paths taken
+
+
+def test_a_detector_that_sees_the_background_falls_back_to_the_reference():
+    from windscout.vision import Balls, ColourDetector
+    from windscout.vision.batch import batch_applies
+    from windscout.world.model import SurveyModel
+    from windscout.world.perception import MovePerception
+
+    model = SurveyModel(windscout.load_scenario("planar-5x5"))
+    everything = ColourDetector(model.camera, (0, 0, 0), (255, 255, 255))
+    assert not batch_applies(model.renderer, everything)
+    assert batch_applies(model.renderer, model.detector)
+    balls = Balls(np.array([[10.0, 10.0]]), np.array([0.5]))
+    perception = MovePerception(model.grid, model.renderer, everything, balls)
+    offsets, positions = perception.table()
+    live = MovePerception(model.grid, model.renderer, everything, balls, cache=False)
+    for move in range(model.grid.n_cells * model.grid.n_actions):
+        expected = live.move(*divmod(move, model.grid.n_actions))
+        assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)

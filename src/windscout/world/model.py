@@ -24,7 +24,7 @@ from windscout.vision import ColourDetector, NumpyRenderer, Palette, PinholeCame
 from windscout.world.dynamics import WorldTables
 from windscout.world.goals import goal_layout
 from windscout.world.grid import DOWN, UP, Grid
-from windscout.world.perception import MovePerception
+from windscout.world.perception import MovePerception, MovePoses
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -188,6 +188,11 @@ class SurveyModel:
 
     # -- perception --------------------------------------------------------------------------
 
+    @cached_property
+    def move_poses(self) -> MovePoses:
+        """The camera poses of every move, shared by the layouts' perception tables."""
+        return MovePoses(self.grid, self.cfg.camera.frames_per_move)
+
     def perception(self, layout_index: int = 0, cache: bool | None = None) -> MovePerception:
         """What each move detects in layout `layout_index` (memoised per layout when cached)."""
         use_cache = self.cfg.perception.cache if cache is None else cache
@@ -199,7 +204,8 @@ class SurveyModel:
         if found is None:
             found = MovePerception(self.grid, self.renderer, self.detector,
                                    goal_layout(self.cfg, layout_index),
-                                   self.cfg.camera.frames_per_move, cache=True)
+                                   self.cfg.camera.frames_per_move, cache=True,
+                                   move_poses=self.move_poses)
             if len(self._perception) >= 8:  # keep a few layouts, drop the oldest
                 self._perception.pop(next(iter(self._perception)))
             self._perception[layout_index] = found

@@ -5,6 +5,12 @@ The world is static within a goal layout, so `MovePerception(cache=True)` runs t
 renderer and detector once per camera pose and layout and reuses the result; `cache=False`
 renders and detects on every call. Both give the same detections: the renderer is a pure
 function of the pose and the layout.
+
+`table()` holds every move's detections for the compiled trainer. It is built by the batch of
+`vision.batch` (the renderer's and the detector's arithmetic over the pixel boxes of the balls,
+in numba) over the distinct poses of `MovePoses`, which do not depend on the goals and are
+shared across layouts; `_build_table_reference` builds the same table with the renderer and
+the detector on every pose (tests/test_env.py checks they agree, bit for bit).
 """
 
 from __future__ import annotations
@@ -12,9 +18,66 @@ from __future__ import annotations
 import numpy as np
 
 from windscout.vision import Balls, ColourDetector, NumpyRenderer
+from windscout.vision.batch import batch_applies, detect_poses
 from windscout.world.grid import Grid
 
 _EMPTY = np.zeros((0, 2))
+
+
+class MovePoses:
+    """The camera poses of every move of a grid, `frames_per_move` per move; they do not
+    depend on the goals, so one instance serves every layout.
+
+    `fractions` (frames,): where along the move each frame is taken (0 start, 1 end).
+    `all_m` (n_cells·n_actions, frames, 3) metres, NaN where the move leaves the grid.
+    `unique_m` (u, 3): the distinct poses; `frame_of` (n_cells·n_actions, frames) int64, the
+    row of `unique_m` each frame is (−1 where the move leaves). `min_height_m`: the lowest Z.
+    """
+
+    def __init__(self, grid: Grid, frames_per_move: int = 3) -> None:
+        n = frames_per_move
+        self.fractions = np.array([1.0]) if n == 1 else np.linspace(0.0, 1.0, n)
+        dst = grid.next_cell.reshape(-1)
+        src = np.repeat(np.arange(grid.n_cells), grid.n_actions)
+        a = grid.centres_m[src][:, None, :]
+        b = grid.centres_m[np.maximum(dst, 0)][:, None, :]
+        t = self.fractions[None, :, None]
+        poses = a * (1.0 - t) + b * t  # the same arithmetic as `MovePerception.poses`
+        poses[dst < 0] = np.nan
+        flat = poses.reshape(-1, 3)
+        inside = ~np.isnan(flat[:, 0])
+        # The distinct rows, as np.unique(axis=0) finds them (lexicographic order), faster.
+        rows = flat[inside]
+        order = np.lexsort((rows[:, 2], rows[:, 1], rows[:, 0]))
+        ranked = rows[order]
+        new = np.ones(len(ranked), bool)
+        new[1:] = (ranked[1:] != ranked[:-1]).any(axis=1)
+        unique = ranked[new]
+        inverse = np.empty(len(rows), np.int64)
+        inverse[order] = np.cumsum(new) - 1
+        frame_of = np.full(len(flat), -1, np.int64)
+        frame_of[inside] = inverse
+        self.all_m = poses
+        self.unique_m = np.ascontiguousarray(unique)
+        self.frame_of = frame_of.reshape(len(dst), n)
+        self.min_height_m = float(unique[:, 2].min()) if len(unique) else np.inf
+        for array in (self.fractions, self.all_m, self.unique_m, self.frame_of):
+            array.setflags(write=False)
+
+
+def _gather(frame_of: np.ndarray, counts: np.ndarray, found: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """(offsets, positions) of the moves from per-pose detections: move k's frames in order,
+    frame f contributing found[f, :counts[f]]."""
+    slot_counts = np.where(frame_of >= 0, counts[np.maximum(frame_of, 0)], 0).ravel()
+    offsets = np.zeros(len(frame_of) + 1, np.int64)
+    np.cumsum(slot_counts.reshape(frame_of.shape).sum(axis=1), out=offsets[1:])
+    total = int(offsets[-1])
+    pose = np.repeat(frame_of.ravel(), slot_counts)
+    starts = np.cumsum(slot_counts) - slot_counts
+    within = np.arange(total, dtype=np.int64) - np.repeat(starts, slot_counts)
+    positions = np.ascontiguousarray(found[pose, within], dtype=np.float64).reshape(total, 2)
+    return offsets, positions
 
 
 class MovePerception:
@@ -28,6 +91,7 @@ class MovePerception:
         balls: Balls,
         frames_per_move: int = 3,
         cache: bool = True,
+        move_poses: MovePoses | None = None,
     ) -> None:
         self.grid = grid
         self.renderer = renderer
@@ -39,8 +103,20 @@ class MovePerception:
         self._poses: dict[tuple[float, float, float], np.ndarray] = {}
         self._empty_view: np.ndarray | None = None
         self._table: tuple[np.ndarray, np.ndarray] | None = None
+        self._applies: bool | None = None
+        if move_poses is not None and len(move_poses.fractions) != frames_per_move:
+            raise ValueError(f"move_poses has {len(move_poses.fractions)} frames per move, "
+                             f"not frames_per_move = {frames_per_move}; build it with the same")
+        self._move_poses = move_poses
         n = frames_per_move
         self._fractions = np.array([1.0]) if n == 1 else np.linspace(0.0, 1.0, n)
+
+    @property
+    def move_poses(self) -> MovePoses:
+        """The poses of every move (built on first use unless given)."""
+        if self._move_poses is None:
+            self._move_poses = MovePoses(self.grid, self.frames_per_move)
+        return self._move_poses
 
     def poses(self, cell: int, action: int) -> np.ndarray:
         """(frames, 3) camera positions along the move; empty if the move leaves the grid."""
@@ -61,6 +137,9 @@ class MovePerception:
         if not self.cache:
             return self._detect_move(cell, action, self.frame_detections)
         key = cell * self.grid.n_actions + action
+        if self._table is not None:
+            offsets, positions = self._table
+            return positions[offsets[key]:offsets[key + 1]]
         found = self._moves.get(key)
         if found is None:
             found = self._detect_move(cell, action, self._cached_frame)
@@ -77,43 +156,48 @@ class MovePerception:
         """Every move's detections: `offsets` (n_cells·n_actions + 1,) into `positions` (m, 2),
         move (cell, action) owning positions[offsets[c·A + a] : offsets[c·A + a + 1]].
 
-        Built for the compiled trainer, once per layout: all camera poses at once, each
-        distinct pose rendered and detected once. A pose no ball can reach (outside the
-        ground footprint widened by the largest radius) sees the plain background, detected
-        once for real; every other pose goes through the renderer and the detector."""
-        g = self.grid
-        n_moves = g.n_cells * g.n_actions
-        poses = self._all_poses()  # (n_moves, frames, 3), NaN where the move leaves
-        flat = poses.reshape(-1, 3)
-        inside = ~np.isnan(flat[:, 0])
-        unique, inverse = np.unique(flat[inside], axis=0, return_inverse=True)
+        Built for the compiled trainer, once per layout, with the same detections as
+        `_build_table_reference` (the renderer and the detector on every distinct pose): each
+        distinct pose (shared across layouts in `MovePoses`) is cast and read in the pixel
+        boxes of its balls only (`vision.batch`); a pose the batch leaves undecided goes
+        through the renderer and the detector."""
+        if not self._batch_applies():
+            return self._build_table_reference()
+        unique = self.move_poses.unique_m
+        counts, found, undecided = detect_poses(self.renderer, self.detector, unique,
+                                                self.balls)
+        for p in np.flatnonzero(undecided).tolist():
+            detections = self._cached_frame(unique[p])
+            if len(detections) > found.shape[1]:
+                found = np.concatenate(
+                    [found, np.empty((len(found), len(detections), 2))], axis=1)
+            counts[p] = len(detections)
+            found[p, :len(detections)] = detections
+        return _gather(self.move_poses.frame_of, counts, found)
+
+    def _batch_applies(self) -> bool:
+        """The batch gives the renderer's and detector's answer: see `batch_applies`; and the
+        camera is above every ball at every pose (else the renderer's error, from the
+        reference)."""
+        if self.move_poses.min_height_m <= 2.0 * self.balls.max_radius_m:
+            return False
+        if self._applies is None:
+            self._applies = batch_applies(self.renderer, self.detector)
+        return self._applies
+
+    def _build_table_reference(self) -> tuple[np.ndarray, np.ndarray]:
+        """`_build_table` the plain way: each distinct pose rendered and detected once. A
+        pose no ball can reach (outside the ground footprint widened by the largest radius)
+        sees the plain background, detected once for real; every other pose goes through the
+        renderer and the detector."""
+        unique = self.move_poses.unique_m
         per_pose = [self._cached_frame(p) if near else self._empty(p)
                     for p, near in zip(unique, self._may_see_a_ball(unique))]
-        frame_of = np.full(len(flat), -1, np.int64)
-        frame_of[inside] = inverse.ravel()
-        frame_of = frame_of.reshape(n_moves, -1)
-        chunks = []
-        for move in range(n_moves):
-            found = [per_pose[f] for f in frame_of[move] if f >= 0 and len(per_pose[f])]
-            chunk = np.concatenate(found) if found else _EMPTY
-            self._moves.setdefault(move, chunk)
-            chunks.append(chunk)
-        counts = np.array([len(ch) for ch in chunks], np.int64)
-        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        positions = np.ascontiguousarray(np.concatenate(chunks + [_EMPTY]).reshape(-1, 2),
-                                         dtype=np.float64)
-        return offsets, positions
-
-    def _all_poses(self) -> np.ndarray:
-        g = self.grid
-        dst = g.next_cell.reshape(-1)
-        src = np.repeat(np.arange(g.n_cells), g.n_actions)
-        a = g.centres_m[src][:, None, :]
-        b = g.centres_m[np.maximum(dst, 0)][:, None, :]
-        t = self._fractions[None, :, None]
-        poses = a * (1.0 - t) + b * t  # the same arithmetic as `poses`
-        poses[dst < 0] = np.nan
-        return poses
+        counts = np.array([len(f) for f in per_pose], np.int64)
+        found = np.zeros((len(unique), max(int(counts.max(initial=0)), 1), 2))
+        for p, f in enumerate(per_pose):
+            found[p, :len(f)] = f
+        return _gather(self.move_poses.frame_of, counts, found)
 
     def _may_see_a_ball(self, poses: np.ndarray) -> np.ndarray:
         """bool (n,): conservative. A sphere of radius r resting on the ground can only be in

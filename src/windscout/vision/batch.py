@@ -1,0 +1,209 @@
+"""Segment and detect many camera poses at once (SPEC §3): the fast twin of
+`NumpyRenderer.segmentation` followed by `ColourDetector.detect`, in numba.
+
+Per pose, only the pixels a ball can cover are cast: the pixel boxes of
+`NumpyRenderer._pixel_boxes` with the same float operations, and inside them the same
+discriminant test, so a pixel is set here exactly when the renderer paints it `ball_seg`.
+Every other pixel is the plain background, which `batch_applies` has checked, for real, the
+detector reads as nothing. The mask is then read as `ColourDetector.detect` reads it: row bands
+(a band ends at an empty row), each band's bounding box, connected components inside it, the
+centroid as cv2 computes it (sum of band-local coordinates over the area, then the band's
+origin added), components under `min_area_px` dropped, the paper's pixel-to-ground formula.
+
+A pose is left *undecided* (the caller renders and detects it live) where the order of the
+detections would be cv2's labelling order rather than the bands' top-to-bottom order: a band
+holding more than one component, or so many bands that the detector labels the whole image at
+once. tests/test_env.py checks that the two give the same detections, bit for bit, on every
+pose of random layouts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from windscout.vision import detect as _detect
+from windscout.vision import render as _render
+from windscout.vision.detect import ColourDetector
+from windscout.vision.render import Balls, NumpyRenderer
+
+
+def batch_applies(renderer: NumpyRenderer, detector: ColourDetector) -> bool:
+    """True when `detect_poses` gives what `detector.detect(renderer.segmentation(...))` gives:
+    the plain numpy renderer and colour detector on the same camera, the background detected
+    as nothing (checked once, for real) and the ball colour inside the detector's range."""
+    if type(renderer) is not NumpyRenderer or type(detector) is not ColourDetector:
+        return False
+    if detector.camera != renderer.camera:
+        return False
+    pose = np.array([0.0, 0.0, 1.0])
+    background = renderer.segmentation(pose, Balls.empty())
+    if len(detector.detect(background, pose)):
+        return False
+    probe = background.copy()
+    probe[0, 0] = renderer.palette.ball_seg
+    mask = detector.mask(probe)
+    return bool(mask[0, 0] == 255)
+
+
+def detect_poses(renderer: NumpyRenderer, detector: ColourDetector, poses_m: np.ndarray,
+                 balls: Balls) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Detections of every pose in `poses_m` (n, 3) metres: `counts` (n,) int64, `positions`
+    (n, cap, 2) float64 ground positions (the first counts[i] rows of pose i), `undecided`
+    (n,) bool (poses to render and detect live; their counts are 0 here).
+
+    Call only where `batch_applies(renderer, detector)` and every pose is above every ball
+    (Z > 2 r_max, as the renderer demands)."""
+    poses = np.ascontiguousarray(poses_m, dtype=np.float64).reshape(-1, 3)
+    cam = renderer.camera
+    cap = len(balls) + 4
+    return _detect_poses(
+        poses, balls.box_extents_m, balls.positions_m, balls.radii_m,
+        _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre, renderer._box_scale,
+        renderer._box_min, renderer._box_max, renderer._dx, renderer._dy, renderer._ray_sq,
+        float(cam.cx), float(cam.cy), float(cam.fx), float(cam.fy),
+        detector.min_area_px, detector.connectivity == 8, _detect._MAX_BANDS, cap)
+
+
+@njit(cache=True)
+def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centre, box_scale,
+                  box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight, max_cuts,
+                  cap):
+    n = poses.shape[0]
+    k = radii.shape[0]
+    h, w = ray_sq.shape
+    counts = np.zeros(n, np.int64)
+    found = np.empty((n, cap, 2))
+    undecided = np.zeros(n, np.bool_)
+    mask = np.zeros((h, w), np.uint8)  # 1 hit, 3 counted, 2 filled; cleared after each pose
+    boxes = np.empty((k, 4), np.int64)
+    which = np.empty(k, np.int64)
+    row_n = np.zeros(h, np.int64)
+    row_lo = np.zeros(h, np.int64)
+    row_su = np.zeros(h, np.int64)
+    stack = np.empty(h * w, np.int64)
+    for p in range(n):
+        x = poses[p, 0]
+        y = poses[p, 1]
+        z = poses[p, 2]
+        # Pixel boxes as NumpyRenderer._pixel_boxes computes them, ball by ball. A ball more
+        # than `reach` beyond the camera in x or y projects (at depth Z, the depth of its
+        # near side) over 2 px outside the image: its clipped box is empty, skip it early.
+        reach_x = z * (cx + 2.0) / fx
+        reach_y = z * (cy + 2.0) / fy
+        m = 0
+        wu0, wu1, wv0, wv1 = w, -1, h, -1
+        for j in range(k):
+            if (extents[j, 0] - x > reach_x or x - extents[j, 1] > reach_x
+                    or y - extents[j, 2] > reach_y or extents[j, 3] - y > reach_y):
+                continue
+            for i in range(4):
+                e = extents[j, i] - (x if i < 2 else y)
+                depth = z - 2.0 * radii[j] if (e > 0.0) == wants_max[i] else z
+                pix = box_centre[i] + box_scale[i] * (e / depth)
+                bound = box_sign[i] * np.floor(box_sign[i] * pix + 1e-6)
+                bound = min(max(bound, box_min[i]), box_max[i])
+                boxes[m, i] = int(bound)
+            if boxes[m, 0] <= boxes[m, 1] and boxes[m, 2] <= boxes[m, 3]:
+                which[m] = j
+                wu0 = min(wu0, boxes[m, 0])
+                wu1 = max(wu1, boxes[m, 1])
+                wv0 = min(wv0, boxes[m, 2])
+                wv1 = max(wv1, boxes[m, 3])
+                m += 1
+        if m == 0:
+            continue  # the plain background: nothing detected
+        # Ray casting inside each box, as NumpyRenderer._ray_boxes does.
+        for q in range(m):
+            j = which[q]
+            r = radii[j]
+            oc0 = x - ball_xy[j, 0]
+            oc1 = y - ball_xy[j, 1]
+            oc2 = z - r
+            c = oc0 * oc0 + oc1 * oc1 + oc2 * oc2 - r * r
+            for v in range(boxes[q, 2], boxes[q, 3] + 1):
+                bv = dy[v] * oc1 - oc2
+                for u in range(boxes[q, 0], boxes[q, 1] + 1):
+                    b = bv + dx[u] * oc0
+                    if b * b - ray_sq[v, u] * c >= 0.0:
+                        mask[v, u] = 1
+        # Rows of the window: pixel count, first column, sum of columns; each set pixel
+        # counted once (marked 3) though boxes may overlap.
+        for v in range(wv0, wv1 + 1):
+            row_n[v] = 0
+            row_lo[v] = w
+            row_su[v] = 0
+        for q in range(m):
+            for v in range(boxes[q, 2], boxes[q, 3] + 1):
+                for u in range(boxes[q, 0], boxes[q, 1] + 1):
+                    if mask[v, u] == 1:
+                        mask[v, u] = 3
+                        row_n[v] += 1
+                        row_su[v] += u
+                        row_lo[v] = min(row_lo[v], u)
+        # Bands of consecutive non-empty rows, top to bottom, as ColourDetector.detect reads.
+        n_found = 0
+        bands = 0
+        ok = True
+        v = wv0
+        while v <= wv1 and ok:
+            if row_n[v] == 0:
+                v += 1
+                continue
+            top = v
+            x0 = w
+            area = 0
+            sum_u = 0
+            sum_v = 0
+            while v <= wv1 and row_n[v] > 0:
+                x0 = min(x0, row_lo[v])
+                area += row_n[v]
+                sum_u += row_su[v]
+                sum_v += (v - top) * row_n[v]
+                v += 1
+            bands += 1
+            # One component in the band, or the order would be cv2's labelling order.
+            reached = 1
+            mask[top, row_lo[top]] = 2
+            stack[0] = top * w + row_lo[top]
+            size = 1
+            while size > 0:
+                size -= 1
+                sv = stack[size] // w
+                su_ = stack[size] - sv * w
+                for dv in range(-1, 2):
+                    nv = sv + dv
+                    if nv < wv0 or nv > wv1:
+                        continue
+                    for du in range(-1, 2):
+                        nu = su_ + du
+                        if nu < wu0 or nu > wu1 or (not eight and dv != 0 and du != 0):
+                            continue
+                        if mask[nv, nu] == 3:
+                            mask[nv, nu] = 2
+                            stack[size] = nv * w + nu
+                            size += 1
+                            reached += 1
+            if reached != area or n_found >= cap:
+                ok = False
+                break
+            if area >= min_area:
+                # cv2's centroid in the band's box, then the box origin (ColourDetector.detect),
+                # then the paper's formula as PinholeCamera.pixel_to_ground computes it.
+                cu = sum_u - x0 * area
+                cen_u = cu / area + x0
+                cen_v = sum_v / area + top
+                found[p, n_found, 0] = x + (cen_u - cx) * (z / fx)
+                found[p, n_found, 1] = y - (cen_v - cy) * (z / fy)
+                n_found += 1
+        if bands - 1 >= max_cuts:
+            ok = False  # the detector labels the whole image at once here
+        if ok:
+            counts[p] = n_found
+        else:
+            undecided[p] = True
+        for q in range(m):
+            for vv in range(boxes[q, 2], boxes[q, 3] + 1):
+                for uu in range(boxes[q, 0], boxes[q, 1] + 1):
+                    mask[vv, uu] = 0
+    return counts, found, undecided
