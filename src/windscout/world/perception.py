@@ -16,6 +16,7 @@ the detector on every pose (tests/test_env.py checks they agree, bit for bit).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from windscout.vision import Balls, ColourDetector, NumpyRenderer
 from windscout.vision.batch import batch_applies, detect_poses
@@ -65,18 +66,30 @@ class MovePoses:
             array.setflags(write=False)
 
 
+@njit(cache=True)
 def _gather(frame_of: np.ndarray, counts: np.ndarray, found: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray]:
     """(offsets, positions) of the moves from per-pose detections: move k's frames in order,
     frame f contributing found[f, :counts[f]]."""
-    slot_counts = np.where(frame_of >= 0, counts[np.maximum(frame_of, 0)], 0).ravel()
-    offsets = np.zeros(len(frame_of) + 1, np.int64)
-    np.cumsum(slot_counts.reshape(frame_of.shape).sum(axis=1), out=offsets[1:])
-    total = int(offsets[-1])
-    pose = np.repeat(frame_of.ravel(), slot_counts)
-    starts = np.cumsum(slot_counts) - slot_counts
-    within = np.arange(total, dtype=np.int64) - np.repeat(starts, slot_counts)
-    positions = np.ascontiguousarray(found[pose, within], dtype=np.float64).reshape(total, 2)
+    n_moves, frames = frame_of.shape
+    offsets = np.zeros(n_moves + 1, np.int64)
+    for move in range(n_moves):
+        total = offsets[move]
+        for i in range(frames):
+            f = frame_of[move, i]
+            if f >= 0:
+                total += counts[f]
+        offsets[move + 1] = total
+    positions = np.empty((offsets[n_moves], 2))
+    row = 0
+    for move in range(n_moves):
+        for i in range(frames):
+            f = frame_of[move, i]
+            if f >= 0:
+                for d in range(counts[f]):
+                    positions[row, 0] = found[f, d, 0]
+                    positions[row, 1] = found[f, d, 1]
+                    row += 1
     return offsets, positions
 
 
