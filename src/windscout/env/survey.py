@@ -27,6 +27,7 @@ from windscout.world.rollout import geolocation_errors_m
 TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["termination"] ends
 _INFO_NAMES = (None,) + NAMES[1:]  # info["termination"] by code: None while running
 _TRUNCATED = int(Termination.truncated)
+_UNSET = object()  # an option not given
 
 
 def _view(owner: str, name: str, doc: str) -> property:
@@ -153,6 +154,12 @@ class SurveyEnv(gym.Env):
         self.episode = -1
         self.tables: WorldTables | None = None
         self.state: EpisodeState | None = None
+        # The hot path (step, reset) reads these instead of the config, tables and state.
+        self._obs_rows: dict[int, list[np.ndarray]] = {}  # wind index -> per cell [i, j, k, 0, w]
+        self._mask_rows: dict[int, np.ndarray] = {}  # cell -> view of a row of _mask_of's mask
+        self._mask_of: EpisodeState | None = None
+        self._episode_obs: list[np.ndarray] = []
+        self._episode_info: tuple = ()
 
     # -- episode ---------------------------------------------------------------------------
 
@@ -160,18 +167,24 @@ class SurveyEnv(gym.Env):
         super().reset(seed=seed)
         if seed is not None:  # a seeded reset starts a new run: same seed, same episode
             self.episode = -1
-        options = dict(options or {})
-        unknown = set(options) - {"wind", "layout"}
-        if unknown:
-            raise WindscoutError(f"reset options {sorted(unknown)}: allowed are 'wind', 'layout'")
         self.episode += 1
-        level = options.get("wind", self.cfg.wind.level)
-        if level is None:
+        level, layout = self.cfg.wind.level, _UNSET
+        if options:
+            options = dict(options)
+            unknown = set(options) - {"wind", "layout"}
+            if unknown:
+                raise WindscoutError(
+                    f"reset options {sorted(unknown)}: allowed are 'wind', 'layout'")
+            level = options.get("wind", level)
+            layout = options.get("layout", _UNSET)
+            if level is not None:
+                level = check_wind_level(level, "options['wind']")
+        if level is None:  # the config's levels are checked when it loads
             levels = self.cfg.wind.levels
             level = levels[int(self.np_random.integers(len(levels)))]
-        level = check_wind_level(level, "options['wind']")
-        layout = options.get("layout", self.model.layout_index(self.episode))
-        if not isinstance(layout, int | np.integer) or layout < 0:
+        if layout is _UNSET:
+            layout = self.model.layout_index(self.episode)
+        elif not isinstance(layout, int | np.integer) or layout < 0:
             raise WindscoutError(f"options['layout'] must be an integer >= 0, got {layout!r}")
         live = not self.perception_cache
         if self.cfg.wind.kind == "gusts":  # the episode's gusts come from its seed
@@ -181,6 +194,7 @@ class SurveyEnv(gym.Env):
         else:  # steady: the tables of each level and layout are built once
             self.tables = self.model.tables(level, int(layout), live=live)
         self.state = initial_state(self.tables)
+        self._start_episode()
         return self._obs(), self._info(0.0, 0, False, None)
 
     def step(self, action):
@@ -213,28 +227,50 @@ class SurveyEnv(gym.Env):
 
     # -- helpers ---------------------------------------------------------------------------
 
+    def _start_episode(self) -> None:
+        """What `_obs` and `_info` read in this episode, looked up once."""
+        tables = self.tables
+        rows = self._obs_rows.get(tables.wind_index)
+        if rows is None:  # once per wind index: one [i, j, k, 0, w] row per cell
+            table = np.zeros((len(self._cells), 5), np.int64)
+            table[:, :3] = self._cells
+            table[:, 4] = tables.wind_index
+            rows = self._obs_rows[tables.wind_index] = list(table)
+        self._episode_obs = rows
+        wind = tables.wind.vector_mps if isinstance(tables.wind, ConstantWind) else None
+        self._episode_info = (tables.n_goals, wind, tables.wind_level, tables.layout)
+
     def _obs(self) -> np.ndarray:
         state = self.state
-        i, j, k = self._cells[state.cell]
-        battery = min(100, max(0, math.ceil(state.battery)))
-        return np.array([i, j, k, battery, self.tables.wind_index], np.int64)
+        obs = self._episode_obs[state.cell].copy()
+        battery = math.ceil(state.battery)  # percent rounded up, within 0…100
+        obs[3] = 0 if battery < 0 else (100 if battery > 100 else battery)
+        return obs
 
     def _info(self, cost: float, new: int, recharged: bool, termination: str | None) -> dict:
         state = self.state
+        cell = state.cell
+        if self._mask_of is not state:  # a new episode, or a state set from outside
+            self._mask_of = state
+            self._mask_rows = {}
+        row = self._mask_rows.get(cell)
+        if row is None:
+            row = self._mask_rows[cell] = state.mask[cell]
+        n_goals, wind, wind_level, layout = self._episode_info
         return {
-            "action_mask": state.mask[state.cell].copy(),
+            "action_mask": row.copy(),
             "battery": state.battery,
             "energy": cost,
             "new_detections": new,
-            "detected": len(state.labels),
-            "goals": self.tables.n_goals,
-            "position_m": self._centres[state.cell],
-            "wind": self.wind_here(),
-            "wind_level": self.tables.wind_level,
+            "detected": len(state.labels.positions),
+            "goals": n_goals,
+            "position_m": self._centres[cell],
+            "wind": wind if wind is not None else self.wind_here(),
+            "wind_level": wind_level,
             "recharged": recharged,
             "termination": termination,
             "flight_time_s": state.flight_time_s,
-            "layout": self.tables.layout,
+            "layout": layout,
         }
 
     def action_masks(self) -> np.ndarray:

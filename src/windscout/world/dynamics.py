@@ -171,11 +171,12 @@ class WorldTables:
         return float(self.cost_at(cell, action, flight_time_s))
 
     @cached_property
-    def _lists(self) -> tuple[list, list | None, list, list[int]]:
-        # The hot path indexes Python lists: several times faster than numpy scalars.
+    def _lists(self) -> tuple[list, list | None, list, bytes]:
+        # The hot path indexes Python lists: several times faster than numpy scalars. The last
+        # item is a row of the mask with no valid action, as bytes (rule 8 compares with it).
         costs = None if self.costs is None else self.costs.tolist()
         return (self.next_cell.tolist(), costs, self.distance_m.tolist(),
-                self.base_mask.sum(axis=1).tolist())
+                bytes(self.next_cell.shape[1]))
 
 
 @dataclass(slots=True, eq=False)
@@ -183,14 +184,13 @@ class EpisodeState:
     """Everything that changes in an episode. `path` lists the cells flown, start first;
     `battery_trace` the battery at each of them (on arrival); `detections` the new labels of
     each step (a step that leaves the grid adds to `detections`, not to `path`);
-    `mask` (n, A) int8 the valid actions (pruned pairs are 0); `remaining` per cell the
-    number of valid actions left."""
+    `mask` (n, A) int8 C-contiguous, the valid actions (pruned pairs are 0), changed in place
+    by `step` (through a flat view of its bytes: do not rebind it, `copy` the state)."""
 
     cell: int
     battery: float
     labels: LabelSet
     mask: np.ndarray
-    remaining: list[int]
     path: list[int]
     battery_trace: list[float]
     detections: list[int] = field(default_factory=list)
@@ -199,13 +199,18 @@ class EpisodeState:
     energy: float = 0.0
     recharges: int = 0
     termination: Termination = Termination.running
+    # mask's bytes, flat: a Python index of one byte is several times faster than mask[c, a]
+    flat_mask: memoryview = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.flat_mask = memoryview(self.mask).cast("B")  # raises unless C-contiguous
 
     def copy(self) -> EpisodeState:
         """An independent copy (a planner branching from this state)."""
         labels = LabelSet(self.labels.radius_m)
         labels.positions = list(self.labels.positions)
         return EpisodeState(self.cell, self.battery, labels, self.mask.copy(),
-                            list(self.remaining), list(self.path), list(self.battery_trace),
+                            list(self.path), list(self.battery_trace),
                             list(self.detections), self.steps, self.flight_time_s,
                             self.energy, self.recharges, self.termination)
 
@@ -213,6 +218,11 @@ class EpisodeState:
     def valid_actions(self) -> np.ndarray:
         """int8 (A,): the actions valid now."""
         return self.mask[self.cell]
+
+    @property
+    def remaining(self) -> list[int]:
+        """Per cell, the number of valid actions left."""
+        return np.count_nonzero(self.mask, axis=1).tolist()
 
 
 class Transition(NamedTuple):
@@ -227,13 +237,16 @@ class Transition(NamedTuple):
     recharged: bool
 
 
+def _transition(fields: tuple, _new=tuple.__new__) -> Transition:
+    # What `Transition(*fields)` builds, without its Python-level __new__ (the hot path).
+    return _new(Transition, fields)
+
+
 def initial_state(tables: WorldTables) -> EpisodeState:
     """The start of an episode: the start cell, a full battery, nothing found or pruned."""
     start = tables.start
-    return EpisodeState(cell=start, battery=tables.full_battery_pct,
-                        labels=LabelSet(tables.match_radius_m), mask=tables.base_mask.copy(),
-                        remaining=list(tables._lists[3]), path=[start],
-                        battery_trace=[tables.full_battery_pct])
+    return EpisodeState(start, tables.full_battery_pct, LabelSet(tables.match_radius_m),
+                        tables.base_mask.copy(), [start], [tables.full_battery_pct])
 
 
 def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
@@ -242,13 +255,15 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
     Updates `state` in place (copy it first to branch) and returns the `Transition`."""
     a = int(action)
     cell = state.cell
-    if not 0 <= a < tables.n_actions or not state.mask[cell, a]:
+    next_cell, costs, distance, no_action = tables._lists
+    n_actions = len(no_action)
+    flat = state.flat_mask
+    k = cell * n_actions + a
+    if not 0 <= a < n_actions or not flat[k]:
         raise InvalidActionError(invalid_action_message(tables, state, a))
-    state.mask[cell, a] = 0
-    state.remaining[cell] -= 1
+    flat[k] = 0  # rule 2
     state.steps += 1
     r = tables.rewards
-    next_cell, costs, distance, _ = tables._lists
     dst = next_cell[cell][a]
     termination = _RUNNING
     cost = 0.0
@@ -264,7 +279,8 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
         before = state.battery
         state.battery -= cost
         found = tables.perception.move(cell, a)
-        new = state.labels.add(found) if len(found) else 0
+        labels = state.labels
+        new = labels.add(found) if len(found) else 0
         state.cell = dst
         state.path.append(dst)
         if state.battery <= 0.0 and not tables.unlimited:  # rule 5
@@ -274,7 +290,7 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
             termination = _BATTERY_EMPTY
         else:
             reward = -cost + r.detection * new
-            if len(state.labels) >= tables.n_goals:  # rule 6
+            if len(labels.positions) >= tables.n_goals:  # rule 6
                 reward += r.all_found
                 termination = _ALL_FOUND
             else:
@@ -283,7 +299,8 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
                     reward += r.recharge
                     recharged = True
                     state.recharges += 1
-                if state.remaining[dst] == 0:  # rule 8
+                start = dst * n_actions
+                if flat[start:start + n_actions] == no_action:  # rule 8
                     reward += r.no_valid_actions
                     termination = _NO_VALID
     if (termination is _RUNNING and tables.max_steps is not None
@@ -294,7 +311,7 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
         state.battery_trace.append(state.battery)
     state.detections.append(new)
     state.termination = termination
-    return Transition(float(reward), termination, cost, new, recharged)
+    return _transition((float(reward), termination, cost, new, recharged))
 
 
 def invalid_action_message(tables: WorldTables, state: EpisodeState, a: int) -> str:

@@ -24,12 +24,16 @@ class LabelSet:
     def add(self, detections_m: np.ndarray) -> int:
         """Match (m, 2) detected ground positions in order; return how many are new labels."""
         new = 0
+        r2, positions = self._r2, self.positions
         for x, y in detections_m.tolist():
-            # dx·dx, not dx ** 2: libm's pow is not always correctly rounded, and the
-            # compiled trainer (agents/compiled.py) must make the same decision bit for bit.
-            if all((x - lx) * (x - lx) + (y - ly) * (y - ly) > self._r2
-                   for lx, ly in self.positions):
-                self.positions.append((x, y))
+            for lx, ly in positions:
+                # dx·dx, not dx ** 2: libm's pow is not always correctly rounded, and the
+                # compiled trainer (agents/compiled.py) must make the same decision bit for bit.
+                dx, dy = x - lx, y - ly
+                if not dx * dx + dy * dy > r2:
+                    break  # within radius_m of a label: the same object
+            else:
+                positions.append((x, y))
                 new += 1
         return new
 
