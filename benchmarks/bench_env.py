@@ -7,8 +7,13 @@ each beside gymnasium's FrozenLake-v1 stepped the same way in the same run.
 Steps per second: each environment is made with `gymnasium.make` (so with the same wrappers)
 and stepped with random actions drawn uniformly from the valid actions that stay inside the
 grid (FrozenLake-v1 4x4: uniformly from its 4 actions), resetting when an episode ends; resets
-count in the time. The cached figure is measured after precomputing the layout's perception
-table (its build time is printed too).
+count in the time (the cost tables of every wind are built before it). The cached figure is
+measured after precomputing the layout's perception table (its build time is printed too).
+
+Live vision (issue #9): perception_cache=False casts and reads every frame of every move on
+the segmentation stream, through `vision.batch`; the reference beside it renders and reads
+every frame whole (`MovePerception.batch = False`, the same detections). Best of `--rounds`,
+alternating.
 
 Time per call (issue #9): only the calls `env.step(a)` and `env.reset()` are timed, one by
 one, through `gymnasium.make` (the same wrappers as FrozenLake); the random valid actions are
@@ -23,6 +28,7 @@ round's mean.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import time
 from time import perf_counter_ns
@@ -31,6 +37,7 @@ import gymnasium as gym
 import numpy as np
 
 import windscout  # noqa: F401  (registers the environments)
+from windscout.world.perception import MovePerception
 
 
 def _survey_rate(cache: bool, steps: int, seed: int = 0) -> float:
@@ -40,7 +47,10 @@ def _survey_rate(cache: bool, steps: int, seed: int = 0) -> float:
         start = time.perf_counter()
         env.unwrapped.perception.table()
         _survey_rate.build_s = time.perf_counter() - start
-    stay = env.unwrapped.model.grid.next_cell >= 0
+    model = env.unwrapped.model
+    for level in model.cfg.wind.levels:  # the cost tables of every wind, built before timing
+        model.tables(level, 0, live=not cache)
+    stay = model.grid.next_cell >= 0
     rng = np.random.default_rng(seed)
     choices = rng.random(steps)
 
@@ -58,6 +68,26 @@ def _survey_rate(cache: bool, steps: int, seed: int = 0) -> float:
     start = time.perf_counter()
     run(steps, 0)
     return steps / (time.perf_counter() - start)
+
+
+def live_rates(steps: int, rounds: int) -> tuple[float, float]:
+    """Best-of-`rounds` live-perception steps/s: frames through the batch, and whole frames."""
+    batched = whole = 0.0
+    for _ in range(rounds):
+        batched = max(batched, _survey_rate(False, steps))
+        with _whole_frames():
+            whole = max(whole, _survey_rate(False, steps))
+    return batched, whole
+
+
+@contextlib.contextmanager
+def _whole_frames():
+    """Live frames rendered and read whole (the reference path), for the reference figure."""
+    MovePerception.batch = False
+    try:
+        yield
+    finally:
+        MovePerception.batch = True
 
 
 def _frozenlake_rate(steps: int, seed: int = 0) -> float:
@@ -169,18 +199,21 @@ def main() -> None:
         if args.json:
             print(json.dumps({"per_call_us": rows}))
         return
-    live = _survey_rate(False, max(1000, args.steps // 10))
+    live, live_whole = live_rates(max(1000, args.steps // 10), args.rounds)
     cached = _survey_rate(True, args.steps)
     build_s = _survey_rate.build_s
     lake = _frozenlake_rate(args.steps)
-    print(f"exploration-630, live perception  : {live:12,.0f} steps/s  (aim >= 1,500)")
+    print(f"exploration-630, live perception  : {live:12,.0f} steps/s  (aim >= 10,000)")
+    print(f"  live, whole frames (reference)  : {live_whole:12,.0f} steps/s  "
+          f"(batch / whole = {live / live_whole:.1f}x)")
     print(f"exploration-630, cached perception: {cached:12,.0f} steps/s  (aim >= 40,000)")
     print(f"  (building the perception cache of one layout took {build_s:.2f} s)")
     print(f"FrozenLake-v1                     : {lake:12,.0f} steps/s")
     print(f"cached / live = {cached / live:.1f}x; cached / FrozenLake = {cached / lake:.2f}x")
     _print_per_call(rows, args.calls, args.rounds)
     if args.json:
-        print(json.dumps({"live_steps_per_s": live, "cached_steps_per_s": cached,
+        print(json.dumps({"live_steps_per_s": live, "live_whole_frame_steps_per_s": live_whole,
+                          "cached_steps_per_s": cached,
                           "frozenlake_steps_per_s": lake,
                           "cache_build_s": build_s, "cached_over_live": cached / live,
                           "cached_over_frozenlake": cached / lake, "per_call_us": rows}))

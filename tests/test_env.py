@@ -64,6 +64,18 @@ def test_cached_and_live_perception_give_identical_episodes(scenario):
         assert cached == live
 
 
+@pytest.mark.parametrize("scenario", ["planar-5x5", "exploration-630"])
+def test_live_frames_through_the_batch_equal_whole_frames(scenario, monkeypatch):
+    """Live vision casts and reads each frame in vision.batch; rendering and detecting every
+    frame whole (MovePerception.batch = False, the reference) gives the same episodes."""
+    from windscout.world.perception import MovePerception
+
+    batched = [_random_episode(SurveyEnv(scenario, perception_cache=False), s) for s in (0, 1)]
+    monkeypatch.setattr(MovePerception, "batch", False)
+    whole = [_random_episode(SurveyEnv(scenario, perception_cache=False), s) for s in (0, 1)]
+    assert batched == whole
+
+
 @given(seed=st.integers(0, 10_000))
 def test_battery_only_rises_at_the_charger(seed):
     env = SurveyEnv("sparse-charging")

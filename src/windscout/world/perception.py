@@ -94,7 +94,13 @@ def _gather(frame_of: np.ndarray, counts: np.ndarray, found: np.ndarray
 
 
 class MovePerception:
-    """Detections along the moves of one goal layout."""
+    """Detections along the moves of one goal layout.
+
+    `batch` (class-wide, True): frames are cast and read by `vision.batch` where it gives
+    the renderer's and the detector's answer (live moves and the table alike); False renders
+    and detects every frame whole, the reference the benchmarks time beside it."""
+
+    batch = True
 
     def __init__(
         self,
@@ -148,7 +154,7 @@ class MovePerception:
     def move(self, cell: int, action: int) -> np.ndarray:
         """(m, 2) ground positions of everything detected along the move, frame by frame."""
         if not self.cache:
-            return self._detect_move(cell, action, self.frame_detections)
+            return self._live_move(cell, action)
         key = cell * self.grid.n_actions + action
         if self._table is not None:
             offsets, positions = self._table
@@ -174,7 +180,7 @@ class MovePerception:
         distinct pose (shared across layouts in `MovePoses`) is cast and read in the pixel
         boxes of its balls only (`vision.batch`); a pose the batch leaves undecided goes
         through the renderer and the detector."""
-        if not self._batch_applies():
+        if not (self.batch and self._batch_applies()):
             return self._build_table_reference()
         unique = self.move_poses.unique_m
         counts, found, undecided = detect_poses(self.renderer, self.detector, unique,
@@ -187,6 +193,20 @@ class MovePerception:
             counts[p] = len(detections)
             found[p, :len(detections)] = detections
         return _gather(self.move_poses.frame_of, counts, found)
+
+    def _live_move(self, cell: int, action: int) -> np.ndarray:
+        """`move` with every frame cast and read now: the move's frames in one batch (a
+        frame the batch leaves undecided is rendered and detected whole)."""
+        if not (self.batch and self._batch_applies()):
+            return self._detect_move(cell, action, self.frame_detections)
+        poses = self.poses(cell, action)
+        if not len(poses):
+            return _EMPTY
+        counts, found, undecided = detect_poses(self.renderer, self.detector, poses, self.balls)
+        frames = [self.frame_detections(pose) if undecided[i] else found[i, :counts[i]]
+                  for i, pose in enumerate(poses)]
+        frames = [f for f in frames if len(f)]
+        return np.concatenate(frames) if frames else _EMPTY
 
     def _batch_applies(self) -> bool:
         """The batch gives the renderer's and detector's answer: see `batch_applies`; and the
