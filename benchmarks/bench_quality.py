@@ -6,14 +6,14 @@ Scenarios planar-5x5 and altitude-3d × the paper's five wind levels × planners
 along x, along y and along the axis the energy model says is cheaper (`best`), the lawnmower
 (best axis, side overlap 0.6, layer 0 = 30 m), the greedy planner, RL (Q-learning trained
 at that wind with the default settings, seed 0, then flown greedily by `evaluate`) and RL on
-the found-set state (`--state found`, its own defaults, seed 0). Every
+the found-set state (`--state found`, its own defaults, seeds 0–4: `--seeds`). Every
 flight goes through `world.dynamics.step` on goal layout 0 with live perception. Columns:
 energy (battery %), goals found, steps, and the seconds RL trained (0 for a baseline). With
 --json the last line is a JSON object {"rows": [...]}.
 
 The first planner is the exact optimum (planners.optimum, proven where it says so); "gap %"
 is every plan's energy above it at the same scenario and wind ("—": the plan did not find
-every goal). A planner is one entry of `PLANNERS` (name -> function of the tables, cfg and
+every goal). A planner is one entry of `planners()` (name -> function of the tables, cfg and
 episodes giving a rollout, its seconds, the label and the JSON-ready choices), a column one
 entry of `COLUMNS`.
 """
@@ -55,26 +55,34 @@ def _rl(tables, cfg, episodes):
             settings)
 
 
-def _rl_found(tables, cfg, episodes):
+def _rl_found(seed: int):
     """Q-learning on the found-set state with that state's own defaults (--state found)."""
-    settings = TrainSettings(state="found", wind=tables.wind_level, seed=0)
-    t0 = time.perf_counter()
-    agent = train(cfg, settings).agent
-    train_s = time.perf_counter() - t0
-    return (evaluate(agent, cfg, tables.wind_level, tables.layout), train_s,
-            f"q, --state found, {settings.episodes} episodes, seed 0",
-            {"algo": "q", "state": "found", "episodes": settings.episodes, "seed": 0})
+    def run(tables, cfg, episodes):
+        settings = TrainSettings(state="found", wind=tables.wind_level, seed=seed)
+        t0 = time.perf_counter()
+        agent = train(cfg, settings).agent
+        train_s = time.perf_counter() - t0
+        return (evaluate(agent, cfg, tables.wind_level, tables.layout), train_s,
+                f"q, --state found, {settings.episodes} episodes x {settings.restarts} "
+                f"restarts, seed {seed}",
+                {"algo": "q", "state": "found", "episodes": settings.episodes,
+                 "restarts": settings.restarts, "seed": seed})
+    return run
 
 
-PLANNERS = {
-    "sweep x": _baseline("sweep", axis="x"),
-    "sweep y": _baseline("sweep", axis="y"),
-    "sweep best": _baseline("sweep", axis="best"),
-    "lawnmower": _baseline("lawnmower", axis="best"),
-    "greedy": _baseline("greedy"),
-    "rl": _rl,
-    "rl found": _rl_found,
-}
+def planners(seeds: int) -> dict:
+    """The planners of the table; the found-set planner once per seed 0 … seeds − 1."""
+    return {
+        "sweep x": _baseline("sweep", axis="x"),
+        "sweep y": _baseline("sweep", axis="y"),
+        "sweep best": _baseline("sweep", axis="best"),
+        "lawnmower": _baseline("lawnmower", axis="best"),
+        "greedy": _baseline("greedy"),
+        "rl": _rl,
+        **{f"rl found s{seed}": _rl_found(seed) for seed in range(seeds)},
+    }
+
+
 # column -> (header, format, value of a row)
 COLUMNS = {
     "energy": ("energy %", "{:8.1f}", lambda r: r["energy"]),
@@ -85,8 +93,9 @@ COLUMNS = {
 }
 
 
-def rows(episodes: int) -> list[dict]:
+def rows(episodes: int, seeds: int) -> list[dict]:
     out = []
+    runs = planners(seeds)
     for scenario in SCENARIOS:
         cfg = load_scenario(scenario)
         model = SurveyModel(cfg)
@@ -97,7 +106,7 @@ def rows(episodes: int) -> list[dict]:
             flights = [("optimum", (opt.rollout, opt.seconds, f"{opt.solver}, {proof}",
                                     {"proven": opt.proven, "solver": opt.solver,
                                      "lower_bound": opt.lower_bound}))]
-            flights += [(name, run(tables, cfg, episodes)) for name, run in PLANNERS.items()]
+            flights += [(name, run(tables, cfg, episodes)) for name, run in runs.items()]
             for name, (ro, train_s, label, choices) in flights:
                 out.append({"scenario": scenario, "wind": float(w), "planner": name,
                             "energy": ro.energy, "gap_pct": gap_pct(ro, opt),
@@ -110,9 +119,13 @@ def rows(episodes: int) -> list[dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=3000, help="RL training episodes")
+    parser.add_argument("--seeds", type=int, default=5,
+                        help="seeds 0 … N−1 of the found-set planner (the 5 %% target's)")
     parser.add_argument("--json", action="store_true", help="print a JSON last line")
     args = parser.parse_args()
-    table = rows(args.episodes)
+    if args.seeds < 1:
+        parser.error(f"--seeds must be >= 1, got {args.seeds}")
+    table = rows(args.episodes, args.seeds)
     head = f"{'scenario':<12} {'wind':>5} {'planner':<11} " + " ".join(
         f"{h:>{len(fmt.format(0) if 'd' in fmt or 'f' in fmt else h)}}"
         for h, fmt, _ in COLUMNS.values()) + "  end / choices"
@@ -121,8 +134,15 @@ def main() -> None:
         cells = " ".join(fmt.format(get(r)) for _, fmt, get in COLUMNS.values())
         print(f"{r['scenario']:<12} {r['wind']:>+5g} {r['planner']:<11} {cells}  "
               f"{r['termination']}; {r['label']}")
+    found = [r for r in table if r["planner"].startswith("rl found")]
+    within = sum(r["gap_pct"] is not None and r["gap_pct"] <= 5.0 for r in found)
+    worst = max((r["gap_pct"] for r in found if r["gap_pct"] is not None), default=None)
+    print(f"--state found: {within}/{len(found)} plans find every goal within 5 % of the "
+          f"optimum (target: all); worst gap {worst if worst is None else f'{worst:+.1f} %'}; "
+          f"slowest training {max(r['train_s'] for r in found):.1f} s (target < 30 s)")
     if args.json:
-        print(json.dumps({"episodes": args.episodes, "rows": table}))
+        print(json.dumps({"episodes": args.episodes, "rows": table,
+                          "found_within_5pct": within, "found_plans": len(found)}))
 
 
 if __name__ == "__main__":
