@@ -31,16 +31,19 @@ def __getattr__(name: str):
 
 
 def register_envs() -> None:
-    """Register `windscout/Survey-v0` and one id per preset (`windscout/<preset>-v0`)."""
+    """Register `windscout/Survey-v0` and one id per preset (`windscout/<preset>-v0`), each
+    with its vector env (`gymnasium.make_vec(id, num_envs=N)`, env/vector.py)."""
     import gymnasium as gym
 
     entry = "windscout.env.survey:SurveyEnv"
+    vector = "windscout.env.vector:SurveyVectorEnv"
     if "windscout/Survey-v0" not in gym.registry:
-        gym.register("windscout/Survey-v0", entry_point=entry)
+        gym.register("windscout/Survey-v0", entry_point=entry, vector_entry_point=vector)
     for name in preset_names():
         env_id = f"windscout/{name}-v0"
         if env_id not in gym.registry:
-            gym.register(env_id, entry_point=entry, kwargs={"scenario": name})
+            gym.register(env_id, entry_point=entry, vector_entry_point=vector,
+                         kwargs={"scenario": name})
 
 
 register_envs()
