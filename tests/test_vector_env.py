@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 import windscout
 from windscout.env.vector import WIND_DRAWS, SurveyVectorEnv
 from windscout.errors import ConfigError, InvalidActionError, WindscoutError
+from windscout.world.dynamics import NAMES
 
 IDS = ["windscout/Survey-v0"] + [f"windscout/{n}-v0" for n in windscout.preset_names()]
 # planar-5x5 with goals relocated every 2 episodes, a step limit and a small battery: every
@@ -37,16 +38,27 @@ def _same(got, want, where) -> None:
         if isinstance(want[k], np.ndarray):
             assert got[k].dtype == want[k].dtype, (where, name)
     infos, ref = got[4], want[4]
-    assert set(infos) == set(ref), where
-    for key, value in ref.items():
-        mine = infos[key]
-        if key.startswith("_"):
-            assert np.array_equal(mine, value), (where, key)
-            continue
+    names = {k for k in ref if not k.startswith("_")}
+    assert set(infos) == names - {"termination"} | {"termination_code"}, where
+    assert infos["termination_code"].dtype == np.int8
+    for key in names:
+        if key == "termination":
+            mine = np.array([NAMES[c] if c else None for c in infos["termination_code"]],
+                            dtype=object)
+        else:
+            mine = infos[key]
         for i in np.flatnonzero(ref["_" + key]):  # the lanes the reference reported
-            want_i = list(value[i]) if key in ("position_m", "wind") else value[i]
+            want_i = list(ref[key][i]) if key in ("position_m", "wind") else ref[key][i]
             assert np.array_equal(np.asarray(mine[i]), np.asarray(want_i)), (
-                where, key, i, mine[i], value[i])
+                where, key, i, mine[i], ref[key][i])
+        if key != "termination" and key in _DTYPES:
+            assert mine.dtype == _DTYPES[key], (where, key)
+
+
+_DTYPES = {"action_mask": np.int8, "battery": np.float64, "energy": np.float64,
+           "new_detections": np.int64, "detected": np.int64, "goals": np.int64,
+           "position_m": np.float64, "wind": np.float64, "wind_level": np.float64,
+           "recharged": np.bool_, "flight_time_s": np.float64, "layout": np.int64}
 
 
 def _actions(rng, infos, stay, cells, inside=0.85):
@@ -71,7 +83,7 @@ def _run(env_id, n, steps, seed, overrides=None, inside=0.85):
         got, want = vec.step(a), ref.step(a)
         _same(got, want, t)
         infos = got[4]
-        ends.update(x for x in infos["termination"] if x)
+        ends.update(NAMES[c] for c in infos["termination_code"] if c)
     return vec, ref, ends
 
 

@@ -24,9 +24,12 @@ before any lane moves, so the batch is left as it was.
 ## Infos
 A dict of arrays with one row per lane, the single env's keys (SPEC §4): action_mask (N, A)
 int8, battery, energy, new_detections, detected, goals, position_m (N, 3), wind (N, 2),
-wind_level, recharged, termination (object array: None or the name), flight_time_s, layout.
-Each key `k` has Gymnasium's boolean `_k` beside it (which lanes the row is for: all lanes
-after a step, the reset lanes after `reset(options={"reset_mask": ...})`).
+wind_level, recharged, flight_time_s, layout; and for the single env's `termination` (None or
+a name) `termination_code` (int8: 0 while running, else the `Termination` value, whose name is
+`windscout.world.dynamics.NAMES[code]`), numbers being cheaper to batch than strings. Every
+key holds a row for every lane, so there are no Gymnasium `_key` masks; after
+`reset(options={"reset_mask": m})` the lanes outside `m` keep the rows of their last step.
+The arrays are new at every call (the env keeps no view of them to write into later).
 `action_masks()` gives the masks as bools (sb3-contrib's convention).
 
 ## Seeds, and the same episodes as a single env
@@ -56,7 +59,7 @@ reads one: the vector env refuses them with a `ConfigError` (use `SyncVectorEnv`
 
 from __future__ import annotations
 
-import math
+import time
 from types import SimpleNamespace
 from typing import Any
 
@@ -71,15 +74,11 @@ from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, check_wind_level
 from windscout.errors import ConfigError, InvalidActionError, WindscoutError
 from windscout.physics import ConstantWind
 from windscout.world.compiled import compiled_step, mask_bits
-from windscout.world.dynamics import NAMES, invalid_action_message
+from windscout.world.dynamics import invalid_action_message
 from windscout.world.model import SurveyModel
 
 WIND_DRAWS = 64  # wind levels a lane draws at a time from its generator
 TOUCHED = 64  # cells a lane remembers flying from; a longer episode restores all its bits
-_INFO_NAMES = np.array((None,) + NAMES[1:], dtype=object)  # info["termination"] by code
-_INFO_KEYS = ("action_mask", "battery", "energy", "new_detections", "detected", "goals",
-              "position_m", "wind", "wind_level", "recharged", "termination",
-              "flight_time_s", "layout")
 
 
 class SurveyVectorEnv(VectorEnv):
@@ -143,6 +142,7 @@ class SurveyVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._draws = np.zeros((n, WIND_DRAWS), np.int64)
         self._next_draw = np.full(n, WIND_DRAWS, np.int64)
+        self._drawn_out = np.zeros(1, np.bool_)  # set by the compiled loop: _refill is due
         self._episode = np.full(n, -1, np.int64)
         self._level = np.zeros(n, np.int64)
         self._layout = np.zeros(n, np.int64)
@@ -158,10 +158,11 @@ class SurveyVectorEnv(VectorEnv):
         self._labels = np.zeros((n, 1, 2))
         self._layouts = np.zeros(0, np.int64)  # the loaded goal layouts, sorted (slot order)
         self._per_layout: dict[int, tuple] = {}  # layout -> offsets, positions, goals, labels
+        self.layout_build_s = 0.0  # seconds spent building goal layouts' tables so far
         self._load_layouts([0])
         self._started = False
         self._out = _Outputs(n, g.n_actions)
-        self._all = np.ones(n, np.bool_)
+        self._out.mask[:] = 0
 
     # -- the Gymnasium API ---------------------------------------------------------------
 
@@ -177,7 +178,7 @@ class SurveyVectorEnv(VectorEnv):
                                  "'layout', 'reset_mask'")
         n = self.num_envs
         if mask is None:
-            mask = self._all
+            mask = np.ones(n, np.bool_)
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_
                   and mask.shape == (n,) and mask.any()):
             raise WindscoutError(f"options['reset_mask'] must be a bool array of shape ({n},) "
@@ -186,14 +187,17 @@ class SurveyVectorEnv(VectorEnv):
         if not self._started and not mask.all():
             raise WindscoutError("reset all lanes once (no reset_mask) before a partial reset")
         lanes = np.flatnonzero(mask)
+        out = self._out.copy()  # the lanes not reset keep their rows
         if not options and self._started and all(seeds[i] is None for i in lanes):
-            self._refill()  # an unseeded partial reset is an autoreset: the compiled path
-            self._run(np.zeros(n, np.int64), mask.copy(), preset=False, step_others=False)
+            # an unseeded partial reset is an autoreset: the compiled path
+            self._run(out, np.zeros(n, np.int64), mask.copy(), preset=False,
+                      step_others=False)
         else:
             self._reset_lanes(lanes, seeds, options)
-            self._run(np.zeros(n, np.int64), mask.copy(), preset=True, step_others=False)
+            self._run(out, np.zeros(n, np.int64), mask.copy(), preset=True,
+                      step_others=False)
         self._started = True
-        return self._out.obs.copy(), self._out.infos(mask)
+        return out.obs, out.infos()
 
     def step(self, actions):
         """One step of every lane (lanes that ended last step reset instead)."""
@@ -204,12 +208,10 @@ class SurveyVectorEnv(VectorEnv):
             raise InvalidActionError(
                 f"actions must be {self.num_envs} integers (shape ({self.num_envs},)), got "
                 f"shape {a.shape} and dtype {a.dtype}")
-        a = a.astype(np.int64, copy=False)
-        self._refill()
-        self._run(a, self._pending, preset=False, step_others=True)
-        out = self._out
-        return (out.obs.copy(), out.reward.copy(), out.terminated.copy(),
-                out.truncated.copy(), out.infos(self._all))
+        out = _Outputs(self.num_envs, self.n_actions)  # fresh arrays: the caller keeps them
+        self._run(out, a.astype(np.int64, copy=False), self._pending, preset=False,
+                  step_others=True)
+        return out.step()
 
     def action_masks(self) -> np.ndarray:
         """(N, A) bool: the valid actions of every lane now (sb3-contrib's convention)."""
@@ -241,17 +243,17 @@ class SurveyVectorEnv(VectorEnv):
         for i in lanes:
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-                self._next_draw[i] = WIND_DRAWS
+                self._refill_lane(i)
                 if seeds[i] is not None:
                     self._episode[i] = -1  # a seeded reset starts a new run
             self._episode[i] += 1
             if level_idx is not None:
                 self._level[i] = level_idx
             elif self._draw:
-                if self._next_draw[i] >= WIND_DRAWS:
-                    self._refill_lane(i)
                 self._level[i] = self._draws[i, self._next_draw[i]]
                 self._next_draw[i] += 1
+                if self._next_draw[i] == WIND_DRAWS:
+                    self._refill_lane(i)
             else:
                 self._level[i] = 0
             self._layout[i] = (int(layout) if layout is not None
@@ -259,14 +261,15 @@ class SurveyVectorEnv(VectorEnv):
         self._load_layouts(self._layout[lanes].tolist())
 
     def _refill_lane(self, i: int) -> None:
-        self._draws[i] = self._rngs[i].integers(len(self.cfg.wind.levels), size=WIND_DRAWS)
+        if self._draw:
+            self._draws[i] = self._rngs[i].integers(len(self.cfg.wind.levels),
+                                                    size=WIND_DRAWS)
         self._next_draw[i] = 0
 
     def _refill(self) -> None:
         """Every lane keeps at least one wind draw ahead (a step resets a lane at most once)."""
-        if self._draw and self._next_draw.max() >= WIND_DRAWS:
-            for i in np.flatnonzero(self._next_draw >= WIND_DRAWS):
-                self._refill_lane(int(i))
+        for i in np.flatnonzero(self._next_draw >= WIND_DRAWS):
+            self._refill_lane(int(i))
 
     # -- shared tables: wind levels and goal layouts -----------------------------------------
 
@@ -310,11 +313,13 @@ class SurveyVectorEnv(VectorEnv):
         if not np.array_equal(layouts, self._layouts):
             for lay in layouts:
                 if lay not in self._per_layout:
+                    start = time.perf_counter()
                     t = self._tables(self._levels[0], lay)
                     off, pos = t.detection_table
                     per_move = int(np.diff(off).max()) if len(off) > 1 else 0
                     self._per_layout[lay] = (off, np.asarray(pos, np.float64).reshape(-1, 2),
                                              t.n_goals, t.n_goals + per_move)
+                    self.layout_build_s += time.perf_counter() - start
             self._per_layout = {lay: self._per_layout[lay] for lay in layouts}
             offsets, base = [], 0
             for off, pos, _, _ in self._per_layout.values():
@@ -339,27 +344,29 @@ class SurveyVectorEnv(VectorEnv):
 
     # -- the compiled loop -------------------------------------------------------------------
 
-    def _run(self, actions: np.ndarray, reset: np.ndarray, *, preset: bool,
+    def _run(self, out: _Outputs, actions: np.ndarray, reset: np.ndarray, *, preset: bool,
              step_others: bool) -> None:
         while True:
-            bad = self._kernel(actions, reset, preset, step_others)
+            bad = self._kernel(out, actions, reset, preset, step_others)
             if bad > -2:
                 break
             self._load_layouts([-2 - bad])  # a lane reached a new goal layout (rare)
         if bad >= 0:
             raise InvalidActionError(f"sub-env {bad}: " + self._invalid(bad, int(actions[bad])))
+        self._out = out
+        if self._drawn_out[0]:  # some lane used its last wind draw: draw the next block
+            self._drawn_out[0] = False
+            self._refill()
 
-    def _kernel(self, actions, reset, preset, step_others) -> int:
-        out = self._out
+    def _kernel(self, out, actions, reset, preset, step_others) -> int:
         return _batch_step(
             actions, reset, preset, step_others, self._draw, self._every,
             self._level_arrays, self._detections, self._slot_of_layout, self._world,
-            self._draws, self._next_draw, self._episode, self._level, self._layout,
+            self._draws, self._next_draw, self._drawn_out, self._episode, self._level, self._layout,
             self._slot, self._cell, self._battery, self._flight, self._n_labels, self._steps,
             self._bits, self._touched, self._pending, self._labels,
-            out.obs, out.reward, out.terminated, out.truncated, out.mask, out.battery,
-            out.energy, out.new, out.detected, out.goals, out.position, out.wind,
-            out.wind_level, out.recharged, out.code, out.flight, out.layout)
+            out.obs, out.mask, out.floats, out.ints, out.flags, out.code, out.position,
+            out.wind)
 
     def _invalid(self, lane: int, action: int) -> str:
         bits = self._bits[lane]
@@ -368,46 +375,62 @@ class SurveyVectorEnv(VectorEnv):
         return invalid_action_message(self._first, state, action)
 
 
+# Rows of the output blocks (one allocation per dtype and step, rows handed out as arrays).
+_REWARD, _BATTERY, _ENERGY, _WIND_LEVEL, _FLIGHT = range(5)  # float64
+_NEW, _DETECTED, _GOALS, _LAYOUT = range(4)  # int64
+_TERMINATED, _TRUNCATED, _RECHARGED = range(3)  # bool
+
+
 class _Outputs:
-    """The rows the compiled loop writes (one per lane); `step` and `reset` hand out copies."""
+    """The rows one compiled call writes (one per lane), in fresh arrays handed to the caller."""
+
+    __slots__ = ("obs", "mask", "floats", "ints", "flags", "code", "position", "wind")
 
     def __init__(self, n: int, n_actions: int) -> None:
-        self.obs = np.zeros((n, 5), np.int64)
-        self.reward = np.zeros(n)
-        self.terminated = np.zeros(n, np.bool_)
-        self.truncated = np.zeros(n, np.bool_)
-        self.mask = np.zeros((n, n_actions), np.int8)
-        self.battery = np.zeros(n)
-        self.energy = np.zeros(n)
-        self.new = np.zeros(n, np.int64)
-        self.detected = np.zeros(n, np.int64)
-        self.goals = np.zeros(n, np.int64)
-        self.position = np.zeros((n, 3))
-        self.wind = np.zeros((n, 2))
-        self.wind_level = np.zeros(n)
-        self.recharged = np.zeros(n, np.bool_)
-        self.code = np.zeros(n, np.int64)
-        self.flight = np.zeros(n)
-        self.layout = np.zeros(n, np.int64)
+        e = np.empty
+        self.obs = e((n, 5), np.int64)
+        self.mask = e((n, n_actions), np.int8)
+        self.floats, self.ints, self.flags = e((5, n)), e((4, n), np.int64), e((3, n), np.bool_)
+        self.code = e(n, np.int8)
+        self.position, self.wind = e((n, 3)), e((n, 2))
 
-    def infos(self, lanes: np.ndarray) -> dict[str, np.ndarray]:
-        values = (self.mask, self.battery, self.energy, self.new, self.detected, self.goals,
-                  self.position, self.wind, self.wind_level, self.recharged, None,
-                  self.flight, self.layout)
-        infos = {}
-        for key, value in zip(_INFO_KEYS, values):
-            infos[key] = _INFO_NAMES[self.code] if value is None else value.copy()
-            infos["_" + key] = lanes.copy()
-        return infos
+    def copy(self) -> _Outputs:
+        twin = _Outputs.__new__(_Outputs)
+        for name in self.__slots__:
+            setattr(twin, name, getattr(self, name).copy())
+        return twin
+
+    def step(self) -> tuple:
+        """(obs, rewards, terminations, truncations, infos) as `VectorEnv.step` returns them."""
+        b = self.flags
+        return self.obs, self.floats[_REWARD], b[_TERMINATED], b[_TRUNCATED], self.infos()
+
+    def infos(self) -> dict[str, np.ndarray]:
+        f, i, b = self.floats, self.ints, self.flags
+        return {"action_mask": self.mask, "battery": f[_BATTERY], "energy": f[_ENERGY],
+                "new_detections": i[_NEW], "detected": i[_DETECTED], "goals": i[_GOALS],
+                "position_m": self.position, "wind": self.wind,
+                "wind_level": f[_WIND_LEVEL], "recharged": b[_RECHARGED],
+                "termination_code": self.code, "flight_time_s": f[_FLIGHT],
+                "layout": i[_LAYOUT]}
+
+
+@njit(cache=True, inline="always")
+def _battery_pct(battery):
+    """SurveyEnv._obs's min(100, max(0, ceil(battery))), without a call to libm's ceil."""
+    if not battery > 0.0:
+        return 0
+    pct = int(battery)  # truncation: the floor of a positive float
+    if pct < battery:
+        pct += 1
+    return min(pct, 100)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, detections,
-                slot_of_layout, world, draws, next_draw, episode, level, layout, slot, cell,
-                battery, flight, n_labels, steps, bits, touched, pending, labels,
-                o_obs, o_reward, o_terminated, o_truncated, o_mask, o_battery, o_energy, o_new,
-                o_detected, o_goals, o_position, o_wind, o_wind_level, o_recharged, o_code,
-                o_flight, o_layout):
+                slot_of_layout, world, draws, next_draw, drawn_out, episode, level, layout, slot,
+                cell, battery, flight, n_labels, steps, bits, touched, pending, labels,
+                o_obs, o_mask, o_f, o_i, o_b, o_code, o_position, o_wind):
     """Reset the lanes of `reset` (drawing wind and layout as `SurveyEnv.reset` unless
     `preset`: then the caller set them) and, with `step_others`, step every other lane with
     its action through `compiled_step`; write each touched lane's outputs. Returns −1; or
@@ -444,6 +467,8 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
                 if draw:
                     level[i] = draws[i, next_draw[i]]
                     next_draw[i] += 1
+                    if next_draw[i] == draws.shape[1]:
+                        drawn_out[0] = True
                 else:
                     level[i] = 0  # the scenario's one level
                 lay = episode[i] // every if every > 0 else 0
@@ -455,10 +480,10 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
             n_labels[i] = 0
             steps[i] = 0
             code = 0
-            o_reward[i] = 0.0
-            o_energy[i] = 0.0
-            o_new[i] = 0
-            o_recharged[i] = False
+            o_f[_REWARD, i] = 0.0
+            o_f[_ENERGY, i] = 0.0
+            o_i[_NEW, i] = 0
+            o_b[_RECHARGED, i] = False
         elif step_others:
             a = actions[i]
             c = cell[i]
@@ -476,17 +501,17 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
             flight[i] = f
             n_labels[i] = n_l
             steps[i] = st
-            o_reward[i] = r
-            o_energy[i] = cost
-            o_new[i] = n_l - before
-            o_recharged[i] = recharged
+            o_f[_REWARD, i] = r
+            o_f[_ENERGY, i] = cost
+            o_i[_NEW, i] = n_l - before
+            o_b[_RECHARGED, i] = recharged
         else:
             continue
         # -- the lane's observation and info (SurveyEnv._obs, SurveyEnv._info) --
         terminated = 1 <= code <= 4
         truncated = code == 5
-        o_terminated[i] = terminated
-        o_truncated[i] = truncated
+        o_b[_TERMINATED, i] = terminated
+        o_b[_TRUNCATED, i] = truncated
         pending[i] = terminated or truncated
         o_code[i] = code
         here = cell[i]
@@ -494,22 +519,22 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
         o_obs[i, 0] = cells[here, 0]
         o_obs[i, 1] = cells[here, 1]
         o_obs[i, 2] = cells[here, 2]
-        o_obs[i, 3] = min(100, max(0, math.ceil(battery[i])))
+        o_obs[i, 3] = _battery_pct(battery[i])
         o_obs[i, 4] = wind_index[lv]
         cell_bits = bits[i, here]
         for a in range(n_actions):
             o_mask[i, a] = (cell_bits >> a) & 1
-        o_battery[i] = battery[i]
-        o_detected[i] = n_labels[i]
-        o_goals[i] = n_goals[slot[i]]
+        o_f[_BATTERY, i] = battery[i]
+        o_i[_DETECTED, i] = n_labels[i]
+        o_i[_GOALS, i] = n_goals[slot[i]]
         o_position[i, 0] = centres[here, 0]
         o_position[i, 1] = centres[here, 1]
         o_position[i, 2] = centres[here, 2]
         o_wind[i, 0] = wind_here[lv, here, 0]
         o_wind[i, 1] = wind_here[lv, here, 1]
-        o_wind_level[i] = wind_value[lv]
-        o_flight[i] = flight[i]
-        o_layout[i] = layout[i]
+        o_f[_WIND_LEVEL, i] = wind_value[lv]
+        o_f[_FLIGHT, i] = flight[i]
+        o_i[_LAYOUT, i] = layout[i]
     return -1
 
 
