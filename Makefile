@@ -4,7 +4,14 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint demo bench clean
+# `make test-deep`: the deep-RL extra (sb3-contrib, torch) in its own venv, kept apart from
+# .venv (torch is large). TORCH_PIP says where torch comes from: the default takes the CPU
+# build where pip finds one locally; elsewhere point it at PyTorch's CPU wheel index, e.g.
+# make test-deep TORCH_PIP="torch --index-url <PyTorch's CPU index>".
+DEEP_VENV := .venv-deep
+TORCH_PIP ?= torch==2.13.0
+
+.PHONY: run test test-deep lint demo bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,11 +23,19 @@ run: $(STAMP)
 	$(BIN)/windscout reproduce --quick --out runs/reproduce-quick
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/python -m pytest
 
+test-deep:
+	test -x $(DEEP_VENV)/bin/python || $(PYTHON) -m venv $(DEEP_VENV)
+	$(DEEP_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(DEEP_VENV)/bin/python -m pip install --quiet $(TORCH_PIP)
+	$(DEEP_VENV)/bin/python -m pip install --quiet -e '.[deep,test]'
+	$(DEEP_VENV)/bin/python -m pytest -m deep
+	$(DEEP_VENV)/bin/python examples/train_maskable_ppo.py --steps 2048
+
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks examples
 
 demo: $(STAMP)
 	$(BIN)/windscout demo --out runs/demo
@@ -30,6 +45,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_vision.py
 	$(BIN)/python benchmarks/bench_train.py
 	$(BIN)/python benchmarks/bench_reproduce.py --quick-only
+	$(BIN)/python benchmarks/bench_vector.py
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) $(DEEP_VENV) runs .pytest_cache
