@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import gymnasium as gym
@@ -109,8 +110,10 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="end with a line of JSON")
     args = parser.parse_args()
     rows = []
+    load_before = os.getloadavg()[0]
     for scenario in args.scenarios:
         rows += measure(scenario, args.batch, args.ref_batch, args.steps, args.rounds)
+    load = (load_before, os.getloadavg()[0])
     print(f"{'scenario':<16} {'policy':<7} {'vector env':>16} {'SyncVectorEnv':>16} "
           f"{'ratio':>7} {'target':>8}  met  episodes  layout loads (s)")
     for r in rows:
@@ -122,9 +125,11 @@ def main() -> None:
               f"{(target or 0) / 1e6:>7.0f}M  {met:<4} {r['episodes_timed']:>8} "
               f"{r['layout_loads_timed']:>6} ({r['layout_build_s_timed']:.1f})")
     print(f"(agent-steps/s inside step, best of {args.rounds} rounds; vector env batch "
-          f"{args.batch}, SyncVectorEnv batch {args.ref_batch})")
+          f"{args.batch}, SyncVectorEnv batch {args.ref_batch}; load average "
+          f"{load[0]:.1f} before, {load[1]:.1f} after, on {os.cpu_count()} CPUs)")
     if args.json:
-        print(json.dumps({"rows": rows, "rounds": args.rounds, "steps": args.steps}))
+        print(json.dumps({"rows": rows, "rounds": args.rounds, "steps": args.steps,
+                          "load_average": load}))
 
 
 if __name__ == "__main__":

@@ -108,7 +108,7 @@ def test_make_vec_gives_the_vector_env_for_every_id(env_id):
 
 @pytest.mark.parametrize("scenario,overrides", [
     ("planar-5x5", None), ("sparse-charging", None), ("altitude-3d", None),
-    ("planar-5x5", RELOCATING), ("planar-5x5", SHORT)])
+    ("altitude-3d", {"wind.kind": "shear"}), ("planar-5x5", RELOCATING), ("planar-5x5", SHORT)])
 def test_lane_i_is_the_single_env_seeded_seed_plus_i(scenario, overrides):
     vec, _, ends = _run(f"windscout/{scenario}-v0", 6, 160, seed=11, overrides=overrides)
     assert vec.unwrapped._episode.min() >= 3  # autoresets happened in every lane
