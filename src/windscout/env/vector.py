@@ -204,7 +204,7 @@ class SurveyVectorEnv(VectorEnv):
         if not self._started:
             raise WindscoutError("call reset() before step()")
         a = np.asarray(actions)
-        if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
+        if a.shape != (self.num_envs,) or a.dtype.kind not in "iu":
             raise InvalidActionError(
                 f"actions must be {self.num_envs} integers (shape ({self.num_envs},)), got "
                 f"shape {a.shape} and dtype {a.dtype}")
