@@ -43,18 +43,25 @@ from the lane's own `numpy.random.Generator` seeded as Gymnasium seeds a single 
 lane draws these in blocks of `WIND_DRAWS` (numpy gives the same stream either way; the test
 checks it), so resets inside the compiled loop need no Python. `options` (`wind`, `layout`)
 apply to that reset only, as on the single env, and `reset_mask` resets only some lanes.
+These draws restate `SurveyEnv.reset`'s (not a rule of the world, but its randomness): a
+change there must be made here too, and tests/test_vector_env.py, which compares every lane
+with a single env, says when they part.
 
 ## Shared tables
 All lanes read one set of tables: the cost table of each wind level and, per goal layout,
 one detection table (relocating scenarios such as exploration-630 load each layout's tables
-once, when the first lane reaches it, and drop layouts no lane uses). Per lane there is only
-the episode state: cell, battery, flight time, labels, steps and the pruning bits.
+once, when the first lane reaches it, inside that `step`, and drop layouts no lane uses;
+`layout_build_s` counts the seconds spent). Per lane there is only the episode state: cell,
+battery, flight time, labels, steps and the pruning bits.
 
 ## Limits
 Winds that change with time (`wind.kind: gusts`) have no cost table, and `compiled_step`
 reads one: the vector env refuses them with a `ConfigError` (use `SyncVectorEnv` over
 `gymnasium.make`). The vector env always uses the cached perception tables
 (`perception_cache` is accepted and ignored: the episodes are the same). No rendering.
+
+## Version History
+* v0: initial version.
 """
 
 from __future__ import annotations
