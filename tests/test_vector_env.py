@@ -91,7 +91,7 @@ def _run(env_id, n, steps, seed, overrides=None, inside=0.85):
 def test_make_vec_gives_the_vector_env_for_every_id(env_id):
     vec = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
     assert isinstance(vec.unwrapped, SurveyVectorEnv)
-    assert gym.make_vec(env_id, num_envs=2).unwrapped.__class__ is SurveyVectorEnv  # default
+    assert gym.spec(env_id).vector_entry_point == "windscout.env.vector:SurveyVectorEnv"
     assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
     single = gym.make(env_id)
     assert vec.single_observation_space == single.observation_space
@@ -157,7 +157,8 @@ def test_reset_options_seed_lists_and_partial_resets_match_single_envs():
 
 
 def test_action_masks_are_the_info_masks_and_pruning_shows():
-    vec = gym.make_vec("windscout/planar-5x5-v0", num_envs=2)
+    vec = gym.make_vec("windscout/planar-5x5-v0", num_envs=2)  # the default mode
+    assert isinstance(vec.unwrapped, SurveyVectorEnv)
     _, infos = vec.reset(seed=0)
     assert np.array_equal(vec.unwrapped.action_masks(), infos["action_mask"].astype(bool))
     # north then south: back in the start cell, north is pruned there
