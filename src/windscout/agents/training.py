@@ -39,7 +39,7 @@ from windscout.agents.tabular import (
 )
 from windscout.config import ScenarioConfig, scenario_to_yaml
 from windscout.errors import ConfigError, DataFileError
-from windscout.files import atomic_write
+from windscout.files import atomic_write, write_text
 from windscout.world.dynamics import NAMES
 from windscout.world.model import SurveyModel, wind_index
 
@@ -283,8 +283,7 @@ def _train_restarts(cfg: ScenarioConfig, settings: TrainSettings, out: Path | No
         summary = {"chosen": best, "score": "mean greedy return at the training winds",
                    "restarts": [{"restart": k, "seed": restart_seed(settings.seed, k),
                                  "greedy_return": scores[k]} for k in range(n)]}
-        atomic_write(out / RESTARTS_FILE,
-                     lambda tmp: tmp.write_text(json.dumps(summary, indent=2) + "\n"))
+        write_text(out / RESTARTS_FILE, json.dumps(summary, indent=2) + "\n")
         _write_outputs(out, chosen.agent, cfg, settings, chosen.records, chosen.rng_state)
     return TrainResult(agent=chosen.agent, records=chosen.records, rng_state=chosen.rng_state,
                        steps=sum(r.steps for r in runs), learn_s=sum(r.learn_s for r in runs),
