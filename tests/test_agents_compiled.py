@@ -27,8 +27,10 @@ WORLDS = {
     "exploration-630": ("exploration-630", {"goals.relocate_every": 3}, 7, {}),
     "unlimited-battery": ("planar-5x5", {"battery.unlimited": True}, 60, {"battery_bins": 2}),
     "planar-found": ("planar-5x5", {}, 240, {"state": "found", "episodes": 240, "alpha": 0.5,
-                                             "q_init": 0.0, "schedule": "two-phase"}),
-    "3d-charger-found": ("planar-5x5", _3D_CHARGER, 120, {"battery_bins": 3, "state": "found"}),
+                                             "q_init": 0.0, "schedule": "two-phase",
+                                             "restarts": 1}),  # one run: the engines' twin
+    "3d-charger-found": ("planar-5x5", _3D_CHARGER, 120, {"battery_bins": 3, "state": "found",
+                                                          "restarts": 1}),
 }
 
 
@@ -104,6 +106,6 @@ def test_compiled_equals_reference_on_random_small_worlds(nx, ny, nz, algo, seed
     tables = []
     for engine in ("compiled", "reference"):
         s = TrainSettings(algo=algo, episodes=30, seed=seed, wind=wind, engine=engine,
-                          battery_bins=bins, schedule=schedule, state=state)
+                          battery_bins=bins, schedule=schedule, state=state, restarts=1)
         tables.append(train(cfg, s, model=model).agent.tables)
     np.testing.assert_array_equal(tables[0], tables[1])

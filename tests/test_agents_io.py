@@ -206,7 +206,7 @@ def test_the_state_kind_is_saved_and_an_older_file_loads_as_the_papers(saved_run
     old = tmp_path / "old.npz"
     np.savez(old, **arrays)
     assert load_agent(old).agent.state_kind == "paper"
-    found = train(planar, TrainSettings(state="found", episodes=20), tmp_path / "f")
+    found = train(planar, TrainSettings(state="found", episodes=20, restarts=1), tmp_path / "f")
     saved = load_agent(tmp_path / "f")
     assert saved.agent.state_kind == "found" and saved.settings["state"] == "found"
     np.testing.assert_array_equal(saved.agent.tables, found.agent.tables)

@@ -147,12 +147,13 @@ def test_sarsa_keeps_away_from_the_edge_that_q_learning_follows():
 
 
 def test_the_found_set_state_plans_a_survey_that_finds_every_goal(tmp_path):
-    """--state found with its own defaults, trained at one wind: the greedy flight (live
-    camera) finds all four goals without flying any move twice, and the agent file says so."""
+    """--state found with its own defaults (one restart: seed 0 alone finds it), trained at
+    one wind: the greedy flight (live camera) finds all four goals without flying any move
+    twice, and the agent file says so."""
     from windscout.agents.io import load_agent
 
     cfg = load_scenario("planar-5x5")
-    result = train(cfg, TrainSettings(state="found", wind=1.0, seed=0), tmp_path)
+    result = train(cfg, TrainSettings(state="found", wind=1.0, seed=0, restarts=1), tmp_path)
     saved = load_agent(tmp_path)
     assert saved.agent.state_kind == "found" and saved.agent.q.shape == (25, 5, 1, 16, 8)
     np.testing.assert_array_equal(saved.agent.tables, result.agent.tables)
