@@ -18,6 +18,7 @@ import pytest
 
 from tests import failing_cell
 from windscout.agents.io import load_agent
+from windscout.cli import main as cli_main
 from windscout.errors import ConfigError, DataFileError
 from windscout.experiments.paper import ANALYSES, analyse
 from windscout.experiments.runner import run_experiment
@@ -76,15 +77,20 @@ def test_every_shipped_experiment_validates():
      "exploration, none"),
     (("episodes: 40", "episodes: 40\nquick: {seeds: -1}"), "quick.seeds: .*at least 1"),
 ])
-def test_bad_experiment_file_fails_before_any_work(tmp_path, change, pattern):
+def test_bad_experiment_file_fails_before_any_work(tmp_path, change, pattern, monkeypatch,
+                                                   capsys):
     path = tmp_path / "bad.yaml"
     path.write_text(SMALL.replace(*change))
     with pytest.raises(ConfigError, match=pattern):
         load_experiment(path)
     out = tmp_path / "out"
-    result = subprocess.run([sys.executable, "-m", "windscout", "experiment", str(path),
-                             "--out", str(out)], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 2 and "Traceback" not in result.stderr
+    # The command's own entry point, in process (a subprocess per case costs seconds of
+    # imports; tests/test_agents_cli.py runs the real executable's error path).
+    monkeypatch.setattr(sys, "argv", ["windscout", "experiment", str(path), "--out", str(out)])
+    with pytest.raises(SystemExit) as exit_:
+        cli_main()
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.startswith("error: ") and err.count("\n") == 1, err
     assert not out.exists()  # nothing started
 
 
