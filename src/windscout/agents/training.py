@@ -125,6 +125,17 @@ def _frame(records: pd.DataFrame, chunks: list[dict[str, np.ndarray]]) -> pd.Dat
     return pd.concat([records, new], ignore_index=True) if len(records) else new
 
 
+def _check_out(out: Path | None, resume: bool, *started: str) -> None:
+    """Refuse to overwrite a run in `out` without `resume`, and to resume one that has not
+    started (none of the files `started`, relative to `out`, exists)."""
+    if out is not None and (out / AGENT_FILE).exists() and not resume:
+        raise ConfigError(f"{out} already holds a run ({AGENT_FILE}); pass --resume to "
+                          "continue it, or choose another --out")
+    if resume and (out is None or not any((out / name).exists() for name in started)):
+        raise ConfigError(f"nothing to resume: {out}/{AGENT_FILE} does not exist; start "
+                          "the run without --resume")
+
+
 def _write_outputs(out: Path, agent: TabularAgent, cfg: ScenarioConfig,
                    settings: TrainSettings, records: pd.DataFrame, rng_state: int) -> None:
     # The parquet goes first: the agent file is the commit point of a checkpoint.
@@ -170,13 +181,8 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     n_found = found_sets(cfg, settings.state)
     plan = training_plan(cfg, settings, model)
     total = settings.episodes
-    if out is not None and (out / AGENT_FILE).exists() and not resume:
-        raise ConfigError(f"{out} already holds a run ({AGENT_FILE}); pass --resume to "
-                          "continue it, or choose another --out")
+    _check_out(out, resume, AGENT_FILE)
     if resume:
-        if out is None or not (out / AGENT_FILE).exists():
-            raise ConfigError(f"nothing to resume: {out}/{AGENT_FILE} does not exist; start "
-                              "the run without --resume")
         agent, rng_state, records = _resume(out, cfg, settings)
     else:
         agent = TabularAgent.create(model.grid.next_cell, settings.algo, alpha=settings.alpha,
@@ -256,13 +262,7 @@ def _train_restarts(cfg: ScenarioConfig, settings: TrainSettings, out: Path | No
     """`settings.restarts` independent runs (each in out/restart-k, resumable on its own);
     the one whose greedy flight scores best (`greedy_score`) becomes the run: its agent and
     records are written to `out` like a single run's, and out/restarts.json says which."""
-    if out is not None and (out / AGENT_FILE).exists() and not resume:
-        raise ConfigError(f"{out} already holds a run ({AGENT_FILE}); pass --resume to "
-                          "continue it, or choose another --out")
-    if resume and (out is None or not ((out / AGENT_FILE).exists()
-                                       or (out / "restart-0" / AGENT_FILE).exists())):
-        raise ConfigError(f"nothing to resume: {out}/{AGENT_FILE} does not exist; start "
-                          "the run without --resume")
+    _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
     n, total = settings.restarts, settings.restarts * settings.episodes
     runs, scores = [], []
     for k in range(n):
