@@ -24,7 +24,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto  # pytest-xdist: one worker per core
 
 test-deep:
 	test -x $(DEEP_VENV)/bin/python || $(PYTHON) -m venv $(DEEP_VENV)
@@ -41,11 +41,7 @@ demo: $(STAMP)
 	$(BIN)/windscout demo --out runs/demo
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_env.py
-	$(BIN)/python benchmarks/bench_vision.py
-	$(BIN)/python benchmarks/bench_train.py
-	$(BIN)/python benchmarks/bench_reproduce.py --quick-only
-	$(BIN)/python benchmarks/bench_vector.py
+	$(BIN)/python benchmarks/bench_all.py
 
 clean:
 	rm -rf $(VENV) $(DEEP_VENV) runs .pytest_cache
