@@ -37,6 +37,18 @@ def as_camera_xyz(camera_xyz: ArrayLike) -> np.ndarray:
     return xyz
 
 
+def as_rotation(rotation: ArrayLike) -> np.ndarray:
+    """Validate a camera rotation: (3, 3) float64, orthonormal with determinant +1, from the
+    nadir camera's frame (x east, y north, looking down −z at yaw 0) to the world. A
+    body-fixed camera's is the body's attitude (body to world); the identity is nadir."""
+    r = np.asarray(rotation, dtype=np.float64)
+    if r.shape != (3, 3) or not np.isfinite(r).all():
+        raise ValueError(f"rotation must be a finite (3, 3) matrix, got shape {r.shape}")
+    if not (np.allclose(r @ r.T, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0):
+        raise ValueError("rotation must be a proper rotation matrix (R Rᵀ = I, det R = +1)")
+    return r
+
+
 @dataclass(frozen=True)
 class PinholeCamera:
     """Nadir pinhole camera; the default is the paper's 256×144 px, 90° horizontal FOV.
@@ -94,17 +106,31 @@ class PinholeCamera:
             raise ValueError(f"height_m must be > 0 m, got {height_m!r}")
         return (self.width_px * height_m / self.fx, self.height_px * height_m / self.fy)
 
-    def pixel_to_ground(self, u: ArrayLike, v: ArrayLike, camera_xyz: ArrayLike) -> np.ndarray:
+    def pixel_to_ground(self, u: ArrayLike, v: ArrayLike, camera_xyz: ArrayLike,
+                        rotation: ArrayLike | None = None) -> np.ndarray:
         """The paper's label formula: ground point (O_x, O_y) seen at pixel (u, v), metres.
 
         O_x = X + (u − c_x)·Z / f_x,  O_y = Y − (v − c_y)·Z / f_y  (SPEC §3, scales 1).
         `u`, `v` are broadcastable arrays of (sub-)pixel coordinates; returns (..., 2) float64.
+        With `rotation` (3, 3) (a tilted camera, see `as_rotation`), the pixel's ray
+        d = R·((u − c_x)/f_x, −(v − c_y)/f_y, −1) meets z = 0 at C + (Z / −d_z)·d; NaN where
+        the ray points at or above the horizon. The identity gives the formula above.
         """
         x, y, z = as_camera_xyz(camera_xyz).tolist()
         u = np.asarray(u, dtype=np.float64)
         v = np.asarray(v, dtype=np.float64)
         shape = u.shape if u.shape == v.shape else np.broadcast_shapes(u.shape, v.shape)
         out = np.empty(shape + (2,))
+        if rotation is not None:
+            r = as_rotation(rotation)
+            cam = np.stack(np.broadcast_arrays((u - self.cx) / self.fx, -(v - self.cy) / self.fy,
+                                               -np.ones(shape)), axis=-1)
+            d = cam @ r.T
+            down = d[..., 2] < 0.0
+            t = np.where(down, z / np.where(down, -d[..., 2], 1.0), np.nan)
+            out[..., 0] = x + t * d[..., 0]
+            out[..., 1] = y + t * d[..., 1]
+            return out
         out[..., 0] = x + (u - self.cx) * (z / self.fx)
         out[..., 1] = y - (v - self.cy) * (z / self.fy)
         return out

@@ -48,7 +48,8 @@ class Detections:
 class Detector(Protocol):
     """What the environment needs from a detector."""
 
-    def detect(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections: ...
+    def detect(self, segmentation: np.ndarray, camera_xyz: ArrayLike,
+               rotation: ArrayLike | None = None) -> Detections: ...
 
 
 def _rgb_triple(name: str, value: ArrayLike) -> tuple[int, int, int]:
@@ -117,8 +118,10 @@ class ColourDetector:
         self._check_image(segmentation)
         return cv2.inRange(segmentation, self._lower, self._upper)
 
-    def detect(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections:
-        """Detect balls in a segmentation image taken from `camera_xyz` (X, Y, Z) metres.
+    def detect(self, segmentation: np.ndarray, camera_xyz: ArrayLike,
+               rotation: ArrayLike | None = None) -> Detections:
+        """Detect balls in a segmentation image taken from `camera_xyz` (X, Y, Z) metres
+        (`rotation` (3, 3): a tilted camera's, for geolocation; see `camera.as_rotation`).
 
         Fast path: connected components are labelled per band of consecutive mask rows (a
         component never spans an empty row), inside the band's bounding box only. Same
@@ -135,7 +138,7 @@ class ColourDetector:
         # A band of consecutive rows ends where the next set pixel is >= 2 rows further down.
         cuts = (np.flatnonzero(rows[1:] - rows[:-1] > 1) + 1).tolist()
         if len(cuts) >= _MAX_BANDS:
-            return self._components(mask, xyz)
+            return self._components(mask, xyz, rotation)
         all_stats, all_centroids = [], []
         for first, end in zip([0, *cuts], [*cuts, len(rows)], strict=True):
             x, y, w, h = cv2.boundingRect(points[first:end])
@@ -148,23 +151,27 @@ class ColourDetector:
             all_stats.append(stats)
             all_centroids.append(centroids)
         if len(all_stats) > 1:
-            return self._detections(np.concatenate(all_stats), np.concatenate(all_centroids), xyz)
-        return self._detections(all_stats[0], all_centroids[0], xyz)
+            return self._detections(np.concatenate(all_stats), np.concatenate(all_centroids), xyz,
+                                    rotation)
+        return self._detections(all_stats[0], all_centroids[0], xyz, rotation)
 
-    def detect_reference(self, segmentation: np.ndarray, camera_xyz: ArrayLike) -> Detections:
+    def detect_reference(self, segmentation: np.ndarray, camera_xyz: ArrayLike,
+                         rotation: ArrayLike | None = None) -> Detections:
         """The plain pipeline, connected components over the whole mask; same as `detect`
         up to the order of the detections."""
         xyz = as_camera_xyz(camera_xyz)
-        return self._components(self.mask(segmentation), xyz)
+        return self._components(self.mask(segmentation), xyz, rotation)
 
-    def _components(self, mask: np.ndarray, xyz: np.ndarray) -> Detections:
+    def _components(self, mask: np.ndarray, xyz: np.ndarray,
+                    rotation: ArrayLike | None = None) -> Detections:
         _n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask, connectivity=self.connectivity, ltype=cv2.CV_32S
         )
-        return self._detections(stats[1:], centroids[1:], xyz)  # label 0 is the background
+        # label 0 is the background
+        return self._detections(stats[1:], centroids[1:], xyz, rotation)
 
-    def _detections(self, stats: np.ndarray, centroids: np.ndarray, xyz: np.ndarray
-                    ) -> Detections:
+    def _detections(self, stats: np.ndarray, centroids: np.ndarray, xyz: np.ndarray,
+                    rotation: ArrayLike | None = None) -> Detections:
         """Drop components under min_area_px; ground positions by the paper's formula."""
         keep = stats[:, cv2.CC_STAT_AREA] >= self.min_area_px
         if not keep.all():
@@ -177,5 +184,6 @@ class ColourDetector:
             centroids_px=centroids,
             boxes_px=np.ascontiguousarray(stats[:, :4]),
             areas_px=stats[:, cv2.CC_STAT_AREA],
-            positions_m=self.camera.pixel_to_ground(centroids[:, 0], centroids[:, 1], xyz),
+            positions_m=self.camera.pixel_to_ground(centroids[:, 0], centroids[:, 1], xyz,
+                                                    rotation),
         )

@@ -22,7 +22,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from windscout.vision.camera import PinholeCamera, as_camera_xyz
+from windscout.vision.camera import PinholeCamera, as_camera_xyz, as_rotation
 
 RGB = tuple[int, int, int]
 
@@ -93,9 +93,10 @@ class Palette:
     ground_seg: RGB = (34, 139, 34)
     ball_seg: RGB = (255, 120, 0)
     ball_scene: RGB = (255, 110, 20)
+    sky_scene: RGB = (135, 180, 225)
 
     def __post_init__(self) -> None:
-        for name in ("ground_seg", "ball_seg", "ball_scene"):
+        for name in ("ground_seg", "ball_seg", "ball_scene", "sky_scene"):
             _check_rgb(f"Palette.{name}", getattr(self, name))
         if tuple(self.ground_seg) == tuple(self.ball_seg):
             raise ValueError("Palette.ground_seg and Palette.ball_seg must differ (class labels)")
@@ -113,9 +114,11 @@ class Frame:
 class Renderer(Protocol):
     """What the environment needs from a renderer."""
 
-    def segmentation(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray: ...
+    def segmentation(self, camera_xyz: ArrayLike, balls: Balls,
+                     rotation: ArrayLike | None = None) -> np.ndarray: ...
 
-    def render(self, camera_xyz: ArrayLike, balls: Balls) -> Frame: ...
+    def render(self, camera_xyz: ArrayLike, balls: Balls,
+               rotation: ArrayLike | None = None) -> Frame: ...
 
 
 def _constant(values: list[float] | list[bool], dtype: type = np.float64) -> np.ndarray:
@@ -149,6 +152,11 @@ class NumpyRenderer:
 
     Every method takes `camera_xyz`, the camera centre (X, Y, Z) in metres (nadir, yaw 0), and
     the `Balls`. The camera must be above every ball (Z > 2 r_max), else ValueError.
+    `rotation` (3, 3), optional: a tilted camera (a body-fixed one on a drone that pitches and
+    rolls), the rotation from the nadir camera's frame to the world (`camera.as_rotation`;
+    the identity is the nadir camera). It casts every pixel's ray (slower); rays that miss
+    the ground (above the horizon) show `sky_scene` in the scene, ground class colour in the
+    segmentation and infinite depth.
 
     Cost: `segmentation` is the hot path (a copy of a preallocated background plus ray casting
     inside each visible ball's pixel box, tens of µs); `depth` and `scene` are for people.
@@ -255,11 +263,17 @@ class NumpyRenderer:
 
     # ----- streams --------------------------------------------------------------------------
 
-    def segmentation(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
+    def segmentation(self, camera_xyz: ArrayLike, balls: Balls,
+                     rotation: ArrayLike | None = None) -> np.ndarray:
         """Segmentation image, (H, W, 3) uint8 RGB: `ball_seg` where a ray hits a ball, else
         `ground_seg` (hard labels, SPEC §3)."""
         xyz = self._camera(camera_xyz, balls)
         seg = self._background_seg.copy()
+        if rotation is not None:
+            _rays, _a, hits = self._tilted(xyz, as_rotation(rotation), balls)
+            for _b, disc, hit, _r, _oc in hits:
+                seg[hit] = self._ball_seg
+            return seg
         for box, _b, disc, _r, _oc in self._ray_boxes(xyz, balls):
             seg[box][disc >= 0.0] = self._ball_seg
         return seg
@@ -271,18 +285,29 @@ class NumpyRenderer:
         t = (-b - np.sqrt(np.maximum(disc, 0.0))) / self._ray_sq[box]
         return hit, t, t * self._ray_norm[box]
 
-    def depth(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
+    def depth(self, camera_xyz: ArrayLike, balls: Balls,
+              rotation: ArrayLike | None = None) -> np.ndarray:
         """Depth image, (H, W) float32: metres along each pixel's ray to the first surface."""
         xyz = self._camera(camera_xyz, balls)
+        if rotation is not None:
+            rays, a, hits = self._tilted(xyz, as_rotation(rotation), balls)
+            depth, _t_ground = self._tilted_ground(xyz, rays, a)
+            for b, disc, hit, _r, _oc in hits:
+                dist = (-b - np.sqrt(np.maximum(disc, 0.0))) / a * np.sqrt(a)
+                np.minimum(depth, dist, out=depth, where=hit)
+            return depth.astype(np.float32)
         depth = xyz[2] * self._ray_norm  # ground: t = Z (d_z = −1)
         for box, b, disc, _r, _oc in self._ray_boxes(xyz, balls):
             hit, _t, dist = self._hit_distance(box, b, disc)
             np.minimum(depth[box], dist, out=depth[box], where=hit)
         return depth.astype(np.float32)
 
-    def scene(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
+    def scene(self, camera_xyz: ArrayLike, balls: Balls,
+              rotation: ArrayLike | None = None) -> np.ndarray:
         """Scene image, (H, W, 3) uint8 RGB: Lambert-shaded balls on a field texture."""
         xyz = self._camera(camera_xyz, balls)
+        if rotation is not None:
+            return self._tilted_scene(xyz, as_rotation(rotation), balls)
         scene = self._ground_texture(xyz)
         zbuf = xyz[2] * self._ray_norm
         for box, b, disc, r, oc in self._ray_boxes(xyz, balls):
@@ -296,44 +321,110 @@ class NumpyRenderer:
             nx = (oc[0] + t * self._dx[None, cols]) / r
             ny = (oc[1] + t * self._dy[rows, None]) / r
             nz = (oc[2] - t) / r
-            lambert = np.clip(nx * _LIGHT_DIR[0] + ny * _LIGHT_DIR[1] + nz * _LIGHT_DIR[2], 0, 1)
-            shade = _AMBIENT + (1.0 - _AMBIENT) * lambert
-            colour = np.clip(shade[..., None] * self._ball_scene, 0, 255).astype(np.uint8)
+            colour = self._shade(nx, ny, nz)
             scene[box][front] = colour[front]
         return scene
 
-    def render(self, camera_xyz: ArrayLike, balls: Balls) -> Frame:
+    def _shade(self, nx: np.ndarray, ny: np.ndarray, nz: np.ndarray) -> np.ndarray:
+        """Lambert-shaded ball colour (..., 3) uint8 for unit normals (nx, ny, nz)."""
+        lambert = np.clip(nx * _LIGHT_DIR[0] + ny * _LIGHT_DIR[1] + nz * _LIGHT_DIR[2], 0, 1)
+        shade = _AMBIENT + (1.0 - _AMBIENT) * lambert
+        return np.clip(shade[..., None] * self._ball_scene, 0, 255).astype(np.uint8)
+
+    def render(self, camera_xyz: ArrayLike, balls: Balls,
+               rotation: ArrayLike | None = None) -> Frame:
         """All three streams of one frame."""
         return Frame(
-            segmentation=self.segmentation(camera_xyz, balls),
-            depth=self.depth(camera_xyz, balls),
-            scene=self.scene(camera_xyz, balls),
+            segmentation=self.segmentation(camera_xyz, balls, rotation),
+            depth=self.depth(camera_xyz, balls, rotation),
+            scene=self.scene(camera_xyz, balls, rotation),
         )
+
+    # ----- tilted camera (every pixel's ray) ---------------------------------------------------
+
+    def _tilted(self, xyz: tuple[float, float, float], rotation: np.ndarray, balls: Balls
+                ) -> tuple[np.ndarray, np.ndarray, list]:
+        """World rays (H, W, 3) of a rotated camera, |d|² (H, W), and per ball in view
+        (b, discriminant, hit mask, r, oc) over the whole image.
+
+        Same quadratic as `_ray_boxes`, the terms summed in the same order, so the identity
+        rotation gives the nadir path's numbers bit for bit. A hit needs b < 0 (in front).
+        """
+        rays = self.camera.rays() @ rotation.T
+        dx, dy, dz = rays[..., 0], rays[..., 1], rays[..., 2]
+        a = dx**2 + dy**2 + dz**2
+        x, y, z = xyz
+        axis = rotation @ np.array([0.0, 0.0, -1.0])
+        cam = self.camera
+        half_diag = math.atan(math.hypot(cam.width_px / 2, cam.height_px / 2) / cam.fx)
+        hits = []
+        for (bx, by), r in zip(balls.positions_m.tolist(), balls.radii_m.tolist(), strict=True):
+            oc = (x - bx, y - by, z - r)
+            dist = math.sqrt(oc[0] ** 2 + oc[1] ** 2 + oc[2] ** 2)
+            cos_off = -(axis[0] * oc[0] + axis[1] * oc[1] + axis[2] * oc[2]) / dist
+            if math.acos(max(-1.0, min(1.0, cos_off))) > half_diag + math.asin(min(1.0, r / dist)) + 0.01:
+                continue
+            c = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - r * r
+            b = (dy * oc[1] + dz * oc[2]) + dx * oc[0]
+            disc = np.square(b) - a * c
+            hit = (disc >= 0.0) & (b < 0.0)
+            if hit.any():
+                hits.append((b, disc, hit, r, oc))
+        return rays, a, hits
+
+    def _tilted_ground(self, xyz: tuple[float, float, float], rays: np.ndarray, a: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """(depth to the ground (H, W) m, inf above the horizon; ray parameter t (H, W))."""
+        down = rays[..., 2] < 0.0
+        t = np.full(a.shape, np.inf)
+        t[down] = xyz[2] / -rays[..., 2][down]
+        return t * np.sqrt(a), t
+
+    def _tilted_scene(self, xyz: tuple[float, float, float], rotation: np.ndarray,
+                      balls: Balls) -> np.ndarray:
+        rays, a, hits = self._tilted(xyz, rotation, balls)
+        zbuf, t_ground = self._tilted_ground(xyz, rays, a)
+        ground = np.isfinite(t_ground)
+        tg = np.where(ground, t_ground, 0.0)
+        scene = self._ground_colours(xyz[0] + tg * rays[..., 0], xyz[1] + tg * rays[..., 1])
+        scene[~ground] = np.array(self.palette.sky_scene, dtype=np.uint8)
+        norm = np.sqrt(a)
+        for b, disc, hit, r, oc in hits:
+            t = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
+            dist = t * norm
+            front = hit & (dist < zbuf)
+            if not front.any():
+                continue
+            zbuf[front] = dist[front]
+            nx = (oc[0] + t * rays[..., 0]) / r
+            ny = (oc[1] + t * rays[..., 1]) / r
+            nz = (oc[2] + t * rays[..., 2]) / r
+            scene[front] = self._shade(nx, ny, nz)[front]
+        return scene
 
     # ----- ground texture -------------------------------------------------------------------
 
     def _value_noise(self, gx: np.ndarray, gy: np.ndarray, octave: int, scale_m: float
                      ) -> np.ndarray:
-        """Smooth value noise in [0, 1] at ground points gx (W,) × gy (H,) -> (H, W).
-
-        The ground coordinates of a nadir camera are separable (x per column, y per row), so
-        the lattice cells and weights are computed in 1-D and only the lookup is 2-D.
-        """
+        """Smooth value noise in [0, 1] at ground points gx, gy (broadcastable, e.g. (1, W)
+        and (H, 1) for a nadir camera, whose ground coordinates are separable) -> (H, W)."""
         lattice = self._lattices[octave]
         ox, oy = self._noise_offsets_m[octave]
         sx, ix0 = _lattice_coords((gx + ox) / scale_m)
         sy, iy0 = _lattice_coords((gy + oy) / scale_m)
         ix1 = (ix0 + 1) & (_LATTICE - 1)
         iy1 = (iy0 + 1) & (_LATTICE - 1)
-        top = lattice[np.ix_(iy0, ix0)] * (1 - sx) + lattice[np.ix_(iy0, ix1)] * sx
-        bottom = lattice[np.ix_(iy1, ix0)] * (1 - sx) + lattice[np.ix_(iy1, ix1)] * sx
-        return top * (1 - sy)[:, None] + bottom * sy[:, None]
+        top = lattice[iy0, ix0] * (1 - sx) + lattice[iy0, ix1] * sx
+        bottom = lattice[iy1, ix0] * (1 - sx) + lattice[iy1, ix1] * sx
+        return top * (1 - sy) + bottom * sy
 
     def _ground_texture(self, xyz: tuple[float, float, float]) -> np.ndarray:
-        """Field-like RGB texture of the ground points the rays hit, (H, W, 3) uint8."""
+        """Field-like RGB texture of the ground points a nadir camera's rays hit, (H, W, 3)."""
         x, y, z = xyz
-        gx = x + z * self._dx  # (W,) ground x per column
-        gy = y + z * self._dy  # (H,) ground y per row
+        return self._ground_colours((x + z * self._dx)[None, :], (y + z * self._dy)[:, None])
+
+    def _ground_colours(self, gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
+        """Field-like RGB texture at ground points gx, gy (broadcastable to (H, W)), uint8."""
         patches = 0.65 * self._value_noise(gx, gy, 0, 30.0) + 0.35 * self._value_noise(
             gx, gy, 1, 9.0
         )
@@ -342,7 +433,7 @@ class NumpyRenderer:
         detail = self._value_noise(gx, gy, 3, 0.8)
         # Crop rows 2.5 m apart, stronger on grass than on soil.
         ca, sa = math.cos(self._row_angle), math.sin(self._row_angle)
-        rows = 0.5 + 0.5 * np.sin(2 * math.pi / 2.5 * (gx[None, :] * ca + gy[:, None] * sa))
+        rows = 0.5 + 0.5 * np.sin(2 * math.pi / 2.5 * (gx * ca + gy * sa))
         brightness = 0.8 + 0.2 * detail + (0.1 * (1.0 - soil)) * rows
         grass = _GRASS_DARK + (_GRASS_LIGHT - _GRASS_DARK) * tone[..., None]
         rgb = grass + (_SOIL - grass) * soil[..., None]
