@@ -271,7 +271,7 @@ class NumpyRenderer:
         seg = self._background_seg.copy()
         if rotation is not None:
             _rays, _a, hits = self._tilted(xyz, as_rotation(rotation), balls)
-            for _b, disc, hit, _r, _oc in hits:
+            for _b, _disc, hit, _r, _oc in hits:
                 seg[hit] = self._ball_seg
             return seg
         for box, _b, disc, _r, _oc in self._ray_boxes(xyz, balls):
@@ -362,7 +362,8 @@ class NumpyRenderer:
             oc = (x - bx, y - by, z - r)
             dist = math.sqrt(oc[0] ** 2 + oc[1] ** 2 + oc[2] ** 2)
             cos_off = -(axis[0] * oc[0] + axis[1] * oc[1] + axis[2] * oc[2]) / dist
-            if math.acos(max(-1.0, min(1.0, cos_off))) > half_diag + math.asin(min(1.0, r / dist)) + 0.01:
+            reach = half_diag + math.asin(min(1.0, r / dist)) + 0.01  # rad off the axis
+            if math.acos(max(-1.0, min(1.0, cos_off))) > reach:
                 continue
             c = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - r * r
             b = (dy * oc[1] + dz * oc[2]) + dx * oc[0]
