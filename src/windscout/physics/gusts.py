@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.signal import lfilter
 
 _BLOCK = 4096  # samples drawn at a time
 
@@ -59,12 +60,11 @@ class DrydenGusts:
     def _extend(self, n: int) -> None:
         while len(self._samples) < n:
             noise = self._rng.standard_normal((_BLOCK, 3)) * math.sqrt(1.0 - self._a**2)
-            block = np.empty((_BLOCK, 3))
-            g = self._state
-            for k in range(_BLOCK):
-                block[k] = g
-                g = self._a * g + noise[k]
-            self._state = g
+            # nxt[k] = g[k + 1] = a g[k] + noise[k], from g[0] = the carried state.
+            nxt, _ = lfilter([1.0], [1.0, -self._a], noise, axis=0,
+                             zi=(self._a * self._state)[None, :])
+            block = np.vstack([self._state[None, :], nxt[:-1]])
+            self._state = nxt[-1]
             self._samples = np.concatenate([self._samples, block])
 
     def gust(self, t_s: float) -> np.ndarray:
