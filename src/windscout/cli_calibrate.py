@@ -3,7 +3,9 @@ profile (registered by `windscout.cli`).
 
     windscout calibrate --backend rotorpy planar-5x5 --out my-quad.yaml
     windscout calibrate --backend rotorpy planar-5x5 --out q.yaml --headings 4 --levels 0,1
-    windscout plan ... --vehicle my-quad.yaml          the planner reads the profile
+
+The profile is a `physics.vehicle.VehicleProfile` file (`load_vehicle("my-quad.yaml")`), the
+format a mission planner's `--vehicle` reads.
 
 Each leg flies straight at the scenario's ground speed along one of `--headings` directions in
 the scenario's wind at each of `--levels`; the flown figure is the mean electrical power of
@@ -58,7 +60,7 @@ def calibrate_cmd(
 ) -> None:
     """Fly HEADINGS x LEVELS straight legs at the scenario's ground speed, fit the rotary
     power model (Zeng et al. 2019: blade-profile, induced and parasite terms) to the flown
-    power by least squares, and write the vehicle profile the planner reads as --vehicle."""
+    power by least squares, and write the vehicle profile (physics/vehicle.py format)."""
     from windscout.files import write_text
     from windscout.flight.calibrate import (
         PROFILE_NAME,
