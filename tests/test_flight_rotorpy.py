@@ -6,6 +6,8 @@ Legs are short (16 m cells at 8 m/s: a few hundred 100 Hz steps) to keep the fil
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -192,9 +194,8 @@ def test_the_body_camera_follows_the_attitude():
         backend.take_off(point[0])
         frames.append(backend.fly_leg(point, 8.0, ("segmentation",), 60.0)[0])
     assert np.array_equal(frames[0].frames["segmentation"], frames[1].frames["segmentation"])
-    tilted_tel = frames[1].telemetry.__class__(
-        **{**frames[1].telemetry.__dict__,
-           "attitude_quat": Rotation.from_euler("x", 15, degrees=True).as_quat()})
+    tilted_tel = replace(frames[1].telemetry,
+                         attitude_quat=Rotation.from_euler("x", 15, degrees=True).as_quat())
     assert not np.array_equal(body._frames(tilted_tel, ("segmentation",))["segmentation"],
                               nadir._frames(tilted_tel, ("segmentation",))["segmentation"])
     np.testing.assert_allclose(body.camera_rotation(tilted_tel),
@@ -214,6 +215,22 @@ def test_the_reference_flies_at_constant_speed_with_bounded_acceleration():
     short = LegReference(np.array([[0.0, 0, 30], [10.0, 0, 30]]), 22.0, 8.0)
     assert short.peak_mps < 22.0 and short.cruise_s == 0.0
     assert short.at(short.duration_s)[0] == pytest.approx([10.0, 0, 30])
+
+
+@settings(max_examples=40, deadline=None)
+@given(points=st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200), st.floats(10, 60)),
+                       min_size=2, max_size=5),
+       speed=st.floats(1.0, 30.0), accel=st.floats(1.0, 15.0))
+def test_any_reference_starts_and_ends_at_rest_on_its_points(points, speed, accel):
+    ref = LegReference(np.array(points), speed, accel)
+    x0, v0, _ = ref.at(0.0)
+    x1, v1, _ = ref.at(ref.duration_s)
+    np.testing.assert_allclose(x0, ref.vertices_m[0], atol=1e-9)
+    np.testing.assert_allclose(x1, ref.vertices_m[-1], atol=1e-6)
+    assert np.linalg.norm(v0) == 0.0 and np.linalg.norm(v1) < 1e-9
+    times = np.linspace(0.0, ref.duration_s, 200)
+    assert max(np.linalg.norm(ref.at(t)[1]) for t in times) <= speed + 1e-9
+    assert max(np.linalg.norm(ref.at(t)[2]) for t in times) <= accel + 1e-9
 
 
 def test_bad_use_is_refused_with_a_message():

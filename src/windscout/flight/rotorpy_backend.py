@@ -14,8 +14,9 @@ energy at half the cost), driven by `SE3Control`.
 Trajectory (`LegReference`): the leg is the polyline from where the last leg was commanded to
 end through `points_m`, flown at constant speed with smooth (smoothstep) speed ramps whose
 peak acceleration is `accel_mps2` — rotorpy's MinSnap overshoots its v_max. A leg starts and
-ends at rest, as the protocol says (it does not stop at the intermediate points); a leg too
-short for the full speed flies a lower peak. After the ramp the vehicle holds the end point
+ends at rest, as the protocol says (it does not stop at the intermediate points: a move's
+frame points are on one line, and a corner inside a leg is turned at speed); a leg too short
+for the full speed flies a lower peak. After the ramp the vehicle holds the end point
 until it is within `tolerance_m` and 0.3 m/s of it (at most `settle_s`).
 
 Wind: the scenario's (`physics.wind.make_wind`: steady, sheared or gridded) through rotorpy's
