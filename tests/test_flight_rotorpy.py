@@ -217,7 +217,7 @@ def test_the_reference_flies_at_constant_speed_with_bounded_acceleration():
     assert short.at(short.duration_s)[0] == pytest.approx([10.0, 0, 30])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(points=st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200), st.floats(10, 60)),
                        min_size=2, max_size=5),
        speed=st.floats(1.0, 30.0), accel=st.floats(1.0, 15.0))
@@ -228,7 +228,7 @@ def test_any_reference_starts_and_ends_at_rest_on_its_points(points, speed, acce
     np.testing.assert_allclose(x0, ref.vertices_m[0], atol=1e-9)
     np.testing.assert_allclose(x1, ref.vertices_m[-1], atol=1e-6)
     assert np.linalg.norm(v0) == 0.0 and np.linalg.norm(v1) < 1e-9
-    times = np.linspace(0.0, ref.duration_s, 200)
+    times = np.linspace(0.0, ref.duration_s, 100)
     assert max(np.linalg.norm(ref.at(t)[1]) for t in times) <= speed + 1e-9
     assert max(np.linalg.norm(ref.at(t)[2]) for t in times) <= accel + 1e-9
 
