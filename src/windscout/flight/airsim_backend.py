@@ -44,7 +44,10 @@ Options (`make_backend("airsim", cfg, wind_level, layout, **options)`; `windscou
 --backend airsim --airsim-host ...`): `host` ("127.0.0.1"), `port` (41451), `timeout_s` (10),
 `vehicle_name` ("" = the first vehicle), `camera_name` ("bottom_center"), `step_s` (0.05),
 `origin_m` (None), `climb_speed_mps` (5), `capture_radius_m` (None = a quarter of the smaller
-cell side), `ball_mesh` (None), `ball_segmentation_id` (1).
+cell side), `ball_mesh` (None), `ball_segmentation_id` (1), `fake` (False: True starts
+windscout's fake AirSim server, `flight.airsim_fake`, in this process on a loopback port and
+flies against it; host and port are then unused). `windscout airsim-fake SCENARIO` serves
+the fake on its own (port 41451), for `--backend airsim` runs from another terminal.
 
 Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 
@@ -136,7 +139,8 @@ class AirSimBackend:
                  vehicle_name: str = "", camera_name: str = "bottom_center",
                  step_s: float = 0.05, origin_m: Sequence[float] | None = None,
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
-                 ball_mesh: str | None = None, ball_segmentation_id: int = 1) -> None:
+                 ball_mesh: str | None = None, ball_segmentation_id: int = 1,
+                 fake: bool = False) -> None:
         if not (float(timeout_s) == int(timeout_s) and timeout_s >= 2):
             raise ConfigError(f"airsim timeout_s must be a whole number of seconds >= 2 (the "
                               f"RPC client's timer ticks once a second), got {timeout_s}")
@@ -145,6 +149,13 @@ class AirSimBackend:
                 raise ConfigError(f"airsim {key} must be > 0, got {value}")
         if not isinstance(port, int) or not 0 < port < 65536:
             raise ConfigError(f"airsim port must be an integer in 1..65535, got {port!r}")
+        self._fake = None
+        self._gone = False  # the server stopped answering: send nothing more
+        if fake:  # windscout's stand-in for AirSim, served from this process
+            from windscout.flight.airsim_fake import FakeAirSim
+
+            self._fake = FakeAirSim(cfg, layout, origin_m).start()
+            host, port = "127.0.0.1", self._fake.port
         self.cfg = cfg
         self.model = SurveyModel(cfg)
         self.wind = self.model.wind_field(wind_level)
@@ -169,6 +180,16 @@ class AirSimBackend:
         # rpc-msgpack fires a timeout on the tick after its count runs out: n -> (n, n + 1] s.
         self.client = airsim.MultirotorClient(ip=host, port=port,
                                               timeout_value=self.timeout_s - 1)
+        try:
+            self._connect(ball_mesh, ball_segmentation_id)
+        except BaseException:
+            self.client.client.close()
+            if self._fake is not None:
+                self._fake.close()
+            raise
+
+    def _connect(self, ball_mesh: str | None, ball_segmentation_id: int) -> None:
+        vehicle_name = self.vehicle_name
         self._rpc("ping", self.client.ping, connecting=True)
         self._rpc("enableApiControl", self.client.enableApiControl, True, vehicle_name)
         self._rpc("armDisarm", self.client.armDisarm, True, vehicle_name)
@@ -188,9 +209,13 @@ class AirSimBackend:
              connecting: bool = False) -> Any:
         """`call(*args)` with AirSim's errors as windscout's: a timeout `BackendTimeout`, no
         server (or none answering while connecting) a one-line `WindscoutError`."""
+        if self._gone:
+            raise BackendTimeout(f"AirSim at {self.address} stopped answering earlier; "
+                                 f"{what} not sent")
         try:
             return call(*args)
         except rpc_error.TimeoutError:
+            self._gone = True
             if connecting:
                 raise WindscoutError(
                     f"no AirSim server answered at {self.address} within {self.timeout_s} s; "
@@ -199,6 +224,7 @@ class AirSimBackend:
             raise BackendTimeout(f"AirSim at {self.address}: {what} did not answer within "
                                  f"{self.timeout_s} s") from None
         except rpc_error.TransportError:
+            self._gone = True
             raise WindscoutError(
                 f"no AirSim server at {self.address}; start AirSim/Colosseum (its RPC port is "
                 "41451) or pass --airsim-host/--airsim-port") from None
@@ -419,8 +445,12 @@ class AirSimBackend:
         c, name = self.client, self.vehicle_name
         for call, args in ((c.hoverAsync, (name,)), (c.simPause, (False,)),
                            (c.enableApiControl, (False, name))):
+            if self._gone:
+                break
             try:
                 call(*args)
             except (rpc_error.RPCError, OSError):
                 break
         c.client.close()
+        if self._fake is not None:
+            self._fake.close()

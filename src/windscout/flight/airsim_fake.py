@@ -44,6 +44,7 @@ from msgpackrpc.transport import tcp
 from tornado.netutil import bind_sockets
 
 from windscout.config import ScenarioConfig
+from windscout.errors import WindscoutError
 from windscout.vision import Balls
 from windscout.world.goals import goal_layout
 from windscout.world.model import SurveyModel
@@ -301,15 +302,15 @@ class _StallingServer(msgpackrpc.Server):
 
 
 class _LoopbackTransport(tcp.ServerTransport):
-    """rpc-msgpack's TCP transport bound to 127.0.0.1 on an ephemeral port (its own binds
-    every interface on a fixed port)."""
+    """rpc-msgpack's TCP transport bound to 127.0.0.1 (its own binds every interface), on
+    the address's port (0: an ephemeral one, read back as `port`)."""
 
     port = 0
 
     def listen(self, server: msgpackrpc.Server) -> None:
         self._server = server
         self._mp_server = tcp.MessagePackServer(self)
-        sockets = bind_sockets(0, "127.0.0.1")
+        sockets = bind_sockets(self._address.port, "127.0.0.1")
         self._mp_server.add_sockets(sockets)
         self.port = sockets[0].getsockname()[1]
 
@@ -322,13 +323,13 @@ class FakeAirSim:
     """The fake server on its own thread and event loop; `port` once started."""
 
     def __init__(self, cfg: ScenarioConfig, layout: int = 0,
-                 origin_m: np.ndarray | None = None) -> None:
+                 origin_m: np.ndarray | None = None, port: int = 0) -> None:
         if origin_m is None:
             from windscout.world.grid import Grid
 
             origin_m = Grid.from_config(cfg.world).centre_m(cfg.world.start) * [1.0, 1.0, 0.0]
         self.dispatcher = _Dispatcher(cfg, layout, np.asarray(origin_m, float))
-        self.port = 0
+        self.port = int(port)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._server: msgpackrpc.Server | None = None
@@ -342,7 +343,7 @@ class FakeAirSim:
             asyncio.set_event_loop(loop)
             try:
                 server = _StallingServer(self.dispatcher, builder=_Builder)
-                server.listen(msgpackrpc.Address("127.0.0.1", 0))
+                server.listen(msgpackrpc.Address("127.0.0.1", self.port))
             except BaseException as exc:  # reported to the starting thread
                 failure.append(exc)
                 ready.set()
@@ -358,8 +359,20 @@ class FakeAirSim:
         self._thread.start()
         ready.wait(10.0)
         if failure:
+            if isinstance(failure[0], OSError):
+                raise WindscoutError(f"the fake AirSim server cannot listen on 127.0.0.1:"
+                                     f"{self.port} ({failure[0].strerror}); choose another "
+                                     "--port") from None
             raise failure[0]
         return self
+
+    def serve_forever(self) -> None:
+        """Serve until interrupted (Ctrl-C), then close."""
+        try:
+            while self._thread is not None and self._thread.is_alive():
+                self._thread.join(0.5)
+        finally:
+            self.close()
 
     def stall(self) -> None:
         """Stop answering: every later request is read and never answered."""
