@@ -53,7 +53,7 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 
 1. settings.json (Documents/AirSim/settings.json, or `-settings=...` on the command line)::
 
-       {"SettingsVersion": 2.0, "SimMode": "Multirotor", "ClockType": "SteppableClock",
+       {"SettingsVersion": 1.2, "SimMode": "Multirotor", "ClockType": "SteppableClock",
         "Vehicles": {"drone": {"VehicleType": "SimpleFlight", "AutoCreate": true,
           "X": 0, "Y": 0, "Z": 0,
           "Cameras": {"bottom_center": {
@@ -65,6 +65,7 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
             "Gimbal": {"Stabilization": 1, "Pitch": -90, "Roll": 0, "Yaw": 0}}}}}}
 
    The camera's Width, Height and FOV_Degrees must be the scenario's camera (SPEC §3).
+   SettingsVersion: 1.2 for AirSim and Colosseum; Cosys-AirSim documents its own (2.0).
 2. Start the Unreal map with AirSim (e.g. `./Blocks.sh -windowed`); its RPC server listens on
    port 41451. Put the balls (meshes named e.g. Ball_0, Ball_1, ...) where the scenario's
    layout has them, in metres from the spawn point.
@@ -99,8 +100,7 @@ _IMAGE_TYPES = {"segmentation": airsim.ImageType.Segmentation,
                 "scene": airsim.ImageType.Scene}
 _AT_POINT_M = 1e-6  # this close to a frame point is at it
 _AT_TIME_S = 1e-6  # a closest approach this soon is now
-_TAKEOFF_S = 20.0  # AirSim's own take-off timeout; the climb to the start gets it too, beyond
-# its distance over climb_speed_mps
+_TAKEOFF_S = 20.0  # AirSim's take-off timeout (s); the climb adds it to distance / speed
 # NED world <-> ENU world, and FRD body <-> FLU body: the two frames' axes, as matrices.
 _NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 _FRD_FLU = np.diag([1.0, -1.0, -1.0])
@@ -176,7 +176,6 @@ class AirSimBackend:
         self._wind_set: np.ndarray | None = None
         self._energy_pct = 0.0
         self._t0_ns: int | None = None
-        self._state_cache: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
         # rpc-msgpack fires a timeout on the tick after its count runs out: n -> (n, n + 1] s.
         self.client = airsim.MultirotorClient(ip=host, port=port,
                                               timeout_value=self.timeout_s - 1)
@@ -413,6 +412,11 @@ class AirSimBackend:
         cam = self.model.camera
         frames = {}
         for stream, response in zip(streams, responses, strict=True):
+            if not response.width or not response.height:
+                raise ConfigError(
+                    f"AirSim returned no {stream} image from camera {self.camera_name!r} "
+                    f"({response.message or 'empty response'}); check camera_name and the "
+                    "camera's CaptureSettings in settings.json")
             if (response.width, response.height) != (cam.width_px, cam.height_px):
                 raise ConfigError(
                     f"AirSim camera {self.camera_name!r} gives {stream} images of "
