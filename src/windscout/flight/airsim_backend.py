@@ -175,6 +175,7 @@ class AirSimBackend:
                                  / float(np.diff(altitudes).mean())) if len(altitudes) > 1 else 0.0
         self._wind_set: np.ndarray | None = None
         self._energy_pct = 0.0
+        self._pieces: list[np.ndarray] = []  # (dx, dy, dz, wind x, wind y) flown, not costed
         self._t0_ns: int | None = None
         # rpc-msgpack fires a timeout on the tick after its count runs out: n -> (n, n + 1] s.
         self.client = airsim.MultirotorClient(ip=host, port=port,
@@ -282,7 +283,7 @@ class AirSimBackend:
     def _telemetry(self, state: tuple[int, np.ndarray, np.ndarray, np.ndarray],
                    wind: np.ndarray) -> Telemetry:
         stamp, position, velocity, attitude = state
-        pct = self._energy_pct
+        pct = self._energy()
         return Telemetry(time_s=self._sim_s(stamp), position_m=position, velocity_mps=velocity,
                          attitude_quat=attitude, wind_mps=wind, energy_j=self._energy_j(pct),
                          energy_pct=pct)
@@ -291,15 +292,25 @@ class AirSimBackend:
         return pct / FULL_BATTERY_PCT * self.cfg.power.battery_wh * 3600.0
 
     def _spend(self, a_m: np.ndarray, b_m: np.ndarray, wind: np.ndarray) -> None:
-        """Add the power model's cost of the straight piece a -> b in `wind` (see module)."""
-        d = b_m - a_m
-        flat = math.hypot(d[0], d[1])
-        if flat > 0.0:
-            cost = self.model.power.lateral_cost(np.array([d[:2] / flat]), np.array([flat]),
-                                                 wind[None, :2])[0]
-            self._energy_pct += float(cost) * FULL_BATTERY_PCT / self.model.capacity
-        climb = d[2] * self._climb_pct_per_m
-        self._energy_pct += climb if climb > 0 else -climb * self.cfg.power.descend_factor
+        """Book the straight piece a -> b flown in `wind` (costed in bulk by `_energy`)."""
+        self._pieces.append(np.concatenate([b_m - a_m, wind[:2]]))
+
+    def _energy(self) -> float:
+        """Battery percent since take-off: the power model's cost of every booked piece (its
+        horizontal displacement along its heading in its wind), plus climbs (see module)."""
+        if self._pieces:
+            pieces = np.array(self._pieces)
+            self._pieces.clear()
+            flat = np.hypot(pieces[:, 0], pieces[:, 1])
+            moved = flat > 0.0
+            if moved.any():
+                heading = pieces[moved, :2] / flat[moved, None]
+                cost = self.model.power.lateral_cost(heading, flat[moved], pieces[moved, 3:5])
+                self._energy_pct += float(cost.sum()) * FULL_BATTERY_PCT / self.model.capacity
+            climb = pieces[:, 2] * self._climb_pct_per_m
+            self._energy_pct += float(np.where(climb > 0, climb, -climb
+                                               * self.cfg.power.descend_factor).sum())
+        return self._energy_pct
 
     def _run_until(self, done: list[Any], what: str, timeout_s: float,
                    target_m: np.ndarray | None = None) -> None:
@@ -345,6 +356,7 @@ class AirSimBackend:
         state = self._state()
         self._t0_ns = state[0]
         self._energy_pct = 0.0
+        self._pieces.clear()
         return self._telemetry(state, self._wind_at(state[1], 0.0))
 
     def fly_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
