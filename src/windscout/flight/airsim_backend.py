@@ -40,14 +40,21 @@ whole number >= 2), raising `BackendTimeout`; a leg that does not pass all its f
 within its `timeout_s` of wall time (or of sim time) does too. No server: one-line
 `WindscoutError`.
 
-Options (`make_backend("airsim", cfg, wind_level, layout, **options)`; `windscout fly
---backend airsim --airsim-host ...`): `host` ("127.0.0.1"), `port` (41451), `timeout_s` (10),
-`vehicle_name` ("" = the first vehicle), `camera_name` ("bottom_center"), `step_s` (0.05),
-`origin_m` (None), `climb_speed_mps` (5), `capture_radius_m` (None = a quarter of the smaller
-cell side), `ball_mesh` (None), `ball_segmentation_id` (1), `fake` (False: True starts
-windscout's fake AirSim server, `flight.airsim_fake`, in this process on a loopback port and
-flies against it; host and port are then unused). `windscout airsim-fake SCENARIO` serves
-the fake on its own (port 41451), for `--backend airsim` runs from another terminal.
+Options (`make_backend("airsim", cfg, wind_level, layout, **options)`, or `windscout fly
+--backend airsim --option name=value`):
+
+- `host` ("127.0.0.1"), `port` (41451): AirSim's RPC server;
+- `timeout_s` (10): whole seconds every RPC may take;
+- `vehicle_name` ("" = the first vehicle), `camera_name` ("bottom_center");
+- `step_s` (0.05): sim seconds per clock step; `climb_speed_mps` (5): the climb to the start;
+- `origin_m` (None = the ground under the take-off position): the world point of AirSim's
+  NED origin (the vehicle's spawn point);
+- `capture_radius_m` (None = a quarter of the smaller cell side): how far from a frame point
+  the vehicle may pass before the leg fails;
+- `ball_mesh` (None), `ball_segmentation_id` (1): recolour segmentation (above);
+- `fake` (False): True starts windscout's fake AirSim (`flight.airsim_fake`) in this process
+  on a loopback port and flies against it (host and port unused). `windscout airsim-fake
+  SCENARIO` serves the fake on its own (port 41451) for runs from another terminal.
 
 Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 
@@ -69,8 +76,9 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 2. Start the Unreal map with AirSim (e.g. `./Blocks.sh -windowed`); its RPC server listens on
    port 41451. Put the balls (meshes named e.g. Ball_0, Ball_1, ...) where the scenario's
    layout has them, in metres from the spawn point.
-3. `windscout fly planar-5x5 --agent RUN --backend airsim --airsim-host 127.0.0.1 --out DIR`
-   (options as `make_backend` keys above; `ball_mesh="Ball_.*"` to recolour segmentation).
+3. `windscout fly planar-5x5 --agent RUN --backend airsim --option host=127.0.0.1 --out DIR`
+   (options as `make_backend` keys above; `--option ball_mesh="Ball_.*"` to recolour the
+   segmentation).
 """
 
 from __future__ import annotations
@@ -219,15 +227,16 @@ class AirSimBackend:
             if connecting:
                 raise WindscoutError(
                     f"no AirSim server answered at {self.address} within {self.timeout_s} s; "
-                    "start AirSim/Colosseum (its RPC port is 41451) or pass --airsim-host/"
-                    "--airsim-port") from None
+                    "start AirSim/Colosseum (its RPC port is 41451) or set the backend's "
+                    "host and port options (fly --option host=... --option port=...)") from None
             raise BackendTimeout(f"AirSim at {self.address}: {what} did not answer within "
                                  f"{self.timeout_s} s") from None
         except rpc_error.TransportError:
             self._gone = True
             raise WindscoutError(
                 f"no AirSim server at {self.address}; start AirSim/Colosseum (its RPC port is "
-                "41451) or pass --airsim-host/--airsim-port") from None
+                "41451) or set the backend's host and port options (fly --option host=... "
+                "--option port=...)") from None
         except rpc_error.RPCError as exc:
             raise WindscoutError(f"AirSim at {self.address}: {what} failed: "
                                  f"{str(exc).splitlines()[0] if str(exc) else exc!r}") from None
