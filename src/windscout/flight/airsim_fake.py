@@ -353,6 +353,11 @@ class FakeAirSim:
             ready.set()
             loop.run_forever()
             server.close()
+            # Connections still open hold reading tasks: end them before the loop goes.
+            pending = asyncio.all_tasks(loop)
+            for task in pending:
+                task.cancel()
+            loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
             loop.close()
 
         self._thread = threading.Thread(target=run, name="fake-airsim", daemon=True)
