@@ -36,8 +36,8 @@ MODEL = SurveyModel(CFG)
 
 
 def _backend(fake: FakeAirSim, wind: float = 0.0, **options) -> AirSimBackend:
-    return make_backend("airsim", CFG, wind_level=wind, port=fake.port, timeout_s=2,
-                        step_s=STEP_S, **options)
+    return make_backend("airsim", CFG, wind_level=wind, port=fake.port,
+                        **{"timeout_s": 2, "step_s": STEP_S, **options})
 
 
 def _move_poses(cell: int, action: int) -> np.ndarray:
@@ -165,6 +165,35 @@ def test_climbing_costs_the_scenarios_climb_cost_per_layer():
     np.testing.assert_allclose(up[-1].telemetry.position_m[2], 60.0, atol=1e-6)
     np.testing.assert_allclose(up[-1].telemetry.energy_pct, model.cost_table(0.0)[start, UP],
                                rtol=1e-9)
+
+
+def test_a_lagging_vehicle_is_filmed_where_it_truly_is_near_each_frame_point():
+    """With the fake's velocity lag the vehicle cuts corners and overshoots: each frame is
+    taken at its true pose, near (not at) the plan's point, and still finds the ball."""
+    with FakeAirSim(CFG, response_s=0.5) as fake:
+        backend = _backend(fake, wind=-1.0)
+        try:
+            backend.take_off(MODEL.grid.centres_m[START])
+            legs = [backend.fly_leg(_move_poses(START, NE), 22.0, ("segmentation",), 30.0),
+                    backend.fly_leg(_move_poses(NEXT, EAST), 22.0, ("segmentation",), 30.0)]
+        finally:
+            backend.close()
+    balls = MODEL.perception(0).balls
+    offsets = []
+    for leg, (cell, action) in zip(legs, ((START, NE), (NEXT, EAST)), strict=True):
+        for capture, pose in zip(leg, _move_poses(cell, action), strict=True):
+            tel = capture.telemetry
+            offsets.append(float(np.linalg.norm(tel.position_m - pose)))
+            np.testing.assert_array_equal(capture.frames["segmentation"],
+                                          MODEL.renderer.segmentation(tel.position_m, balls))
+    assert max(offsets) < 2.0 and offsets[4] > 0.5  # the corner at (93, 93) is cut
+    last = legs[1][-1]
+    found = MODEL.detector.detect(last.frames["segmentation"], last.telemetry.position_m)
+    np.testing.assert_allclose(found.positions_m, [MODEL.grid.centre_m((2, 1, 0))[:2]],
+                               atol=0.25)
+    predicted = MODEL.cost_table(-1.0)[START, NE] + MODEL.cost_table(-1.0)[NEXT, EAST]
+    assert last.telemetry.energy_pct != pytest.approx(predicted, rel=1e-6)
+    assert last.telemetry.energy_pct == pytest.approx(predicted, rel=0.1)
 
 
 def test_ball_mesh_recolours_airsims_segmentation_ids_to_the_class_colours():

@@ -53,8 +53,10 @@ Options (`make_backend("airsim", cfg, wind_level, layout, **options)`, or `winds
   the vehicle may pass before the leg fails;
 - `ball_mesh` (None), `ball_segmentation_id` (1): recolour segmentation (above);
 - `fake` (False): True starts windscout's fake AirSim (`flight.airsim_fake`) in this process
-  on a loopback port and flies against it (host and port unused). `windscout airsim-fake
-  SCENARIO` serves the fake on its own (port 41451) for runs from another terminal.
+  on a loopback port and flies against it (host and port unused); `fake_response_s` (0) is
+  its vehicle's velocity time constant (> 0: a lagging, corner-cutting vehicle).
+  `windscout airsim-fake SCENARIO` serves the fake on its own (port 41451) for runs from
+  another terminal.
 
 Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 
@@ -148,7 +150,7 @@ class AirSimBackend:
                  step_s: float = 0.05, origin_m: Sequence[float] | None = None,
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
                  ball_mesh: str | None = None, ball_segmentation_id: int = 1,
-                 fake: bool = False) -> None:
+                 fake: bool = False, fake_response_s: float = 0.0) -> None:
         if not (float(timeout_s) == int(timeout_s) and timeout_s >= 2):
             raise ConfigError(f"airsim timeout_s must be a whole number of seconds >= 2 (the "
                               f"RPC client's timer ticks once a second), got {timeout_s}")
@@ -162,7 +164,7 @@ class AirSimBackend:
         if fake:  # windscout's stand-in for AirSim, served from this process
             from windscout.flight.airsim_fake import FakeAirSim
 
-            self._fake = FakeAirSim(cfg, layout, origin_m).start()
+            self._fake = FakeAirSim(cfg, layout, origin_m, response_s=fake_response_s).start()
             host, port = "127.0.0.1", self._fake.port
         self.cfg = cfg
         self.model = SurveyModel(cfg)
@@ -400,7 +402,11 @@ class AirSimBackend:
             speed_sq = float(velocity @ velocity)
             t_ca = -float(r @ velocity) / speed_sq if speed_sq > 1e-12 else 0.0
             approached = approached or t_ca > _AT_TIME_S
-            if dist <= _AT_POINT_M or (t_ca <= _AT_TIME_S and (approached or done)):
+            # At the point, or moving away from it (closest approach now or just past: the
+            # vehicle approached it, the leg ended, or it was already receding nearby).
+            receding = t_ca <= _AT_TIME_S
+            if dist <= _AT_POINT_M or receding and (
+                    approached or done or dist <= self.capture_radius_m):
                 if dist > self.capture_radius_m:
                     raise WindscoutError(
                         f"AirSim at {self.address}: the vehicle passed frame point {i + 1} of "

@@ -8,8 +8,10 @@ cannot tell it from AirSim):
 - a multirotor that starts landed at the NED origin (the world point `origin_m`, by default
   the ground under the scenario's start cell) and flies first-order kinematics in *sim time*:
   commanded positions (`takeoff`, `moveToPosition`, `moveOnPath`) are flown in straight lines
-  at the commanded speed, corners exactly; a new command preempts the last (whose call then
-  returns False), reaching the end returns True;
+  at the commanded speed, corners exactly; or, with `response_s` > 0, with the velocity
+  lagging the command by that time constant (corners cut, a little overshoot: a drifting
+  vehicle); a new command preempts the last (whose call then returns False), reaching the
+  end returns True;
 - a clock that advances only through `simContinueForTime` (AirSim paused, as the backend runs
   it), so a test flies a leg in milliseconds, with no wall-clock sleeps;
 - `simSetWind`: stored (NED) and returned by `wind_ned`; it moves nothing;
@@ -31,6 +33,7 @@ cannot tell it from AirSim):
 from __future__ import annotations
 
 import asyncio
+import math
 import re
 import socket
 import threading
@@ -52,6 +55,8 @@ from windscout.world.model import SurveyModel
 SCENE, DEPTH_PERSPECTIVE, SEGMENTATION = 0, 2, 5  # AirSim's ImageType values
 TAKEOFF_HEIGHT_M = 3.0  # AirSim's takeoff: 3 m above the ground
 TAKEOFF_SPEED_MPS = 1.0
+_SUBSTEP_S = 0.01  # the lagged vehicle's integration step (s)
+_ARRIVED_M, _ARRIVED_MPS = 0.05, 0.1  # the lagged vehicle has reached its last waypoint
 
 
 def enu_to_ned(enu: np.ndarray) -> np.ndarray:
@@ -77,9 +82,16 @@ _ZERO = np.zeros(3)
 
 
 class _Vehicle:
-    """A point multirotor in NED: a queue of waypoints flown at one speed (first order)."""
+    """A point multirotor in NED: a queue of waypoints flown at one speed (first order).
 
-    def __init__(self) -> None:
+    `response_s` 0: the velocity is the command (straight lines, exact corners). > 0: the
+    velocity follows the command with that time constant (sub-steps of `_SUBSTEP_S`): an
+    intermediate waypoint is passed on `speed · response_s` before it (the corner is cut),
+    the last one is approached at min(speed, distance / response_s) and reached within
+    `_ARRIVED_M`, so the vehicle lags, overshoots a little and drifts off the plan's lines."""
+
+    def __init__(self, response_s: float = 0.0) -> None:
+        self.response_s = float(response_s)
         self.position = np.zeros(3)
         self.velocity = np.zeros(3)
         self.api_control = False
@@ -111,10 +123,16 @@ class _Vehicle:
             asyncio.ensure_future(self.result.set_result(ok))
         self.result = None
         self.waypoints = []
-        self.velocity = np.zeros(3)
+        if self.response_s == 0.0:
+            self.velocity = np.zeros(3)  # an exact vehicle stops dead; a lagged one drifts
 
     def advance(self, dt: float) -> None:
-        """Fly `dt` seconds along the waypoints (exact corners, constant speed)."""
+        """Fly `dt` seconds along the waypoints."""
+        if self.response_s > 0.0:
+            n = max(1, math.ceil(dt / _SUBSTEP_S))
+            for _ in range(n):
+                self._lagged(dt / n)
+            return
         left = self.speed * dt
         while self.waypoints and left > 0.0:
             offset = self.waypoints[0] - self.position
@@ -131,16 +149,38 @@ class _Vehicle:
         if self.result is not None and not self.waypoints:
             self.finish(True)  # arrived: hover
 
+    def _lagged(self, h: float) -> None:
+        """One sub-step of h seconds of the lagged vehicle (see the class)."""
+        tau = self.response_s
+        command = np.zeros(3)
+        while self.waypoints:
+            offset = self.waypoints[0] - self.position
+            gap = float(np.linalg.norm(offset))
+            if len(self.waypoints) > 1:
+                if gap <= self.speed * tau:
+                    self.waypoints.pop(0)  # turn for the next one: cut the corner
+                    continue
+                command = offset / gap * self.speed
+            elif gap <= _ARRIVED_M and float(np.linalg.norm(self.velocity)) <= _ARRIVED_MPS:
+                self.waypoints.pop(0)
+                self.finish(True)
+            else:
+                command = offset / gap * min(self.speed, gap / tau)
+            break
+        self.velocity = self.velocity + (command - self.velocity) * (1.0 - math.exp(-h / tau))
+        self.position = self.position + self.velocity * h
+
 
 class _Dispatcher:
     """The AirSim RPC methods (names and arguments as the `cosysairsim` client sends them)."""
 
-    def __init__(self, cfg: ScenarioConfig, layout: int, origin_m: np.ndarray) -> None:
+    def __init__(self, cfg: ScenarioConfig, layout: int, origin_m: np.ndarray,
+                 response_s: float = 0.0) -> None:
         model = SurveyModel(cfg)
         self.renderer = model.renderer
         self.balls: Balls = goal_layout(cfg, layout)
         self.origin_m = origin_m
-        self.vehicle = _Vehicle()
+        self.vehicle = _Vehicle(response_s)
         self.time_ns = 0
         self.paused = False
         self.wind_ned = np.zeros(3)
@@ -320,15 +360,19 @@ class _Builder:
 
 
 class FakeAirSim:
-    """The fake server on its own thread and event loop; `port` once started."""
+    """The fake server on its own thread and event loop; `port` once started. `response_s`:
+    the vehicle's velocity time constant (0: it flies the commanded lines exactly)."""
 
     def __init__(self, cfg: ScenarioConfig, layout: int = 0,
-                 origin_m: np.ndarray | None = None, port: int = 0) -> None:
+                 origin_m: np.ndarray | None = None, port: int = 0,
+                 response_s: float = 0.0) -> None:
+        if not response_s >= 0:
+            raise WindscoutError(f"the fake's response_s must be >= 0 s, got {response_s}")
         if origin_m is None:
             from windscout.world.grid import Grid
 
             origin_m = Grid.from_config(cfg.world).centre_m(cfg.world.start) * [1.0, 1.0, 0.0]
-        self.dispatcher = _Dispatcher(cfg, layout, np.asarray(origin_m, float))
+        self.dispatcher = _Dispatcher(cfg, layout, np.asarray(origin_m, float), response_s)
         self.port = int(port)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
