@@ -44,6 +44,7 @@ import msgpackrpc
 import numpy as np
 from msgpackrpc.server import AsyncResult
 from msgpackrpc.transport import tcp
+from tornado.iostream import StreamClosedError
 from tornado.netutil import bind_sockets
 
 from windscout.config import ScenarioConfig
@@ -79,6 +80,14 @@ def _quat(w: float, x: float, y: float, z: float) -> dict[str, float]:
 _LEVEL = _quat(1.0, 0.0, 0.0, 0.0)
 _NADIR = _quat(float(np.sqrt(0.5)), 0.0, -float(np.sqrt(0.5)), 0.0)  # pitch −90° (looks down)
 _ZERO = np.zeros(3)
+
+
+async def _reply(result: AsyncResult, value: Any) -> None:
+    """Answer a deferred call; a client that has gone by then gets nothing."""
+    try:
+        await result.set_result(value)
+    except StreamClosedError:
+        pass
 
 
 class _Vehicle:
@@ -120,7 +129,7 @@ class _Vehicle:
 
     def finish(self, ok: bool) -> None:
         if self.result is not None:
-            asyncio.ensure_future(self.result.set_result(ok))
+            asyncio.ensure_future(_reply(self.result, ok))
         self.result = None
         self.waypoints = []
         if self.response_s == 0.0:
