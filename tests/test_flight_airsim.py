@@ -3,6 +3,7 @@ loopback (msgpack-rpc on an ephemeral port), so the client's encode and decode p
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -16,10 +17,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from windscout.cli import main as cli_main
 from windscout.config import load_scenario
 from windscout.errors import ConfigError, WindscoutError
 from windscout.flight.airsim_backend import (
     AirSimBackend,
+    airsim_settings,
     attitude_world,
     ned_from_world,
     world_from_ned,
@@ -341,3 +344,32 @@ def test_airsim_fake_command_serves_a_backend_from_another_process():
     finally:
         server.kill()
         server.wait()
+
+
+def test_airsim_settings_give_the_backends_camera_at_the_scenarios_size(tmp_path, monkeypatch,
+                                                                       capsys):
+    cfg = load_scenario("planar-5x5", {"camera.width_px": 320, "camera.height_px": 180})
+    settings = airsim_settings(cfg)
+    camera = settings["Vehicles"]["drone"]["Cameras"]["bottom_center"]
+    assert {c["ImageType"] for c in camera["CaptureSettings"]} == {0, 2, 5}
+    assert all((c["Width"], c["Height"], c["FOV_Degrees"]) == (320, 180, 90.0)
+               for c in camera["CaptureSettings"])
+    assert camera["Pitch"] == -90.0 and settings["ClockType"] == "SteppableClock"
+    out = tmp_path / "settings.json"
+    monkeypatch.setattr(sys, "argv", ["windscout", "airsim-settings", "planar-5x5", "--set",
+                                      "camera.width_px=320", "--set", "camera.height_px=180",
+                                      "--out", str(out)])
+    with pytest.raises(SystemExit) as exit_:
+        cli_main()
+    assert exit_.value.code == 0 and json.loads(out.read_text()) == settings
+
+
+def test_airsim_fake_on_a_port_in_use_is_a_one_line_error(monkeypatch, capsys):
+    with FakeAirSim(CFG) as fake:
+        monkeypatch.setattr(sys, "argv", ["windscout", "airsim-fake", "planar-5x5", "--port",
+                                          str(fake.port)])
+        with pytest.raises(SystemExit) as exit_:
+            cli_main()
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1
+    assert err.startswith(f"error: the fake AirSim server cannot listen on 127.0.0.1:{fake.port}")

@@ -1,8 +1,9 @@
-"""The AirSim stand-in command of the `windscout` CLI (registered by `windscout.cli`).
+"""The AirSim commands of the `windscout` CLI (registered by `windscout.cli`).
 
     windscout airsim-fake planar-5x5                  serve the fake AirSim on 127.0.0.1:41451
     windscout airsim-fake exploration-630 --layout 3 --port 41452
     windscout airsim-fake planar-5x5 --response-s 0.5       a vehicle that lags and drifts
+    windscout airsim-settings planar-5x5 --out ~/Documents/AirSim/settings.json
 
 The fake (`flight.airsim_fake`) speaks AirSim's msgpack-rpc, flies first-order kinematics in
 sim time and renders the scenario's balls with windscout's renderer, so `windscout fly
@@ -11,6 +12,7 @@ sim time and renders the scenario's balls with windscout's renderer, so `windsco
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -44,5 +46,34 @@ def airsim_fake_cmd(
         opts.console.print("stopped")
 
 
+def airsim_settings_cmd(
+    scenario: opts.ScenarioArg,
+    out: Annotated[Path | None, typer.Option(
+        help="Write the settings here (e.g. ~/Documents/AirSim/settings.json); default: "
+        "print them.")] = None,
+    vehicle_name: Annotated[str, typer.Option(help="The vehicle's name in AirSim.")] = "drone",
+    camera_name: Annotated[str, typer.Option(
+        help="The downward camera's name (the backend's camera_name).")] = "bottom_center",
+    set_: opts.SetOption = None,
+) -> None:
+    """AirSim's settings.json for `windscout fly --backend airsim` on SCENARIO: a
+    SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
+    gimbal-stabilised camera whose Scene, DepthPerspective and Segmentation streams have the
+    scenario's camera size and field of view (SPEC §3)."""
+    import json
+
+    from windscout.files import write_text
+    from windscout.flight.airsim_backend import airsim_settings
+
+    cfg = opts.scenario_from_cli(scenario, set_)
+    text = json.dumps(airsim_settings(cfg, vehicle_name, camera_name), indent=2) + "\n"
+    if out is None:
+        typer.echo(text, nl=False)
+        return
+    write_text(out, text)
+    opts.console.print(f"wrote {out}")
+
+
 def register(app: typer.Typer) -> None:
     app.command("airsim-fake")(airsim_fake_cmd)
+    app.command("airsim-settings")(airsim_settings_cmd)

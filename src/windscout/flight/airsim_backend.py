@@ -27,7 +27,8 @@ so a nadir camera's image columns grow with +x and rows with −y, as windscout'
 Energy — AirSim has no battery API in standard builds, so the energy is an ESTIMATE, not a
 measurement: the scenario's power model (SPEC §2, `SurveyModel.power`) integrated over the
 flown track, step by step: each step's horizontal displacement d along its heading u in the
-wind w set at the vehicle costs `power.lateral_cost(u, d, w)`, climbs cost the scenario's
+wind w set at the vehicle costs `power.lateral_cost(u, d, w)` (the model's airspeed is
+|V_g·u − w| at the scenario's ground speed V_g, not the speed flown), climbs cost the scenario's
 climb cost per layer pro rata (descents `descend_factor` of it; a planar scenario has no
 layers, so no climb cost), in percent of the scenario's battery (`energy_pct`, the grid's
 unit); `energy_j` is that percent of `power.battery_wh`. A straight leg flown exactly at the
@@ -60,21 +61,12 @@ Options (`make_backend("airsim", cfg, wind_level, layout, **options)`, or `winds
 
 Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 
-1. settings.json (Documents/AirSim/settings.json, or `-settings=...` on the command line)::
-
-       {"SettingsVersion": 1.2, "SimMode": "Multirotor", "ClockType": "SteppableClock",
-        "Vehicles": {"drone": {"VehicleType": "SimpleFlight", "AutoCreate": true,
-          "X": 0, "Y": 0, "Z": 0,
-          "Cameras": {"bottom_center": {
-            "CaptureSettings": [
-              {"ImageType": 0, "Width": 256, "Height": 144, "FOV_Degrees": 90},
-              {"ImageType": 2, "Width": 256, "Height": 144, "FOV_Degrees": 90},
-              {"ImageType": 5, "Width": 256, "Height": 144, "FOV_Degrees": 90}],
-            "X": 0, "Y": 0, "Z": 0.1, "Pitch": -90, "Roll": 0, "Yaw": 0,
-            "Gimbal": {"Stabilization": 1, "Pitch": -90, "Roll": 0, "Yaw": 0}}}}}}
-
-   The camera's Width, Height and FOV_Degrees must be the scenario's camera (SPEC §3).
-   SettingsVersion: 1.2 for AirSim and Colosseum; Cosys-AirSim documents its own (2.0).
+1. settings.json (Documents/AirSim/settings.json, or `-settings=...` on the command line):
+   `windscout airsim-settings SCENARIO --out settings.json` writes it (`airsim_settings`): a
+   SimpleFlight multirotor, ClockType SteppableClock, and the camera `bottom_center` looking
+   down (Pitch −90, gimbal-stabilised) with CaptureSettings for Scene, DepthPerspective and
+   Segmentation at the scenario's Width, Height and FOV_Degrees (SPEC §3). SettingsVersion
+   1.2 is AirSim's and Colosseum's; Cosys-AirSim documents its own.
 2. Start the Unreal map with AirSim (e.g. `./Blocks.sh -windowed`); its RPC server listens on
    port 41451. Put the balls (meshes named e.g. Ball_0, Ball_1, ...) where the scenario's
    layout has them, in metres from the spawn point.
@@ -131,6 +123,25 @@ def attitude_world(q_ned_xyzw: np.ndarray) -> np.ndarray:
     body to ENU world, x, y, z, w): yaw 0 in AirSim (facing north) is +90° about z here."""
     matrix = _NED_ENU @ Rotation.from_quat(q_ned_xyzw).as_matrix() @ _FRD_FLU
     return Rotation.from_matrix(matrix).as_quat()
+
+
+def airsim_settings(cfg: ScenarioConfig, vehicle_name: str = "drone",
+                    camera_name: str = "bottom_center") -> dict[str, Any]:
+    """An AirSim settings.json (as a dict) for this backend and scenario `cfg`: a SimpleFlight
+    multirotor spawned at the NED origin, the steppable clock, and a downward, gimbal-
+    stabilised camera whose three streams have the scenario's size and field of view."""
+    cam = cfg.camera
+    capture = [{"ImageType": kind, "Width": cam.width_px, "Height": cam.height_px,
+                "FOV_Degrees": cam.hfov_deg}
+               for kind in (airsim.ImageType.Scene, airsim.ImageType.DepthPerspective,
+                            airsim.ImageType.Segmentation)]
+    camera = {"CaptureSettings": capture, "X": 0.0, "Y": 0.0, "Z": 0.1,
+              "Pitch": -90.0, "Roll": 0.0, "Yaw": 0.0,
+              "Gimbal": {"Stabilization": 1.0, "Pitch": -90.0, "Roll": 0.0, "Yaw": 0.0}}
+    return {"SettingsVersion": 1.2, "SimMode": "Multirotor", "ClockType": "SteppableClock",
+            "Vehicles": {vehicle_name: {"VehicleType": "SimpleFlight", "AutoCreate": True,
+                                        "X": 0.0, "Y": 0.0, "Z": 0.0,
+                                        "Cameras": {camera_name: camera}}}}
 
 
 def _vector(v: Any) -> np.ndarray:
@@ -382,6 +393,8 @@ class AirSimBackend:
             raise WindscoutError("fly_leg before take_off: take off first")
         if not speed_mps > 0:
             raise ConfigError(f"speed_mps must be > 0, got {speed_mps}")
+        if not len(points):
+            return []
         path = [airsim.Vector3r(*ned_from_world(p - self.origin_m)) for p in points]
         done = self._start("moveOnPath", self.client.moveOnPathAsync, path, float(speed_mps),
                            float(timeout_s), airsim.DrivetrainType.MaxDegreeOfFreedom,
