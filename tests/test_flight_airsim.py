@@ -319,6 +319,22 @@ def test_airsim_yaw_clockwise_from_north_is_world_yaw_counter_clockwise_from_eas
                                atol=1e-9)
 
 
+unit = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@given(st.tuples(unit, unit, unit, unit).filter(lambda q: sum(c * c for c in q) > 1e-3))
+def test_attitude_is_the_matrix_change_of_axes(q):
+    """Any AirSim attitude: the world-frame rotation is NED->ENU · R · FLU->FRD (scipy)."""
+    from scipy.spatial.transform import Rotation
+
+    swap = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    flip = np.diag([1.0, -1.0, -1.0])
+    expected = swap @ Rotation.from_quat(q).as_matrix() @ flip
+    got = attitude_world(np.array(q))
+    assert got[3] >= 0 and abs(np.linalg.norm(got) - 1.0) < 1e-12
+    np.testing.assert_allclose(Rotation.from_quat(got).as_matrix(), expected, atol=1e-9)
+
+
 def test_airsim_fake_command_serves_a_backend_from_another_process():
     """The README's recipe: `windscout airsim-fake` in one process, the backend in another."""
     with socket.socket() as s:

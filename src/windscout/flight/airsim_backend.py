@@ -83,7 +83,6 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.errors import ConfigError, WindscoutError
@@ -103,9 +102,10 @@ _IMAGE_TYPES = {"segmentation": airsim.ImageType.Segmentation,
 _AT_POINT_M = 1e-6  # this close to a frame point is at it
 _AT_TIME_S = 1e-6  # a closest approach this soon is now
 _TAKEOFF_S = 20.0  # AirSim's take-off timeout (s); the climb adds it to distance / speed
-# NED world <-> ENU world, and FRD body <-> FLU body: the two frames' axes, as matrices.
+# NED world <-> ENU world (a matrix for vectors), and FRD body <-> FLU body.
 _NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-_FRD_FLU = np.diag([1.0, -1.0, -1.0])
+_NED_TO_ENU_Q = np.array([math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0])  # as quaternions
+_FLU_TO_FRD_Q = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 def ned_from_world(offset_m: np.ndarray) -> np.ndarray:
@@ -118,11 +118,24 @@ def world_from_ned(ned_m: np.ndarray) -> np.ndarray:
     return np.asarray(ned_m, float) @ _NED_ENU.T
 
 
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions (x, y, z, w)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz])
+
+
 def attitude_world(q_ned_xyzw: np.ndarray) -> np.ndarray:
     """AirSim's attitude (FRD body to NED world, quaternion x, y, z, w) as windscout's (FLU
-    body to ENU world, x, y, z, w): yaw 0 in AirSim (facing north) is +90° about z here."""
-    matrix = _NED_ENU @ Rotation.from_quat(q_ned_xyzw).as_matrix() @ _FRD_FLU
-    return Rotation.from_matrix(matrix).as_quat()
+    body to ENU world, x, y, z, w): R = NED->ENU · R_airsim · FLU->FRD, both axis swaps
+    being half turns (about (x + y)/√2 and about x). Yaw 0 in AirSim (facing north) is +90°
+    about z here."""
+    q = _quat_mul(_quat_mul(_NED_TO_ENU_Q, np.asarray(q_ned_xyzw, float)), _FLU_TO_FRD_Q)
+    q = q / np.linalg.norm(q)
+    return -q if q[3] < 0 else q  # the w >= 0 half of the double cover
 
 
 def airsim_settings(cfg: ScenarioConfig, vehicle_name: str = "drone",
