@@ -509,5 +509,8 @@ class AirSimBackend:
             except (rpc_error.RPCError, OSError):
                 break
         c.client.close()
+        loop = getattr(c.client, "_loop", None)  # rpc-msgpack leaves its 1 s timer running
+        if loop is not None:
+            loop.dettach_periodic_callback()
         if self._fake is not None:
             self._fake.close()
