@@ -13,7 +13,7 @@ cannot tell it from AirSim):
   vehicle); a new command preempts the last (whose call then returns False), reaching the
   end returns True;
 - a clock that advances only through `simContinueForTime` (AirSim paused, as the backend runs
-  it), so a test flies a leg in milliseconds, with no wall-clock sleeps;
+  it), so a 62 m leg takes a fraction of a second of wall time, with no sleeps;
 - `simSetWind`: stored (NED) and returned by `wind_ned`; it moves nothing;
 - `simGetImages` for Scene, Segmentation and DepthPerspective: windscout's own renderer
   (`vision.render.NumpyRenderer` with the scenario's camera and the layout's balls) at the
@@ -21,12 +21,13 @@ cannot tell it from AirSim):
   order for Scene and Segmentation (or PNG when `compress`), a list of floats for depth.
   Segmentation paints the balls in the ball class colour of the palette, or, once
   `simSetSegmentationObjectID` gave meshes named `Ball_<n>` an ID, in AirSim's colour of that
-  ID (`cosysairsim`'s colormap), and the ground likewise.
+  ID (`cosysairsim`'s colormap), and the ground (the mesh `Ground`) likewise.
 
 `stall()` makes every later call go unanswered (a hung simulator, for timeout tests);
 `SilentServer` accepts connections and never answers at all.
 
-    with FakeAirSim(load_scenario("planar-5x5")) as fake:
+    cfg = load_scenario("planar-5x5")
+    with FakeAirSim(cfg) as fake:
         backend = make_backend("airsim", cfg, wind_level=0.5, port=fake.port)
 """
 
