@@ -169,6 +169,9 @@ def _register_learning_commands() -> None:
     from windscout import cli_calibrate  # calibrate
 
     cli_calibrate.register(app)
+    from windscout import cli_airsim  # airsim-fake
+
+    cli_airsim.register(app)
 
 
 _register_learning_commands()
