@@ -1,0 +1,147 @@
+"""The mission commands of the `windscout` CLI (registered by `windscout.cli`).
+
+    windscout plan FIELD.geojson --wind 6@250 --out runs/mission       plan, split, write files
+    windscout plan FIELD.geojson --wind 8@250 --wind-margin 2@20 --out DIR   robust sorties
+    windscout score runs/mission/mission.plan --field FIELD.geojson --wind 6@250 --json s.json
+
+`plan` writes mission.plan (the whole survey), mission-sortie-N.plan and .waypoints (one
+battery each), mission.geojson, mission.kml, mission.png and summary.json into --out, all
+at once (a temporary folder renamed at the end). `score` reads any .plan or QGC WPL
+110/120 .waypoints file, splits it into the sorties the battery needs and reports energy,
+time, coverage and each leg's point of no return. Bad input raises `WindscoutError`, which
+the CLI's main prints as one line (exit code 2).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from windscout import cli_options as opts
+
+FieldArg = Annotated[Path, typer.Argument(
+    help="The field as GeoJSON: Polygon/MultiPolygon features (\"no_fly\": true for areas "
+         "not to fly over; holes are no-fly too) and a Point with \"home\": true.")]
+WindOpt = Annotated[str, typer.Option(
+    "--wind", help="Forecast wind SPEED@FROM: m/s and the direction it blows from (degrees "
+                   "clockwise from north), e.g. 6@250; add /HEIGHT if measured at another "
+                   "height than the survey's (6@250/10 scales it with a 1/7 power law).")]
+VehicleOpt = Annotated[str | None, typer.Option(
+    "--vehicle", help="A shipped vehicle profile (paper-drone, zeng-rotary) or a YAML file; "
+                      "default: the paper's drone (22 m/s, 20 min).")]
+MarginOpt = Annotated[str | None, typer.Option(
+    "--wind-margin", help="EXTRA@DEGREES: keep every sortie feasible if the wind is up to "
+                          "EXTRA m/s stronger and DEGREES either side of the forecast.")]
+
+
+def plan_cmd(
+    field: FieldArg,
+    wind: WindOpt,
+    out: Annotated[Path, typer.Option(help="Folder for the mission files (new, or an "
+                                      "earlier mission folder, which is replaced).")],
+    vehicle: VehicleOpt = None,
+    planner: Annotated[str, typer.Option(
+        help="best-sweep: the lawnmower at the cheapest heading and start corner.")
+    ] = "best-sweep",
+    altitude: Annotated[float, typer.Option(help="Survey altitude above home (m).")] = 30.0,
+    overlap: Annotated[float, typer.Option(
+        help="Side overlap of neighbouring lanes' footprints (0-1).")] = 0.5,
+    front_overlap: Annotated[float, typer.Option(
+        "--front-overlap", help="Forward overlap of successive photos (0-1): sets the "
+                                "camera trigger distance.")] = 0.7,
+    wind_margin: MarginOpt = None,
+    home: Annotated[str | None, typer.Option(
+        help="LAT,LON of the launch point, instead of the field file's home Point.")] = None,
+) -> None:
+    """Plan a survey of a field in the wind: lanes at the heading the energy model finds
+    cheapest, split into sorties that each come home with the reserve, each leg's point of
+    no return, and files for QGroundControl, MAVLink tools and GIS."""
+    from windscout.mission.field import load_field
+    from windscout.mission.plan import check_out_folder, plan_mission, write_mission_folder
+    from windscout.mission.wind import WindCase, parse_margin, parse_wind
+    from windscout.physics.vehicle import load_vehicle
+
+    winds = WindCase(parse_wind(wind), parse_margin(wind_margin))
+    profile = load_vehicle(vehicle)
+    check_out_folder(out)
+    area = load_field(field, home)
+    planned = plan_mission(area, profile, winds, altitude, overlap, front_overlap, planner)
+    title = (f"{area.name}: {planned.report['sorties']} sorties, wind {winds.wind.label()}, "
+             f"{profile.name}, lanes {planned.lane_heading_deg:.0f}°, {altitude:g} m")
+    written = write_mission_folder(out, planned, str(field), title)
+    _print_report(planned.report, f"mission over {area.name} ({profile.name}, wind "
+                  f"{winds.wind.label()}, margin {winds.margin.label()})")
+    opts.console.print(
+        f"lanes along {planned.lane_heading_deg:.1f}° (compass), {planned.spacing_m:.1f} m "
+        f"apart at {altitude:g} m, photo every {planned.trigger_m:.1f} m; best of "
+        f"{planned.sweep.candidates} patterns", highlight=False)
+    opts.console.print(f"wrote {len(written)} files to {out} (open mission.plan or "
+                       "mission-sortie-N.plan in QGroundControl: Plan > Open)", highlight=False)
+
+
+def score_cmd(
+    mission: Annotated[Path, typer.Argument(
+        help="A QGroundControl .plan or a QGC WPL 110/120 .waypoints file, from windscout "
+             "or any other planner.")],
+    field: Annotated[Path, typer.Option(help="The field GeoJSON the mission surveys.")],
+    wind: WindOpt,
+    vehicle: VehicleOpt = None,
+    wind_margin: MarginOpt = None,
+    json_: opts.JsonOption = None,
+) -> None:
+    """Predict a mission's energy and time with windscout's model: the sorties a battery
+    needs, each leg's point of no return, and the share of the field the camera covers."""
+    from windscout.files import write_text
+    from windscout.mission.field import load_field
+    from windscout.mission.plan import score_mission
+    from windscout.mission.wind import WindCase, parse_margin, parse_wind
+    from windscout.physics.vehicle import load_vehicle
+
+    winds = WindCase(parse_wind(wind), parse_margin(wind_margin))
+    profile = load_vehicle(vehicle)
+    area = load_field(field, home=_home_of(mission))
+    doc = score_mission(mission, area, profile, winds)
+    doc["field"] = str(field)
+    _print_report(doc, f"{mission.name} over {area.name} ({profile.name}, wind "
+                  f"{winds.wind.label()})")
+    if json_ is not None:
+        write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        opts.console.print(f"wrote {json_}")
+
+
+def _home_of(mission: Path) -> str:
+    """The mission's home as 'LAT,LON' (the field file need not have one for scoring)."""
+    from windscout.mission.read import read_mission
+
+    lon, lat, _ = read_mission(mission).home
+    return f"{lat!r},{lon!r}"
+
+
+def _print_report(report: dict, title: str) -> None:
+    table = Table(title=title)
+    for col in ("sortie", "waypoints", "distance km", "time min", "energy Wh", "usable Wh",
+                "used %", "worst case Wh"):
+        table.add_column(col, justify="right")
+    for s in report["sortie_figures"]:
+        table.add_row(str(s["sortie"]), str(s["waypoints"]), f"{s['distance_m'] / 1000:.2f}",
+                      f"{s['flight_time_s'] / 60:.1f}", f"{s['energy_wh']:.2f}",
+                      f"{s['usable_wh']:.2f}", f"{100 * s['energy_wh'] / s['usable_wh']:.0f}",
+                      f"{s['worst_case_wh']:.2f}")
+    table.add_row("all", "", f"{report['distance_m'] / 1000:.2f}",
+                  f"{report['flight_time_s'] / 60:.1f}", f"{report['energy_wh']:.2f}", "", "",
+                  "", style="bold")
+    opts.console.print(table)
+    pnr = [leg for leg in report["legs"] if leg["point_of_no_return"]["on_leg"]]
+    opts.console.print(f"{report['sorties']} sorties, coverage {100 * report['coverage']:.1f} "
+                       f"% of the field, {len(report['legs'])} legs, {len(pnr)} with a point "
+                       "of no return on them", highlight=False)
+
+
+def register(app: typer.Typer) -> None:
+    """Add plan and score to the `windscout` app."""
+    app.command("plan")(plan_cmd)
+    app.command("score")(score_cmd)

@@ -1,0 +1,233 @@
+"""Missions back from files: QGroundControl .plan (SimpleItems, and the items inside a survey
+ComplexItem) and "QGC WPL 110" / "QGC WPL 120" .waypoints (row 0 is home), from windscout or
+any other planner.
+
+The items become a path from home on the ground to wherever the mission ends (RTL: home, then
+down; LAND: down where it is): take-off climbs, position items (16 waypoint, 17-19 loiters, 82
+spline) are points, 206 sets the camera trigger distance (on when > 0). Altitudes are above
+home (frame 3 and terrain frames as given, frame 0 AMSL minus home's altitude). Without any
+206 item the camera is taken to trigger on every leg between two waypoints.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from windscout.errors import WindscoutError
+from windscout.mission.export import (
+    CMD_LAND,
+    CMD_RTL,
+    CMD_TAKEOFF,
+    CMD_TRIGGER_DISTANCE,
+)
+
+POSITION_COMMANDS = (16, 17, 18, 19, 82)
+TAKEOFF_COMMANDS = (CMD_TAKEOFF, 84)
+WPL_HEADERS = ("QGC WPL 110", "QGC WPL 120")
+
+
+class MissionFileError(WindscoutError):
+    """A mission file windscout cannot read; the message names the file and the item."""
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    command: int
+    frame: int
+    params: tuple[float, ...]  # 7 numbers, NaN for null
+
+    @property
+    def lat(self) -> float:
+        return self.params[4]
+
+    @property
+    def lon(self) -> float:
+        return self.params[5]
+
+    @property
+    def alt(self) -> float:
+        return self.params[6]
+
+
+@dataclass(frozen=True)
+class Mission:
+    """`home` (lon, lat, alt AMSL or 0) and the items in order."""
+
+    name: str
+    home: tuple[float, float, float]
+    items: tuple[MissionItem, ...]
+
+
+def read_mission(path: str | Path) -> Mission:
+    """A .plan or .waypoints file (by its content: JSON or a WPL header)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise MissionFileError(f"mission {path}: no such file") from None
+    first = text.lstrip()[:1]
+    if first == "{":
+        return _read_plan(path, text)
+    head = text.splitlines()[0].strip() if text.strip() else ""
+    if head in WPL_HEADERS:
+        return _read_wpl(path, text)
+    raise MissionFileError(f"mission {path.name}: neither a QGroundControl .plan (JSON) nor a "
+                           f"waypoint file with a header {' or '.join(WPL_HEADERS)}; got "
+                           f"{head[:40]!r}")
+
+
+def _number(v, where: str) -> float:
+    if v is None:
+        return math.nan
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise MissionFileError(f"{where}: expected a number, got {v!r}")
+    return float(v)
+
+
+def _check_position(item: MissionItem, where: str) -> None:
+    if item.command in POSITION_COMMANDS + TAKEOFF_COMMANDS + (CMD_LAND,):
+        lat, lon, alt = item.lat, item.lon, item.alt
+        if item.command in POSITION_COMMANDS and not (math.isfinite(lat) and math.isfinite(lon)):
+            raise MissionFileError(f"{where}: waypoint without a latitude and longitude")
+        if math.isfinite(lat) and not -90 <= lat <= 90:
+            raise MissionFileError(f"{where}: latitude {lat} outside -90..90")
+        if math.isfinite(lon) and not -180 <= lon <= 180:
+            raise MissionFileError(f"{where}: longitude {lon} outside -180..180")
+        if item.command != CMD_LAND and not math.isfinite(alt):
+            raise MissionFileError(f"{where}: no altitude")
+
+
+def _read_plan(path: Path, text: str) -> Mission:
+    where = f"mission {path.name}"
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MissionFileError(f"{where}: invalid JSON at line {exc.lineno} column "
+                               f"{exc.colno}: {exc.msg}") from None
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise MissionFileError(f"{where}: not a QGroundControl plan (fileType must be 'Plan')")
+    mission = doc.get("mission")
+    if not isinstance(mission, dict) or not isinstance(mission.get("items"), list):
+        raise MissionFileError(f"{where}: no mission.items list")
+    home = mission.get("plannedHomePosition")
+    if not (isinstance(home, list) and len(home) >= 2):
+        raise MissionFileError(f"{where}: mission.plannedHomePosition must be [lat, lon, alt]")
+    lat, lon = _number(home[0], f"{where} home"), _number(home[1], f"{where} home")
+    alt = _number(home[2], f"{where} home") if len(home) > 2 else 0.0
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise MissionFileError(f"{where}: plannedHomePosition {home[:2]} out of range")
+    items = []
+    for k, raw in enumerate(_simple_items(mission["items"], where)):
+        label = f"{where} item {k}"
+        params = raw.get("params")
+        if not isinstance(params, list) or len(params) != 7:
+            raise MissionFileError(f"{label}: needs exactly 7 params")
+        item = MissionItem(int(_number(raw.get("command"), label)),
+                           int(_number(raw.get("frame", 3), label)),
+                           tuple(_number(p, label) for p in params))
+        _check_position(item, label)
+        items.append(item)
+    return Mission(path.name, (lon, lat, 0.0 if math.isnan(alt) else alt), tuple(items))
+
+
+def _simple_items(items: list, where: str):
+    for k, it in enumerate(items):
+        if not isinstance(it, dict):
+            raise MissionFileError(f"{where} item {k}: not an object")
+        if it.get("type") == "ComplexItem":
+            inner = (it.get("TransectStyleComplexItem") or {}).get("Items")
+            if not isinstance(inner, list):
+                raise MissionFileError(f"{where} item {k}: a ComplexItem "
+                                       f"({it.get('complexItemType')}) without its Items; "
+                                       "export it from QGroundControl as a .waypoints file")
+            yield from _simple_items(inner, where)
+        else:
+            yield it
+
+
+def _read_wpl(path: Path, text: str) -> Mission:
+    where = f"mission {path.name}"
+    rows = []
+    for n, line in enumerate(text.splitlines()[1:], start=2):
+        if not line.strip() or line.startswith("#"):
+            continue
+        cols = line.split()
+        if len(cols) != 12:
+            raise MissionFileError(f"{where} line {n}: {len(cols)} columns, a waypoint line "
+                                   "has 12 (tab-separated)")
+        try:
+            vals = [float(c) for c in cols]
+        except ValueError:
+            raise MissionFileError(f"{where} line {n}: not all numbers") from None
+        rows.append((n, vals))
+    if not rows:
+        raise MissionFileError(f"{where}: no waypoints")
+    _, home = rows[0]
+    if not (-90 <= home[8] <= 90 and -180 <= home[9] <= 180):
+        raise MissionFileError(f"{where}: home {home[8]}, {home[9]} out of range")
+    items = []
+    for n, v in rows[1:]:
+        item = MissionItem(int(v[3]), int(v[2]), tuple(v[4:11]))
+        _check_position(item, f"{where} line {n}")
+        items.append(item)
+    return Mission(path.name, (home[9], home[8], home[10]), tuple(items))
+
+
+def mission_path(mission: Mission, to_xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(n, 3) path from home on the ground (x east, y north by `to_xy(lon, lat)`, z above
+    home), (n-1,) camera flags, and home (2,) in the same frame."""
+    home_lon, home_lat, home_alt = mission.home
+    home = to_xy([home_lon], [home_lat])[0]
+    pts = [np.array([*home, 0.0])]
+    cams: list[bool] = []
+    waypoint_legs: list[bool] = []
+    cam = False
+    triggered = False
+    prev_waypoint = False
+    def z_of(item: MissionItem) -> float:
+        return item.alt - home_alt if item.frame in (0, 5) else item.alt
+
+    def xy_of(item: MissionItem, cur: np.ndarray) -> np.ndarray:
+        if (math.isfinite(item.lat) and math.isfinite(item.lon)
+                and not (item.lat == 0 and item.lon == 0)):
+            return to_xy([item.lon], [item.lat])[0]
+        return cur[:2]
+
+    for it in mission.items:
+        cur = pts[-1]
+
+        if it.command in TAKEOFF_COMMANDS:
+            pts.append(np.array([*xy_of(it, cur), z_of(it)]))
+            cams.append(cam)
+            waypoint_legs.append(False)
+            prev_waypoint = False
+        elif it.command in POSITION_COMMANDS:
+            pts.append(np.array([*xy_of(it, cur), z_of(it)]))
+            cams.append(cam)
+            waypoint_legs.append(prev_waypoint)
+            prev_waypoint = True
+        elif it.command == CMD_TRIGGER_DISTANCE:
+            cam = bool(it.params[0] > 0)
+            triggered = True
+        elif it.command == CMD_RTL:
+            pts.append(np.array([*home, cur[2]]))
+            pts.append(np.array([*home, 0.0]))
+            cams.extend([cam, False])
+            waypoint_legs.extend([False, False])
+            break
+        elif it.command == CMD_LAND:
+            xy = xy_of(it, cur)
+            pts.append(np.array([*xy, cur[2]]))
+            pts.append(np.array([*xy, 0.0]))
+            cams.extend([cam, False])
+            waypoint_legs.extend([False, False])
+            break
+    if len(pts) < 2:
+        raise MissionFileError(f"mission {mission.name}: no take-off or waypoint items")
+    camera = np.array(cams if triggered else waypoint_legs, bool)
+    return np.vstack(pts), camera, home

@@ -1,0 +1,466 @@
+"""What a flight path costs, how it splits into sorties, and each leg's point of no return.
+
+A path is (n, 3) points in the field's frame (x east, y north, z above home, m) starting and
+ending at home on the ground, with a camera flag per leg. Its energy is the one model of
+`VehicleProfile`: each leg's `energy_wh` at the wind of its altitude, `climb_wh` for its climb
+and `turn_wh` for the heading change into it. Time is the horizontal distance at the cruise
+(ground) speed; take-off and landing are not timed.
+
+`split_sorties` flies the path greedily: a leg is flown while the energy spent plus the
+return home from its end (around the no-fly areas) stays within the budget (the usable
+battery) in every wind of the `WindCase`; otherwise the leg is cut where that stops being
+true, the drone returns, swaps the battery and a new sortie flies from home to the cut.
+`windscout plan` and `windscout score` split with this one function, so a mission written by
+`plan` scores to the energy it was planned with.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from shapely.geometry import LineString
+
+from windscout.errors import WindscoutError
+from windscout.mission.field import (
+    NO_FLY_CLEARANCE_M,
+    Field,
+    _polygons,
+    segment_clear,
+    segments_clear,
+)
+from windscout.mission.wind import WindCase
+from windscout.physics.vehicle import VehicleProfile
+
+# A cut keeps this much of the budget unspent (Wh), so that rounding the cut's coordinates
+# to 1e-7° in the files never tips the sortie over when it is read back.
+CUT_TOLERANCE_WH = 0.005
+# Shorter pieces of a leg (m) are not worth a sortie of their own; points closer are one.
+MIN_PIECE_M = 0.5
+_SAME_M = 1e-6
+
+
+@dataclass(frozen=True)
+class Sortie:
+    """One battery: `xyz` (k, 3) m from home (ground) to home (ground), `camera` (k-1,);
+    `turn_back`: the vertex where it leaves the path to return because going on would not
+    leave the return home with the reserve (its point of no return; None: the path's end)."""
+
+    xyz: np.ndarray
+    camera: np.ndarray
+    turn_back: np.ndarray | None = None
+
+
+def _direction(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    d = b[:2] - a[:2]
+    n = math.hypot(d[0], d[1])
+    return None if n < _SAME_M else d / n
+
+
+def compass_deg(unit: np.ndarray) -> float:
+    """Compass heading (deg clockwise from north, [0, 360)) of an (east, north) direction."""
+    return math.degrees(math.atan2(unit[0], unit[1])) % 360.0
+
+
+def _dedupe(xyz: np.ndarray, camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    keep = [0]
+    cams: list[bool] = []
+    for i in range(1, len(xyz)):
+        if np.linalg.norm(xyz[i] - xyz[keep[-1]]) < _SAME_M:
+            if cams:
+                cams[-1] = cams[-1] or bool(camera[i - 1])
+            continue
+        keep.append(i)
+        cams.append(bool(camera[i - 1]))
+    return xyz[keep], np.array(cams, bool)
+
+
+class FlightModel:
+    """The energy of legs and paths over `field` for `vehicle` in every wind of `winds`.
+
+    Energies are (m,) arrays, one per wind case (row 0 the forecast)."""
+
+    def __init__(self, vehicle: VehicleProfile, field: Field, winds: WindCase):
+        self.vehicle = vehicle
+        self.field = field
+        self.winds = winds
+        self._wind_cache: dict[float, np.ndarray] = {}
+        self.m = len(winds.cases)
+
+    def wind_at(self, z_m: float) -> np.ndarray:
+        """(m, 2) the wind cases at height z_m (m/s)."""
+        key = round(float(z_m), 3)
+        if key not in self._wind_cache:
+            self._wind_cache[key] = self.winds.winds_at(key)
+        return self._wind_cache[key]
+
+    @property
+    def home(self) -> np.ndarray:
+        return np.array([*self.field.home_xy, 0.0])
+
+    def segments_wh(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(k, m) level-flight plus climb energy (Wh) of the legs a[i] -> b[i] ((k, 3) m),
+        each at the wind of its mean altitude; one `energy_wh` call per altitude."""
+        a = np.atleast_2d(np.asarray(a, float))
+        b = np.atleast_2d(np.asarray(b, float))
+        d = b - a
+        dist = np.hypot(d[:, 0], d[:, 1])
+        unit = np.where(dist[:, None] > _SAME_M, d[:, :2] / np.maximum(dist, _SAME_M)[:, None],
+                        np.array([1.0, 0.0]))
+        z_mid = np.round((a[:, 2] + b[:, 2]) / 2, 3)
+        out = np.zeros((len(d), self.m))
+        moving = dist > _SAME_M
+        for z in np.unique(z_mid[moving]):
+            rows = np.flatnonzero(moving & (z_mid == z))
+            w = self.wind_at(z)  # (m, 2)
+            k = len(rows)
+            e = self.vehicle.energy_wh(np.repeat(unit[rows], self.m, axis=0),
+                                       np.repeat(dist[rows], self.m), np.tile(w, (k, 1)))
+            out[rows] = e.reshape(k, self.m)
+        return out + self.vehicle.climb_wh(d[:, 2])[:, None]
+
+    def legs_wh(self, xyz: np.ndarray) -> np.ndarray:
+        """(n-1, m) level-flight plus climb energy (Wh) of each leg of (n, 3) points."""
+        xyz = np.asarray(xyz, float)
+        return self.segments_wh(xyz[:-1], xyz[1:])
+
+    def turn_wh(self, before: np.ndarray | None, after: np.ndarray | None) -> float:
+        """Energy (Wh) of turning from direction `before` to `after` (None: no turn)."""
+        if before is None or after is None:
+            return 0.0
+        cos = float(np.clip(before @ after, -1.0, 1.0))
+        return float(self.vehicle.turn_wh(math.acos(cos)))
+
+    def path_legs_wh(self, xyz: np.ndarray) -> np.ndarray:
+        """(n-1, m) each leg's energy (Wh) including the turn into it; they sum to the path's."""
+        out = self.legs_wh(xyz)
+        if self.vehicle.turn_wh_per_90deg > 0:
+            last = None
+            for i in range(len(xyz) - 1):
+                u = _direction(xyz[i], xyz[i + 1])
+                out[i] += self.turn_wh(last, u)
+                last = u if u is not None else last
+        return out
+
+    def path_wh(self, xyz: np.ndarray) -> np.ndarray:
+        """(m,) energy (Wh) of flying the (n, 3) points in order."""
+        if len(xyz) < 2:
+            return np.zeros(self.m)
+        return self.path_legs_wh(xyz).sum(axis=0)
+
+    # -- routing around the no-fly areas ----------------------------------------------------
+    @cached_property
+    def _nodes(self) -> np.ndarray:
+        """(k, 2) corners of the no-fly areas grown by the clearance: the detour waypoints."""
+        if not self.field.no_fly:
+            return np.zeros((0, 2))
+        grown = self.field.no_fly_union.buffer(NO_FLY_CLEARANCE_M, join_style="mitre")
+        pts = []
+        for poly in _polygons(grown):
+            for ring in [poly.exterior, *poly.interiors]:
+                pts.extend(np.asarray(ring.coords)[:-1])
+        return np.asarray(pts)
+
+    @cached_property
+    def _node_edges(self) -> dict[int, list[tuple[int, float]]]:
+        nodes = self._nodes
+        edges: dict[int, list[tuple[int, float]]] = {i: [] for i in range(len(nodes))}
+        for i in range(len(nodes)):
+            for j in range(i + 1, len(nodes)):
+                if segment_clear(self.field, nodes[i], nodes[j]):
+                    d = float(np.linalg.norm(nodes[j] - nodes[i]))
+                    edges[i].append((j, d))
+                    edges[j].append((i, d))
+        return edges
+
+    def route(self, a: np.ndarray, b: np.ndarray, clear: bool | None = None) -> np.ndarray:
+        """(k, 3) a -> b (both (3,) or (2,) m) at a's altitude: straight when that keeps out
+        of the no-fly areas, else the shortest detour through their grown corners."""
+        z = float(a[2]) if len(a) > 2 else 0.0
+        a2, b2 = np.asarray(a[:2], float), np.asarray(b[:2], float)
+        if clear if clear is not None else segment_clear(self.field, a2, b2):
+            return np.array([[*a2, z], [*b2, z]])
+        nodes = self._nodes
+        n = len(nodes)
+        start, goal = n, n + 1
+        dist = {start: 0.0}
+        prev: dict[int, int] = {}
+        heap = [(0.0, start)]
+        while heap:
+            cost, i = heapq.heappop(heap)
+            if i == goal:
+                break
+            if cost > dist.get(i, math.inf):
+                continue
+            here = a2 if i == start else nodes[i]
+            if i == start:
+                seen = segments_clear(self.field, np.tile(a2, (n, 1)), nodes)
+                nbrs = [(j, float(np.linalg.norm(nodes[j] - a2))) for j in np.flatnonzero(seen)]
+            else:
+                nbrs = list(self._node_edges[i])
+            if segment_clear(self.field, here, b2):
+                nbrs.append((goal, float(np.linalg.norm(b2 - here))))
+            for j, c in nbrs:
+                if cost + c < dist.get(j, math.inf):
+                    dist[j] = cost + c
+                    prev[j] = i
+                    heapq.heappush(heap, (cost + c, j))
+        if goal not in dist:
+            raise WindscoutError(f"no way around the no-fly areas from ({a2[0]:.0f}, "
+                                 f"{a2[1]:.0f}) m to ({b2[0]:.0f}, {b2[1]:.0f}) m of the field "
+                                 "centre; check that they leave a gap")
+        chain = [goal]
+        while chain[-1] != start:
+            chain.append(prev[chain[-1]])
+        pts = [a2] + [nodes[i] for i in reversed(chain[1:-1])] + [b2]
+        return np.column_stack([np.asarray(pts), np.full(len(pts), z)])
+
+    def return_path(self, p: np.ndarray, clear: bool | None = None) -> np.ndarray:
+        """(k, 3) from p (3,) home at its altitude around the no-fly areas, then down
+        (`clear`: whether the straight line home is known to be clear)."""
+        p = np.asarray(p, float)
+        if np.linalg.norm(p[:2] - self.field.home_xy) < _SAME_M and p[2] <= 0:
+            return p[None]
+        path = self.route(p, self.home, clear)
+        if p[2] > 0:
+            path = np.vstack([path, self.home])
+        return path
+
+    def outbound_path(self, p: np.ndarray) -> np.ndarray:
+        """(k, 3) from home on the ground up to p's altitude and across to p (3,)."""
+        p = np.asarray(p, float)
+        up = np.array([*self.field.home_xy, p[2]])
+        return np.vstack([self.home[None], self.route(up, p)])
+
+    def return_wh(self, p: np.ndarray, incoming: np.ndarray | None) -> np.ndarray:
+        """(m,) energy (Wh) of `return_path(p)` after arriving along `incoming`."""
+        return self.returns_wh(np.asarray(p, float)[None], [incoming])[0]
+
+    def returns_wh(self, points: np.ndarray, incoming: list) -> np.ndarray:
+        """(k, m) `return_wh` of each of the (k, 3) points, in one energy evaluation."""
+        points = np.asarray(points, float)
+        clear = segments_clear(self.field, points, np.tile(self.field.home_xy, (len(points), 1)))
+        paths = [self.return_path(p, bool(c)) for p, c in zip(points, clear)]
+        a = [q[:-1] for q in paths if len(q) > 1]
+        out = np.zeros((len(paths), self.m))
+        if a:
+            b = [q[1:] for q in paths if len(q) > 1]
+            legs = self.segments_wh(np.vstack(a), np.vstack(b))
+            owner = np.concatenate([np.full(len(q) - 1, i) for i, q in enumerate(paths)
+                                    if len(q) > 1])
+            np.add.at(out, owner, legs)
+        if self.vehicle.turn_wh_per_90deg > 0:
+            for i, q in enumerate(paths):
+                turns = 0.0
+                last = incoming[i]
+                for j in range(len(q) - 1):
+                    u = _direction(q[j], q[j + 1])
+                    turns += self.turn_wh(last, u)
+                    last = u if u is not None else last
+                out[i] += turns
+        return out
+
+
+def _first_direction(path: np.ndarray) -> np.ndarray | None:
+    for i in range(len(path) - 1):
+        u = _direction(path[i], path[i + 1])
+        if u is not None:
+            return u
+    return None
+
+
+def _last_direction(path: np.ndarray) -> np.ndarray | None:
+    for i in range(len(path) - 1, 0, -1):
+        u = _direction(path[i - 1], path[i])
+        if u is not None:
+            return u
+    return None
+
+
+def _incoming(xyz: np.ndarray) -> list:
+    """The last horizontal direction on arriving at each vertex (None before any)."""
+    out: list = [None]
+    for i in range(len(xyz) - 1):
+        u = _direction(xyz[i], xyz[i + 1])
+        out.append(u if u is not None else out[-1])
+    return out
+
+
+def _same(u, v) -> bool:
+    return (u is None and v is None) or (u is not None and v is not None and np.allclose(u, v))
+
+
+def split_sorties(model: FlightModel, xyz: np.ndarray, camera: np.ndarray,
+                  budget_wh: float | None = None) -> list[Sortie]:
+    """Split the path (n, 3) from home to home into sorties within `budget_wh` (default the
+    vehicle's usable battery) in every wind case; see the module docstring.
+
+    Raises WindscoutError when even a fresh battery cannot fly a piece of the path and back.
+    """
+    budget = model.vehicle.usable_wh if budget_wh is None else float(budget_wh)
+    xyz, camera = _dedupe(np.asarray(xyz, float), np.asarray(camera, bool))
+    if np.linalg.norm(xyz[-1] - model.home) > _SAME_M:
+        ret = model.return_path(xyz[-1])
+        xyz = np.vstack([xyz, ret[1:]])
+        camera = np.r_[camera, np.zeros(len(ret) - 1, bool)]
+    legs = model.legs_wh(xyz)
+    incoming = _incoming(xyz)
+    returns = model.returns_wh(xyz, incoming)
+    sorties: list[Sortie] = []
+    pts: list[np.ndarray] = [xyz[0]]
+    cams: list[bool] = []
+    spent = np.zeros(model.m)
+    last: np.ndarray | None = None
+    fresh = True  # nothing of the path flown on this battery yet
+    cur = xyz[0]
+    i = 0
+    while i < len(xyz) - 1:
+        b = xyz[i + 1]
+        u = _direction(cur, b)
+        whole = np.array_equal(cur, xyz[i])
+        leg = (legs[i] if whole else model.segments_wh(cur[None], b[None])[0])
+        leg = leg + model.turn_wh(last, u)
+        arrive = u if u is not None else last
+        back = (returns[i + 1] if _same(arrive, incoming[i + 1])
+                else model.return_wh(b, arrive))
+        if (spent + leg + back).max() <= budget:
+            pts.append(b)
+            cams.append(bool(camera[i]))
+            spent = spent + leg
+            last = arrive
+            cur = b
+            fresh = False
+            i += 1
+            continue
+        t = _furthest(model, cur, b, spent, last, budget - CUT_TOLERANCE_WH)
+        length = float(np.linalg.norm(b - cur))
+        if t * length < MIN_PIECE_M:
+            t = 0.0
+        if t == 0.0 and fresh:
+            where = f"({b[0]:.0f}, {b[1]:.0f}) m from the field centre"
+            raise WindscoutError(
+                f"a full battery cannot fly to {where} and back with the reserve "
+                f"({budget:.1f} Wh usable) in this wind; bring home closer or use a vehicle "
+                "with a larger battery")
+        cut = cur + t * (b - cur)
+        if t > 0:
+            pts.append(cut)
+            cams.append(bool(camera[i]))
+        ret = model.return_path(cut)
+        pts.extend(ret[1:])
+        cams.extend([False] * (len(ret) - 1))
+        sorties.append(_sortie(pts, cams, cut))
+        out = model.outbound_path(cut)
+        pts = list(out)
+        cams = [False] * (len(out) - 1)
+        spent = model.path_wh(out)
+        last = _last_direction(out)
+        cur = cut
+        fresh = True
+    sorties.append(_sortie(pts, cams))
+    return sorties
+
+
+def _sortie(pts, cams, turn_back=None) -> Sortie:
+    xyz, camera = _dedupe(np.asarray(pts, float), np.asarray(cams, bool))
+    return Sortie(xyz=xyz, camera=camera, turn_back=turn_back)
+
+
+def _first_break(model: FlightModel, a, b, lo: float, hi: float, spent, last, budget: float,
+                 rounds: int = 3, samples: int = 33) -> float:
+    """Largest t in [lo, hi] (to (hi-lo)/32^rounds) with every point of the leg a -> b up to
+    t within budget: spent + leg to t + the return from there (all wind cases)."""
+    u = _direction(a, b)
+    turn = model.turn_wh(last, u)
+    full = model.segments_wh(a[None], b[None])[0]
+    for _ in range(rounds):
+        ts = np.linspace(lo, hi, samples)
+        pts = a[None] + ts[:, None] * (b - a)[None]
+        inc = [u if (t > 0 and u is not None) else last for t in ts]
+        part = ts[:, None] * full[None] + np.where(ts > 0, turn, 0.0)[:, None]
+        need = spent[None] + part + model.returns_wh(pts, inc)
+        bad = np.flatnonzero(need.max(axis=1) > budget)
+        if not len(bad):
+            return hi
+        if bad[0] == 0:
+            return lo
+        lo, hi = ts[bad[0] - 1], ts[bad[0]]
+    return lo
+
+
+def _furthest(model: FlightModel, a, b, spent, last, budget: float) -> float:
+    """Largest t in [0, 1] with the leg a -> a + t(b - a) and the return within budget."""
+    return _first_break(model, a, b, 0.0, 1.0, spent, last, budget)
+
+
+@dataclass(frozen=True)
+class LegReport:
+    """One leg of a sortie: ends (3,) m, `energy_wh` (forecast, turn into it included),
+    `worst_wh` (the costliest wind case), distance, time, compass heading, camera, and the
+    point of no return: the fraction along the leg past which the energy spent plus the
+    return home from there exceeds the budget in some wind case, or the end of the leg
+    where the split sortie turns back (None: not on this leg), with the margin (Wh) the
+    return from the leg's end would leave."""
+
+    sortie: int
+    index: int
+    start: np.ndarray
+    end: np.ndarray
+    kind: str
+    camera: bool
+    distance_m: float
+    time_s: float
+    heading_deg: float | None
+    energy_wh: float
+    worst_wh: float
+    pnr_fraction: float | None
+    pnr_xy: np.ndarray | None
+    margin_at_end_wh: float
+    passed_before: bool
+
+
+def leg_reports(model: FlightModel, sortie: Sortie, number: int,
+                budget_wh: float | None = None) -> list[LegReport]:
+    """The legs of `sortie` with energy, time and point of no return (see `LegReport`)."""
+    budget = model.vehicle.usable_wh if budget_wh is None else float(budget_wh)
+    xyz = sortie.xyz
+    energies = model.path_legs_wh(xyz)
+    incoming = _incoming(xyz)
+    spent_at = np.vstack([np.zeros(model.m), np.cumsum(energies, axis=0)])
+    margins = (budget - spent_at - model.returns_wh(xyz, incoming)).min(axis=1)
+    out = []
+    for i in range(len(xyz) - 1):
+        a, b = xyz[i], xyz[i + 1]
+        u = _direction(a, b)
+        dist = float(np.hypot(*(b[:2] - a[:2])))
+        if u is None:
+            kind = "climb" if b[2] > a[2] else "descend"
+        else:
+            kind = "survey" if sortie.camera[i] else "transit"
+        frac = pnr = None
+        if (sortie.turn_back is not None and u is not None
+                and np.linalg.norm(b - sortie.turn_back) < _SAME_M):
+            frac, pnr = 1.0, b
+        elif margins[i] >= 0 > margins[i + 1]:
+            frac = _first_break(model, a, b, 0.0, 1.0, spent_at[i], incoming[i], budget)
+            pnr = a + frac * (b - a)
+        out.append(LegReport(
+            sortie=number, index=i, start=a, end=b, kind=kind, camera=bool(sortie.camera[i]),
+            distance_m=dist, time_s=dist / model.vehicle.cruise_speed_mps,
+            heading_deg=None if u is None else compass_deg(u),
+            energy_wh=float(energies[i, 0]), worst_wh=float(energies[i].max()),
+            pnr_fraction=frac, pnr_xy=pnr, margin_at_end_wh=float(margins[i + 1]),
+            passed_before=bool(margins[i] < 0)))
+    return out
+
+
+def swath(sortie_legs: list[tuple[np.ndarray, np.ndarray]], width_m: list[float]):
+    """The ground the camera sees along legs ((a, b) pairs, m) with footprint widths (m)."""
+    from shapely.ops import unary_union
+
+    parts = [LineString([tuple(a[:2]), tuple(b[:2])]).buffer(w / 2, cap_style="flat")
+             for (a, b), w in zip(sortie_legs, width_m) if np.linalg.norm(b[:2] - a[:2]) > 0]
+    return unary_union(parts) if parts else LineString().buffer(0)
