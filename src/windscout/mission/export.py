@@ -148,7 +148,8 @@ def geojson_document(field: Field, path_xyz: np.ndarray, sorties, report: dict) 
                                    "coordinates": _line_coords(field, s.xyz)}})
     for leg in report["legs"]:
         a, b = leg["from"], leg["to"]
-        props = {k: v for k, v in leg.items() if k not in ("from", "to")}
+        props = {k: v for k, v in leg.items() if k not in ("from", "to", "kind")}
+        props["leg_kind"] = leg["kind"]
         props["point_of_no_return"] = json.dumps(leg["point_of_no_return"])
         feats.append({"type": "Feature", "properties": {"kind": "leg", **props},
                       "geometry": {"type": "LineString",
@@ -189,11 +190,13 @@ def write_kml(path: Path, field: Field, sorties, report: dict) -> Path:
 def write_map(path: Path, field: Field, sorties, report: dict, wind_vector: np.ndarray,
               title: str) -> Path:
     """The PNG map: field, no-fly areas, sorties in colours, wind arrow, energy per sortie."""
-    from windscout.files import write_figure
-    from windscout.viz._pyplot import pyplot
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 7), dpi=110)
+    from windscout.files import write_figure
+
+    fig = Figure(figsize=(8, 7), dpi=110)  # no pyplot: nothing to show, no backend to pick
+    ax = fig.add_subplot()
     for poly in _polygons(field.area):
         ax.fill(*poly.exterior.xy, color="#cfe8c4", zorder=0)
         ax.plot(*poly.exterior.xy, color="#4d7a3a", lw=1)
@@ -204,11 +207,12 @@ def write_map(path: Path, field: Field, sorties, report: dict, wind_vector: np.n
                 label="no-fly" if k == 0 else None)
     for n, (s, fig_) in enumerate(zip(sorties, report["sortie_figures"]), start=1):
         colour = SORTIE_COLOURS[(n - 1) % len(SORTIE_COLOURS)]
-        cam = s.camera
-        for i in range(len(s.xyz) - 1):
-            a, b = s.xyz[i], s.xyz[i + 1]
-            ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=1.6 if cam[i] else 0.8,
-                    ls="-" if cam[i] else "--", zorder=3)
+        segs = np.stack([s.xyz[:-1, :2], s.xyz[1:, :2]], axis=1)
+        for on, width, style in ((True, 1.6, "solid"), (False, 0.8, "dashed")):
+            pick = s.camera == on
+            if pick.any():
+                ax.add_collection(LineCollection(segs[pick], colors=colour, linewidths=width,
+                                                 linestyles=style, zorder=3))
         ax.plot([], [], color=colour, lw=2,
                 label=f"sortie {n}: {fig_['energy_wh']:.1f} / {fig_['usable_wh']:.1f} Wh")
     ax.plot(*field.home_xy, marker="^", color="black", ms=10, zorder=5, ls="none",
@@ -221,24 +225,21 @@ def write_map(path: Path, field: Field, sorties, report: dict, wind_vector: np.n
     span = max(x1 - x0, y1 - y0)
     if speed > 0:
         u = wind_vector / speed * span * 0.12
-        base = np.array([x1, y1]) - u / 2 + np.array([-span * 0.05, span * 0.08])
+        base = np.array([x1 - span * 0.08, y0 - span * 0.1])
         ax.annotate("", xy=tuple(base + u / 2), xytext=tuple(base - u / 2),
                     arrowprops={"arrowstyle": "-|>", "lw": 2.5, "color": "#1a4f8a"})
-        ax.text(*(base + np.array([0, span * 0.04])), f"wind {report['wind']} (m/s @ from °)",
+        ax.text(base[0], base[1] - span * 0.09, f"wind {report['wind']} (m/s @ from °)",
                 ha="center", fontsize=8, color="#1a4f8a")
     else:
-        ax.text(x1, y1 + span * 0.08, "calm", ha="right", fontsize=8)
+        ax.text(x1, y0 - span * 0.1, "calm", ha="right", fontsize=8)
     ax.set_aspect("equal")
     ax.set_xlabel("m east of the field centre")
     ax.set_ylabel("m north of the field centre")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.9, bbox_to_anchor=(1.01, 1.0))
-    ax.margins(0.12)
+    ax.margins(0.2)
     fig.tight_layout()
-    try:
-        return write_figure(path, fig)
-    finally:
-        plt.close(fig)
+    return write_figure(path, fig)
 
 
 def write_json(path: Path, data: dict) -> Path:

@@ -189,20 +189,21 @@ class FlightModel:
         dist = {start: 0.0}
         prev: dict[int, int] = {}
         heap = [(0.0, start)]
+        from_a = segments_clear(self.field, np.tile(a2, (n, 1)), nodes)
+        to_b = segments_clear(self.field, nodes, np.tile(b2, (n, 1)))
         while heap:
             cost, i = heapq.heappop(heap)
             if i == goal:
                 break
             if cost > dist.get(i, math.inf):
                 continue
-            here = a2 if i == start else nodes[i]
             if i == start:
-                seen = segments_clear(self.field, np.tile(a2, (n, 1)), nodes)
-                nbrs = [(j, float(np.linalg.norm(nodes[j] - a2))) for j in np.flatnonzero(seen)]
+                nbrs = [(j, float(np.linalg.norm(nodes[j] - a2)))
+                        for j in np.flatnonzero(from_a)]
             else:
                 nbrs = list(self._node_edges[i])
-            if segment_clear(self.field, here, b2):
-                nbrs.append((goal, float(np.linalg.norm(b2 - here))))
+                if to_b[i]:
+                    nbrs.append((goal, float(np.linalg.norm(b2 - nodes[i]))))
             for j, c in nbrs:
                 if cost + c < dist.get(j, math.inf):
                     dist[j] = cost + c

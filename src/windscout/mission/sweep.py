@@ -132,9 +132,13 @@ def sweep_path(model: FlightModel, pattern: SweepPattern, spacing_m: float,
     cur = np.array([*home[:2], z])
     for k in range(len(segs)):
         a = np.array([*starts[k], z])
-        route = model.route(cur, a, bool(clear[k]))
-        pts.append(route[1:])
-        cams.extend([False] * (len(route) - 1))
+        if clear[k]:
+            pts.append(a[None])
+            cams.append(False)
+        else:
+            route = model.route(cur, a, False)
+            pts.append(route[1:])
+            cams.extend([False] * (len(route) - 1))
         cur = np.array([*ends[k], z])
         pts.append(cur[None])
         cams.append(True)
@@ -168,6 +172,16 @@ def candidate_angles(field: Field, wind_vector: np.ndarray) -> list[float]:
     return out
 
 
+def _paths_wh(model: FlightModel, paths: list[np.ndarray]) -> list[float]:
+    """Forecast energy (Wh) of each path, the legs of all of them in one evaluation."""
+    if model.vehicle.turn_wh_per_90deg > 0:
+        return [float(model.path_wh(xyz)[0]) for xyz in paths]
+    legs = model.segments_wh(np.vstack([p[:-1] for p in paths]),
+                             np.vstack([p[1:] for p in paths]))[:, 0]
+    starts = np.cumsum([0] + [len(p) - 1 for p in paths[:-1]])
+    return [float(v) for v in np.add.reduceat(legs, starts)]
+
+
 def best_sweep(model: FlightModel, altitude_m: float, spacing_m: float) -> SweepPlan:
     """The cheapest lawnmower over `model.field` (see the module docstring)."""
     ranked = []
@@ -180,11 +194,13 @@ def best_sweep(model: FlightModel, altitude_m: float, spacing_m: float) -> Sweep
             for rev in (False, True):
                 pattern = SweepPattern(angle, far, rev)
                 xyz, cam = sweep_path(model, pattern, spacing_m, altitude_m, lines)
-                ranked.append((float(model.path_wh(xyz)[0]), tried, pattern, xyz, cam))
+                ranked.append([0.0, tried, pattern, xyz, cam])
                 tried += 1
     if not ranked:
         raise WindscoutError("no survey lane fits in the field at this spacing; fly lower or "
                              "raise the overlap")
+    for r, energy in zip(ranked, _paths_wh(model, [r[3] for r in ranked])):
+        r[0] = energy
     ranked.sort(key=lambda r: (r[0], r[1]))
     best = None
     for _, _, pattern, xyz, cam in ranked[:FINALISTS]:
