@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.mission_fields import EXAMPLE, small_field
 from windscout.cli import main
-from tests.test_mission_files import EXAMPLE, small_field
 
 KY = 111_200.0
 

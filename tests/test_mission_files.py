@@ -4,9 +4,7 @@ every file it writes opens in the tools it is for and reads back to what was pla
 from __future__ import annotations
 
 import json
-import sys
 import xml.etree.ElementTree as ET
-from importlib import resources
 from pathlib import Path
 
 import jsonschema
@@ -15,23 +13,11 @@ import pytest
 from pymavlink import mavwp
 from shapely.geometry import LineString, Point, shape
 
-from windscout.cli import main
+from tests.mission_fields import EXAMPLE, run_main, small_field
 from windscout.mission.field import load_field
 
-EXAMPLE = Path(str(resources.files("windscout") / "data" / "fields" / "example.geojson"))
 SCHEMA = json.loads((Path(__file__).parent / "mission_plan.schema.json").read_text())
 WIND = "8@250"
-
-
-def run_main(*args: str) -> int:
-    """`windscout ARGS` through `windscout.cli.main`; its exit code."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(sys, "argv", ["windscout", *args])
-        try:
-            main()
-        except SystemExit as exc:
-            return int(exc.code or 0)
-    return 0
 
 
 @pytest.fixture(scope="module")
@@ -198,26 +184,6 @@ def test_geojson_and_kml_hold_the_sorties(mission, summary):
     root = ET.parse(mission / "mission.kml").getroot()
     names = [e.text for e in root.iter() if e.tag.endswith("name")]
     assert sum(1 for n in names if n and n.startswith("sortie ")) == summary["sorties"]
-
-
-def small_field(path: Path, width_m: float = 300.0, height_m: float = 200.0,
-                home_m: tuple[float, float] = (0.0, -130.0)) -> Path:
-    """A rectangle centred on 52 N 5 E with home `home_m` (east, north) from its centre."""
-    ky = 111_200.0
-    kx = ky * np.cos(np.radians(52.0))
-
-    def ll(x, y):
-        return [5.0 + x / kx, 52.0 + y / ky]
-
-    w, h = width_m / 2, height_m / 2
-    ring = [ll(-w, -h), ll(w, -h), ll(w, h), ll(-w, h), ll(-w, -h)]
-    doc = {"type": "FeatureCollection", "features": [
-        {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon",
-                                                           "coordinates": [ring]}},
-        {"type": "Feature", "properties": {"home": True},
-         "geometry": {"type": "Point", "coordinates": ll(*home_m)}}]}
-    path.write_text(json.dumps(doc))
-    return path
 
 
 def test_a_second_plan_replaces_the_mission_folder(tmp_path):

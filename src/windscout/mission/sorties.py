@@ -371,8 +371,8 @@ def _sortie(pts, cams, turn_back=None) -> Sortie:
 
 
 def _first_break(model: FlightModel, a, b, lo: float, hi: float, spent, last, budget: float,
-                 rounds: int = 3, samples: int = 33) -> float:
-    """Largest t in [lo, hi] (to (hi-lo)/32^rounds) with every point of the leg a -> b up to
+                 rounds: int = 2, samples: int = 65) -> float:
+    """Largest t in [lo, hi] (to (hi-lo)/64^rounds) with every point of the leg a -> b up to
     t within budget: spent + leg to t + the return from there (all wind cases)."""
     u = _direction(a, b)
     turn = model.turn_wh(last, u)

@@ -1,0 +1,201 @@
+"""Planning a field: the frame, the wind convention, best-sweep against the wind, sorties
+that fit the battery, and scoring other tools' missions."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pymavlink import mavwp
+from pyproj import Geod
+from shapely.geometry import LineString
+
+from tests.mission_fields import EXAMPLE, run_main, small_field
+from windscout.errors import WindscoutError
+from windscout.mission.field import load_field
+from windscout.mission.plan import plan_mission
+from windscout.mission.sorties import FlightModel, split_sorties
+from windscout.mission.sweep import SweepPattern, best_sweep, sweep_path
+from windscout.mission.wind import Wind, WindCase, WindMargin, parse_margin, parse_wind
+from windscout.physics.vehicle import load_vehicle
+
+PAPER = load_vehicle(None)
+
+
+def test_wind_is_the_direction_it_blows_from():
+    assert np.allclose(parse_wind("5@270").vector_mps, [5, 0])  # a westerly blows east
+    assert np.allclose(parse_wind("5@0").vector_mps, [0, -5])
+    assert np.allclose(parse_wind("5@360").vector_mps, parse_wind("5@0").vector_mps)
+    assert np.allclose(parse_wind("4@135").vector_mps, [-4 / math.sqrt(2), 4 / math.sqrt(2)])
+    shear = parse_wind("6@250/10")
+    assert np.hypot(*shear.at_height([10.0])[0]) == pytest.approx(6.0)
+    assert np.hypot(*shear.at_height([30.0])[0]) == pytest.approx(6.0 * 3 ** (1 / 7))
+
+
+@given(st.floats(0, 40), st.floats(0, 360))
+def test_wind_vector_has_the_speed(speed, direction):
+    w = parse_wind(f"{speed!r}@{direction!r}")
+    assert np.hypot(*w.vector_mps) == pytest.approx(speed, abs=1e-9)
+
+
+def test_the_margin_covers_stronger_and_turned_winds():
+    case = WindCase(Wind(6, 250), parse_margin("2@20"))
+    speeds = {w.speed_mps for w in case.cases}
+    dirs = {round(w.from_deg, 6) for w in case.cases}
+    assert speeds == {6, 8} and {230, 250, 270} <= dirs
+    assert case.cases[0] == Wind(6, 250) and len(WindCase(Wind(6, 250)).cases) == 1
+
+
+def test_the_frame_keeps_geodesic_distances_and_north_up():
+    field = load_field(EXAMPLE)
+    lon0, lat0 = field.centre_lonlat
+    geod = Geod(ellps="WGS84")
+    for poly_xy in [np.asarray(field.area.exterior.coords)]:
+        lonlat = field.to_lonlat(poly_xy)
+        _, _, dist = geod.inv(np.full(len(lonlat), lon0), np.full(len(lonlat), lat0),
+                              lonlat[:, 0], lonlat[:, 1])
+        assert np.allclose(np.hypot(*poly_xy.T), dist, rtol=1e-9, atol=1e-6)
+    north = field.to_xy([lon0], [lat0 + 0.005])[0]
+    assert abs(north[0]) < 1e-6 and north[1] > 500
+    back = field.to_xy(*field.to_lonlat(poly_xy).T)
+    assert np.max(np.abs(back - poly_xy)) < 1e-6
+
+
+def _field(tmp_path, name="f", **kwargs):
+    return load_field(small_field(tmp_path / f"{name}.geojson", **kwargs))
+
+
+def _plan(field, wind: str, margin: str | None = None, vehicle=PAPER):
+    return plan_mission(field, vehicle, WindCase(parse_wind(wind), parse_margin(margin)), 30.0,
+                        0.5, 0.7)
+
+
+def test_an_upwind_field_needs_at_least_the_sorties_of_calm_air(tmp_path):
+    """Home 1.5-2.5 km downwind (east) of a field under a westerly: every transit out flies
+    into the wind."""
+    more = False
+    for k, east_m in enumerate((1500.0, 2500.0)):
+        field = _field(tmp_path, f"f{k}", width_m=600, height_m=400, home_m=(east_m, 0.0))
+        calm, windy = _plan(field, "0@0"), _plan(field, "8@270")
+        assert windy.report["sorties"] >= calm.report["sorties"]
+        more |= windy.report["sorties"] > calm.report["sorties"]
+        for p in (calm, windy):
+            assert all(s["energy_wh"] <= s["usable_wh"] for s in p.report["sortie_figures"])
+    assert more  # and at some distance strictly more
+
+
+def test_best_sweep_flies_across_the_wind_at_8_mps(tmp_path):
+    """The drag model makes an along-wind line cost about twice a cross-wind one at 8 m/s:
+    best-sweep must find a heading at least 30 % cheaper than the wind-aligned sweep."""
+    field = _field(tmp_path, width_m=900, height_m=500, home_m=(0.0, -260.0))
+    model = FlightModel(PAPER, field, WindCase(parse_wind("8@270")))
+    best = best_sweep(model, 30.0, 30.0)
+    aligned = []
+    for far in (False, True):
+        for rev in (False, True):
+            xyz, cam = sweep_path(model, SweepPattern(0.0, far, rev), 30.0, 30.0)
+            aligned.append(sum(float(model.path_wh(s.xyz)[0])
+                               for s in split_sorties(model, xyz, cam)))
+    assert best.energy_wh <= 0.7 * min(aligned)
+    off_wind = min(best.pattern.angle_deg, 180.0 - best.pattern.angle_deg)
+    assert off_wind >= 45.0  # across the east-west wind (the model's best is 60-75° off)
+
+
+def test_a_wind_margin_plans_for_the_worst_wind(tmp_path):
+    field = _field(tmp_path, width_m=700, height_m=500, home_m=(0.0, -300.0))
+    plain = _plan(field, "6@250")
+    robust = _plan(field, "6@250", margin="3@30")
+    assert robust.report["sorties"] >= plain.report["sorties"]
+    for s in robust.report["sortie_figures"]:
+        assert s["worst_case_wh"] <= s["usable_wh"] and s["energy_wh"] <= s["worst_case_wh"]
+    assert max(s["worst_case_wh"] for s in robust.report["sortie_figures"]) > max(
+        s["energy_wh"] for s in plain.report["sortie_figures"]) * 0.9
+
+
+small_battery = PAPER.model_copy(update={"name": "small", "battery_wh": 30.0,
+                                         "endurance_min": 20.0 * 30.0 / 89.2})
+
+
+@settings(max_examples=8, deadline=None)
+@given(angle=st.floats(0, 180, exclude_max=True), speed=st.floats(0, 10),
+       direction=st.floats(0, 360), far=st.booleans(), rev=st.booleans())
+def test_sorties_fit_the_battery_and_fly_all_of_the_survey(angle, speed, direction, far, rev):
+    field = load_field(EXAMPLE)
+    model = FlightModel(small_battery, field, WindCase(Wind(speed, direction)))
+    xyz, cam = sweep_path(model, SweepPattern(angle, far, rev), 60.0, 30.0)
+    sorties = split_sorties(model, xyz, cam)
+    home = model.home
+    survey = 0.0
+    for s in sorties:
+        assert np.allclose(s.xyz[0], home) and np.allclose(s.xyz[-1], home)
+        assert model.path_wh(s.xyz).max() <= small_battery.usable_wh + 1e-9
+        d = np.hypot(*np.diff(s.xyz[:, :2], axis=0).T)
+        survey += d[s.camera].sum()
+        for a, b in zip(s.xyz[:-1], s.xyz[1:]):
+            if np.hypot(*(b[:2] - a[:2])) > 0:
+                leg = LineString([a[:2], b[:2]])
+                assert not any(leg.relate_pattern(nf, "T********") for nf in field.no_fly)
+    d = np.hypot(*np.diff(xyz[:, :2], axis=0).T)
+    assert survey == pytest.approx(d[cam].sum(), rel=1e-9)  # no lane lost or flown twice
+    assert len(sorties) >= 2
+
+
+def test_a_battery_too_small_for_the_trip_is_a_clear_error(tmp_path):
+    field = _field(tmp_path, home_m=(4000.0, 0.0))
+    with pytest.raises(WindscoutError, match="cannot fly to .* and back with the reserve"):
+        _plan(field, "0@0", vehicle=small_battery)
+
+
+def _foreign_mission(tmp_path, field, header="QGC WPL 110"):
+    """Another tool's mission: pymavlink's writer, take-off, four waypoints, no camera
+    commands, no return (score brings it home)."""
+    home_lon, home_lat = field.to_lonlat(field.home_xy)[0]
+    xy = np.array([[-100.0, -80.0], [100.0, -80.0], [100.0, 0.0], [-100.0, 0.0]])
+    lonlat = field.to_lonlat(xy)
+    loader = mavwp.MAVWPLoader()
+    loader.add_latlonalt(home_lat, home_lon, 0)
+    loader.add_latlonalt(home_lat, home_lon, 30)
+    loader.wp(1).command = 22
+    for lon, lat in lonlat:
+        loader.add_latlonalt(lat, lon, 30)
+    path = tmp_path / "foreign.waypoints"
+    loader.save(str(path))
+    text = path.read_text()
+    assert text.startswith("QGC WPL 110")
+    path.write_text(text.replace("QGC WPL 110", header, 1))
+    return path
+
+
+@pytest.mark.parametrize("header", ["QGC WPL 110", "QGC WPL 120"])
+def test_score_of_another_tools_mission_is_the_vehicle_model(header, tmp_path):
+    field_file = small_field(tmp_path / "f.geojson")
+    field = load_field(field_file)
+    wpl = _foreign_mission(tmp_path, field, header)
+    out = tmp_path / "score.json"
+    assert run_main("score", str(wpl), "--field", str(field_file), "--wind", "6@200",
+                    "--json", str(out)) == 0
+    doc = json.loads(out.read_text())
+    as110 = tmp_path / "as110.waypoints"  # pymavlink reads 110 only
+    as110.write_text(wpl.read_text().replace(header, "QGC WPL 110", 1))
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(as110))  # pymavlink writes 6 decimals: score the coordinates as written
+    ll = np.array([[loader.wp(i).y, loader.wp(i).x] for i in range(loader.count())])
+    track = np.vstack([field.to_xy(ll[:, 0], ll[:, 1]), field.to_xy(ll[:1, 0], ll[:1, 1])])
+    d = np.diff(track, axis=0)
+    dist = np.hypot(*d.T)
+    moving = dist > 1e-6
+    unit = d[moving] / dist[moving, None]
+    wind = np.tile(parse_wind("6@200").vector_mps, (moving.sum(), 1))
+    expected = PAPER.energy_wh(unit, dist[moving], wind).sum() + PAPER.climb_wh(30.0)
+    assert doc["sorties"] == 1
+    assert doc["energy_wh"] == pytest.approx(expected, rel=1e-6)
+    assert doc["flight_time_s"] == pytest.approx(dist.sum() / PAPER.cruise_speed_mps, abs=1e-3)
+    survey = [g for g in doc["legs"] if g["camera"]]
+    assert len(survey) == 3  # the legs between waypoints; no trigger commands in the file
+    assert [round(g["heading_deg"]) for g in survey] == [90, 0, 270]
+    # 200 m x 80 m flown with a 60 m footprint over a 300 m x 200 m field
+    assert 0.2 < doc["coverage"] < 0.5
