@@ -20,7 +20,7 @@ from windscout.mission.field import load_field
 from windscout.mission.plan import plan_mission
 from windscout.mission.sorties import FlightModel, split_sorties
 from windscout.mission.sweep import SweepPattern, best_sweep, sweep_path
-from windscout.mission.wind import Wind, WindCase, WindMargin, parse_margin, parse_wind
+from windscout.mission.wind import Wind, WindCase, parse_margin, parse_wind
 from windscout.physics.vehicle import load_vehicle
 
 PAPER = load_vehicle(None)
@@ -196,6 +196,6 @@ def test_score_of_another_tools_mission_is_the_vehicle_model(header, tmp_path):
     assert doc["flight_time_s"] == pytest.approx(dist.sum() / PAPER.cruise_speed_mps, abs=1e-3)
     survey = [g for g in doc["legs"] if g["camera"]]
     assert len(survey) == 3  # the legs between waypoints; no trigger commands in the file
-    assert [round(g["heading_deg"]) for g in survey] == [90, 0, 270]
+    assert [round(g["heading_deg"]) % 360 for g in survey] == [90, 0, 270]
     # 200 m x 80 m flown with a 60 m footprint over a 300 m x 200 m field
     assert 0.2 < doc["coverage"] < 0.5
