@@ -16,6 +16,7 @@ from shapely.geometry import LineString
 
 from tests.mission_fields import EXAMPLE, run_main, small_field
 from windscout.errors import WindscoutError
+from windscout.mission import sweep
 from windscout.mission.field import load_field
 from windscout.mission.plan import plan_mission
 from windscout.mission.sorties import FlightModel, split_sorties
@@ -74,9 +75,10 @@ def _plan(field, wind: str, margin: str | None = None, vehicle=PAPER):
                         0.5, 0.7)
 
 
-def test_an_upwind_field_needs_at_least_the_sorties_of_calm_air(tmp_path):
+def test_an_upwind_field_needs_at_least_the_sorties_of_calm_air(tmp_path, monkeypatch):
     """Home 1.5-2.5 km downwind (east) of a field under a westerly: every transit out flies
-    into the wind."""
+    into the wind. (Headings every 15° to keep the test quick.)"""
+    monkeypatch.setattr(sweep, "HEADING_STEP_DEG", 15.0)
     more = False
     for k, east_m in enumerate((1500.0, 2500.0)):
         field = _field(tmp_path, f"f{k}", width_m=600, height_m=400, home_m=(east_m, 0.0))
@@ -105,7 +107,8 @@ def test_best_sweep_flies_across_the_wind_at_8_mps(tmp_path):
     assert off_wind >= 45.0  # across the east-west wind (the model's best is 60-75° off)
 
 
-def test_a_wind_margin_plans_for_the_worst_wind(tmp_path):
+def test_a_wind_margin_plans_for_the_worst_wind(tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep, "HEADING_STEP_DEG", 15.0)
     field = _field(tmp_path, width_m=700, height_m=500, home_m=(0.0, -300.0))
     plain = _plan(field, "6@250")
     robust = _plan(field, "6@250", margin="3@30")
