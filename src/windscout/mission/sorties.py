@@ -183,6 +183,22 @@ class FlightModel:
         a2, b2 = np.asarray(a[:2], float), np.asarray(b[:2], float)
         if clear if clear is not None else segment_clear(self.field, a2, b2):
             return np.array([[*a2, z], [*b2, z]])
+        key = (tuple(np.round(a2, 6)), tuple(np.round(b2, 6)))
+        cache = self._routes
+        if key in cache:
+            xy = cache[key]
+        elif key[::-1] in cache:
+            xy = cache[key[::-1]][::-1]  # shortest paths are the same both ways
+        else:
+            xy = cache[key] = self._detour(a2, b2)
+        return np.column_stack([xy, np.full(len(xy), z)])
+
+    @cached_property
+    def _routes(self) -> dict:
+        return {}
+
+    def _detour(self, a2: np.ndarray, b2: np.ndarray) -> np.ndarray:
+        """(k, 2) the shortest way a2 -> b2 through the grown no-fly corners."""
         nodes = self._nodes
         n = len(nodes)
         start, goal = n, n + 1
@@ -217,7 +233,7 @@ class FlightModel:
         while chain[-1] != start:
             chain.append(prev[chain[-1]])
         pts = [a2] + [nodes[i] for i in reversed(chain[1:-1])] + [b2]
-        return np.column_stack([np.asarray(pts), np.full(len(pts), z)])
+        return np.asarray(pts)
 
     def return_path(self, p: np.ndarray, clear: bool | None = None) -> np.ndarray:
         """(k, 3) from p (3,) home at its altitude around the no-fly areas, then down

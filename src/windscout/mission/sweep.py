@@ -21,8 +21,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely import affinity
-from shapely.geometry import LineString
 
 from windscout.errors import WindscoutError
 from windscout.mission.field import Field, segments_clear
@@ -79,10 +79,11 @@ def lanes(field: Field, angle_deg: float, spacing_m: float) -> list[list[np.ndar
     offset = y0 + ((y1 - y0) - (n - 1) * spacing_m) / 2
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
     rot = np.array([[c, -s], [s, c]])
+    ys = offset + spacing_m * np.arange(n)
+    lines = shapely.linestrings(np.stack([np.column_stack([np.full(n, x0 - 1), ys]),
+                                          np.column_stack([np.full(n, x1 + 1), ys])], axis=1))
     out = []
-    for k in range(n):
-        y = offset + k * spacing_m
-        cut = area.intersection(LineString([(x0 - 1, y), (x1 + 1, y)]))
+    for y, cut in zip(ys, shapely.intersection(lines, area)):
         parts = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString"]
         segs = []
         for g in parts:
