@@ -202,3 +202,36 @@ def test_score_of_another_tools_mission_is_the_vehicle_model(header, tmp_path):
     assert [round(g["heading_deg"]) % 360 for g in survey] == [90, 0, 270]
     # 200 m x 80 m flown with a 60 m footprint over a 300 m x 200 m field
     assert 0.2 < doc["coverage"] < 0.5
+
+
+def test_two_fields_with_a_no_fly_strip_between_them(tmp_path, monkeypatch):
+    """A MultiPolygon field: every transit between its parts goes around the no-fly strip."""
+    monkeypatch.setattr(sweep, "HEADING_STEP_DEG", 15.0)
+    ky = 111_200.0
+    kx = ky * np.cos(np.radians(52.0))
+
+    def rect(x0, y0, x1, y1):
+        pts = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+        return [[5.0 + x / kx, 52.0 + y / ky] for x, y in pts]
+
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "MultiPolygon", "coordinates": [
+            [rect(-450, -150, -150, 150)], [rect(150, -150, 450, 150)]]}},
+        {"type": "Feature", "properties": {"no_fly": True}, "geometry": {
+            "type": "Polygon", "coordinates": [rect(-60, -400, 60, 300)]}},
+        {"type": "Feature", "properties": {"home": True}, "geometry": {
+            "type": "Point", "coordinates": [5.0 - 300 / kx, 52.0 - 200 / ky]}}]}
+    path = tmp_path / "two.geojson"
+    path.write_text(json.dumps(doc))
+    field = load_field(path)
+    assert len(field.no_fly) == 1 and field.area.geom_type == "MultiPolygon"
+    planned = _plan(field, "5@180")
+    assert planned.report["coverage"] > 0.97
+    east = False
+    for s in planned.sorties:
+        for a, b in zip(s.xyz[:-1], s.xyz[1:]):
+            if np.hypot(*(b[:2] - a[:2])) > 0:
+                leg = LineString([a[:2], b[:2]])
+                assert not leg.relate_pattern(field.no_fly[0], "T********")
+        east |= bool((s.xyz[:, 0] > 150).any())
+    assert east  # the far field is surveyed, so the strip was flown around

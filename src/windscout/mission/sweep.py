@@ -84,7 +84,8 @@ def lanes(field: Field, angle_deg: float, spacing_m: float) -> list[list[np.ndar
                                           np.column_stack([np.full(n, x1 + 1), ys])], axis=1))
     out = []
     for y, cut in zip(ys, shapely.intersection(lines, area)):
-        parts = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString"]
+        parts = [g for g in getattr(cut, "geoms", [cut])
+                 if g.geom_type == "LineString" and not g.is_empty]
         segs = []
         for g in parts:
             xs = sorted(p[0] for p in g.coords)
