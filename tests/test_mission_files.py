@@ -57,7 +57,7 @@ def test_plan_writes_every_file(mission, summary):
     expected = {"mission.plan", "mission.geojson", "mission.kml", "mission.png",
                 "summary.json", "vehicle.yaml"}
     expected |= {f"mission-sortie-{k}.{e}" for k in range(1, n + 1) for e in ("plan", "waypoints")}
-    assert names == expected
+    assert names == expected and set(summary["files"]) == expected
     assert not [p for p in mission.parent.iterdir() if p.name.startswith(".")]  # no temp left
     assert (mission / "mission.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

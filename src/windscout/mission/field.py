@@ -300,6 +300,11 @@ def segments_clear(field_: Field, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return ~shapely.intersects(_blocker(field_), lines)
 
 
+def point_blocked(field_: Field, p: np.ndarray) -> bool:
+    """True when the point p ((2,) m) lies in a no-fly area or within half its clearance."""
+    return bool(field_.no_fly) and bool(_blocker(field_).contains(Point(p[0], p[1])))
+
+
 def segment_clear(field_: Field, a: np.ndarray, b: np.ndarray) -> bool:
     """True when the straight leg a -> b ((2,) m) keeps out of every no-fly area."""
     if not field_.no_fly:

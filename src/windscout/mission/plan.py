@@ -155,8 +155,8 @@ def _write_all(folder: Path, p: PlannedMission, field_path: str, title: str) -> 
     names.append("mission.png")
     write_text(folder / "vehicle.yaml", vehicle_to_yaml(p.model.vehicle))
     names.append("vehicle.yaml")
-    write_json(folder / SUMMARY, summary_document(p, field_path))
     names.append(SUMMARY)
+    write_json(folder / SUMMARY, {**summary_document(p, field_path), "files": names})
     return names
 
 

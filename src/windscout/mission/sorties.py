@@ -29,6 +29,7 @@ from windscout.mission.field import (
     NO_FLY_CLEARANCE_M,
     Field,
     _polygons,
+    point_blocked,
     segment_clear,
     segments_clear,
 )
@@ -205,8 +206,12 @@ class FlightModel:
         dist = {start: 0.0}
         prev: dict[int, int] = {}
         heap = [(0.0, start)]
-        from_a = segments_clear(self.field, np.tile(a2, (n, 1)), nodes)
-        to_b = segments_clear(self.field, nodes, np.tile(b2, (n, 1)))
+        # A mission scored from another planner may put a point inside a no-fly area (or its
+        # clearance): it leaves by the cheapest way, as it would fly.
+        from_a = (np.ones(n, bool) if point_blocked(self.field, a2)
+                  else segments_clear(self.field, np.tile(a2, (n, 1)), nodes))
+        to_b = (np.ones(n, bool) if point_blocked(self.field, b2)
+                else segments_clear(self.field, nodes, np.tile(b2, (n, 1))))
         while heap:
             cost, i = heapq.heappop(heap)
             if i == goal:
