@@ -77,11 +77,12 @@ def plan_document(field: Field, items: list[dict], cruise_mps: float) -> dict:
     lon, lat = field.to_lonlat(field.home_xy)[0]
     simple = []
     for k, it in enumerate(items, start=1):
-        simple.append({"type": "SimpleItem", "doJumpId": k, "autoContinue": True,
-                       "command": it["command"], "frame": it["frame"], "params": it["params"],
-                       "AMSLAltAboveTerrain": None,
-                       "Altitude": it["params"][6] if it["command"] in NAV_COMMANDS else None,
-                       "AltitudeMode": 1})
+        item = {"type": "SimpleItem", "doJumpId": k, "autoContinue": True,
+                "command": it["command"], "frame": it["frame"], "params": it["params"]}
+        if it["command"] in NAV_COMMANDS:  # as QGC writes items with a coordinate
+            item.update({"AMSLAltAboveTerrain": None, "Altitude": it["params"][6],
+                         "AltitudeMode": 1})
+        simple.append(item)
     fence = []
     for nf in field.no_fly:
         ring = field.to_lonlat(np.asarray(nf.exterior.coords)[:-1])
@@ -139,6 +140,10 @@ def geojson_document(field: Field, path_xyz: np.ndarray, sorties, report: dict) 
     lon, lat = field.to_lonlat(field.home_xy)[0]
     feats.append({"type": "Feature", "properties": {"kind": "home", "home": True},
                   "geometry": {"type": "Point", "coordinates": [lon, lat]}})
+    for name, xy in field.pois:
+        plon, plat = field.to_lonlat(xy)[0]
+        feats.append({"type": "Feature", "properties": {"kind": "poi", "name": name},
+                      "geometry": {"type": "Point", "coordinates": [plon, plat]}})
     feats.append({"type": "Feature", "properties": {"kind": "path"},
                   "geometry": {"type": "LineString",
                                "coordinates": _line_coords(field, path_xyz)}})
