@@ -193,8 +193,10 @@ def test_a_second_plan_replaces_the_mission_folder(tmp_path):
     first = json.loads((out / "summary.json").read_text())
     (out / "mission-sortie-9.plan").write_text("stale")
     assert run_main("plan", str(field_file), "--wind", "0@0", "--overlap", "0.7",
-                    "--out", str(out)) == 0
+                    "--home", "52.0015,5.0", "--out", str(out)) == 0
     second = json.loads((out / "summary.json").read_text())
+    for doc, lat in ((first, 52.0 - 130 / 111_200.0), (second, 52.0015)):
+        assert doc["legs"][0]["from"][:2] == pytest.approx([lat, 5.0], abs=1e-7)  # home
     assert not (out / "mission-sortie-9.plan").exists()
     assert second["lane_spacing_m"] == pytest.approx(60 * 0.3)
     assert first["lane_spacing_m"] == pytest.approx(60 * 0.5)
