@@ -202,3 +202,22 @@ def test_a_second_plan_replaces_the_mission_folder(tmp_path):
     assert first["lane_spacing_m"] == pytest.approx(60 * 0.5)
     assert second["energy_wh"] > first["energy_wh"]  # more overlap, more lanes
     assert first["coverage"] > 0.97 and second["coverage"] > 0.97
+
+
+def test_score_expands_a_qgc_survey_complex_item(mission, summary, tmp_path):
+    """QGroundControl keeps a survey's generated items inside its ComplexItem."""
+    plan = json.loads((mission / "mission-sortie-1.plan").read_text())
+    items = plan["mission"]["items"]
+    plan["mission"]["items"] = items[:3] + [{
+        "type": "ComplexItem", "complexItemType": "survey", "version": 5,
+        "TransectStyleComplexItem": {"Items": items[3:-1]}}] + items[-1:]
+    path = tmp_path / "qgc-survey.plan"
+    path.write_text(json.dumps(plan))
+    out = tmp_path / "s.json"
+    assert run_main("score", str(path), "--field", str(EXAMPLE), "--wind", WIND,
+                    "--json", str(out)) == 0
+    doc = json.loads(out.read_text())
+    assert doc["energy_wh"] == pytest.approx(summary["sortie_figures"][0]["energy_wh"], rel=1e-5)
+    plan["mission"]["items"][3]["TransectStyleComplexItem"] = {}
+    path.write_text(json.dumps(plan))
+    assert run_main("score", str(path), "--field", str(EXAMPLE), "--wind", WIND) == 2
