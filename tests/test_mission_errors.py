@@ -80,7 +80,9 @@ def test_a_bad_field_exits_2_with_one_line_and_writes_nothing(case, tmp_path, mo
     (["--wind", "6@250", "--altitude", "0"], "error: --altitude 0: allowed 0 < altitude"),
     (["--wind", "6@250", "--wind-margin", "2@200"],
      "error: --wind-margin '2@200': 200 degrees off outside 0..180"),
-    (["--wind", "6@250", "--planner", "agent"], "error: --planner 'agent': allowed best-sweep"),
+    (["--wind", "6@250", "--planner", "astar"],
+     "error: --planner 'astar': allowed best-sweep, agent"),
+    (["--wind", "6@250", "--planner", "agent"], "error: --planner agent needs --agent RUN"),
     (["--wind", "6@250", "--home", "52.1"], "error: --home '52.1': expected LAT,LON"),
 ])
 def test_bad_options_exit_2_with_one_line(args, message, tmp_path, monkeypatch, capsys):

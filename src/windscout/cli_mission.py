@@ -45,8 +45,12 @@ def plan_cmd(
                                       "earlier mission folder, which is replaced).")],
     vehicle: VehicleOpt = None,
     planner: Annotated[str, typer.Option(
-        help="best-sweep: the lawnmower at the cheapest heading and start corner.")
+        help="best-sweep: the lawnmower at the cheapest heading and start corner; agent: "
+             "a trained agent's greedy flight (--agent RUN) on its grid laid over the field.")
     ] = "best-sweep",
+    agent: Annotated[Path | None, typer.Option(
+        help="With --planner agent: the run folder or agent .npz of `windscout train`.")
+    ] = None,
     altitude: Annotated[float, typer.Option(help="Survey altitude above home (m).")] = 30.0,
     overlap: Annotated[float, typer.Option(
         help="Side overlap of neighbouring lanes' footprints (0-1).")] = 0.5,
@@ -69,16 +73,26 @@ def plan_cmd(
     profile = load_vehicle(vehicle)
     check_out_folder(out)
     area = load_field(field, home)
-    planned = plan_mission(area, profile, winds, altitude, overlap, front_overlap, planner)
+    planned = plan_mission(area, profile, winds, altitude, overlap, front_overlap, planner,
+                           agent)
+    how = (f"lanes {planned.lane_heading_deg:.0f}°" if planned.pattern is not None
+           else f"agent on {planned.notes['scenario']}")
     title = (f"{area.name}: {planned.report['sorties']} sorties, wind {winds.wind.label()}, "
-             f"{profile.name}, lanes {planned.lane_heading_deg:.0f}°, {altitude:g} m")
+             f"{profile.name}, {how}, {planned.altitude_m:g} m")
     written = write_mission_folder(out, planned, str(field), title)
     _print_report(planned.report, f"mission over {area.name} ({profile.name}, wind "
                   f"{winds.wind.label()}, margin {winds.margin.label()})")
-    opts.console.print(
-        f"lanes along {planned.lane_heading_deg:.1f}° (compass), {planned.spacing_m:.1f} m "
-        f"apart at {altitude:g} m, photo every {planned.trigger_m:.1f} m; best of "
-        f"{planned.sweep.candidates} patterns", highlight=False)
+    if planned.pattern is not None:
+        opts.console.print(
+            f"lanes along {planned.lane_heading_deg:.1f}° (compass), {planned.spacing_m:.1f} m "
+            f"apart at {altitude:g} m, photo every {planned.trigger_m:.1f} m; best of "
+            f"{planned.candidates} patterns", highlight=False)
+    else:
+        n = planned.notes
+        opts.console.print(
+            f"agent {n['agent']} on {n['scenario']} at level {n['wind_level']:+g}, grid turned "
+            f"{n['grid_turn_deg']:.0f}°, {n['cells_flown']} cells flown "
+            f"({n['cells_in_no_fly_skipped']} in no-fly areas skipped)", highlight=False)
     opts.console.print(f"wrote {len(written)} files to {out} (open mission.plan or "
                        "mission-sortie-N.plan in QGroundControl: Plan > Open)", highlight=False)
 

@@ -27,7 +27,7 @@ from windscout.mission.read import mission_path, read_mission
 from windscout.mission.score import mission_report
 from windscout.mission.sorties import FlightModel, Sortie, split_sorties
 from windscout.mission.sweep import (
-    SweepPlan,
+    SweepPattern,
     best_sweep,
     check_altitude,
     check_overlap,
@@ -38,30 +38,35 @@ from windscout.mission.sweep import (
 from windscout.mission.wind import WindCase
 from windscout.physics.vehicle import VehicleProfile, vehicle_to_yaml
 
-PLANNERS = ("best-sweep",)
+PLANNERS = ("best-sweep", "agent")
 SUMMARY = "summary.json"
 
 
 @dataclass(frozen=True)
 class PlannedMission:
+    """A planned survey: the whole path (n, 3) with camera flags, its sorties and figures;
+    `pattern` is best-sweep's choice (None for the agent planner, see `notes`)."""
+
     field: Field
     model: FlightModel
-    sweep: SweepPlan
+    planner: str
+    xyz: np.ndarray
+    camera: np.ndarray
+    sorties: list[Sortie]
+    pattern: SweepPattern | None
+    candidates: int
     altitude_m: float
     side_overlap: float
     forward_overlap: float
     spacing_m: float
     trigger_m: float
     report: dict
+    notes: dict
 
     @property
-    def sorties(self) -> list[Sortie]:
-        return self.sweep.sorties
-
-    @property
-    def lane_heading_deg(self) -> float:
-        """Compass direction (deg, [0, 180)) the lanes run along."""
-        return (90.0 - self.sweep.pattern.angle_deg) % 180.0
+    def lane_heading_deg(self) -> float | None:
+        """Compass direction (deg, [0, 180)) the lanes run along (best-sweep)."""
+        return None if self.pattern is None else (90.0 - self.pattern.angle_deg) % 180.0
 
 
 def check_out_folder(out: Path) -> None:
@@ -73,36 +78,55 @@ def check_out_folder(out: Path) -> None:
 
 
 def plan_mission(field: Field, vehicle: VehicleProfile, winds: WindCase, altitude_m: float,
-                 side_overlap: float, forward_overlap: float,
-                 planner: str = "best-sweep") -> PlannedMission:
-    """Plan the survey of `field` (see `windscout.mission.sweep`) and split it into sorties."""
+                 side_overlap: float, forward_overlap: float, planner: str = "best-sweep",
+                 agent: str | Path | None = None) -> PlannedMission:
+    """Plan the survey of `field` with `planner` (best-sweep: `windscout.mission.sweep`;
+    agent: `windscout.mission.agent_plan`, flying the agent file or run folder `agent`) and
+    split it into sorties."""
     if planner not in PLANNERS:
         raise WindscoutError(f"--planner '{planner}': allowed {', '.join(PLANNERS)}")
+    if (planner == "agent") != (agent is not None):
+        raise WindscoutError("--planner agent needs --agent RUN (a trained agent's folder or "
+                             ".npz), and --agent needs --planner agent")
     altitude_m = check_altitude(altitude_m)
     side_overlap = check_overlap(side_overlap, "--overlap")
     forward_overlap = check_overlap(forward_overlap, "--front-overlap")
     camera = paper_camera()
+    model = FlightModel(vehicle, field, winds)
+    if planner == "agent":
+        from windscout.mission.agent_plan import agent_path
+
+        xyz, cam, notes = agent_path(model, agent)
+        altitude_m = float(xyz[1, 2])
+        sorties = split_sorties(model, xyz, cam)
+        pattern, candidates = None, 1
+    else:
+        spacing = lane_spacing_m(altitude_m, side_overlap, camera)
+        sweep = best_sweep(model, altitude_m, spacing)
+        xyz, cam, sorties = sweep.xyz, sweep.camera, sweep.sorties
+        pattern, candidates, notes = sweep.pattern, sweep.candidates, {}
     spacing = lane_spacing_m(altitude_m, side_overlap, camera)
     trigger = trigger_distance_m(altitude_m, forward_overlap, camera)
-    model = FlightModel(vehicle, field, winds)
-    sweep = best_sweep(model, altitude_m, spacing)
-    report = mission_report(model, sweep.sorties, camera)
-    return PlannedMission(field, model, sweep, altitude_m, side_overlap, forward_overlap,
-                          spacing, trigger, report)
+    report = mission_report(model, sorties, camera)
+    return PlannedMission(field, model, planner, xyz, cam, sorties, pattern, candidates,
+                          altitude_m, side_overlap, forward_overlap, spacing, trigger, report,
+                          notes)
 
 
 def summary_document(p: PlannedMission, field_path: str) -> dict:
-    pattern = p.sweep.pattern
     doc = {
-        "field": field_path, "planner": "best-sweep",
+        "field": field_path, "planner": p.planner,
         "altitude_m": p.altitude_m, "side_overlap": p.side_overlap,
         "forward_overlap": p.forward_overlap, "lane_spacing_m": round(p.spacing_m, 6),
         "trigger_distance_m": round(p.trigger_m, 6),
-        "pattern": {"lane_heading_deg": round(p.lane_heading_deg, 3),
-                    "from_far_side": pattern.from_far_side,
-                    "first_lane_reversed": pattern.first_reversed,
-                    "patterns_tried": p.sweep.candidates},
     }
+    if p.pattern is not None:
+        doc["pattern"] = {"lane_heading_deg": round(p.lane_heading_deg, 3),
+                          "from_far_side": p.pattern.from_far_side,
+                          "first_lane_reversed": p.pattern.first_reversed,
+                          "patterns_tried": p.candidates}
+    if p.notes:
+        doc["agent"] = p.notes
     doc.update(p.report)
     return doc
 
@@ -140,13 +164,13 @@ def _write_all(folder: Path, p: PlannedMission, field_path: str, title: str) -> 
         names.append(name)
         return items
 
-    plan_file("mission.plan", p.sweep.xyz, p.sweep.camera)
+    plan_file("mission.plan", p.xyz, p.camera)
     for n, s in enumerate(p.sorties, start=1):
         items = plan_file(f"mission-sortie-{n}.plan", s.xyz, s.camera)
         write_text(folder / f"mission-sortie-{n}.waypoints", waypoints_text(field, items))
         names.append(f"mission-sortie-{n}.waypoints")
     write_json(folder / "mission.geojson",
-               geojson_document(field, p.sweep.xyz, p.sorties, p.report))
+               geojson_document(field, p.xyz, p.sorties, p.report))
     names.append("mission.geojson")
     write_kml(folder / "mission.kml", field, p.sorties, p.report)
     names.append("mission.kml")
