@@ -172,6 +172,9 @@ def _register_learning_commands() -> None:
     from windscout import cli_airsim  # airsim-fake
 
     cli_airsim.register(app)
+    from windscout import cli_mission  # plan, score
+
+    cli_mission.register(app)
 
 
 _register_learning_commands()
