@@ -88,8 +88,9 @@ def run_compiled(agent: TabularAgent, model: SurveyModel, layout: int, epsilon: 
     n_found = agent.n_found
     found_bits = (first.found_bits if n_found > 1 else first.base_mask[:0]).astype(
         np.int64).reshape(-1)  # the paper's state reads none
-    state = _KERNELS[ALGO_CODE[agent.algo], n_found > 1](
-        agent.tables, flat[0], flat[-1], n_found, found_bits, agent.alpha, agent.gamma,
+    state = _KERNELS[ALGO_CODE[agent.algo]](
+        agent.tables, flat[0], flat[-1], n_found, found_bits, n_found > 1, agent.alpha,
+        agent.gamma,
         np.ascontiguousarray(epsilon, dtype=np.float64), wind_q, cost_idx, costs,
         mask_bits(first.base_mask), first.start, world, work,
         np.uint64(rng_state), out.returns, out.steps, out.energy, out.detected,
@@ -221,7 +222,7 @@ def _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma, 
                     n_goals, rewards, r2, unlimited, max_steps, ground_speed, full,
                     bits, labels, cell, battery, flight, n_labels, steps, a)
                 recharges += recharged
-                if found:  # a compile-time constant: the paper's kernel has no such line
+                if found:  # the found-set state (one predictable branch a step)
                     f |= found_bits[cell * n_actions + a]
                 done = term != RUNNING and term != TRUNCATED
                 total += r
@@ -278,18 +279,19 @@ def _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma, 
     return state
 
 
-# One kernel per algorithm and state kind: `_train_impl` is inlined with a constant `algo`
-# and `found`, so each loop is compiled without the other learners' branches (and only when
-# first used).
+# One kernel per algorithm: `_train_impl` is inlined with a constant `algo`, so each loop is
+# compiled without the other learners' branches (and only when first used). The state kind
+# (`found`) is an argument: a compile-time `found` doubled the kernels and the cold compile
+# (about 10 s each) for one branch the CPU predicts every step.
 
 
-def _kernel(algo: int, found: bool):
+def _kernel(algo: int):
     # _nrt=False: no reference counting in the hot loop. With it, every array handed to the
     # inlined compiled_step costs an incref/decref pair per step (about 28 % of the speed).
     @njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
-    def kernel(tables, q0, q1, n_found, found_bits, alpha, gamma, epsilon, wind_q, cost_idx,
-               costs, base_bits, start, world, work, state, out_return, out_steps, out_energy,
-               out_detected, out_term, out_battery, out_recharges, out_flight):
+    def kernel(tables, q0, q1, n_found, found_bits, found, alpha, gamma, epsilon, wind_q,
+               cost_idx, costs, base_bits, start, world, work, state, out_return, out_steps,
+               out_energy, out_detected, out_term, out_battery, out_recharges, out_flight):
         return _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma,
                            epsilon, wind_q, cost_idx, costs,
                            base_bits, start, world, work, state, out_return, out_steps,
@@ -299,5 +301,4 @@ def _kernel(algo: int, found: bool):
     return kernel
 
 
-_KERNELS = {(code, found): _kernel(code, found) for code in range(len(ALGO_CODE))
-            for found in (False, True)}
+_KERNELS = {code: _kernel(code) for code in range(len(ALGO_CODE))}
