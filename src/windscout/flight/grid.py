@@ -1,0 +1,130 @@
+"""The `grid` flight backend: the simulator itself, behind the `FlightBackend` protocol.
+
+It flies exactly the world model's moves: a leg is one move between neighbouring cell
+centres (`world.grid.Grid`), its frame points are the poses the pipeline passes (the poses of
+`world.perception.MovePoses`), the vehicle is at each point exactly, the frames are rendered
+there by windscout's renderer (`vision.render.NumpyRenderer`, the same one the environment's
+perception uses), and the energy is the world model's cost of the move
+(`WorldTables.move_cost`, battery percent), accumulated the way `world.dynamics.step`
+accumulates it. So `fly --backend grid` gives `evaluate`'s rollout, bit for bit.
+
+Telemetry: `time_s` is the flight time (distance / speed, as the world model counts it),
+`energy_pct` the cost so far in battery percent and `energy_j` the same share of the
+scenario's `power.battery_wh`. The wind is the scenario's field at the point and time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
+from windscout.errors import ConfigError
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
+from windscout.physics import WindField
+
+_LEVEL_QUAT = np.array([0.0, 0.0, 0.0, 1.0])  # x, y, z, w: level, yaw 0
+_STILL = np.zeros(3)
+# A point within this many metres of a cell centre is that centre (frame points are built by
+# the same arithmetic as the grid's centres, so they match exactly; this is for callers).
+_CENTRE_TOLERANCE_M = 1e-6
+
+
+class GridBackend:
+    """Flies the world model's moves exactly (see the module docstring).
+
+    `wind`: this flight's own wind field (a gust field drawn for the episode); default the
+    scenario's field at `wind_level`."""
+
+    name = "grid"
+
+    def __init__(self, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
+                 wind: WindField | None = None) -> None:
+        from windscout.world.model import SurveyModel
+
+        self.model = SurveyModel(cfg)
+        self.tables = self.model.tables(wind_level, layout, wind=wind)
+        self.balls = self.tables.perception.balls
+        self.renderer = self.model.renderer
+        self.battery_j = float(cfg.power.battery_wh) * 3600.0
+        self._cell = -1
+        self._time_s = 0.0
+        self._energy_pct = 0.0
+
+    def _cell_at(self, position_m: np.ndarray) -> int:
+        centres = self.tables.grid.centres_m
+        gaps = np.abs(centres - np.asarray(position_m, float)[None, :]).max(axis=1)
+        cell = int(np.argmin(gaps))
+        if gaps[cell] > _CENTRE_TOLERANCE_M:
+            raise ConfigError(f"the grid backend flies between cell centres; "
+                              f"{np.asarray(position_m).tolist()} m is no cell centre")
+        return cell
+
+    def _telemetry(self, position_m: np.ndarray, time_s: float, energy_pct: float
+                   ) -> Telemetry:
+        wind = self.tables.wind.velocity(position_m[None, :], time_s)[0]
+        return Telemetry(time_s=time_s, position_m=np.array(position_m, float),
+                         velocity_mps=_STILL, attitude_quat=_LEVEL_QUAT,
+                         wind_mps=np.array([wind[0], wind[1], 0.0]),
+                         energy_j=energy_pct / FULL_BATTERY_PCT * self.battery_j,
+                         energy_pct=energy_pct)
+
+    def take_off(self, position_m: np.ndarray) -> Telemetry:
+        """At the cell centre `position_m` (x, y, z metres), time and energy 0."""
+        self._cell = self._cell_at(position_m)
+        self._time_s = 0.0
+        self._energy_pct = 0.0
+        return self._telemetry(self.tables.grid.centres_m[self._cell], 0.0, 0.0)
+
+    def fly_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
+                timeout_s: float) -> list[Capture]:
+        """One move from the current cell to the cell centre `points_m[-1]`, through the
+        frame points `points_m` (k, 3) on the segment between them; one `Capture` per point.
+        The move costs `WorldTables.move_cost` at the flight time before it."""
+        started = time.perf_counter()
+        if self._cell < 0:
+            raise ConfigError("take_off before fly_leg")
+        unknown = [s for s in streams if s not in STREAMS]
+        if unknown:
+            raise ConfigError(f"unknown camera streams {unknown}; choose from {STREAMS}")
+        points = np.asarray(points_m, float).reshape(-1, 3)
+        tables, src = self.tables, self._cell
+        dst = self._cell_at(points[-1])
+        actions = np.flatnonzero(tables.next_cell[src] == dst)
+        if not len(actions):
+            raise ConfigError(f"the grid backend flies one move between neighbouring cells; "
+                              f"cell {tables.grid.cell(dst)} is not next to "
+                              f"{tables.grid.cell(src)}")
+        action = int(actions[0])
+        a, b = tables.grid.centres_m[src], tables.grid.centres_m[dst]
+        length_m = float(np.linalg.norm(b - a))
+        cost = tables.move_cost(src, action, self._time_s)
+        distance_m = tables.distance_m[src, action]
+        captures = []
+        for n, point in enumerate(points):
+            last = n == len(points) - 1
+            share = 1.0 if last or length_m == 0.0 else float(np.linalg.norm(point - a)
+                                                              / length_m)
+            at_s = self._time_s + share * distance_m / speed_mps
+            energy = self._energy_pct + cost if last else self._energy_pct + share * cost
+            frames = {s: self._frame(s, point) for s in streams}
+            captures.append(Capture(self._telemetry(point, at_s, energy), frames))
+            if time.perf_counter() - started > timeout_s:
+                raise BackendTimeout(f"grid leg took longer than {timeout_s} s")
+        # As world.dynamics.step counts them: time += distance / speed, energy += cost.
+        self._time_s += distance_m / speed_mps
+        self._energy_pct += cost
+        self._cell = dst
+        return captures
+
+    def _frame(self, stream: str, point: np.ndarray) -> np.ndarray:
+        if stream == "segmentation":
+            return self.renderer.segmentation(point, self.balls)
+        if stream == "depth":
+            return self.renderer.depth(point, self.balls)
+        return self.renderer.scene(point, self.balls)
+
+    def close(self) -> None:
+        self._cell = -1

@@ -1,0 +1,163 @@
+"""The flight log of `windscout fly`: one row per step, kept up to the last step flown even
+when a flight stops on a fault, as Parquet; and its figure (the path over the field, and the
+energy of every leg as the world model predicted it beside what the backend measured).
+
+Columns (`COLUMNS`): `flight` (index in the run), `wind_level`, `layout`, `step` (1, 2, ...),
+`seq` (the pipeline's sequence number of the move, 0 when nothing was flown), `cell`,
+`action`, `action_name`, `x_m`, `y_m`, `z_m` (the cell reached, its centre), `flown_x_m`,
+`flown_y_m`, `flown_z_m` (the vehicle's true position at the last frame point of the leg, NaN
+when nothing was flown), `wind_x_mps`, `wind_y_mps`, `wind_z_mps` (the wind the backend
+measured there), `battery_pct` (the world model's battery after the step),
+`predicted_pct` (the move's energy, battery percent, `world.dynamics.step`'s),
+`measured_pct` (what the backend measured for the leg, battery percent),
+`predicted_total_pct`, `measured_total_pct`, `measured_wh` (since take-off), `reward`,
+`new_labels` (new labels credited by the step), `detections` (detections of the move),
+`detections_x_m`, `detections_y_m` (their ground positions, lists), `vision_new` (the labels
+the vision process counted new: the same as new_labels), `frames`, `flight_s` (the backend's
+leg), `vision_s` (the detector on the leg's frames), `step_s` (the planner's whole step, with
+every wait), `termination` (how the flight ended, on its last step; "" before).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from windscout.config import ScenarioConfig
+from windscout.files import atomic_write, write_figure
+from windscout.flight.backend import Telemetry
+from windscout.world.dynamics import WorldTables
+from windscout.world.grid import ACTION_NAMES
+from windscout.world.rollout import Rollout
+
+COLUMNS = ("flight", "wind_level", "layout", "step", "seq", "cell", "action", "action_name",
+           "x_m", "y_m", "z_m", "flown_x_m", "flown_y_m", "flown_z_m", "wind_x_mps",
+           "wind_y_mps", "wind_z_mps", "battery_pct", "predicted_pct", "measured_pct",
+           "predicted_total_pct", "measured_total_pct", "measured_wh", "reward", "new_labels",
+           "detections", "detections_x_m", "detections_y_m", "vision_new", "frames",
+           "flight_s", "vision_s", "step_s", "termination")
+
+
+class FlightRecorder:
+    """Collects the steps of the flights of one `fly` run (`begin` per flight, `add` per
+    step, `finish` with the flight's rollout) and writes them (`write`)."""
+
+    def __init__(self) -> None:
+        self.rows: list[dict] = []
+        self.flights: list[Rollout] = []
+        self.measured: list[dict] = []  # per finished flight: the backend's energy
+        self._flight = -1
+        self._predicted = 0.0
+        self._measured_pct = 0.0
+        self._measured_j = 0.0
+        self._battery_j = 0.0
+        self._tables: WorldTables | None = None
+
+    def begin(self, tables: WorldTables, take_off: Telemetry) -> None:
+        self._flight += 1
+        self._tables = tables
+        self._predicted = 0.0
+        self._start_pct = float(take_off.energy_pct)
+        self._start_j = float(take_off.energy_j)
+        self._measured_pct = self._start_pct
+        self._measured_j = self._start_j
+
+    def add(self, env, cell: int, action: int, reward: float, info: dict, flown,
+            step_s: float) -> None:
+        """One step: the env after it, the move (cell, action) taken from, and what the
+        pipeline brought back (`flown`, None when nothing was flown)."""
+        tables = self._tables
+        self._predicted += float(info["energy"])
+        measured_pct = 0.0
+        nan3 = (math.nan, math.nan, math.nan)
+        flown_xyz, wind = nan3, nan3
+        positions = np.zeros((0, 2))
+        if flown is not None and flown.telemetry is not None:
+            t = flown.telemetry
+            measured_pct = float(t.energy_pct) - self._measured_pct
+            self._measured_pct = float(t.energy_pct)
+            self._measured_j = float(t.energy_j)
+            flown_xyz = tuple(float(v) for v in t.position_m)
+            wind = tuple(float(v) for v in t.wind_mps)
+            positions = flown.positions_m
+        x, y, z = (float(v) for v in tables.grid.centres_m[env.state.cell])
+        self.rows.append({
+            "flight": self._flight, "wind_level": tables.wind_level, "layout": tables.layout,
+            "step": env.state.steps, "seq": flown.seq if flown is not None else 0,
+            "cell": int(cell), "action": int(action),
+            "action_name": ACTION_NAMES[action] if 0 <= action < len(ACTION_NAMES) else "",
+            "x_m": x, "y_m": y, "z_m": z,
+            "flown_x_m": flown_xyz[0], "flown_y_m": flown_xyz[1], "flown_z_m": flown_xyz[2],
+            "wind_x_mps": wind[0], "wind_y_mps": wind[1], "wind_z_mps": wind[2],
+            "battery_pct": float(info["battery"]), "predicted_pct": float(info["energy"]),
+            "measured_pct": measured_pct, "predicted_total_pct": self._predicted,
+            "measured_total_pct": self._measured_pct - self._start_pct,
+            "measured_wh": (self._measured_j - self._start_j) / 3600.0,
+            "reward": float(reward), "new_labels": int(info["new_detections"]),
+            "detections": len(positions),
+            "detections_x_m": positions[:, 0].tolist(), "detections_y_m": positions[:, 1].tolist(),
+            "vision_new": flown.vision_new if flown is not None else 0,
+            "frames": flown.frames if flown is not None else 0,
+            "flight_s": flown.flight_s if flown is not None else 0.0,
+            "vision_s": flown.vision_s if flown is not None else 0.0,
+            "step_s": float(step_s), "termination": info["termination"] or "",
+        })
+
+    def finish(self, flight: Rollout) -> None:
+        """The flight ended: its rollout, and the energy the backend measured beside it."""
+        self.flights.append(flight)
+        steps = [r for r in self.rows if r["flight"] == self._flight]
+        if steps and not steps[-1]["termination"]:
+            steps[-1]["termination"] = flight.termination
+        self.measured.append({
+            "rollout": len(self.flights) - 1,
+            "energy_pct": self._measured_pct - self._start_pct,
+            "energy_wh": (self._measured_j - self._start_j) / 3600.0,
+            "energy_pct_per_step": [r["measured_pct"] for r in steps]})
+
+    def frame(self) -> pd.DataFrame:
+        """The steps so far as one table (the columns of `COLUMNS`)."""
+        return pd.DataFrame(self.rows, columns=list(COLUMNS))
+
+    def write(self, path: str | Path) -> Path:
+        """The flight log as Parquet (atomically)."""
+        frame = self.frame()
+        return atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
+
+
+def flight_figure(path: str | Path, cfg: ScenarioConfig, flight: Rollout, steps: pd.DataFrame,
+                  backend: str) -> Path:
+    """One flight: its path over the field (the house map, `viz.draw_map`) and the energy of
+    every leg, predicted by the world model beside the backend's measurement. PNG at `path`."""
+    from windscout.viz import battery_scale, draw_map
+    from windscout.viz._pyplot import pyplot
+
+    plt = pyplot()
+    fig, (ax_map, ax_energy) = plt.subplots(1, 2, figsize=(11.5, 5.0), constrained_layout=True,
+                                            gridspec_kw={"width_ratios": [1.0, 1.25]})
+    draw_map(ax_map, cfg, flight.layout, flight.wind_level, [(backend, flight, "-")])
+    ax_map.set_title(f"{flight.detected}/{flight.goals} found, {flight.steps} steps, "
+                     f"{flight.termination}", fontsize=9)
+    fig.colorbar(battery_scale(), ax=ax_map, shrink=0.7, label="battery left (%)")
+    legs = steps[steps["frames"] > 0]
+    x = np.arange(1, len(legs) + 1)
+    width = 0.4
+    ax_energy.bar(x - width / 2, legs["predicted_pct"], width, label="predicted (world model)",
+                  color="#4c72b0")
+    ax_energy.bar(x + width / 2, legs["measured_pct"], width, label=f"flown ({backend})",
+                  color="#dd8452")
+    ax_energy.set_xlabel("leg")
+    ax_energy.set_ylabel("energy of the leg (% battery)")
+    total_p, total_m = legs["predicted_pct"].sum(), legs["measured_pct"].sum()
+    ax_energy.set_title(f"energy per leg: predicted {total_p:.1f} %, flown {total_m:.1f} %",
+                        fontsize=9)
+    ax_energy.legend(fontsize=8)
+    ax_energy.grid(axis="y", alpha=0.3)
+    fig.suptitle(f"{cfg.name}: {backend} flight at wind {flight.wind_level:+g}, layout "
+                 f"{flight.layout}", fontsize=11)
+    out = write_figure(path, fig, dpi=110)
+    plt.close(fig)
+    return out
