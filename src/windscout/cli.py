@@ -166,6 +166,9 @@ def _register_learning_commands() -> None:
     from windscout import cli_plan  # optimum
 
     cli_plan.register(app)
+    from windscout import cli_fly  # fly
+
+    cli_fly.register(app)
 
 
 _register_learning_commands()

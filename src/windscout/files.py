@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -66,3 +67,27 @@ def write_gif(path: str | Path, frames: list[np.ndarray], fps: float = 4.0) -> P
     return atomic_write(
         path, lambda tmp: iio.imwrite(tmp, np.stack(frames), extension=".gif",
                                       duration=1000.0 / fps, loop=0))
+
+
+@contextmanager
+def folder_writer(path: str | Path) -> Iterator[Path]:
+    """Write a whole folder atomically: yields a temporary folder beside `path`, which
+    replaces `path` (and whatever was there) when the block ends without an exception; on
+    an exception the temporary folder is removed and `path` is left as it was."""
+    import shutil
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if path.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
+        os.replace(path, old / path.name)
+    os.replace(tmp, path)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
