@@ -154,27 +154,34 @@ class FrameRing:
             pass
 
 
+def _factory(spec: str):
+    """The class of a `module:Factory` backend (ConfigError when it cannot be imported)."""
+    module, _, factory = spec.partition(":")
+    try:
+        return getattr(importlib.import_module(module), factory)
+    except (ImportError, AttributeError) as exc:
+        raise ConfigError(f"backend {spec!r}: cannot import {factory} from {module} ({exc}); "
+                          f"give a registered name ({', '.join(BACKENDS)}) or an importable "
+                          "module:Factory") from exc
+
+
 def open_backend(spec: str, cfg: ScenarioConfig, wind_level: float, layout: int,
                  options: dict[str, Any]):
     """The backend `spec`: a name of `BACKENDS`, or `module:Factory` (your own class with the
     `FlightBackend` protocol, called as the registered ones are)."""
-    if ":" in spec and spec not in BACKENDS:
-        module, _, factory = spec.partition(":")
-        try:
-            made = getattr(importlib.import_module(module), factory)
-        except (ImportError, AttributeError) as exc:
-            raise ConfigError(f"backend {spec!r}: cannot import {factory} from {module} "
-                              f"({exc}); give a registered name ({', '.join(BACKENDS)}) or "
-                              "an importable module:Factory") from exc
-        return made(cfg, wind_level=wind_level, layout=layout, **options)
+    if spec not in BACKENDS and ":" in spec:
+        return _factory(spec)(cfg, wind_level=wind_level, layout=layout, **options)
     return make_backend(spec, cfg, wind_level=wind_level, layout=layout, **options)
 
 
 def check_backend_name(spec: str) -> None:
-    """Refuse a backend that is neither registered nor written as module:Factory."""
-    if spec not in BACKENDS and ":" not in spec:
+    """Refuse a backend that is neither registered nor an importable module:Factory."""
+    if spec in BACKENDS:
+        return
+    if ":" not in spec:
         raise ConfigError(f"unknown flight backend '{spec}'; choose one of "
                           f"{', '.join(BACKENDS)} (or module:Factory)")
+    _factory(spec)
 
 
 def _parent_gone(parent_pid: int) -> bool:

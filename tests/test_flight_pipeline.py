@@ -1,0 +1,321 @@
+"""The live pipeline (issue #11): a trained plan flown by the three processes on the grid
+backend is `evaluate`'s rollout bit for bit; faults (a child killed, a backend that hangs or
+fails, Ctrl-C, the planner killed) stop every process within 2 s, leave nothing in /dev/shm,
+keep the log up to the last step and exit with the documented code."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import typer
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from windscout.agents.evaluate import evaluate, rollout
+from windscout.agents.training import TrainSettings, train
+from windscout.cli_fly import LOG_FILE, SUMMARY_FILE
+from windscout.cli_fly import register as register_fly
+from windscout.cli_learn import register as register_learn
+from windscout.config import load_scenario
+from windscout.env.survey import SurveyEnv
+from windscout.errors import ConfigError
+from windscout.flight.log import COLUMNS, FlightRecorder
+from windscout.flight.pipeline import (
+    EXIT_BACKEND_FAILED,
+    EXIT_FLIGHT_DIED,
+    EXIT_INTERRUPTED,
+    EXIT_TIMEOUT,
+    EXIT_VISION_DIED,
+    SHM_PREFIX,
+    FlightFault,
+    FlightPipeline,
+)
+from windscout.flight.planner import PipelineEnv, fly_agent
+from windscout.world.rollout import Rollout
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+WINDS = (-1.0, -0.5, 0.0, 1.0)
+
+
+_KEPT: set[str] = set()  # the segments of the module's own pipeline, alive on purpose
+
+
+def _segments() -> list[str]:
+    """windscout's shared-memory segments in /dev/shm (but the module pipeline's)."""
+    return sorted(f for f in os.listdir("/dev/shm") if f.startswith(SHM_PREFIX)
+                  and f not in _KEPT)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (exited, not yet reaped by its new parent) is not running
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return load_scenario("planar-5x5")
+
+
+@pytest.fixture(scope="module")
+def run_dir(planar, tmp_path_factory):
+    out = tmp_path_factory.mktemp("fly") / "q"
+    train(planar, TrainSettings(episodes=400, seed=1), out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def agent(run_dir):
+    from windscout.agents.io import load_agent
+
+    return load_agent(run_dir).agent
+
+
+@pytest.fixture(scope="module")
+def pipe(planar):
+    with FlightPipeline(planar, "grid") as pipe:
+        _KEPT.add(pipe.ring.spec.name)
+        yield pipe
+
+
+def test_grid_flight_is_evaluate_bit_for_bit(planar, agent, pipe):
+    recorder = FlightRecorder()
+    for w in WINDS:
+        expected = evaluate(agent, planar, w, 0)
+        assert fly_agent(agent, planar, w, 0, pipe, recorder).as_dict() == expected.as_dict()
+    assert {r.termination for r in recorder.flights} >= {"all_found"}
+    log = recorder.frame()
+    assert list(log.columns) == list(COLUMNS)
+    for n, flight in enumerate(recorder.flights):
+        steps = log[log["flight"] == n]
+        assert steps["new_labels"].tolist() == flight.detections
+        assert (steps["vision_new"] == steps["new_labels"]).all()  # vision labels agree
+        assert steps["predicted_total_pct"].iloc[-1] == flight.energy
+        # the grid measures the world model's cost (a move that empties the battery reports
+        # only what was left, so it is the one leg where predicted and flown may differ)
+        legs = steps[(steps["frames"] > 0) & (steps["termination"] != "battery_empty")]
+        np.testing.assert_allclose(legs["measured_pct"], legs["predicted_pct"], rtol=1e-12)
+        assert (legs["frames"] == planar.camera.frames_per_move).all()
+        flown = legs[["flown_x_m", "flown_y_m", "flown_z_m"]].to_numpy()
+        np.testing.assert_array_equal(flown, legs[["x_m", "y_m", "z_m"]].to_numpy())
+    assert pipe.stale == 0
+
+
+def test_gusts_fly_the_episode_own_field(planar, agent):
+    gusty = load_scenario("planar-5x5", {"wind.kind": "gusts", "wind.gust_mps": 4.0})
+    with FlightPipeline(gusty, "grid") as pipe:
+        for w in (-1.0, 0.5):
+            assert (fly_agent(agent, gusty, w, 0, pipe, FlightRecorder()).as_dict()
+                    == evaluate(agent, gusty, w, 0).as_dict())
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), wind=st.sampled_from(WINDS))
+def test_any_plan_flies_as_through_the_env(planar, pipe, seed, wind):
+    """Random plans (leaving the grid, pruned cells, an empty battery) give the env's rollout."""
+    def policy():
+        rng = np.random.default_rng(seed)
+        return lambda obs, info: int(rng.choice(np.flatnonzero(info["action_mask"])))
+
+    env = SurveyEnv(config=planar, perception_cache=False)
+    expected = rollout(env, policy(), wind, 0, policy="random")
+    recorder = FlightRecorder()
+    live = PipelineEnv(planar, pipe, recorder)
+    assert rollout(live, policy(), wind, 0, policy="random").as_dict() == expected.as_dict()
+    assert len(recorder.rows) == expected.steps
+
+
+def _app() -> typer.Typer:
+    app = typer.Typer(pretty_exceptions_enable=False)
+    register_learn(app)
+    register_fly(app)
+    return app
+
+
+def test_fly_json_is_evaluate_json_with_the_measured_energy(run_dir, tmp_path):
+    app = _app()
+    fly = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "1",
+                              "--out", str(tmp_path / "out"), "--json", str(tmp_path / "f.json")])
+    assert fly.exit_code == 0, fly.output
+    ev = runner.invoke(app, ["evaluate", str(run_dir), "--wind", "1", "--no-baselines",
+                             "--json", str(tmp_path / "e.json")])
+    assert ev.exit_code == 0, ev.output
+    flown, evaluated = (json.loads((tmp_path / f).read_text()) for f in ("f.json", "e.json"))
+    assert flown["rollouts"] == evaluated["rollouts"]
+    assert set(evaluated) <= set(flown) and {"backend", "measured"} <= set(flown)
+    record = flown["rollouts"][0]
+    assert Rollout.from_dict(record).as_dict() == record
+    [measured] = flown["measured"]
+    assert measured["rollout"] == 0 and len(measured["energy_pct_per_step"]) == record["steps"]
+    log = pd.read_parquet(tmp_path / "out" / LOG_FILE)
+    assert len(log) == record["steps"] and log["termination"].iloc[-1] == record["termination"]
+    assert (tmp_path / "out" / "flight_0_w+1.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((tmp_path / "out" / SUMMARY_FILE).read_text())["exit_code"] == 0
+
+
+def test_fly_refuses_bad_input(run_dir, tmp_path):
+    app = _app()
+    for args, words in ((["--backend", "nope"], "unknown flight backend"),
+                        (["--backend", "no.such.module:X"], "cannot import"),
+                        (["--option", "bad"], "name=value"),
+                        (["--layout", "-1"], "--layout")):
+        result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
+                                     "0", "--out", str(tmp_path / "o"), *args])
+        assert isinstance(result.exception, ConfigError), (args, result.output)
+        assert words in str(result.exception)
+    result = runner.invoke(app, ["fly", "exploration-630", "--agent", str(run_dir),
+                                 "--out", str(tmp_path / "o")])
+    assert isinstance(result.exception, ConfigError) and "Q-table" in str(result.exception)
+    assert _segments() == []
+
+
+@pytest.mark.parametrize("victim, code", [("flight", EXIT_FLIGHT_DIED),
+                                          ("vision", EXIT_VISION_DIED)])
+def test_a_killed_child_stops_everything_within_2_s(planar, agent, victim, code):
+    leg_s = 0.25
+    expected = evaluate(agent, planar, 0.0, 0)
+    assert expected.steps >= 4
+    pipe = FlightPipeline(planar, "tests.flight_backends:Slow", {"leg_s": leg_s}).start()
+    pids = pipe.pids
+    killed = {}
+
+    def kill():
+        killed["at"] = time.monotonic()
+        os.kill(pids[victim], signal.SIGKILL)
+
+    timer = threading.Timer(leg_s / 2, kill)
+
+    class Recorder(FlightRecorder):
+        def add(self, *args):
+            super().add(*args)
+            if len(self.rows) == 2:  # kill in the middle of the third leg
+                timer.start()
+
+    recorder = Recorder()
+    try:
+        with pytest.raises(FlightFault) as fault:
+            fly_agent(agent, planar, 0.0, 0, pipe, recorder)
+    finally:
+        pipe.close()
+        stopped = time.monotonic()
+        timer.cancel()
+    assert fault.value.exit_code == code and victim in str(fault.value)
+    assert stopped - killed["at"] < 2.0
+    assert not any(_alive(pid) for pid in pids.values())
+    assert _segments() == []
+    log = recorder.frame()  # the steps flown before the fault, as flown
+    assert len(log) == 2 and log["cell"].tolist() == expected.path[:2]
+
+
+def test_a_hanging_backend_times_out(planar, agent):
+    recorder = FlightRecorder()
+    pipe = FlightPipeline(planar, "tests.flight_backends:Hang", {"hang_at": 3},
+                          leg_timeout_s=0.3, grace_s=0.2).start()
+    pids = pipe.pids
+    started = time.monotonic()
+    try:
+        with pytest.raises(FlightFault) as fault:
+            fly_agent(agent, planar, 0.0, 0, pipe, recorder)
+    finally:
+        pipe.close()
+    assert fault.value.exit_code == EXIT_TIMEOUT and "0.5 s" in str(fault.value)
+    assert time.monotonic() - started < 0.5 + 2.0 + 1.0  # two legs, the timeout, the stop
+    assert not any(_alive(pid) for pid in pids.values()) and _segments() == []
+    assert len(recorder.rows) == 2
+
+
+def test_a_failing_backend_and_the_cli_exit_code(run_dir, tmp_path):
+    out = tmp_path / "out"
+    result = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
+                                    "0", "--backend", "tests.flight_backends:Fail",
+                                    "--option", "fail_at=3", "--out", str(out)])
+    assert result.exit_code == EXIT_BACKEND_FAILED, result.output
+    assert "the simulator went away" in result.output
+    assert len(pd.read_parquet(out / LOG_FILE)) == 2
+    summary = json.loads((out / SUMMARY_FILE).read_text())
+    assert summary["exit_code"] == EXIT_BACKEND_FAILED and summary["flights"] == 0
+    assert _segments() == []
+
+
+def _fly_process(run_dir: Path, out: Path, legs: Path) -> subprocess.Popen:
+    """`windscout fly` in its own process group, on the slowed grid backend (a line in
+    `legs` per leg flown)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
+    return subprocess.Popen(
+        [sys.executable, "-m", "windscout", "fly", "planar-5x5", "--agent", str(run_dir),
+         "--wind", "0", "--backend", "tests.flight_backends:Slow", "--option", "leg_s=0.3",
+         "--option", f"legs_file={legs}", "--out", str(out)], env=env, cwd=ROOT,
+        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _legs_flown(legs: Path, n: int, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if legs.exists() and len(legs.read_text().splitlines()) >= n:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {n} legs flown")
+
+
+def _children(pid: int, timeout_s: float = 60.0) -> list[int]:
+    """The flight and vision processes of `pid`, once it has started them (not
+    multiprocessing's resource tracker, its other child)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        kids = []
+        try:
+            for kid in Path(f"/proc/{pid}/task/{pid}/children").read_text().split():
+                if b"resource_tracker" not in Path(f"/proc/{kid}/cmdline").read_bytes():
+                    kids.append(int(kid))
+        except FileNotFoundError:
+            kids = []
+        if len(kids) >= 2:
+            return kids
+        time.sleep(0.05)
+    raise AssertionError("the pipeline's children did not start")
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_the_log(run_dir, tmp_path):
+    out = tmp_path / "out"
+    proc = _fly_process(run_dir, out, tmp_path / "legs")
+    kids = _children(proc.pid)
+    _legs_flown(tmp_path / "legs", 2)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+    output, _ = proc.communicate(timeout=10)
+    assert proc.returncode == EXIT_INTERRUPTED, output
+    assert not any(_alive(k) for k in kids) and _segments() == []
+    assert 1 <= len(pd.read_parquet(out / LOG_FILE))  # the steps the planner finished
+    assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == EXIT_INTERRUPTED
+
+
+def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):
+    proc = _fly_process(run_dir, tmp_path / "out", tmp_path / "legs")
+    kids = _children(proc.pid)
+    _legs_flown(tmp_path / "legs", 1)
+    proc.kill()
+    proc.wait(5)
+    killed = time.monotonic()
+    while any(_alive(k) for k in kids) and time.monotonic() - killed < 2.0:
+        time.sleep(0.02)
+    assert not any(_alive(k) for k in kids)
+    deadline = time.monotonic() + 2.0
+    while _segments() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert _segments() == []
