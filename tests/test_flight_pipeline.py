@@ -52,9 +52,11 @@ WINDS = (-1.0, -0.5, 0.0, 1.0)
 _KEPT: set[str] = set()  # the segments of the module's own pipeline, alive on purpose
 
 
-def _segments() -> list[str]:
-    """windscout's shared-memory segments in /dev/shm (but the module pipeline's)."""
-    return sorted(f for f in os.listdir("/dev/shm") if f.startswith(SHM_PREFIX)
+def _segments(pid: int | None = None) -> list[str]:
+    """The shared-memory segments in /dev/shm of the pipelines that process `pid` (default
+    this one) started, but the module pipeline's (other runs on the machine are not ours)."""
+    prefix = f"{SHM_PREFIX}{os.getpid() if pid is None else pid}-"
+    return sorted(f for f in os.listdir("/dev/shm") if f.startswith(prefix)
                   and f not in _KEPT)
 
 
@@ -300,7 +302,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_log(run_dir, tmp_path):
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
     output, _ = proc.communicate(timeout=10)
     assert proc.returncode == EXIT_INTERRUPTED, output
-    assert not any(_alive(k) for k in kids) and _segments() == []
+    assert not any(_alive(k) for k in kids) and _segments(proc.pid) == []
     assert 1 <= len(pd.read_parquet(out / LOG_FILE))  # the steps the planner finished
     assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == EXIT_INTERRUPTED
 
@@ -316,6 +318,6 @@ def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):
         time.sleep(0.02)
     assert not any(_alive(k) for k in kids)
     deadline = time.monotonic() + 2.0
-    while _segments() and time.monotonic() < deadline:
+    while _segments(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.02)
-    assert _segments() == []
+    assert _segments(proc.pid) == []

@@ -15,6 +15,7 @@ scenario's `power.battery_wh`. The wind is the scenario's field at the point and
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 
@@ -32,6 +33,19 @@ _STILL = np.zeros(3)
 _CENTRE_TOLERANCE_M = 1e-6
 
 
+_LAST_MODEL: list = [None, None]  # (cfg, SurveyModel): a flight process flies one scenario
+
+
+def _model(cfg: ScenarioConfig):
+    """The scenario's `SurveyModel`, kept for the next flight of the same config (its tables
+    are memoised per wind and layout, so a new flight costs no table build)."""
+    from windscout.world.model import SurveyModel
+
+    if _LAST_MODEL[0] is not cfg:
+        _LAST_MODEL[:] = [cfg, SurveyModel(cfg)]
+    return _LAST_MODEL[1]
+
+
 class GridBackend:
     """Flies the world model's moves exactly (see the module docstring).
 
@@ -42,9 +56,7 @@ class GridBackend:
 
     def __init__(self, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
                  wind: WindField | None = None) -> None:
-        from windscout.world.model import SurveyModel
-
-        self.model = SurveyModel(cfg)
+        self.model = _model(cfg)
         self.tables = self.model.tables(wind_level, layout, wind=wind)
         self.balls = self.tables.perception.balls
         self.renderer = self.model.renderer
@@ -52,8 +64,12 @@ class GridBackend:
         self._cell = -1
         self._time_s = 0.0
         self._energy_pct = 0.0
+        self._centres = {tuple(c): n for n, c in enumerate(self.tables.grid.centres_m.tolist())}
 
     def _cell_at(self, position_m: np.ndarray) -> int:
+        found = self._centres.get(tuple(np.asarray(position_m, float).tolist()))
+        if found is not None:
+            return found
         centres = self.tables.grid.centres_m
         gaps = np.abs(centres - np.asarray(position_m, float)[None, :]).max(axis=1)
         cell = int(np.argmin(gaps))
@@ -62,9 +78,10 @@ class GridBackend:
                               f"{np.asarray(position_m).tolist()} m is no cell centre")
         return cell
 
-    def _telemetry(self, position_m: np.ndarray, time_s: float, energy_pct: float
-                   ) -> Telemetry:
-        wind = self.tables.wind.velocity(position_m[None, :], time_s)[0]
+    def _telemetry(self, position_m: np.ndarray, time_s: float, energy_pct: float,
+                   wind: np.ndarray | None = None) -> Telemetry:
+        if wind is None:
+            wind = self.tables.wind.velocity(position_m[None, :], time_s)[0]
         return Telemetry(time_s=time_s, position_m=np.array(position_m, float),
                          velocity_mps=_STILL, attitude_quat=_LEVEL_QUAT,
                          wind_mps=np.array([wind[0], wind[1], 0.0]),
@@ -98,19 +115,21 @@ class GridBackend:
                               f"cell {tables.grid.cell(dst)} is not next to "
                               f"{tables.grid.cell(src)}")
         action = int(actions[0])
-        a, b = tables.grid.centres_m[src], tables.grid.centres_m[dst]
-        length_m = float(np.linalg.norm(b - a))
+        a = tables.grid.centres_m[src].tolist()
+        length_m = math.dist(a, tables.grid.centres_m[dst].tolist())
         cost = tables.move_cost(src, action, self._time_s)
-        distance_m = tables.distance_m[src, action]
+        distance_m = float(tables.distance_m[src, action])
+        # A steady wind is read once for all the points (it does not depend on the time).
+        winds = tables.wind.velocity(points, self._time_s) if tables.wind.steady else None
         captures = []
         for n, point in enumerate(points):
             last = n == len(points) - 1
-            share = 1.0 if last or length_m == 0.0 else float(np.linalg.norm(point - a)
-                                                              / length_m)
+            share = 1.0 if last or length_m == 0.0 else math.dist(point.tolist(), a) / length_m
             at_s = self._time_s + share * distance_m / speed_mps
             energy = self._energy_pct + cost if last else self._energy_pct + share * cost
             frames = {s: self._frame(s, point) for s in streams}
-            captures.append(Capture(self._telemetry(point, at_s, energy), frames))
+            captures.append(Capture(self._telemetry(
+                point, at_s, energy, None if winds is None else winds[n]), frames))
             if time.perf_counter() - started > timeout_s:
                 raise BackendTimeout(f"grid leg took longer than {timeout_s} s")
         # As world.dynamics.step counts them: time += distance / speed, energy += cost.

@@ -4,9 +4,11 @@ returns the detections), in step through shared memory and small pipes.
 
     planner ──leg(seq, frame points)──► flight ──fly_leg──► backend
        ▲                                  │ frames → shared-memory ring (no pickling)
-       │◄──────flown(seq, telemetry)──────┤
-       │                                  └──frames(seq, slots, true poses)──► vision
-       └◄────────detections(seq, ground positions, new labels)────────────────┘
+       │◄───────errors(seq)───────────────┤
+       │                                  └──frames(seq, slots, true poses, telemetry)─► vision
+       └◄──detections(seq, ground positions, new labels, telemetry)─────────────────────┘
+
+The leg's telemetry rides with its frames through vision, so the planner wakes once per move.
 
 Frames travel through one `multiprocessing.shared_memory` segment (`FrameRing`, named
 `windscout-<pid>-<token>`, a ring of slots of every requested stream); the pipes carry only
@@ -257,9 +259,9 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                     views[stream][...] = capture.frames[stream]
                 items.append((frame_no, slot, capture.telemetry.position_m))
                 frame_no += 1
-            frames.send(("frames", seq, items))
+            # The leg's telemetry rides with its frames: vision answers the planner once.
             last = captures[-1].telemetry if captures else None
-            tel.send(("flown", seq, last, flown_s, len(captures)))
+            frames.send(("frames", seq, items, last, flown_s))
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -302,7 +304,7 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                     return
                 labels.clear()  # "begin": a new flight
                 continue
-            _, seq, items = frames.recv()
+            _, seq, items, telemetry, flown_s = frames.recv()
             started = time.perf_counter()
             found = []
             for frame_no, slot, pose_m in items:
@@ -312,7 +314,8 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                 ring.released[0] = frame_no + 1
             positions = np.concatenate(found) if found else empty
             new = labels.add(positions) if len(positions) else 0
-            det.send(("detections", seq, positions, new, time.perf_counter() - started))
+            det.send(("detections", seq, positions, new, time.perf_counter() - started,
+                      telemetry, flown_s, len(items)))
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -344,8 +347,9 @@ class FlightPipeline:
 
     `streams`: camera streams per frame (segmentation always; depth and scene are optional
     and slower). Timeouts (s): `leg_timeout_s` is given to the backend for each leg and the
-    planner waits that long plus `grace_s`; `start_timeout_s` for take-off, `vision_timeout_s`
-    for the detections of a move. `options`: keyword options of the backend's constructor."""
+    planner waits that long plus `grace_s` for the move's detections; `start_timeout_s` for
+    take-off; `vision_timeout_s` is how long the flight process waits for vision to free a
+    frame slot. `options`: keyword options of the backend's constructor."""
 
     def __init__(self, cfg: ScenarioConfig, backend: str = "grid",
                  options: dict[str, Any] | None = None,
@@ -474,17 +478,19 @@ class FlightPipeline:
         self.seq += 1
         self._cmd.send(("leg", self.seq, np.asarray(points_m, float), float(speed_mps),
                         self.streams, self.leg_timeout_s))
-        _, _, telemetry, flight_s, frames = self._await(
-            self._tel, self.leg_timeout_s + self.grace_s, "the leg")
-        _, _, positions, new, vision_s = self._await(self._det, self.vision_timeout_s,
-                                                     "the detections")
+        _, _, positions, new, vision_s, telemetry, flight_s, frames = self._await(
+            self._det, self.leg_timeout_s + self.grace_s, "the leg", errors=self._tel)
         return MoveResult(self.seq, positions, new, telemetry, frames, flight_s, vision_s,
                           time.perf_counter() - started)
 
-    def _await(self, conn: connection.Connection, timeout_s: float, what: str) -> tuple:
-        """The reply to the current sequence number on `conn`; wakes on a child's death."""
+    def _await(self, conn: connection.Connection, timeout_s: float, what: str,
+               errors: connection.Connection | None = None) -> tuple:
+        """The reply to the current sequence number on `conn`; wakes on a child's death
+        and on an error reported on `errors` (the flight process's channel)."""
         deadline = time.monotonic() + timeout_s
         watch = [conn, self.flight.sentinel, self.vision.sentinel]
+        if errors is not None:
+            watch.append(errors)
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
@@ -492,11 +498,23 @@ class FlightPipeline:
                                   f"(backend {self.backend!r}); raise the timeout or check "
                                   "the backend")
             ready = connection.wait(watch, left)
+            if errors is not None and errors in ready:
+                try:
+                    msg = errors.recv()
+                except EOFError:
+                    ready = connection.wait(watch[1:3], 1.0)
+                else:
+                    if msg[0] == "error":
+                        code = EXIT_TIMEOUT if msg[2] == "timeout" else EXIT_BACKEND_FAILED
+                        raise FlightFault(code, f"backend {self.backend!r} failed during "
+                                          f"{what}: {msg[3]}")
+                    self.stale += 1  # an old reply
+                    continue
             if conn in ready:
                 try:
                     msg = conn.recv()
                 except EOFError:  # the sender is gone: say which one
-                    ready = connection.wait(watch[1:], 1.0)
+                    ready = connection.wait(watch[1:3], 1.0)
                 else:
                     if msg[0] == "error":
                         code = EXIT_TIMEOUT if msg[2] == "timeout" else EXIT_BACKEND_FAILED
