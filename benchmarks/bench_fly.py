@@ -2,7 +2,8 @@
 `grid` backend, the shared-memory frame ring beside a plain `multiprocessing.Queue` of the
 same frames, and the rotorpy backend's real-time factor.
 
-    .venv/bin/python benchmarks/bench_fly.py [--moves N] [--frames N] [--json]
+    .venv/bin/python benchmarks/bench_fly.py [--moves N] [--flights N] [--frames N]
+                                             [--rounds N] [--json]
 
 Rows (each with its reference beside it, measured in the same run, and the ratio):
 - pipeline moves/s: `FlightPipeline.fly_move` on planar-5x5, three segmentation frames per
@@ -59,55 +60,58 @@ def _moves_over_a_ball(model: SurveyModel) -> tuple[int, list[tuple[int, int]]]:
     return cell, [(cell, east), (int(grid.next_cell[cell, east]), west)]
 
 
-def pipeline_moves(cfg, moves: int) -> dict[str, float]:
+def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
+    """Best of `rounds` interleaved rounds (a shared machine's load comes and goes)."""
     model = SurveyModel(cfg)
     start, pair = _moves_over_a_ball(model)
     perception = model.perception(0, cache=False)
     perception.batch = False  # every frame rendered and detected whole, as the pipeline does
     poses = [perception.poses(c, a) for c, a in pair]
     speed = cfg.uav.ground_speed_mps
+    best, best_ref, seen = 0.0, 0.0, 0
     with FlightPipeline(cfg, "grid") as pipe:
         pipe.begin(0.0, 0, model.grid.centres_m[start])
         for n in range(20):  # warm-up: both processes' first frames
             pipe.fly_move(poses[n % 2], speed)
-        started = time.perf_counter()
-        seen = 0
-        for n in range(moves):
-            seen += len(pipe.fly_move(poses[n % 2], speed).positions_m)
-        wall = time.perf_counter() - started
+        for _ in range(rounds):
+            started = time.perf_counter()
+            for n in range(moves):
+                seen += len(pipe.fly_move(poses[n % 2], speed).positions_m)
+            best = max(best, moves / (time.perf_counter() - started))
+            started = time.perf_counter()  # the same frames in one process
+            for n in range(moves):
+                perception.move(*pair[n % 2])
+            best_ref = max(best_ref, moves / (time.perf_counter() - started))
         stale = pipe.stale
     assert seen > 0, "the benchmark's moves should see the ball"
-    in_process = []
-    for _ in range(3):  # the reference: the same moves rendered and detected in one process
-        started = time.perf_counter()
-        for n in range(moves):
-            perception.move(*pair[n % 2])
-        in_process.append(time.perf_counter() - started)
-    return {"pipeline_moves_per_s": moves / wall,
-            "in_process_moves_per_s": moves / min(in_process),
+    return {"pipeline_moves_per_s": best, "in_process_moves_per_s": best_ref,
             "frames_per_move": float(cfg.camera.frames_per_move), "stale_replies": stale}
 
 
-def planner_flights(cfg, flights: int) -> dict[str, float]:
+def planner_flights(cfg, flights: int, rounds: int) -> dict[str, float]:
     def policy(seed: int):
         rng = np.random.default_rng(seed)
         return lambda obs, info: int(rng.choice(np.flatnonzero(info["action_mask"])))
 
-    winds = (-1.0, -0.5, 0.0, 0.5, 1.0)
-    with FlightPipeline(cfg, "grid") as pipe:
-        env = PipelineEnv(cfg, pipe, FlightRecorder())
-        rollout(env, policy(0), 0.0, 0)  # warm-up
+    def rate(env) -> tuple[float, int]:
         started = time.perf_counter()
         steps = sum(rollout(env, policy(n), winds[n % 5], 0).steps for n in range(flights))
-        wall = time.perf_counter() - started
+        return steps / (time.perf_counter() - started), steps
+
+    winds = (-1.0, -0.5, 0.0, 0.5, 1.0)
+    best, best_ref = 0.0, 0.0
     reference = SurveyEnv(config=cfg, perception_cache=False)
-    rollout(reference, policy(0), 0.0, 0)
-    started = time.perf_counter()
-    ref_steps = sum(rollout(reference, policy(n), winds[n % 5], 0).steps
-                    for n in range(flights))
-    ref_wall = time.perf_counter() - started
-    assert ref_steps == steps  # the same flights
-    return {"planner_moves_per_s": steps / wall, "env_live_moves_per_s": ref_steps / ref_wall}
+    with FlightPipeline(cfg, "grid") as pipe:
+        env = PipelineEnv(cfg, pipe, FlightRecorder())
+        for w in winds:  # warm-up: every wind's tables on both sides
+            rollout(env, policy(0), w, 0)
+            rollout(reference, policy(0), w, 0)
+        for _ in range(rounds):
+            this, steps = rate(env)
+            ref, ref_steps = rate(reference)
+            assert ref_steps == steps  # the same flights
+            best, best_ref = max(best, this), max(best_ref, ref)
+    return {"planner_moves_per_s": best, "env_live_moves_per_s": best_ref}
 
 
 def _ring_producer(spec, conn, frame: np.ndarray, count: int) -> None:
@@ -189,13 +193,14 @@ def main() -> None:
     parser.add_argument("--moves", type=int, default=2000, help="moves through the pipeline")
     parser.add_argument("--flights", type=int, default=40, help="random-plan flights")
     parser.add_argument("--frames", type=int, default=3000, help="frames for the ring/queue")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; best kept")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON last")
     args = parser.parse_args()
     cfg = load_scenario(SCENARIO)
     figures: dict[str, float | str | None] = {"cores": os.cpu_count(),
                                               "load_1min": os.getloadavg()[0]}
-    figures.update(pipeline_moves(cfg, args.moves))
-    figures.update(planner_flights(cfg, args.flights))
+    figures.update(pipeline_moves(cfg, args.moves, args.rounds))
+    figures.update(planner_flights(cfg, args.flights, args.rounds))
     figures.update(frame_throughput(cfg, args.frames))
     rtf = rotorpy_rtf(cfg)
     figures.update(rtf if rtf is not None else {"rotorpy_rtf": None})

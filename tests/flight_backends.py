@@ -53,3 +53,10 @@ class Fail(GridBackend):
         if self.legs >= self.fail_at:
             raise ConnectionError("the simulator went away")
         return super().fly_leg(points_m, speed_mps, streams, timeout_s)
+
+
+class WrongFrames(GridBackend):
+    """Films frames of half the camera's size (a misconfigured simulator camera)."""
+
+    def _frame(self, stream, point):
+        return super()._frame(stream, point)[::2, ::2].copy()

@@ -6,9 +6,9 @@ keep the log up to the last step and exit with the documented code."""
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import os
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -120,6 +120,24 @@ def test_grid_flight_is_evaluate_bit_for_bit(planar, agent, pipe):
     assert pipe.stale == 0
 
 
+def test_a_found_state_agent_flies_as_evaluated(planar, pipe):
+    """The found-set state reads the moves' found bits: the pipeline's tables give the same."""
+    found = train(planar, TrainSettings(state="found", episodes=3000, restarts=1, seed=2)).agent
+    for w in (-1.0, 0.0, 1.0):
+        assert (fly_agent(found, planar, w, 0, pipe, FlightRecorder()).as_dict()
+                == evaluate(found, planar, w, 0).as_dict())
+
+
+def test_a_backend_with_the_wrong_camera_is_refused(planar, agent):
+    with FlightPipeline(planar, "tests.flight_backends:WrongFrames") as pipe:
+        pids = pipe.pids
+        with pytest.raises(FlightFault) as fault:
+            fly_agent(agent, planar, 0.0, 0, pipe, FlightRecorder())
+    assert fault.value.exit_code == EXIT_BACKEND_FAILED
+    assert "(72, 128, 3) uint8, not the camera's (144, 256, 3)" in str(fault.value)
+    assert not any(_alive(pid) for pid in pids.values()) and _segments() == []
+
+
 def test_gusts_fly_the_episode_own_field(planar, agent):
     gusty = load_scenario("planar-5x5", {"wind.kind": "gusts", "wind.gust_mps": 4.0})
     with FlightPipeline(gusty, "grid") as pipe:
@@ -151,17 +169,18 @@ def _app() -> typer.Typer:
     return app
 
 
-def test_fly_json_is_evaluate_json_with_the_measured_energy(run_dir, tmp_path):
-    app = _app()
-    fly = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "1",
-                              "--out", str(tmp_path / "out"), "--json", str(tmp_path / "f.json")])
+EVALUATE_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines", "optimum",
+                 "gap_pct"}  # what `evaluate --json` writes (tests/test_agents_cli.py)
+
+
+def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_dir, tmp_path):
+    fly = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "1",
+                                 "--out", str(tmp_path / "out"),
+                                 "--json", str(tmp_path / "f.json")])
     assert fly.exit_code == 0, fly.output
-    ev = runner.invoke(app, ["evaluate", str(run_dir), "--wind", "1", "--no-baselines",
-                             "--json", str(tmp_path / "e.json")])
-    assert ev.exit_code == 0, ev.output
-    flown, evaluated = (json.loads((tmp_path / f).read_text()) for f in ("f.json", "e.json"))
-    assert flown["rollouts"] == evaluated["rollouts"]
-    assert set(evaluated) <= set(flown) and {"backend", "measured"} <= set(flown)
+    flown = json.loads((tmp_path / "f.json").read_text())
+    assert set(flown) == EVALUATE_KEYS | {"backend", "measured"}
+    assert flown["rollouts"] == [evaluate(agent, planar, 1.0, 0).as_dict()]
     record = flown["rollouts"][0]
     assert Rollout.from_dict(record).as_dict() == record
     [measured] = flown["measured"]
@@ -256,15 +275,25 @@ def test_a_failing_backend_and_the_cli_exit_code(run_dir, tmp_path):
     assert _segments() == []
 
 
-def _fly_process(run_dir: Path, out: Path, legs: Path) -> subprocess.Popen:
-    """`windscout fly` in its own process group, on the slowed grid backend (a line in
-    `legs` per leg flown)."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
-    return subprocess.Popen(
-        [sys.executable, "-m", "windscout", "fly", "planar-5x5", "--agent", str(run_dir),
-         "--wind", "0", "--backend", "tests.flight_backends:Slow", "--option", "leg_s=0.3",
-         "--option", f"legs_file={legs}", "--out", str(out)], env=env, cwd=ROOT,
-        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+def _fly_cli(args: list[str]) -> None:
+    """`windscout fly ARGS` as from a terminal: its own process group (the session a
+    terminal's Ctrl-C reaches), the real entry point (`windscout.cli.main`)."""
+    os.setsid()
+    sys.argv = ["windscout", "fly", *args]
+    from windscout.cli import main
+
+    main()
+
+
+def _fly_process(run_dir: Path, out: Path, legs: Path):
+    """`windscout fly` in a forked process (the imports are done already) on the slowed grid
+    backend, a line in `legs` per leg flown."""
+    proc = mp.get_context("fork").Process(target=_fly_cli, args=([
+        "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
+        "tests.flight_backends:Slow", "--option", "leg_s=0.3", "--option",
+        f"legs_file={legs}", "--out", str(out)],))
+    proc.start()
+    return proc
 
 
 def _legs_flown(legs: Path, n: int, timeout_s: float = 60.0) -> None:
@@ -300,8 +329,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_log(run_dir, tmp_path):
     kids = _children(proc.pid)
     _legs_flown(tmp_path / "legs", 2)
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
-    output, _ = proc.communicate(timeout=10)
-    assert proc.returncode == EXIT_INTERRUPTED, output
+    proc.join(10)
+    assert proc.exitcode == EXIT_INTERRUPTED
     assert not any(_alive(k) for k in kids) and _segments(proc.pid) == []
     assert 1 <= len(pd.read_parquet(out / LOG_FILE))  # the steps the planner finished
     assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == EXIT_INTERRUPTED
@@ -312,7 +341,7 @@ def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):
     kids = _children(proc.pid)
     _legs_flown(tmp_path / "legs", 1)
     proc.kill()
-    proc.wait(5)
+    proc.join(5)
     killed = time.monotonic()
     while any(_alive(k) for k in kids) and time.monotonic() - killed < 2.0:
         time.sleep(0.02)

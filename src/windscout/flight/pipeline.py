@@ -201,6 +201,20 @@ def _error_message(exc: BaseException) -> tuple[str, str]:
     return kind, f"{type(exc).__name__}: {' '.join(str(exc).split())}"
 
 
+def _bad_frames(frames: dict[str, np.ndarray], views: dict[str, np.ndarray],
+                streams: Sequence[str]) -> str:
+    """Why a capture's frames do not fit the ring's slot ("" when they do)."""
+    for stream in streams:
+        frame = frames.get(stream)
+        if frame is None:
+            return f"the backend's capture has no {stream!r} frame (it has {sorted(frames)})"
+        view = views[stream]
+        if np.shape(frame) != view.shape or np.asarray(frame).dtype != view.dtype:
+            return (f"the backend's {stream} frame is {np.shape(frame)} "
+                    f"{np.asarray(frame).dtype}, not the camera's {view.shape} {view.dtype}")
+    return ""
+
+
 def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                  frames: connection.Connection, spec: RingSpec, parent_pid: int,
                  backend_spec: str, cfg: ScenarioConfig, release_timeout_s: float) -> None:
@@ -255,10 +269,16 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                         return
                     time.sleep(0.0005)
                 views = ring.views[slot]
+                bad = _bad_frames(capture.frames, views, streams)
+                if bad:
+                    tel.send(("error", seq, "backend", bad))
+                    break
                 for stream in streams:
                     views[stream][...] = capture.frames[stream]
                 items.append((frame_no, slot, capture.telemetry.position_m))
                 frame_no += 1
+            if len(items) < len(captures):
+                continue  # a frame did not fit: reported above
             # The leg's telemetry rides with its frames: vision answers the planner once.
             last = captures[-1].telemetry if captures else None
             frames.send(("frames", seq, items, last, flown_s))
