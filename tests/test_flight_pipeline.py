@@ -42,6 +42,7 @@ from windscout.flight.pipeline import (
     FlightPipeline,
 )
 from windscout.flight.planner import PipelineEnv, fly_agent
+from windscout.world.model import SurveyModel
 from windscout.world.rollout import Rollout
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -136,6 +137,21 @@ def test_a_backend_with_the_wrong_camera_is_refused(planar, agent):
     assert fault.value.exit_code == EXIT_BACKEND_FAILED
     assert "(72, 128, 3) uint8, not the camera's (144, 256, 3)" in str(fault.value)
     assert not any(_alive(pid) for pid in pids.values()) and _segments() == []
+
+
+def test_a_pipeline_forked_after_opencv_threads_ran_in_the_parent(planar):
+    """OpenCV's thread pool, used in the parent, must not hang the forked vision process."""
+    import cv2
+
+    big = np.zeros((1440, 2560, 3), np.uint8)
+    for _ in range(5):
+        cv2.GaussianBlur(big, (5, 5), 0)
+    model = SurveyModel(planar)
+    cell = model.grid.index((2, 1, 0))
+    with FlightPipeline(planar, "grid", leg_timeout_s=10.0, start_timeout_s=10.0) as pipe:
+        pipe.begin(0.0, 0, model.grid.centres_m[cell])
+        moved = pipe.fly_move(model.perception(0).poses(cell, 0), 10.0)
+    assert moved.frames == planar.camera.frames_per_move and len(moved.positions_m) >= 1
 
 
 def test_gusts_fly_the_episode_own_field(planar, agent):

@@ -300,12 +300,11 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
     (`vision.detect.ColourDetector`, the environment's detector), label
     (`world.labels.LabelSet`), and send the move's detections back."""
     _quiet_children()
-    import cv2
-
     from windscout.world.labels import LabelSet
     from windscout.world.model import SurveyModel
 
-    cv2.setNumThreads(1)
+    # No cv2.setNumThreads here: in a process forked after the parent ran OpenCV's thread
+    # pool it never returns (tests/test_flight_pipeline.py checks the pipeline then).
     ring = FrameRing(spec)
     detector = SurveyModel(cfg).detector
     labels = LabelSet(cfg.detector.match_radius_m)
