@@ -154,6 +154,26 @@ def test_a_pipeline_forked_after_opencv_threads_ran_in_the_parent(planar):
     assert moved.frames == planar.camera.frames_per_move and len(moved.positions_m) >= 1
 
 
+def test_the_frames_travel_whole_through_shared_memory(planar):
+    """Every stream of every frame of a move is in the ring as the renderer drew it."""
+    model = SurveyModel(planar)
+    balls = model.perception(0).balls
+    cell = model.grid.index((2, 1, 0))
+    poses = model.perception(0).poses(cell, 0)
+    with FlightPipeline(planar, "grid", streams=("depth", "scene")) as pipe:
+        pipe.begin(0.0, 0, model.grid.centres_m[cell])
+        pipe.fly_move(poses, planar.uav.ground_speed_mps)
+        assert pipe.ring.spec.streams == ("segmentation", "depth", "scene")
+        for slot, pose in enumerate(poses):  # the parent maps the same segment
+            views = pipe.ring.views[slot]
+            np.testing.assert_array_equal(views["segmentation"],
+                                          model.renderer.segmentation(pose, balls))
+            np.testing.assert_array_equal(views["depth"], model.renderer.depth(pose, balls))
+            np.testing.assert_array_equal(views["scene"], model.renderer.scene(pose, balls))
+        first = pipe.ring.views[0]["segmentation"]  # taken over the ball's cell
+        assert (first == model.renderer.palette.ball_seg).all(axis=2).any()
+
+
 def test_gusts_fly_the_episode_own_field(planar, agent):
     gusty = load_scenario("planar-5x5", {"wind.kind": "gusts", "wind.gust_mps": 4.0})
     with FlightPipeline(gusty, "grid") as pipe:
