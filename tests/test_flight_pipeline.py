@@ -198,6 +198,31 @@ def test_any_plan_flies_as_through_the_env(planar, pipe, seed, wind):
     assert len(recorder.rows) == expected.steps
 
 
+def test_3d_plans_fly_as_through_the_env():
+    """Climbs, descents and frames at every layer: random in-grid plans on altitude-3d."""
+    cfg = load_scenario("altitude-3d")
+    grid = SurveyModel(cfg).grid
+    stay = grid.next_cell >= 0
+
+    def policy(seed: int):
+        rng = np.random.default_rng(seed)
+
+        def choose(obs, info):
+            valid = info["action_mask"].astype(bool)
+            inside = valid & stay[grid.index(tuple(int(v) for v in obs[:3]))]
+            return int(rng.choice(np.flatnonzero(inside if inside.any() else valid)))
+
+        return choose
+
+    env = SurveyEnv(config=cfg, perception_cache=False)
+    with FlightPipeline(cfg, "grid") as pipe:
+        live = PipelineEnv(cfg, pipe, FlightRecorder())
+        for seed in (2, 3):
+            expected = rollout(env, policy(seed), 0.5, 0)
+            assert np.diff(grid.cells[expected.path][:, 2]).any()  # it changed layer
+            assert rollout(live, policy(seed), 0.5, 0).as_dict() == expected.as_dict()
+
+
 def _app() -> typer.Typer:
     app = typer.Typer(pretty_exceptions_enable=False)
     register_learn(app)
