@@ -174,6 +174,24 @@ def test_the_frames_travel_whole_through_shared_memory(planar):
         assert (first == model.renderer.palette.ball_seg).all(axis=2).any()
 
 
+def test_a_stale_reply_is_never_acted_on(planar):
+    """A reply whose sequence number is not the move awaited is discarded: the planner gets
+    the detections of its own move."""
+    model = SurveyModel(planar)
+    perception = model.perception(0, cache=False)
+    cell = model.grid.index((2, 1, 0))  # over a ball
+    north = int(model.grid.next_cell[cell, 2])
+    with FlightPipeline(planar, "grid") as pipe:
+        pipe.begin(0.0, 0, model.grid.centres_m[cell])
+        # an old command still in the pipe: the move north, under an earlier number
+        pipe._cmd.send(("leg", pipe.seq - 1, perception.poses(cell, 2),
+                        planar.uav.ground_speed_mps, pipe.streams, 10.0))
+        on = pipe.fly_move(perception.poses(north, 2), planar.uav.ground_speed_mps)
+        assert on.seq == pipe.seq and pipe.stale == 1
+    np.testing.assert_array_equal(on.positions_m, perception.move(north, 2))
+    assert len(perception.move(cell, 2)) != len(perception.move(north, 2))  # moves differ
+
+
 def test_gusts_fly_the_episode_own_field(planar, agent):
     gusty = load_scenario("planar-5x5", {"wind.kind": "gusts", "wind.gust_mps": 4.0})
     with FlightPipeline(gusty, "grid") as pipe:
