@@ -25,8 +25,11 @@ longer than its timeout, is reported to the planner. The planner raises `FlightF
 `exit_code` says what happened (`EXIT_CODES`); Ctrl-C (SIGINT) reaches only the planner (the
 children ignore it) and stops everything the same way (exit code 130).
 
-The children are forked (the backend, the scenario and the wind field are inherited, not
-pickled), so this module runs where `fork` exists (Linux, macOS).
+The children are forked (the scenario and the ring's layout are inherited; each flight's
+backend is opened in the flight process from its name and options, which travel in the
+`begin` message), so this module runs where `fork` exists (Linux, macOS). A forked child
+must not reconfigure OpenCV's thread pool (`cv2.setNumThreads` never returns in a process
+forked after the parent ran it).
 """
 
 from __future__ import annotations
@@ -401,6 +404,9 @@ class FlightPipeline:
     # -- lifetime --------------------------------------------------------------------------
 
     def start(self) -> FlightPipeline:
+        if "fork" not in mp.get_all_start_methods():
+            raise ConfigError("windscout fly forks its flight and vision processes; this "
+                              "platform has no fork (use Linux or macOS)")
         ctx = mp.get_context("fork")
         n_slots = 2 * max(1, self.cfg.camera.frames_per_move)
         self.ring = FrameRing.create(self.cfg, self.streams, n_slots)
