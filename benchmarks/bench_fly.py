@@ -60,6 +60,12 @@ def _moves_over_a_ball(model: SurveyModel) -> tuple[int, list[tuple[int, int]]]:
     return cell, [(cell, east), (int(grid.next_cell[cell, east]), west)]
 
 
+def _cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) process `pid` has used (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
     """Best of `rounds` interleaved rounds (a shared machine's load comes and goes)."""
     model = SurveyModel(cfg)
@@ -73,11 +79,17 @@ def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
         pipe.begin(0.0, 0, model.grid.centres_m[start])
         for n in range(20):  # warm-up: both processes' first frames
             pipe.fly_move(poses[n % 2], speed)
+        pids = [os.getpid(), *pipe.pids.values()]
+        cpu = [0.0, 0.0, 0.0]  # planner, flight, vision: CPU seconds per move, best round
         for _ in range(rounds):
+            before = [_cpu_s(p) for p in pids]
             started = time.perf_counter()
             for n in range(moves):
                 seen += len(pipe.fly_move(poses[n % 2], speed).positions_m)
-            best = max(best, moves / (time.perf_counter() - started))
+            rate = moves / (time.perf_counter() - started)
+            if rate > best:
+                best = rate
+                cpu = [(_cpu_s(p) - b) / moves for p, b in zip(pids, before)]
             started = time.perf_counter()  # the same frames in one process
             for n in range(moves):
                 perception.move(*pair[n % 2])
@@ -85,6 +97,8 @@ def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
         stale = pipe.stale
     assert seen > 0, "the benchmark's moves should see the ball"
     return {"pipeline_moves_per_s": best, "in_process_moves_per_s": best_ref,
+            "planner_cpu_ms_per_move": cpu[0] * 1e3, "flight_cpu_ms_per_move": cpu[1] * 1e3,
+            "vision_cpu_ms_per_move": cpu[2] * 1e3,
             "frames_per_move": float(cfg.camera.frames_per_move), "stale_replies": stale}
 
 
@@ -217,6 +231,12 @@ def main() -> None:
     ]
     for name, this, ref_name, ref in rows:
         print(f"{name:<44}{this:>12,.0f}{ref:>14,.0f}{this / ref:>9.2f}   ({ref_name})")
+    busiest = max(f["planner_cpu_ms_per_move"], f["flight_cpu_ms_per_move"],
+                  f["vision_cpu_ms_per_move"])
+    print(f"  CPU per move: planner {f['planner_cpu_ms_per_move']:.2f} ms, flight "
+          f"{f['flight_cpu_ms_per_move']:.2f} ms, vision {f['vision_cpu_ms_per_move']:.2f} ms "
+          f"(clock ticks of 10 ms: a rough split; the busiest process alone allows "
+          f"{1e3 / max(busiest, 1e-9):,.0f} moves/s)")
     met = "met" if f["pipeline_moves_per_s"] >= 500 else "NOT met"
     print(f"  pipeline goal >= 500 moves/s: {met}; shared memory "
           f"{f['shm_mb_per_s']:,.0f} MB/s, queue {f['queue_mb_per_s']:,.0f} MB/s")
