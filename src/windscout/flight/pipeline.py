@@ -41,6 +41,7 @@ import secrets
 import signal
 import time
 from collections.abc import Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing import connection, shared_memory
 from typing import Any
@@ -189,6 +190,26 @@ def check_backend_name(spec: str) -> None:
     _factory(spec)
 
 
+@contextmanager
+def _one_opencv_thread():
+    """OpenCV on one thread while the children are forked, so they read their frames on
+    one thread (the frames are small: OpenCV's pool, spinning between jobs, costs more than
+    it gains). A forked child cannot change it itself (`cv2.setNumThreads` can hang in a
+    process forked after its parent ran the pool), and neither can this process if it is
+    such a child (a multiprocessing child): then the children keep the pool."""
+    import cv2
+
+    if mp.parent_process() is not None:
+        yield
+        return
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(threads)
+
+
 def _parent_gone(parent_pid: int) -> bool:
     return os.getppid() != parent_pid
 
@@ -202,6 +223,26 @@ def _quiet_children() -> None:
 def _error_message(exc: BaseException) -> tuple[str, str]:
     kind = "timeout" if isinstance(exc, BackendTimeout | TimeoutError) else "backend"
     return kind, f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
+def _wire(t: Telemetry | None) -> tuple | None:
+    """A `Telemetry` as a flat tuple of floats: pickled many times faster than the record
+    with its arrays (the values are exact: float64 to Python float and back)."""
+    if t is None:
+        return None
+    return (float(t.time_s), *np.asarray(t.position_m, float).tolist(),
+            *np.asarray(t.velocity_mps, float).tolist(),
+            *np.asarray(t.attitude_quat, float).tolist(), *np.asarray(t.wind_mps, float).tolist(),
+            float(t.energy_j), float(t.energy_pct))
+
+
+def _unwire(w: tuple | None) -> Telemetry | None:
+    """The `Telemetry` of `_wire`."""
+    if w is None:
+        return None
+    return Telemetry(time_s=w[0], position_m=np.array(w[1:4]), velocity_mps=np.array(w[4:7]),
+                     attitude_quat=np.array(w[7:11]), wind_mps=np.array(w[11:14]),
+                     energy_j=w[14], energy_pct=w[15])
 
 
 def _bad_frames(frames: dict[str, np.ndarray], views: dict[str, np.ndarray],
@@ -244,7 +285,7 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                         backend.close()
                         backend = None
                     backend = open_backend(backend_spec, cfg, wind_level, layout, options)
-                    tel.send(("ready", seq, backend.take_off(start_m)))
+                    tel.send(("ready", seq, _wire(backend.take_off(start_m))))
                 except Exception as exc:  # noqa: BLE001 - reported to the planner
                     tel.send(("error", seq, *_error_message(exc)))
                 continue
@@ -278,12 +319,13 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                     break
                 for stream in streams:
                     views[stream][...] = capture.frames[stream]
-                items.append((frame_no, slot, capture.telemetry.position_m))
+                items.append((frame_no, slot,
+                              np.asarray(capture.telemetry.position_m, float).tolist()))
                 frame_no += 1
             if len(items) < len(captures):
                 continue  # a frame did not fit: reported above
             # The leg's telemetry rides with its frames: vision answers the planner once.
-            last = captures[-1].telemetry if captures else None
+            last = _wire(captures[-1].telemetry) if captures else None
             frames.send(("frames", seq, items, last, flown_s))
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
@@ -330,14 +372,15 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
             started = time.perf_counter()
             found = []
             for frame_no, slot, pose_m in items:
-                positions = detector.detect(ring.views[slot]["segmentation"], pose_m).positions_m
+                positions = detector.detect(ring.views[slot]["segmentation"],
+                                            np.array(pose_m)).positions_m
                 if len(positions):
                     found.append(positions)
                 ring.released[0] = frame_no + 1
             positions = np.concatenate(found) if found else empty
             new = labels.add(positions) if len(positions) else 0
-            det.send(("detections", seq, positions, new, time.perf_counter() - started,
-                      telemetry, flown_s, len(items)))
+            det.send(("detections", seq, positions.tolist(), new,
+                      time.perf_counter() - started, telemetry, flown_s, len(items)))
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -425,8 +468,9 @@ class FlightPipeline:
             self.vision = ctx.Process(
                 target=_vision_main, name="windscout-vision", daemon=True,
                 args=(frames_vision, ctl_child, det_child, self.ring.spec, pid, self.cfg))
-            self.flight.start()
-            self.vision.start()
+            with _one_opencv_thread():  # inherited by the children; the parent's comes back
+                self.flight.start()
+                self.vision.start()
             for end in (cmd_child, tel_child, frames_flight, frames_vision, ctl_child,
                         det_child):
                 end.close()  # the children hold these; a dead child's pipe then reads EOF
@@ -494,7 +538,7 @@ class FlightPipeline:
         self._ctl.send(("begin", self.seq))
         self._cmd.send(("begin", self.seq, float(wind_level), int(layout),
                         {**self.options, **(options or {})}, np.asarray(start_m, float)))
-        return self._await(self._tel, self.start_timeout_s, "take-off")[2]
+        return _unwire(self._await(self._tel, self.start_timeout_s, "take-off")[2])
 
     def fly_move(self, points_m: np.ndarray, speed_mps: float) -> MoveResult:
         """Fly one move through its frame points (k, 3) m at `speed_mps`; wait for its
@@ -505,7 +549,8 @@ class FlightPipeline:
                         self.streams, self.leg_timeout_s))
         _, _, positions, new, vision_s, telemetry, flight_s, frames = self._await(
             self._det, self.leg_timeout_s + self.grace_s, "the leg", errors=self._tel)
-        return MoveResult(self.seq, positions, new, telemetry, frames, flight_s, vision_s,
+        return MoveResult(self.seq, np.array(positions, float).reshape(-1, 2), new,
+                          _unwire(telemetry), frames, flight_s, vision_s,
                           time.perf_counter() - started)
 
     def _await(self, conn: connection.Connection, timeout_s: float, what: str,
