@@ -130,14 +130,18 @@ class FlightRecorder:
 
 def flight_figure(path: str | Path, cfg: ScenarioConfig, flight: Rollout, steps: pd.DataFrame,
                   backend: str) -> Path:
-    """One flight: its path over the field (the house map, `viz.draw_map`) and the energy of
-    every leg, predicted by the world model beside the backend's measurement. PNG at `path`."""
+    """One flight: its path over the field (the house map, `viz.draw_map`, with the positions
+    the backend measured at the end of each leg) and the energy of every leg, predicted by the
+    world model beside the backend's measurement. PNG at `path`."""
     from windscout.viz import battery_scale, draw_map
     from windscout.viz._pyplot import pyplot
 
     plt = pyplot()
     fig, (ax_map, ax_energy) = plt.subplots(1, 2, figsize=(11.5, 5.0), constrained_layout=True,
                                             gridspec_kw={"width_ratios": [1.0, 1.25]})
+    flown = steps[steps["frames"] > 0]  # where the backend says the vehicle was, leg ends
+    ax_map.plot(flown["flown_x_m"], flown["flown_y_m"], "o", ms=3.5, mfc="white", mec="0.1",
+                mew=0.8, zorder=6, label="measured leg ends")
     draw_map(ax_map, cfg, flight.layout, flight.wind_level, [(backend, flight, "-")])
     ax_map.set_title(f"{flight.detected}/{flight.goals} found, {flight.steps} steps, "
                      f"{flight.termination}", fontsize=9)
