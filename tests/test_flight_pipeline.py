@@ -35,6 +35,7 @@ from windscout.flight.pipeline import (
     EXIT_BACKEND_FAILED,
     EXIT_FLIGHT_DIED,
     EXIT_INTERRUPTED,
+    EXIT_TERMINATED,
     EXIT_TIMEOUT,
     EXIT_VISION_DIED,
     SHM_PREFIX,
@@ -402,17 +403,22 @@ def _children(pid: int, timeout_s: float = 60.0) -> list[int]:
     raise AssertionError("the pipeline's children did not start")
 
 
-def test_ctrl_c_stops_cleanly_and_keeps_the_log(run_dir, tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, EXIT_INTERRUPTED),
+                                       (signal.SIGTERM, EXIT_TERMINATED)])
+def test_ctrl_c_or_sigterm_stops_cleanly_and_keeps_the_log(run_dir, tmp_path, sig, code):
     out = tmp_path / "out"
     proc = _fly_process(run_dir, out, tmp_path / "legs")
     kids = _children(proc.pid)
     _legs_flown(tmp_path / "legs", 2)
-    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)  # as a terminal's Ctrl-C: the whole group
+    else:
+        os.kill(proc.pid, sig)  # as `kill PID` of the planner
     proc.join(10)
-    assert proc.exitcode == EXIT_INTERRUPTED
+    assert proc.exitcode == code
     assert not any(_alive(k) for k in kids) and _segments(proc.pid) == []
     assert 1 <= len(pd.read_parquet(out / LOG_FILE))  # the steps the planner finished
-    assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == EXIT_INTERRUPTED
+    assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == code
 
 
 def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):

@@ -7,12 +7,13 @@
 
 Exit codes: 0 the flights finished; 2 bad input; 3 the flight process died; 4 the vision
 process died; 5 a timeout (the backend or a process did not answer); 6 the backend raised;
-130 Ctrl-C. On a fault the flight log up to the last step flown is still written.
+130 Ctrl-C; 143 SIGTERM. On a fault the flight log up to the last step flown is still written.
 """
 
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -40,6 +41,14 @@ def _backend_options(items: list[str] | None) -> dict[str, Any]:
         except yaml.YAMLError:
             raise ConfigError(f"--option {item!r}: the value is not valid YAML") from None
     return options
+
+
+class _Terminated(BaseException):
+    """SIGTERM during a flight: stop as on Ctrl-C (not an Exception, so nothing swallows it)."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise _Terminated
 
 
 def fly_cmd(
@@ -74,7 +83,8 @@ def fly_cmd(
     the energy the backend measured beside the predicted; --json writes the flights as
     `evaluate --json` does, with "backend" and "measured" (per flight: energy_pct, energy_wh
     and energy_pct_per_step) added. Exit codes: 3 flight process died, 4 vision process died,
-    5 timeout, 6 backend error, 130 Ctrl-C; the log up to the last step is kept."""
+    5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM; the log up to the last step is
+    kept."""
     from windscout.agents.evaluate import check_agent_fits, json_safe
     from windscout.agents.io import load_agent
     from windscout.agents.training import training_levels
@@ -83,6 +93,7 @@ def fly_cmd(
     from windscout.flight.log import FlightRecorder, flight_figure
     from windscout.flight.pipeline import (
         EXIT_INTERRUPTED,
+        EXIT_TERMINATED,
         FlightFault,
         FlightPipeline,
         check_backend_name,
@@ -108,6 +119,7 @@ def fly_cmd(
     console.print(f"flying {saved.agent.algo} on {cfg.name} through the {backend} backend "
                   f"(winds {', '.join(f'{w:+g}' for w in levels)}, layout {layout})")
     with folder_writer(out) as tmp:
+        previous = signal.signal(signal.SIGTERM, _terminate)
         try:
             with pipe:
                 for w in levels:
@@ -117,6 +129,11 @@ def fly_cmd(
         except KeyboardInterrupt:
             fault = FlightFault(EXIT_INTERRUPTED, "interrupted (Ctrl-C); the processes were "
                                 "stopped and the log kept up to the last step")
+        except _Terminated:
+            fault = FlightFault(EXIT_TERMINATED, "terminated (SIGTERM); the processes were "
+                                "stopped and the log kept up to the last step")
+        finally:
+            signal.signal(signal.SIGTERM, previous)
         recorder.write(tmp / LOG_FILE)
         steps = recorder.frame()
         for n, flight in enumerate(recorder.flights):

@@ -23,7 +23,9 @@ within 2 s in all) and unlinks the segment; if the planner dies, each child sees
 change within `POLL_S` and exits, unlinking the segment. A backend that raises, or takes
 longer than its timeout, is reported to the planner. The planner raises `FlightFault` whose
 `exit_code` says what happened (`EXIT_CODES`); Ctrl-C (SIGINT) reaches only the planner (the
-children ignore it) and stops everything the same way (exit code 130).
+children ignore it) and stops everything the same way (exit code 130; `windscout fly` treats
+SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps no log: the children still
+stop and unlink the segment.
 
 The children are forked (the scenario and the ring's layout are inherited; each flight's
 backend is opened in the flight process from its name and options, which travel in the
@@ -63,6 +65,7 @@ EXIT_VISION_DIED = 4
 EXIT_TIMEOUT = 5
 EXIT_BACKEND_FAILED = 6
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 EXIT_CODES = {
     EXIT_OK: "the flights finished",
     EXIT_FLIGHT_DIED: "the flight process died",
@@ -70,6 +73,7 @@ EXIT_CODES = {
     EXIT_TIMEOUT: "the backend (or a process) did not answer within its timeout",
     EXIT_BACKEND_FAILED: "the backend raised an error",
     EXIT_INTERRUPTED: "interrupted (Ctrl-C)",
+    EXIT_TERMINATED: "terminated (SIGTERM)",
 }
 
 _FRAME_DTYPES = {"segmentation": np.uint8, "depth": np.float32, "scene": np.uint8}
