@@ -119,6 +119,8 @@ def test_grid_flight_is_evaluate_bit_for_bit(planar, agent, pipe):
         assert (legs["frames"] == planar.camera.frames_per_move).all()
         flown = legs[["flown_x_m", "flown_y_m", "flown_z_m"]].to_numpy()
         np.testing.assert_array_equal(flown, legs[["x_m", "y_m", "z_m"]].to_numpy())
+        # the grid's clock is the world model's flight time
+        assert steps[steps["frames"] > 0]["flown_time_s"].iloc[-1] == flight.flight_time_s
     assert pipe.stale == 0
 
 

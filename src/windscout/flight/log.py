@@ -6,8 +6,10 @@ Columns (`COLUMNS`): `flight` (index in the run), `wind_level`, `layout`, `step`
 `seq` (the pipeline's sequence number of the move, 0 when nothing was flown), `cell`,
 `action`, `action_name`, `x_m`, `y_m`, `z_m` (the cell reached, its centre), `flown_x_m`,
 `flown_y_m`, `flown_z_m` (the vehicle's true position at the last frame point of the leg, NaN
-when nothing was flown), `wind_x_mps`, `wind_y_mps`, `wind_z_mps` (the wind the backend
-measured there), `battery_pct` (the world model's battery after the step),
+when nothing was flown), `flown_time_s` (the backend's clock there, s since take-off),
+`attitude_qx`...`attitude_qw` (the vehicle's attitude there, body to world), `wind_x_mps`,
+`wind_y_mps`, `wind_z_mps` (the wind the backend measured there), `battery_pct` (the world
+model's battery after the step),
 `predicted_pct` (the move's energy, battery percent, `world.dynamics.step`'s),
 `measured_pct` (what the backend measured for the leg, battery percent),
 `predicted_total_pct`, `measured_total_pct`, `measured_wh` (since take-off), `reward`,
@@ -34,7 +36,8 @@ from windscout.world.grid import ACTION_NAMES
 from windscout.world.rollout import Rollout
 
 COLUMNS = ("flight", "wind_level", "layout", "step", "seq", "cell", "action", "action_name",
-           "x_m", "y_m", "z_m", "flown_x_m", "flown_y_m", "flown_z_m", "wind_x_mps",
+           "x_m", "y_m", "z_m", "flown_x_m", "flown_y_m", "flown_z_m", "flown_time_s",
+           "attitude_qx", "attitude_qy", "attitude_qz", "attitude_qw", "wind_x_mps",
            "wind_y_mps", "wind_z_mps", "battery_pct", "predicted_pct", "measured_pct",
            "predicted_total_pct", "measured_total_pct", "measured_wh", "reward", "new_labels",
            "detections", "detections_x_m", "detections_y_m", "vision_new", "frames",
@@ -73,7 +76,7 @@ class FlightRecorder:
         self._predicted += float(info["energy"])
         measured_pct = 0.0
         nan3 = (math.nan, math.nan, math.nan)
-        flown_xyz, wind = nan3, nan3
+        flown_xyz, wind, quat, at_s = nan3, nan3, nan3 + (math.nan,), math.nan
         positions = np.zeros((0, 2))
         if flown is not None and flown.telemetry is not None:
             t = flown.telemetry
@@ -82,6 +85,8 @@ class FlightRecorder:
             self._measured_j = float(t.energy_j)
             flown_xyz = tuple(float(v) for v in t.position_m)
             wind = tuple(float(v) for v in t.wind_mps)
+            quat = tuple(float(v) for v in t.attitude_quat)
+            at_s = float(t.time_s)
             positions = flown.positions_m
         x, y, z = (float(v) for v in tables.grid.centres_m[env.state.cell])
         self.rows.append({
@@ -91,6 +96,8 @@ class FlightRecorder:
             "action_name": ACTION_NAMES[action] if 0 <= action < len(ACTION_NAMES) else "",
             "x_m": x, "y_m": y, "z_m": z,
             "flown_x_m": flown_xyz[0], "flown_y_m": flown_xyz[1], "flown_z_m": flown_xyz[2],
+            "flown_time_s": at_s, "attitude_qx": quat[0], "attitude_qy": quat[1],
+            "attitude_qz": quat[2], "attitude_qw": quat[3],
             "wind_x_mps": wind[0], "wind_y_mps": wind[1], "wind_z_mps": wind[2],
             "battery_pct": float(info["battery"]), "predicted_pct": float(info["energy"]),
             "measured_pct": measured_pct, "predicted_total_pct": self._predicted,
