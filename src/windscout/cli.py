@@ -175,6 +175,9 @@ def _register_learning_commands() -> None:
     from windscout import cli_mission  # plan, score
 
     cli_mission.register(app)
+    from windscout import cli_fly  # fly
+
+    cli_fly.register(app)
 
 
 _register_learning_commands()
