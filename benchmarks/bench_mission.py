@@ -55,6 +55,7 @@ OPENCOVERAGE = "opencoverage==0.2.0"
 OC_ENV = HERE / ".venv-opencoverage"
 ALTITUDE_M = 30.0
 SIDE_OVERLAP = 0.5
+FORWARD_OVERLAP = 0.7  # windscout plan's default --front-overlap, passed to both
 SPEEDS_MPS = (4.0, 8.0)
 DIRECTIONS_DEG = (0.0, 90.0, 180.0, 270.0)
 QUICK_WINDS = ((0.0, 0.0), (8.0, 270.0))
@@ -120,13 +121,13 @@ def example_fields() -> list[Path]:
 
 def camera_job(vehicle: str) -> dict:
     """The footprint, trigger overlap and speed windscout's plan flies (for opencoverage)."""
-    from windscout.mission import sweep
+    from windscout.mission import field, sweep
 
     camera = sweep.paper_camera()
     across_m, along_m = camera.footprint_m(ALTITUDE_M)
     return {"altitude_m": ALTITUDE_M, "side_overlap": SIDE_OVERLAP,
-            "forward_overlap": sweep.FORWARD_OVERLAP, "footprint_across_m": across_m,
-            "footprint_along_m": along_m,
+            "forward_overlap": FORWARD_OVERLAP, "footprint_across_m": across_m,
+            "footprint_along_m": along_m, "no_fly_clearance_m": field.NO_FLY_CLEARANCE_M,
             "speed_mps": load_vehicle(vehicle).cruise_speed_mps}
 
 
@@ -160,7 +161,9 @@ def row(field: str, wind: str, planner: str, scored: dict, seconds: float, **ext
 
 
 def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], work: Path,
-              vehicle: str) -> list[dict]:
+              vehicle: str, failures: list[dict]) -> list[dict]:
+    """Plan and score every wind on `field`: one row per planner and wind. A pattern `score`
+    refuses goes to `failures` (windscout's own plan failing stops the benchmark)."""
     rows = []
     for speed, direction in winds:
         wind = wind_label(speed, direction)
@@ -168,8 +171,13 @@ def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], wor
         t0 = time.perf_counter()
         windscout("plan", str(field), "--wind", wind, "--vehicle", vehicle,
                   "--altitude", f"{ALTITUDE_M:g}", "--overlap", f"{SIDE_OVERLAP:g}",
-                  "--out", str(out))
+                  "--front-overlap", f"{FORWARD_OVERLAP:g}", "--out", str(out))
         plan_s = time.perf_counter() - t0
+        summary = json.loads((out / "summary.json").read_text())
+        spacings = {m["line_spacing_m"] for m in patterns["patterns"].values()}
+        if any(abs(s - summary["lane_spacing_m"]) > 1e-6 for s in spacings):
+            raise RuntimeError(f"{field.stem}: windscout's lanes are "
+                               f"{summary['lane_spacing_m']} m apart, opencoverage's {spacings}")
         t0 = time.perf_counter()
         scored = score(out / "mission.plan", field, wind, vehicle)
         rows.append(row(field.stem, wind, "windscout", scored, time.perf_counter() - t0,
@@ -181,7 +189,12 @@ def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], wor
                 continue  # no wind to align with
             meta = patterns["patterns"][key]
             t0 = time.perf_counter()
-            scored = score(Path(meta["file"]), field, wind, vehicle)
+            try:
+                scored = score(Path(meta["file"]), field, wind, vehicle)
+            except RuntimeError as exc:  # kept and printed: a mission score cannot read
+                failures.append({"field": field.stem, "wind": wind, "planner": name,
+                                 "error": str(exc)})
+                continue
             rows.append(row(field.stem, wind, name, scored, time.perf_counter() - t0,
                             over_no_fly_m=meta["over_no_fly_m"],
                             line_bearing_deg=meta["line_bearing_deg"],
@@ -253,6 +266,15 @@ def _ratio_line(label: str, comps: list[dict], key: str) -> None:
     mean = sum(c[key] for c in comps) / len(comps)
     print(f"{label}, per field: mean {mean:.3f}, best {min(c[key] for c in comps):.3f}, "
           f"worst {worst[key]:.3f} ({worst['field']})")
+
+
+def print_losses(comps: list[dict]) -> None:
+    """Every case where windscout spends more than the best pattern, or covers less."""
+    for c in sorted(comps, key=lambda c: -c["ratio_best"]):
+        if c["ratio_best"] > 1.0 or c["coverage_margin"] < -COVERAGE_SLACK:
+            print(f"windscout loses on {c['field']} at {c['wind']}: {c['windscout_wh']:.2f} Wh "
+                  f"vs {c['best_pattern']} {c['best_wh']:.2f} Wh ({c['ratio_best']:.4f}), "
+                  f"coverage {c['windscout_coverage']:.4f} vs best {c['best_coverage']:.4f}")
 
 
 def targets(comps: list[dict]) -> dict:
@@ -330,16 +352,20 @@ def main() -> None:
         patterns = make_patterns(oc_python, fields, work, directions, camera_job(args.vehicle))
         patterns_s = time.perf_counter() - t0
         print(f"opencoverage patterns for {len(fields)} fields: {patterns_s:.1f} s", flush=True)
-        rows = []
+        rows: list[dict] = []
+        failures: list[dict] = []
         for field in fields:
             t0 = time.perf_counter()
-            rows += run_field(field, patterns[field.stem], winds, work, args.vehicle)
+            rows += run_field(field, patterns[field.stem], winds, work, args.vehicle, failures)
             print(f"  {field.stem}: {len(winds)} winds planned and scored in "
                   f"{time.perf_counter() - t0:.1f} s", flush=True)
         comps = comparisons(rows)
         print_tables(rows, comps)
         t = targets(comps)
         print_targets(t)
+        print_losses(comps)
+        for f in failures:
+            print(f"score failed on {f['planner']} ({f['field']}, {f['wind']}): {f['error']}")
         total_s = time.perf_counter() - t_start
         print(f"\n{len(rows)} scores, {len(fields)} fields x {len(winds)} winds in "
               f"{total_s:.0f} s")
@@ -350,7 +376,8 @@ def main() -> None:
                 "fields": {f.stem: {"path": str(f), "area_m2": patterns[f.stem]["area_m2"]}
                            for f in fields},
                 "winds": [wind_label(*w) for w in winds], "targets": t,
-                "comparisons": comps, "rows": rows, "patterns_s": patterns_s,
+                "comparisons": comps, "rows": rows, "failures": failures,
+                "patterns_s": patterns_s,
                 "total_s": total_s}))
 
 

@@ -8,10 +8,11 @@ file imports nothing of windscout). JOB.json:
 
     {"field": "FIELD.geojson", "out": "DIR", "altitude_m": 30, "side_overlap": 0.5,
      "forward_overlap": 0.7, "footprint_across_m": 60, "footprint_along_m": 33.75,
-     "speed_mps": 22, "wind_from_deg": [0, 90, 180, 270]}
+     "speed_mps": 22, "no_fly_clearance_m": 5, "wind_from_deg": [0, 90, 180, 270]}
 
-For the field (the GeoJSON of issue 12 item 1: its polygon's holes and `"no_fly": true` polygons
-are cut out of the survey area; the `"home": true` point is the launch point) it calls
+For the field (the GeoJSON of issue 12 item 1: its polygon's holes and `"no_fly": true` polygons,
+grown by `no_fly_clearance_m`, are cut out of the survey area, as a survey tool's user draws an
+exclusion with a margin; the `"home": true` point is the launch point) it calls
 `opencoverage.plan(pattern=..., target="altitude", target_value=altitude_m)` with a pinhole
 camera whose footprint at `altitude_m` is `footprint_across_m` across the lines (the line
 spacing is that times 1 − side overlap, opencoverage's formula) for these patterns:
@@ -183,7 +184,8 @@ def _generate(job: dict) -> dict:
     field = Polygon(local(geo.exterior).exterior.coords,
                     [local(h).exterior.coords for h in geo.holes])
     no_fly = unary_union([local(r) for r in geo.no_fly] + [local(h) for h in geo.holes])
-    survey = field.difference(no_fly) if not no_fly.is_empty else field
+    clearance_m = float(job.get("no_fly_clearance_m", 0.0))
+    survey = field.difference(no_fly.buffer(clearance_m)) if not no_fly.is_empty else field
     if survey.geom_type != "Polygon":
         raise ValueError(f"{job['field']}: the survey area is a {survey.geom_type}; "
                          "opencoverage plans one polygon")
@@ -220,7 +222,7 @@ def _generate(job: dict) -> dict:
         rows[name] = {
             "file": str(file), "generator": f"opencoverage {oc.__version__} {pattern}",
             "wind_direction_deg": wind_deg if pattern == WIND_PATTERN else None,
-            "line_bearing_deg": round(line_bearing_deg(path), 3),
+            "line_bearing_deg": round(line_bearing_deg(path), 3) % 180.0,
             "line_spacing_m": mission.lateral_distance, "altitude_m": mission.flight_height,
             "waypoints": len(path), "path_m": flown.length,
             "over_no_fly_m": flown.intersection(no_fly).length if not no_fly.is_empty else 0.0,
