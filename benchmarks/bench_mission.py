@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import json
 import shutil
@@ -152,6 +153,29 @@ def score(mission: Path, field: Path, wind: str, vehicle: str) -> dict:
     return json.loads(out.read_text())
 
 
+@functools.cache
+def _no_fly(field: Path):
+    from windscout.mission.field import load_field
+
+    f = load_field(field)
+    return f, f.no_fly_union if f.no_fly else None
+
+
+def over_no_fly_m(field: Path, scored: dict) -> float:
+    """Metres of the scored legs (sorties' transits and returns included) over no-fly areas."""
+    from shapely.geometry import LineString
+
+    f, zone = _no_fly(field)
+    if zone is None:
+        return 0.0
+    ends = [(leg["from"], leg["to"]) for leg in scored["legs"]]
+    lat = [p[0] for e in ends for p in e]
+    lon = [p[1] for e in ends for p in e]
+    xy = f.to_xy(lon, lat).reshape(-1, 2, 2)
+    return float(sum(LineString(ab).intersection(zone).length for ab in xy if
+                     (ab[0] != ab[1]).any()))
+
+
 def row(field: str, wind: str, planner: str, scored: dict, seconds: float, **extra) -> dict:
     return {"field": field, "wind": wind, "planner": planner,
             "energy_wh": float(scored["energy_wh"]),
@@ -181,7 +205,9 @@ def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], wor
         t0 = time.perf_counter()
         scored = score(out / "mission.plan", field, wind, vehicle)
         rows.append(row(field.stem, wind, "windscout", scored, time.perf_counter() - t0,
-                        plan_s=plan_s, over_no_fly_m=float(scored.get("over_no_fly_m", 0.0)),
+                        plan_s=plan_s, plan_energy_wh=float(summary["energy_wh"]),
+                        lane_heading_deg=summary["pattern"]["lane_heading_deg"],
+                        over_no_fly_m=over_no_fly_m(field, scored),
                         generator="windscout plan (best-sweep)"))
         for name in PATTERNS:
             key = name if name != "wind-aligned" else f"wind-aligned@{direction:g}"
@@ -196,7 +222,7 @@ def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], wor
                                  "error": str(exc)})
                 continue
             rows.append(row(field.stem, wind, name, scored, time.perf_counter() - t0,
-                            over_no_fly_m=meta["over_no_fly_m"],
+                            over_no_fly_m=over_no_fly_m(field, scored),
                             line_bearing_deg=meta["line_bearing_deg"],
                             generator=meta["generator"]))
     return rows
@@ -364,6 +390,11 @@ def main() -> None:
         t = targets(comps)
         print_targets(t)
         print_losses(comps)
+        ws_rows = [r for r in rows if r["planner"] == "windscout"]
+        drift = max(abs(r["energy_wh"] - r["plan_energy_wh"]) for r in ws_rows)
+        print(f"score of windscout's mission.plan vs plan's own summary.json: largest "
+              f"difference {drift:.2g} Wh over {len(ws_rows)} plans; plan took "
+              f"{sum(r['plan_s'] for r in ws_rows) / len(ws_rows):.1f} s on average")
         for f in failures:
             print(f"score failed on {f['planner']} ({f['field']}, {f['wind']}): {f['error']}")
         total_s = time.perf_counter() - t_start
