@@ -170,3 +170,12 @@ def test_targets_judge_each_case():
     assert not worse["coverage"]["met"]  # 0.98 < 1.0 - 0.01
     assert not worse["energy_vs_best"]["met"]  # 110 > 100
     assert not worse["energy_vs_wind_aligned_8mps"]["met"]  # 110 / 150 = 0.73 > 0.70
+
+
+def test_random_fields_load_in_windscout(written):
+    field_module = pytest.importorskip("windscout.mission.field")  # the plan/score branch
+    for i, path in enumerate(written):
+        field = mission_fields.random_field(0, i)
+        loaded = field_module.load_field(path)
+        assert len(loaded.no_fly) == (field.no_fly is not None)
+        assert loaded.target.area == pytest.approx(field.area_ha * 1e4, rel=1e-3)
