@@ -10,9 +10,9 @@ file imports nothing of windscout). JOB.json:
      "forward_overlap": 0.7, "footprint_across_m": 60, "footprint_along_m": 33.75,
      "speed_mps": 22, "no_fly_clearance_m": 5, "wind_from_deg": [0, 90, 180, 270]}
 
-For the field (the GeoJSON of issue 12 item 1: its polygon's holes and `"no_fly": true` polygons,
-grown by `no_fly_clearance_m`, are cut out of the survey area, as a survey tool's user draws an
-exclusion with a margin; the `"home": true` point is the launch point) it calls
+For the field (the GeoJSON of issue 12 item 1: its polygon's holes and `"no_fly": true`
+polygons, grown by `no_fly_clearance_m`, are cut out of the survey area, as a survey tool's user
+draws an exclusion with a margin; the `"home": true` point is the launch point) it calls
 `opencoverage.plan(pattern=..., target="altitude", target_value=altitude_m)` with a pinhole
 camera whose footprint at `altitude_m` is `footprint_across_m` across the lines (the line
 spacing is that times 1 − side overlap, opencoverage's formula) for these patterns:
@@ -31,15 +31,20 @@ lat/lon at the flight height (here the same projection through one pyproj transf
 function builds one per point, ~30 ms each). Its own writer (`save_qgc`) writes "QGC WPL 120"
 without a home line, a take-off or a return (it ends on an unlimited loiter), so the path is
 written here, as a survey tool's mission: `write_waypoints` (QGC WPL 110, tab-separated, 8
-decimals). What opencoverage does not do and is kept as it is (the patterns are measured as it
-makes them): it sweeps the holes' and notches' gaps in a straight line (a line that crosses a
-no-fly area flies over it; `patterns.json` counts those metres), it always starts at the first
-line's low end, and its first line lies on the field's extreme vertex. Consecutive repeated
-points (a line touching the field at one vertex gives one) are dropped.
+decimals). opencoverage sweeps the holes' and notches' gaps in a straight line: a leg across a
+no-fly area flies over it, which no survey may do (and `windscout score` cannot split a mission
+into sorties where a battery ends over one: it finds no way home), so every leg that crosses the
+grown no-fly areas — the transit from home and the way back included — is rerouted here by
+`detour` along their boundary, the shorter way (shapely; `patterns.json` gives the metres added
+and the metres opencoverage's own path flew over no-fly areas). The rest is kept as opencoverage
+makes it: it always starts at the first line's low end, its first line lies on the field's
+extreme vertex, and it crosses a notch outside the field in a straight line. Consecutive
+repeated points (a line touching the field at one vertex gives one) are dropped.
 
 Writes DIR/<pattern>.waypoints and DIR/patterns.json: per pattern its file, the line bearing
-(deg, 0–180), waypoint count, path length (m, home to home), metres over no-fly areas (home to
-home) and outside the field (first to last survey point).
+(deg, 0–180), waypoint count, path length (m, home to home), the detours' metres, metres over
+no-fly areas (home to home) before and after the detours, and opencoverage's metres outside the
+field's outline.
 """
 
 from __future__ import annotations
@@ -110,31 +115,41 @@ def _wpl_line(index: int, frame: int, command: int, params: tuple[float, ...],
 
 def waypoints_text(home_latlon: tuple[float, float], path_latlon: np.ndarray,
                    altitude_m: float, speed_mps: float | None = None,
-                   trigger_m: float | None = None) -> str:
+                   trigger_m: float | None = None, lead_latlon: np.ndarray | None = None,
+                   return_latlon: np.ndarray | None = None) -> str:
     """A survey mission as "QGC WPL 110" text (tab-separated, CRLF like QGroundControl's).
 
     Item 0 is home (absolute frame, altitude 0), then a take-off to `altitude_m` above home,
-    optionally the cruise speed (`speed_mps`, MAV_CMD_DO_CHANGE_SPEED), the first survey point,
+    optionally the cruise speed (`speed_mps`, MAV_CMD_DO_CHANGE_SPEED), the way out
+    (`lead_latlon`, camera off), the first survey point,
     the camera trigger distance (`trigger_m`, on at the first point and off at the last),
-    every survey point at `altitude_m` relative to home, and a return to launch.
-    `path_latlon`: (n, 2) latitude, longitude in degrees, n ≥ 1.
+    every survey point at `altitude_m` relative to home, the points of the way back
+    (`return_latlon`, camera off) and a return to launch.
+    `path_latlon`: (n, 2) latitude, longitude in degrees, n ≥ 1; the others (k, 2).
     """
     pts = np.asarray(path_latlon, dtype=float)
+    lead, back = (np.zeros((0, 2)) if x is None else np.asarray(x, float).reshape(-1, 2)
+                  for x in (lead_latlon, return_latlon))
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
         raise ValueError(f"path_latlon must be (n >= 1, 2), got shape {pts.shape}")
-    if not (np.all(np.abs(pts[:, 0]) <= 90) and np.all(np.abs(pts[:, 1]) <= 180)):
+    every = np.vstack([pts, lead, back])
+    if not (np.all(np.abs(every[:, 0]) <= 90) and np.all(np.abs(every[:, 1]) <= 180)):
         raise ValueError("path_latlon has a latitude outside ±90° or a longitude outside ±180°")
     hlat, hlon = home_latlon
     items = [(FRAME_GLOBAL, NAV_WAYPOINT, (0, 0, 0, 0), hlat, hlon, 0.0),
              (FRAME_RELATIVE_ALT, NAV_TAKEOFF, (0, 0, 0, 0), hlat, hlon, altitude_m)]
     if speed_mps is not None:
         items.append((FRAME_MISSION, DO_CHANGE_SPEED, (1, speed_mps, -1, 0), 0, 0, 0))
+    for lat, lon in lead:
+        items.append((FRAME_RELATIVE_ALT, NAV_WAYPOINT, (0, 0, 0, 0), lat, lon, altitude_m))
     for k, (lat, lon) in enumerate(pts):
         items.append((FRAME_RELATIVE_ALT, NAV_WAYPOINT, (0, 0, 0, 0), lat, lon, altitude_m))
         if trigger_m is not None and k == 0:
             items.append((FRAME_MISSION, DO_SET_CAM_TRIGG_DIST, (trigger_m, 0, 1, 0), 0, 0, 0))
     if trigger_m is not None:
         items.append((FRAME_MISSION, DO_SET_CAM_TRIGG_DIST, (0, 0, 0, 0), 0, 0, 0))
+    for lat, lon in back:
+        items.append((FRAME_RELATIVE_ALT, NAV_WAYPOINT, (0, 0, 0, 0), lat, lon, altitude_m))
     items.append((FRAME_RELATIVE_ALT, NAV_RETURN_TO_LAUNCH, (0, 0, 0, 0), 0, 0, 0))
     lines = [WPL_HEADER] + [_wpl_line(i, *item, current=int(i == 0))
                             for i, item in enumerate(items)]
@@ -166,6 +181,61 @@ def line_bearing_deg(path_xy: np.ndarray) -> float:
     return math.degrees(math.atan2(d[k, 0], d[k, 1])) % 180.0
 
 
+def _around(ring, p, q) -> np.ndarray:
+    """(k, 2) the shorter way along closed `ring` (a LineString) from point p to point q."""
+    from shapely.ops import substring
+
+    length = ring.length
+    dp, dq = ring.project(p), ring.project(q)
+
+    def forward(d0: float, d1: float) -> np.ndarray:  # along the ring's direction, wrapping
+        if d1 >= d0:
+            return np.asarray(substring(ring, d0, d1).coords)
+        return np.vstack([np.asarray(substring(ring, d0, length).coords),
+                          np.asarray(substring(ring, 0.0, d1).coords)])
+
+    ahead = forward(dp, dq)
+    back = forward(dq, dp)[::-1]
+    lengths = [np.hypot(*np.diff(w, axis=0).T).sum() for w in (ahead, back)]
+    return ahead if lengths[0] <= lengths[1] else back
+
+
+def detour(path_xy: np.ndarray, zone) -> np.ndarray:
+    """(m, 2) `path_xy` (n, 2, m) with every leg that crosses `zone` (a shapely (Multi)Polygon:
+    the no-fly areas grown by the clearance) replaced by the shorter way along the boundary
+    of each part it crosses; legs that only touch it or run along its edge are kept. The ends
+    stay."""
+    from shapely.geometry import LineString, Point
+
+    parts = [] if zone is None or zone.is_empty else list(getattr(zone, "geoms", [zone]))
+    inners = [z.buffer(-0.01) for z in parts]
+    out = [np.asarray(path_xy[0], float)]
+    for b in np.asarray(path_xy, float)[1:]:
+        a = out[-1]
+        for _ in range(len(parts) + 1):  # one part at a time, nearest crossing first
+            leg = LineString([a, b])
+            crossed = []
+            for z, inner in zip(parts, inners):
+                if leg.intersection(inner).length > 0.01:  # through it, not along its edge
+                    cut = leg.intersection(z)
+                    ends = [Point(c) for piece in getattr(cut, "geoms", [cut])
+                            for c in piece.coords]
+                    crossed.append((min(leg.project(e) for e in ends), z, ends))
+            if not crossed:
+                break
+            _, z, ends = min(crossed, key=lambda c: c[0])
+            p, q = min(ends, key=leg.project), max(ends, key=leg.project)
+            out.extend(_around(z.exterior, p, q))
+            a = out[-1]
+        out.append(b)
+    return drop_repeats(np.vstack(out))
+
+
+def _index(flown: np.ndarray, point: np.ndarray, which: int) -> int:
+    """Index in `flown` of the first (which=0) or last (-1) point equal to `point`."""
+    return int(np.flatnonzero(np.hypot(*(flown - point).T) < REPEAT_M)[which])
+
+
 def _generate(job: dict) -> dict:
     import opencoverage as oc
     from opencoverage.io.coords import _local_crs, geodetics_to_local_polygon
@@ -185,7 +255,8 @@ def _generate(job: dict) -> dict:
                     [local(h).exterior.coords for h in geo.holes])
     no_fly = unary_union([local(r) for r in geo.no_fly] + [local(h) for h in geo.holes])
     clearance_m = float(job.get("no_fly_clearance_m", 0.0))
-    survey = field.difference(no_fly.buffer(clearance_m)) if not no_fly.is_empty else field
+    grown = no_fly.buffer(clearance_m) if not no_fly.is_empty else None
+    survey = field.difference(grown) if grown is not None else field
     if survey.geom_type != "Polygon":
         raise ValueError(f"{job['field']}: the survey area is a {survey.geom_type}; "
                          "opencoverage plans one polygon")
@@ -211,23 +282,31 @@ def _generate(job: dict) -> dict:
                           lateral_overlap=job["side_overlap"],
                           forward_overlap=job["forward_overlap"], target="altitude",
                           target_value=h, reference=ref, wind_direction_deg=wind_deg)
-        path = drop_repeats(np.asarray(mission.path, dtype=float))
-        lon, lat = to_geo.transform(path[:, 0], path[:, 1])  # = its path_to_geodetics
-        latlon = np.column_stack([lat, lon])
+        raw = drop_repeats(np.asarray(mission.path, dtype=float))
+        # Legs over a no-fly area (opencoverage flies straight over them) go around it.
+        flown = detour(np.vstack([home_xy, raw, home_xy]), grown)
+        first, last = _index(flown, raw[0], 0), _index(flown, raw[-1], -1)
+        lon, lat = to_geo.transform(flown[:, 0], flown[:, 1])
+        latlon = np.column_stack([lat, lon])  # = opencoverage's path_to_geodetics
         file = write_waypoints(out / f"{name}.waypoints",
-                               (geo.home_lonlat[1], geo.home_lonlat[0]), latlon,
-                               mission.flight_height, speed_mps=job["speed_mps"],
-                               trigger_m=mission.forward_distance)
-        flown = LineString(np.vstack([home_xy, path, home_xy]))
+                               (geo.home_lonlat[1], geo.home_lonlat[0]),
+                               latlon[first:last + 1], mission.flight_height,
+                               speed_mps=job["speed_mps"], trigger_m=mission.forward_distance,
+                               lead_latlon=latlon[1:first], return_latlon=latlon[last + 1:-1])
+        raw_flown = LineString(np.vstack([home_xy, raw, home_xy]))
+        flown = LineString(flown)
         rows[name] = {
             "file": str(file), "generator": f"opencoverage {oc.__version__} {pattern}",
             "wind_direction_deg": wind_deg if pattern == WIND_PATTERN else None,
-            "line_bearing_deg": round(line_bearing_deg(path), 3) % 180.0,
+            "line_bearing_deg": round(line_bearing_deg(raw), 3) % 180.0,
             "line_spacing_m": mission.lateral_distance, "altitude_m": mission.flight_height,
-            "waypoints": len(path), "path_m": flown.length,
+            "waypoints": len(latlon) - 2, "path_m": flown.length,
+            "detour_m": flown.length - raw_flown.length,
+            "opencoverage_over_no_fly_m": raw_flown.intersection(no_fly).length
+            if not no_fly.is_empty else 0.0,
             "over_no_fly_m": flown.intersection(no_fly).length if not no_fly.is_empty else 0.0,
-            "outside_field_m": LineString(path).difference(field.buffer(0.01)).length
-            if len(path) > 1 else 0.0,
+            "outside_field_m": LineString(raw).difference(
+                Polygon(field.exterior).buffer(0.01)).length if len(raw) > 1 else 0.0,
         }
     summary = {"field": job["field"], "opencoverage": oc.__version__,
                "area_m2": survey.area, "patterns": rows}

@@ -17,7 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink import mavwp
 from pyproj import Geod, Transformer
-from shapely.geometry import Point, Polygon
+from shapely.geometry import LineString, Point, Polygon
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
@@ -179,3 +179,32 @@ def test_random_fields_load_in_windscout(written):
         loaded = field_module.load_field(path)
         assert len(loaded.no_fly) == (field.no_fly is not None)
         assert loaded.target.area == pytest.approx(field.area_ha * 1e4, rel=1e-3)
+
+
+def test_detour_goes_around_the_no_fly_area_and_keeps_the_ends():
+    pond = Point(0, 0).buffer(50.0, 16)
+    barn = Polygon([(200, -20), (240, -20), (240, 20), (200, 20)])
+    zone = pond.union(barn).buffer(5.0)
+    path = np.array([[-100, 0], [300, 0], [300, 100], [-100, 100]], float)
+    out = mission_patterns.detour(path, zone)
+    assert out[0].tolist() == path[0].tolist() and out[-1].tolist() == path[-1].tolist()
+    legs = [LineString(out[i:i + 2]) for i in range(len(out) - 1)]
+    assert all(leg.intersection(zone.buffer(-0.01)).length < 1e-6 for leg in legs)
+    # around each part the shorter way: at most half of each grown ring on top of the line
+    extra = sum(leg.length for leg in legs) - 800.0
+    assert 0 < extra <= 0.5 * (pond.buffer(5).length + barn.buffer(5).length)
+    assert np.array_equal(mission_patterns.detour(path[2:], zone), path[2:])  # clear: kept
+    assert np.array_equal(mission_patterns.detour(path, None), path)
+
+
+def test_waypoints_way_out_and_back_fly_with_the_camera_off(tmp_path):
+    lead, survey, back = (np.array([[52.0 + d, 5.0]]) for d in (0.001, 0.002, 0.003))
+    survey = np.vstack([survey, survey + [0.0, 0.001]])
+    file = mission_patterns.write_waypoints(tmp_path / "m.waypoints", (52.0, 5.0), survey, 30.0,
+                                            trigger_m=10.0, lead_latlon=lead,
+                                            return_latlon=back)
+    items = _load(file)
+    order = [(w.command, round(w.x, 3)) for w in items[2:]]
+    assert order == [(16, 52.001), (16, 52.002), (206, 0.0), (16, 52.002), (206, 0.0),
+                     (16, 52.003), (20, 0.0)]
+    assert [w.param1 for w in items if w.command == 206] == [10.0, 0.0]
