@@ -3,7 +3,7 @@
     python benchmarks/bench_mission.py [--quick] [--fields N] [--json] [--out DIR]
 
 Fields: the example field shipped with windscout (`windscout/data/fields/*.geojson`) and N
-random fields (`mission_fields.py`, seed `--seed`: convex and concave, 12–45 ha, some with a
+random fields (`random_fields.py`, seed `--seed`: convex and concave, 12–45 ha, some with a
 no-fly area). Winds: calm once, then 4 and 8 m/s from 0, 90, 180 and 270° (--quick: the example
 field and 2 random fields, calm and 8 m/s from 270°).
 
@@ -52,7 +52,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 sys.path.insert(0, str(HERE))
 
-from mission_fields import write_random_fields  # noqa: E402
+from random_fields import write_random_fields  # noqa: E402
 from windscout.physics.vehicle import load_vehicle  # noqa: E402
 
 OPENCOVERAGE = "opencoverage==0.2.0"

@@ -22,8 +22,8 @@ from shapely.geometry import LineString, Point, Polygon
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import bench_mission  # noqa: E402
-import mission_fields  # noqa: E402
 import mission_patterns  # noqa: E402
+import random_fields  # noqa: E402
 
 GEOD = Geod(ellps="WGS84")
 N_FIELDS = 10
@@ -81,7 +81,7 @@ def test_drop_repeats_and_line_bearing():
 
 
 def _local(doc_ring: list, centre: tuple[float, float]) -> np.ndarray:
-    t = Transformer.from_crs("EPSG:4326", mission_fields._local_crs(*centre), always_xy=True)
+    t = Transformer.from_crs("EPSG:4326", random_fields._local_crs(*centre), always_xy=True)
     ring = np.asarray(doc_ring)
     return np.column_stack(t.transform(ring[:, 0], ring[:, 1]))
 
@@ -89,13 +89,13 @@ def _local(doc_ring: list, centre: tuple[float, float]) -> np.ndarray:
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("fields")
-    return mission_fields.write_random_fields(out, N_FIELDS, seed=0)
+    return random_fields.write_random_fields(out, N_FIELDS, seed=0)
 
 
 def test_random_fields_are_valid_farm_fields(written):
     kinds = set()
     for i, path in enumerate(written):
-        field = mission_fields.random_field(0, i)
+        field = random_fields.random_field(0, i)
         doc = json.loads(path.read_text())
         polys = [f for f in doc["features"] if f["geometry"]["type"] == "Polygon"]
         homes = [f for f in doc["features"] if f["properties"].get("home")]
@@ -122,7 +122,7 @@ def test_random_fields_are_valid_farm_fields(written):
         assert not Polygon(exterior).contains(home)
         assert 10.0 <= Polygon(exterior).exterior.distance(home) <= 45.0
         for zone in no_fly:
-            assert Polygon(exterior).buffer(-mission_fields.HOLE_MARGIN_M + 1).contains(zone)
+            assert Polygon(exterior).buffer(-random_fields.HOLE_MARGIN_M + 1).contains(zone)
         kinds.add((concave, bool(holes), len(no_fly) > len(holes)))
     # convex and concave, a hole in the polygon and a separate no-fly polygon all occur
     assert {(False, False, False), (True, False, False), (False, True, False),
@@ -130,14 +130,14 @@ def test_random_fields_are_valid_farm_fields(written):
 
 
 def test_random_fields_are_seeded_per_index(written):
-    again = mission_fields.to_geojson(mission_fields.random_field(0, 3))
+    again = random_fields.to_geojson(random_fields.random_field(0, 3))
     assert json.loads(written[3].read_text()) == json.loads(json.dumps(again))
-    assert again != mission_fields.to_geojson(mission_fields.random_field(1, 3))
+    assert again != random_fields.to_geojson(random_fields.random_field(1, 3))
 
 
 def test_pattern_reader_sees_what_the_generator_wrote(written):
     for i, path in enumerate(written):
-        field = mission_fields.random_field(0, i)
+        field = random_fields.random_field(0, i)
         geo = mission_patterns.read_field(path)
         assert len(geo.holes) == (field.no_fly is not None and not field.hole_as_feature)
         assert len(geo.no_fly) == (field.no_fly is not None and field.hole_as_feature)
@@ -146,7 +146,7 @@ def test_pattern_reader_sees_what_the_generator_wrote(written):
 
 
 def test_pattern_reader_rejects_a_field_without_home(tmp_path):
-    doc = mission_fields.to_geojson(mission_fields.random_field(0, 0))
+    doc = random_fields.to_geojson(random_fields.random_field(0, 0))
     doc["features"] = [f for f in doc["features"] if not f["properties"].get("home")]
     path = tmp_path / "f.geojson"
     path.write_text(json.dumps(doc))
@@ -175,7 +175,7 @@ def test_targets_judge_each_case():
 def test_random_fields_load_in_windscout(written):
     field_module = pytest.importorskip("windscout.mission.field")  # the plan/score branch
     for i, path in enumerate(written):
-        field = mission_fields.random_field(0, i)
+        field = random_fields.random_field(0, i)
         loaded = field_module.load_field(path)
         assert len(loaded.no_fly) == (field.no_fly is not None)
         assert loaded.target.area == pytest.approx(field.area_ha * 1e4, rel=1e-3)

@@ -1,6 +1,6 @@
 """Random survey fields for bench_mission: seeded farm-sized polygons as GeoJSON.
 
-    python benchmarks/mission_fields.py OUT_DIR [--fields 10] [--seed 0]
+    python benchmarks/random_fields.py OUT_DIR [--fields 10] [--seed 0]
 
 Field i of seed s is drawn from `numpy.random.default_rng([s, i])`, so field 3 is the same
 whether 4 or 10 fields are asked for. Each field is an irregular convex polygon of 4–7 vertices
