@@ -32,14 +32,13 @@ function builds one per point, ~30 ms each). Its own writer (`save_qgc`) writes 
 without a home line, a take-off or a return (it ends on an unlimited loiter), so the path is
 written here, as a survey tool's mission: `write_waypoints` (QGC WPL 110, tab-separated, 8
 decimals). opencoverage sweeps the holes' and notches' gaps in a straight line: a leg across a
-no-fly area flies over it, which no survey may do (and `windscout score` cannot split a mission
-into sorties where a battery ends over one: it finds no way home), so every leg that crosses the
-grown no-fly areas — the transit from home and the way back included — is rerouted here by
-`detour` along their boundary, the shorter way (shapely; `patterns.json` gives the metres added
-and the metres opencoverage's own path flew over no-fly areas). The rest is kept as opencoverage
-makes it: it always starts at the first line's low end, its first line lies on the field's
-extreme vertex, and it crosses a notch outside the field in a straight line. Consecutive
-repeated points (a line touching the field at one vertex gives one) are dropped.
+no-fly area flies over it, which no survey may do, so every leg that crosses the grown no-fly
+areas — the transit from home and the way back included — is rerouted here by `detour` along
+their boundary, the shorter way (shapely; `patterns.json` gives the metres added and the metres
+opencoverage's own path flew over no-fly areas). The rest is kept as opencoverage makes it: it
+always starts at the first line's low end, its first line lies on the field's extreme vertex,
+and it crosses a notch outside the field in a straight line. Consecutive repeated points (a line
+touching the field at one vertex gives one) are dropped.
 
 Writes DIR/<pattern>.waypoints and DIR/patterns.json: per pattern its file, the line bearing
 (deg, 0–180), waypoint count, path length (m, home to home), the detours' metres, metres over
