@@ -361,6 +361,9 @@ def _fly_cli(args: list[str]) -> None:
     """`windscout fly ARGS` as from a terminal: its own process group (the session a
     terminal's Ctrl-C reaches), the real entry point (`windscout.cli.main`)."""
     os.setsid()
+    # A new interpreter raises KeyboardInterrupt on SIGINT; a fork inherits whatever handler
+    # an earlier test in this worker left (a library may reset it), so state it here.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.argv = ["windscout", "fly", *args]
     from windscout.cli import main
 
