@@ -245,3 +245,37 @@ def test_bad_use_is_refused_with_a_message():
     with pytest.raises(BackendTimeout):
         backend.fly_leg(np.array([[24.0, 8.0, ALT_M]]), 8.0, (), timeout_s=0.0)
     assert paper_quad_params()["k_d"] > 0  # rotor drag: what makes headwinds cost more
+
+
+def test_the_pipeline_geolocates_a_body_camera_along_its_tilt():
+    """A crosswind leg (5 m/s toward +x, flying +y at 8 m/s) over the ball at (40, 24) with
+    the body-fixed camera: the vehicle banks ~14°, so the nadir formula would put the ball
+    metres off; the vision process geolocates with the capture's rotation and finds it within
+    0.3 m — the same detections as the backend's frames geolocated in this process."""
+    from windscout.flight.pipeline import FlightPipeline
+
+    cfg = _cfg()
+    start = np.array([40.0, 12.0, ALT_M])
+    points = np.array([[40.0, 24.0, ALT_M], [40.0, 32.0, ALT_M]])
+    with FlightPipeline(cfg, "rotorpy", options={"camera": "body"}) as pipe:
+        pipe.begin(0.5, 0, start)
+        result = pipe.fly_move(points, 8.0)
+    balls = RotorpyBackend(cfg, wind_level=0.5).balls.positions_m
+    assert len(result.positions_m) >= 1
+    for found in result.positions_m:
+        assert np.linalg.norm(balls - found, axis=1).min() < 0.3
+    assert np.linalg.norm(result.positions_m - [40.0, 24.0], axis=1).min() < 0.3
+    # The same flight in this process: the frames are tilted, the nadir formula is off.
+    backend = RotorpyBackend(cfg, wind_level=0.5, camera="body")
+    backend.take_off(start)
+    captures = backend.fly_leg(points, 8.0, ("segmentation",), 60.0)
+    detector = ColourDetector(backend.camera)
+    tilted, flat = [], []
+    for cap in captures:
+        seg, tel = cap.frames["segmentation"], cap.telemetry
+        tilted.append(detector.detect(seg, tel.position_m, backend.camera_rotation(tel))
+                      .positions_m)
+        flat.append(detector.detect(seg, tel.position_m).positions_m)
+    np.testing.assert_array_equal(np.concatenate(tilted), result.positions_m)
+    flat = np.concatenate(flat)
+    assert len(flat) and np.linalg.norm(balls[None] - flat[:, None], axis=2).min() > 2.0

@@ -9,6 +9,9 @@ returns the detections), in step through shared memory and small pipes.
        └◄──detections(seq, ground positions, new labels, telemetry)─────────────────────┘
 
 The leg's telemetry rides with its frames through vision, so the planner wakes once per move.
+Each frame's true pose travels with it: the position, and the camera's rotation when the
+backend's camera is body-fixed (the backend's `camera_rotation(telemetry)`, None for a
+gimbal-stabilised nadir camera), so vision geolocates a tilted frame along its tilted rays.
 
 Frames travel through one `multiprocessing.shared_memory` segment (`FrameRing`, named
 `windscout-<pid>-<token>`, a ring of slots of every requested stream); the pipes carry only
@@ -249,6 +252,18 @@ def _unwire(w: tuple | None) -> Telemetry | None:
                      energy_j=w[14], energy_pct=w[15])
 
 
+def _camera_rotation(backend: Any, telemetry: Telemetry) -> tuple[float, ...] | None:
+    """The camera's rotation at a capture, as 9 floats (the (3, 3) matrix row by row,
+    nadir camera frame to world, `vision.camera.as_rotation`) when the backend's camera is
+    tilted (a body-fixed one: `camera_rotation(telemetry)` of the backend returns it); None
+    for a gimbal-stabilised nadir camera or a backend without the method."""
+    rotate = getattr(backend, "camera_rotation", None)
+    rotation = rotate(telemetry) if rotate is not None else None
+    if rotation is None:
+        return None
+    return tuple(np.asarray(rotation, float).reshape(9).tolist())
+
+
 def _bad_frames(frames: dict[str, np.ndarray], views: dict[str, np.ndarray],
                 streams: Sequence[str]) -> str:
     """Why a capture's frames do not fit the ring's slot ("" when they do)."""
@@ -324,7 +339,8 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                 for stream in streams:
                     views[stream][...] = capture.frames[stream]
                 items.append((frame_no, slot,
-                              np.asarray(capture.telemetry.position_m, float).tolist()))
+                              np.asarray(capture.telemetry.position_m, float).tolist(),
+                              _camera_rotation(backend, capture.telemetry)))
                 frame_no += 1
             if len(items) < len(captures):
                 continue  # a frame did not fit: reported above
@@ -346,7 +362,8 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                  det: connection.Connection, spec: RingSpec, parent_pid: int,
                  cfg: ScenarioConfig) -> None:
     """The vision process: segment each frame in the ring, connected components, geolocate
-    (`vision.detect.ColourDetector`, the environment's detector), label
+    (`vision.detect.ColourDetector`, the environment's detector, from the capture's true
+    position and, for a tilted body-fixed camera, its rotation), label
     (`world.labels.LabelSet`), and send the move's detections back."""
     _quiet_children()
     from windscout.world.labels import LabelSet
@@ -375,9 +392,13 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
             _, seq, items, telemetry, flown_s = frames.recv()
             started = time.perf_counter()
             found = []
-            for frame_no, slot, pose_m in items:
-                positions = detector.detect(ring.views[slot]["segmentation"],
-                                            np.array(pose_m)).positions_m
+            for frame_no, slot, pose_m, rotation in items:
+                seg = ring.views[slot]["segmentation"]
+                if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
+                    positions = detector.detect(seg, np.array(pose_m)).positions_m
+                else:
+                    positions = detector.detect(seg, np.array(pose_m),
+                                                np.array(rotation).reshape(3, 3)).positions_m
                 if len(positions):
                     found.append(positions)
                 ring.released[0] = frame_no + 1
