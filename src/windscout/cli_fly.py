@@ -19,11 +19,12 @@ from typing import Annotated, Any
 
 import typer
 
-from windscout.cli_options import JsonOption, ScenarioArg, SetOption, WindOption, console
+from windscout.cli_options import JsonOption, SetOption, console
 from windscout.errors import ConfigError
 
 LOG_FILE = "flight.parquet"
 SUMMARY_FILE = "fly.json"
+MISSION_LOG_FILE = "mission-legs.parquet"
 
 
 def _backend_options(items: list[str] | None) -> dict[str, Any]:
@@ -52,18 +53,42 @@ def _terminate(signum: int, frame: Any) -> None:
 
 
 def fly_cmd(
-    scenario: ScenarioArg,
-    agent: Annotated[Path, typer.Option(help="The --out folder of `windscout train` (or its "
-                                        "agent.npz): the plan to fly.")],
     out: Annotated[Path, typer.Option(help=f"Folder for {LOG_FILE} (one row per step: pose, "
                                       "wind, predicted and measured energy, detections, "
                                       f"timings), a figure per flight and {SUMMARY_FILE}; "
+                                      f"with --mission {MISSION_LOG_FILE} (one row per leg: "
+                                      f"flown and predicted energy) and {SUMMARY_FILE}; "
                                       "replaced as a whole when the run ends.")],
+    scenario: Annotated[str | None, typer.Argument(
+        help="A preset name (see `windscout scenarios`) or a YAML file; not with "
+             "--mission.")] = None,
+    agent: Annotated[Path | None, typer.Option(
+        help="The --out folder of `windscout train` (or its agent.npz): the plan to fly "
+             "(not with --mission).")] = None,
     backend: Annotated[str, typer.Option(
         help="What flies the vehicle: grid (the simulator itself: exactly evaluate's "
         "flight), rotorpy (a 6-DoF quadrotor in the scenario's wind) or airsim "
-        "(AirSim/Colosseum), or module:Factory of your own FlightBackend.")] = "grid",
-    wind: WindOption = None,
+        "(AirSim/Colosseum), or module:Factory of your own FlightBackend. --mission "
+        "flies on rotorpy.")] = "grid",
+    wind: Annotated[str | None, typer.Option(
+        help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1); with --mission the "
+             "forecast SPEED@FROM (m/s, degrees it blows from; e.g. 6@250).")] = None,
+    mission: Annotated[Path | None, typer.Option(
+        help="Fly an exported mission instead of an agent: a mission-sortie-N.plan, "
+             "mission.plan (split into sorties as `windscout score` splits it) or the --out "
+             "folder of `windscout plan` (its sortie files in order), and report the energy "
+             "flown against `windscout score`'s prediction per sortie and leg.")] = None,
+    field: Annotated[Path | None, typer.Option(
+        help="With --mission: the field GeoJSON the mission surveys (its local frame).")
+    ] = None,
+    vehicle: Annotated[str | None, typer.Option(
+        help="With --mission: the vehicle profile the prediction uses and the vehicle's "
+             "cruise speed; default rotorpy-paper-quad with --backend rotorpy (the profile "
+             "`windscout calibrate` fitted to that very quadrotor, so flown vs predicted "
+             "checks the model, not a different airframe).")] = None,
+    max_legs: Annotated[int | None, typer.Option(
+        min=1, help="With --mission: fly only the first N legs of each sortie (a real "
+                    "sortie is minutes of simulated flight); the output says so.")] = None,
     layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
     scene: Annotated[bool, typer.Option(help="Also film the scene stream (slower; the "
                                         "detector reads segmentation).")] = False,
@@ -84,7 +109,43 @@ def fly_cmd(
     `evaluate --json` does, with "backend" and "measured" (per flight: energy_pct, energy_wh
     and energy_pct_per_step) added. Exit codes: 3 flight process died, 4 vision process died,
     5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM; the log up to the last step is
-    kept."""
+    kept.
+
+    With --mission (and --field, --wind S@D): flies an exported mission's sorties on
+    rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, in the
+    forecast wind — and prints flown against predicted energy per sortie; --json writes
+    the same figures, per sortie and per leg."""
+    if mission is not None:
+        if scenario is not None or agent is not None or set_:
+            raise ConfigError("--mission flies a mission file, not an agent; drop SCENARIO, "
+                              "--agent and --set (or drop --mission)")
+        _fly_mission(mission, field, wind, backend, vehicle, max_legs, out, option, json_)
+        return
+    for given, name in ((field, "--field"), (vehicle, "--vehicle"), (max_legs, "--max-legs")):
+        if given is not None:
+            raise ConfigError(f"{name} goes with --mission; give --mission FILE or drop {name}")
+    if scenario is None or agent is None:
+        raise ConfigError("give SCENARIO and --agent RUN (a trained plan to fly), or "
+                          "--mission FILE --field FIELD --wind S@D (an exported mission)")
+    _fly_agent(scenario, agent, out, backend, _wind_level(wind), layout, scene, leg_timeout,
+               option, json_, set_)
+
+
+def _wind_level(text: str | None) -> float | None:
+    """--wind as a normalised level (agent flights)."""
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(f"--wind {text!r}: an agent flight takes a normalised wind level "
+                          "(e.g. -1, 0.5, 1); S@D is for --mission") from None
+
+
+def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float | None,
+               layout: int, scene: bool, leg_timeout: float, option: list[str] | None,
+               json_: Path | None, set_: list[str] | None) -> None:
+    """`windscout fly SCENARIO --agent RUN` (see fly_cmd)."""
     from windscout.agents.evaluate import check_agent_fits, json_safe
     from windscout.agents.io import load_agent
     from windscout.agents.training import training_levels
@@ -163,6 +224,70 @@ def fly_cmd(
     if fault is not None:
         console.print(f"[red]stopped[/]: {fault} (exit code {fault.exit_code})")
         raise typer.Exit(fault.exit_code)
+
+
+def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: str,
+                 vehicle: str | None, max_legs: int | None, out: Path,
+                 option: list[str] | None, json_: Path | None) -> None:
+    """`windscout fly --mission` (see fly_cmd and `windscout.flight.mission_fly`)."""
+    from rich.table import Table
+
+    from windscout.cli_mission import _home_of
+    from windscout.files import atomic_write, folder_writer, write_text
+    from windscout.flight.mission_fly import (
+        check_mission_backend,
+        flight_document,
+        fly_mission,
+        legs_frame,
+        mission_files,
+    )
+    from windscout.mission.field import load_field
+    from windscout.mission.wind import WindCase, parse_wind
+    from windscout.physics.vehicle import load_vehicle
+
+    if field is None or wind is None:
+        raise ConfigError("--mission needs --field FIELD.geojson and --wind SPEED@FROM "
+                          "(e.g. 6@250)")
+    winds = WindCase(parse_wind(wind))
+    check_mission_backend(backend)
+    options = _backend_options(option)
+    profile = load_vehicle(vehicle if vehicle is not None else
+                           ("rotorpy-paper-quad" if backend == "rotorpy" else None))
+    files = mission_files(mission)
+    area = load_field(field, home=_home_of(files[0]))
+    scope = "every leg" if max_legs is None else f"the first {max_legs} legs of each sortie"
+    console.print(f"flying {len(files)} mission file(s) from {mission} on {backend} "
+                  f"({profile.name}, {profile.cruise_speed_mps:g} m/s, wind "
+                  f"{winds.wind.label()}): {scope}", highlight=False)
+
+    def progress(leg) -> None:
+        console.print(f"  sortie {leg.sortie} leg {leg.leg} ({leg.kind}, "
+                      f"{leg.distance_m:.0f} m): flown {leg.flown_wh:.3f} Wh, predicted "
+                      f"{leg.predicted_wh:.3f} Wh", highlight=False)
+
+    flight = fly_mission(files, area, profile, winds, backend, max_legs, options, progress)
+    doc = flight_document(flight, str(mission), str(field))
+    with folder_writer(out) as tmp:
+        frame = legs_frame(flight)
+        atomic_write(tmp / MISSION_LOG_FILE, lambda p: frame.to_parquet(p, index=False))
+        write_text(tmp / SUMMARY_FILE, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    table = Table(title=f"{mission.name} flown by {backend} ({profile.name}, wind "
+                        f"{winds.wind.label()}; {scope})")
+    for col in ("sortie", "file", "legs flown", "predicted Wh", "flown Wh", "flown/predicted",
+                "whole sortie predicted Wh"):
+        table.add_column(col, justify="right")
+    for s in doc["sorties"]:
+        ratio = s["flown_over_predicted"]
+        table.add_row(str(s["sortie"]), s["file"], f"{s['legs_flown']}/{s['legs_total']}",
+                      f"{s['predicted_wh']:.3f}", f"{s['flown_wh']:.3f}",
+                      "-" if ratio is None else f"{ratio:.2f}",
+                      f"{s['sortie_predicted_wh']:.3f}")
+    console.print(table)
+    console.print(f"wrote {out / MISSION_LOG_FILE} ({len(frame)} legs) and "
+                  f"{out / SUMMARY_FILE} in {flight.wall_s:.0f} s", highlight=False)
+    if json_ is not None:
+        write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        console.print(f"wrote {json_}")
 
 
 def register(app: typer.Typer) -> None:

@@ -188,11 +188,20 @@ def score_mission(mission_file: Path, field: Field, vehicle: VehicleProfile,
                   winds: WindCase) -> dict:
     """`windscout score`: the mission split into sorties, with every figure of
     `score.mission_report`, for the mission's own home."""
+    model, sorties = scored_sorties(mission_file, field, vehicle, winds)
+    doc = {"mission": str(mission_file)}
+    doc.update(mission_report(model, sorties, paper_camera()))
+    return doc
+
+
+def scored_sorties(mission_file: Path, field: Field, vehicle: VehicleProfile,
+                   winds: WindCase) -> tuple[FlightModel, list[Sortie]]:
+    """The mission file read (`read.read_mission`), put in the field's local metric frame
+    (x east, y north, m; z above home) with the mission's own home, and split into the
+    sorties the battery needs: what `score_mission` scores (`sorties.leg_reports` gives
+    each leg's predicted energy)."""
     mission = read_mission(mission_file)
     xyz, camera, home = mission_path(mission, field.to_xy)
     scored = dataclasses.replace(field, home_xy=home)
     model = FlightModel(vehicle, scored, winds)
-    sorties = split_sorties(model, xyz, camera)
-    doc = {"mission": str(mission_file)}
-    doc.update(mission_report(model, sorties, paper_camera()))
-    return doc
+    return model, split_sorties(model, xyz, camera)
