@@ -4,6 +4,9 @@
     windscout fly planar-5x5 --agent runs/q --backend grid --out runs/fly       every wind
     windscout fly planar-5x5 --agent runs/q --backend rotorpy --wind 1 --out runs/fly-r
     windscout fly planar-5x5 --agent runs/q --backend grid --json fly.json --out runs/fly
+    windscout fly planar-5x5 --agent runs/q --backend rotorpy --option camera=body --out DIR
+    windscout fly --mission runs/mission --field F.geojson --wind 6@250 --backend rotorpy \
+        --max-legs 3 --out runs/mission-fly        an exported mission, flown vs predicted
 
 Exit codes: 0 the flights finished; 2 bad input; 3 the flight process died; 4 the vision
 process died; 5 a timeout (the backend or a process did not answer); 6 the backend raised;
@@ -112,9 +115,10 @@ def fly_cmd(
     kept.
 
     With --mission (and --field, --wind S@D): flies an exported mission's sorties on
-    rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, in the
-    forecast wind — and prints flown against predicted energy per sortie; --json writes
-    the same figures, per sortie and per leg."""
+    rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, from
+    rest to rest (the ramps and settling are in the flown energy, not in the cruise-power
+    prediction), in the forecast wind — and prints flown against predicted energy per
+    sortie; --json writes the same figures, per sortie and per leg."""
     if mission is not None:
         if scenario is not None or agent is not None or set_:
             raise ConfigError("--mission flies a mission file, not an agent; drop SCENARIO, "
