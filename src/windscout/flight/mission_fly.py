@@ -133,7 +133,7 @@ def backend_scenario(vehicle: VehicleProfile, wind: Wind, base: str = BASE_SCENA
     speed = math.hypot(vx, vy)
     overrides: dict[str, Any] = {
         "wind.kind": "constant" if wind.height_m is None else "shear",
-        "wind.max_mps": max(speed, 1e-9),
+        "wind.max_mps": speed if wind_level(wind) > 0 else 1.0,  # calm: level 0
         "wind.direction_deg": math.degrees(math.atan2(vy, vx)) % 360.0 if speed > 0 else 0.0,
         "uav.ground_speed_mps": vehicle.cruise_speed_mps,
         "power.battery_wh": vehicle.battery_wh,
@@ -146,7 +146,7 @@ def backend_scenario(vehicle: VehicleProfile, wind: Wind, base: str = BASE_SCENA
 
 def wind_level(wind: Wind) -> float:
     """The backend's normalised wind level for `backend_scenario`: 1, or 0 in calm air."""
-    return 1.0 if wind.speed_mps > 0 else 0.0
+    return 1.0 if math.hypot(*(float(v) for v in wind.vector_mps)) > 0 else 0.0
 
 
 def check_mission_backend(name: str) -> None:
