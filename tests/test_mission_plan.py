@@ -235,3 +235,75 @@ def test_two_fields_with_a_no_fly_strip_between_them(tmp_path, monkeypatch):
                 assert not leg.relate_pattern(field.no_fly[0], "T********")
         east |= bool((s.xyz[:, 0] > 150).any())
     assert east  # the far field is surveyed, so the strip was flown around
+
+
+def _stepped_band(tmp_path, turn_deg: float, home_m: tuple[float, float]):
+    """A 24 ha band whose long sides are staircases (four 200 m treads, 20 m risers) turned
+    `turn_deg` counter-clockwise from east: its least width runs along the line over the
+    steps' tips, atan(20/200) off every edge of the field."""
+    lower = []
+    for k in range(4):
+        lower += [(200.0 * k, 20.0 * k), (200.0 * (k + 1), 20.0 * k)]
+    upper = [(x - 40.0, y + 300.0) for x, y in lower[::-1]]
+    local = np.array(lower + upper + lower[:1]) - [400.0, 190.0]
+    c, s = math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))
+    ring_m = local @ np.array([[c, s], [-s, c]])
+    ky = 111_200.0
+    kx = ky * np.cos(np.radians(52.0))
+    ll = [[5.0 + x / kx, 52.0 + y / ky] for x, y in ring_m]
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {},
+         "geometry": {"type": "Polygon", "coordinates": [ll]}},
+        {"type": "Feature", "properties": {"home": True}, "geometry": {
+            "type": "Point", "coordinates": [5.0 + home_m[0] / kx, 52.0 + home_m[1] / ky]}}]}
+    path = tmp_path / "stepped.geojson"
+    path.write_text(json.dumps(doc))
+    return path, (turn_deg + math.degrees(math.atan2(20.0, 200.0))) % 180.0
+
+
+@pytest.mark.parametrize("wind", ["0@0", "8@250"])
+def test_best_sweep_is_no_dearer_than_the_least_width_lanes(tmp_path, wind):
+    """On a field whose direction of least width is no edge's and off the 5° grid, the plan
+    `score` reads back costs no more than the lanes at that exact heading, from any start."""
+    from windscout.mission.export import mission_items, plan_document, write_json
+    from windscout.mission.plan import score_mission
+
+    def scored(name, xyz, cam, trigger_m):
+        items = mission_items(field, xyz, cam, PAPER.cruise_speed_mps, trigger_m)
+        file = write_json(tmp_path / f"{name}.plan",
+                          plan_document(field, items, PAPER.cruise_speed_mps))
+        return score_mission(file, field, PAPER, winds)
+
+    path, steps_deg = _stepped_band(tmp_path, 37.3, home_m=(-420.0, -330.0))
+    field = load_field(path)
+    # The least width by brute force over 180 000 directions (opencoverage's way, finer).
+    xy = np.asarray(field.flyable.exterior.coords)
+    angles = np.arange(0.0, 180.0, 0.001)
+    normals = np.column_stack([-np.sin(np.radians(angles)), np.cos(np.radians(angles))])
+    across = xy @ normals.T
+    least_deg = float(angles[np.argmin(across.max(axis=0) - across.min(axis=0))])
+    assert least_deg == pytest.approx(steps_deg, abs=0.2)  # the frame turns it a little
+    assert sweep.min_width_angles_deg(field) == [pytest.approx(least_deg, abs=0.002)]
+    least_deg = sweep.min_width_angles_deg(field)[0]
+    grid = np.arange(0.0, 180.0, sweep.HEADING_STEP_DEG)
+    assert all(min(abs(least_deg - a), 180 - abs(least_deg - a)) > 1.0
+               for a in [*grid, *field.edge_headings_deg()])  # the coarse search misses it
+    winds = WindCase(parse_wind(wind))
+    planned = plan_mission(field, PAPER, winds, 30.0, 0.5, 0.7)
+    ours = scored("ours", planned.xyz, planned.camera, planned.trigger_m)
+    assert ours["energy_wh"] == pytest.approx(planned.report["energy_wh"], abs=1e-3)
+    assert ours["coverage"] >= 0.99
+    spacing = planned.spacing_m
+    width = sweep.lane_width_m(field, least_deg)
+    theirs = []
+    # One lane per spacing across the width (the usual count) and the fewest that cover it.
+    for count in {math.ceil(width / spacing), sweep.lane_counts(width, spacing, 60.0)[0]}:
+        for far in (False, True):
+            for rev in (False, True):
+                pattern = SweepPattern(least_deg, far, rev, count)
+                xyz, cam = sweep_path(planned.model, pattern, spacing, 30.0)
+                theirs.append(scored(f"least-{count}-{far}-{rev}", xyz, cam,
+                                     planned.trigger_m))
+    cheapest = min(theirs, key=lambda d: d["energy_wh"])
+    assert ours["energy_wh"] <= cheapest["energy_wh"] + 1e-6
+    assert ours["coverage"] >= cheapest["coverage"] - 0.01

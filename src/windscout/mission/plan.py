@@ -102,7 +102,7 @@ def plan_mission(field: Field, vehicle: VehicleProfile, winds: WindCase, altitud
         pattern, candidates = None, 1
     else:
         spacing = lane_spacing_m(altitude_m, side_overlap, camera)
-        sweep = best_sweep(model, altitude_m, spacing)
+        sweep = best_sweep(model, altitude_m, spacing, camera.footprint_m(altitude_m)[0])
         xyz, cam, sorties = sweep.xyz, sweep.camera, sweep.sorties
         pattern, candidates, notes = sweep.pattern, sweep.candidates, {}
     spacing = lane_spacing_m(altitude_m, side_overlap, camera)
@@ -124,6 +124,7 @@ def summary_document(p: PlannedMission, field_path: str) -> dict:
         doc["pattern"] = {"lane_heading_deg": round(p.lane_heading_deg, 3),
                           "from_far_side": p.pattern.from_far_side,
                           "first_lane_reversed": p.pattern.first_reversed,
+                          "lanes": p.pattern.lanes,
                           "patterns_tried": p.candidates}
     if p.notes:
         doc["agent"] = p.notes

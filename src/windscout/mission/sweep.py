@@ -21,8 +21,8 @@ way), and ranks them by the energy of the whole path from home to home (`FlightM
 one energy model `score` uses). Around the `REFINE_ANGLES` best headings it searches finer, in
 steps of `REFINE_STEPS_DEG` (down to 0.1°). It then splits the `FINALISTS` best patterns into
 sorties and keeps the one with the least total energy — transits to and from home of every
-sortie included — among those whose coverage is within `COVERAGE_SLACK` of the best
-finalist's.
+sortie included. Either lane count spans the field's width with the footprint, so the
+choice trades no coverage across the lanes for energy.
 """
 
 from __future__ import annotations
@@ -36,7 +36,6 @@ from shapely import affinity
 
 from windscout.errors import WindscoutError
 from windscout.mission.field import Field, segments_clear
-from windscout.mission.score import coverage
 from windscout.mission.sorties import CUT_TOLERANCE_WH, FlightModel, Sortie, split_sorties
 from windscout.vision.camera import PinholeCamera
 
@@ -51,8 +50,6 @@ FINALISTS = 8
 # The ranking's sorties are cut at one of this many points per leg.
 CUT_SAMPLES = 16
 STARTS = ((False, False), (False, True), (True, False), (True, True))
-# A finalist may cover at most this share of the field less than the best-covering one.
-COVERAGE_SLACK = 0.002
 # More lanes than this is a field too large for one plan (the grid limit of a sweep).
 MAX_LANES = 2000
 
@@ -360,14 +357,11 @@ def best_sweep(model: FlightModel, altitude_m: float, spacing_m: float,
                                  footprint_m)[0]
             evaluate([c.angle_deg + k * step for k in (-2, -1, 1, 2)],
                      ((c.from_far_side, c.first_reversed),), int(c.lanes != fewest))
-    camera = paper_camera()
-    finalists = []
-    for energy, _, pattern, xyz, cam in ranked[:FINALISTS]:
+    best = None
+    for _, _, pattern, xyz, cam in ranked[:FINALISTS]:
         sorties = split_sorties(model, xyz, cam)
         total = float(sum(model.path_wh(s.xyz)[0] for s in sorties))
-        finalists.append((total, len(sorties), energy, pattern, xyz, cam, sorties,
-                          coverage(model.field, sorties, camera)))
-    enough = max(f[7] for f in finalists) - COVERAGE_SLACK
-    total, _, _, pattern, xyz, cam, sorties, _ = min(
-        (f for f in finalists if f[7] >= enough), key=lambda f: f[:3])
+        if best is None or (total, len(sorties)) < best[:2]:
+            best = (total, len(sorties), pattern, xyz, cam, sorties)
+    total, _, pattern, xyz, cam, sorties = best
     return SweepPlan(pattern, xyz, cam, sorties, total, len(ranked))
