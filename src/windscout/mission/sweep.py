@@ -17,12 +17,14 @@ the edge.
 The search tries every heading `HEADING_STEP_DEG` apart, the field's edge directions, the
 exact direction of least width (`min_width_angles_deg`, from the convex hull) and the wind's
 axis, each with both lane counts and four starts (first lane at either side, flown either
-way), and ranks them by the energy of the whole path from home to home (`FlightModel`, the
-one energy model `score` uses). Around the `REFINE_ANGLES` best headings it searches finer, in
-steps of `REFINE_STEPS_DEG` (down to 0.1°). It then splits the `FINALISTS` best patterns into
-sorties and keeps the one with the least total energy — transits to and from home of every
-sortie included. Either lane count spans the field's width with the footprint, so the
-choice trades no coverage across the lanes for energy.
+way), and ranks them by the energy of the whole path from home to home split into sorties
+with straight ways home and back out (`_split_estimates_wh`; the energies are those of
+`FlightModel`, the one energy model `score` uses). Around the `REFINE_ANGLES` best headings
+it searches finer, in steps of `REFINE_STEPS_DEG` (down to 0.1°). It then splits the
+`FINALISTS` best patterns into sorties exactly (`split_sorties`) and keeps the one with the
+least total energy, transits to and from home of every sortie included. Either lane count
+spans the field's width with the footprint, so the choice trades no coverage across the lanes
+for energy.
 """
 
 from __future__ import annotations
@@ -46,9 +48,9 @@ REFINE_STEPS_DEG = (1.0, 0.25, 0.1)
 REFINE_ANGLES = 3
 EDGE_INSET_M = 1.0
 FINALISTS = 8
-# (from_far_side, first_reversed): the four starts of a lawnmower.
 # The ranking's sorties are cut at one of this many points per leg.
 CUT_SAMPLES = 16
+# (from_far_side, first_reversed): the four starts of a lawnmower.
 STARTS = ((False, False), (False, True), (True, False), (True, True))
 # More lanes than this is a field too large for one plan (the grid limit of a sweep).
 MAX_LANES = 2000
