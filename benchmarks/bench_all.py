@@ -134,10 +134,12 @@ def summary_rows(runs: dict) -> list[dict]:
                             f">= {target / 1e6:g} M" if target else "",
                             rate >= target if target else None))
     if q := runs.get("bench_reproduce"):
-        if "quick_local_s" in q:
-            rows.append(row("reproduce --quick, local", q["quick_local_s"], "s",
-                            "re-run over finished cells", q.get("quick_local_rerun_s"),
-                            "", None, lower_is_better=True))
+        if "quick_local_s" in q:  # issue #10's targets; no reference run
+            rows.append(row("reproduce --quick, local, no finished cells", q["quick_local_s"],
+                            "s", target="<= 20 s (issue #10)", met=q["quick_local_s"] <= 20))
+            rerun = q["quick_local_rerun_s"]
+            rows.append(row("  re-run over its finished cells", rerun, "s",
+                            target="<= 5 s (issue #10)", met=rerun <= 5))
     return rows
 
 
