@@ -526,19 +526,15 @@ class FlightPipeline:
                 except (OSError, ValueError):
                     pass
         children = [p for p in (self.flight, self.vision) if p is not None and p.pid]
-        deadline = time.monotonic() + STOP_GRACE_S
+        for escalate in ("terminate", "kill"):  # each after a grace of STOP_GRACE_S
+            deadline = time.monotonic() + STOP_GRACE_S
+            for p in children:
+                p.join(max(0.0, deadline - time.monotonic()))
+            for p in children:
+                if p.is_alive():
+                    getattr(p, escalate)()
         for p in children:
-            p.join(max(0.0, deadline - time.monotonic()))
-        for p in children:
-            if p.is_alive():
-                p.terminate()
-        deadline = time.monotonic() + STOP_GRACE_S
-        for p in children:
-            p.join(max(0.0, deadline - time.monotonic()))
-        for p in children:
-            if p.is_alive():
-                p.kill()
-                p.join(0.5)
+            p.join(0.5)
         if self.ring is not None:
             self.ring.unlink()
             self.ring.close()
@@ -578,6 +574,12 @@ class FlightPipeline:
                           _unwire(telemetry), frames, flight_s, vision_s,
                           time.perf_counter() - started)
 
+    def _raise_if_error(self, msg: tuple, what: str) -> None:
+        """A child's ("error", seq, kind, text) message as the FlightFault it means."""
+        if msg[0] == "error":
+            code = EXIT_TIMEOUT if msg[2] == "timeout" else EXIT_BACKEND_FAILED
+            raise FlightFault(code, f"backend {self.backend!r} failed during {what}: {msg[3]}")
+
     def _await(self, conn: connection.Connection, timeout_s: float, what: str,
                errors: connection.Connection | None = None) -> tuple:
         """The reply to the current sequence number on `conn`; wakes on a child's death
@@ -599,10 +601,7 @@ class FlightPipeline:
                 except EOFError:
                     ready = connection.wait(watch[1:3], 1.0)
                 else:
-                    if msg[0] == "error":
-                        code = EXIT_TIMEOUT if msg[2] == "timeout" else EXIT_BACKEND_FAILED
-                        raise FlightFault(code, f"backend {self.backend!r} failed during "
-                                          f"{what}: {msg[3]}")
+                    self._raise_if_error(msg, what)
                     self.stale += 1  # an old reply
                     continue
             if conn in ready:
@@ -611,10 +610,7 @@ class FlightPipeline:
                 except EOFError:  # the sender is gone: say which one
                     ready = connection.wait(watch[1:3], 1.0)
                 else:
-                    if msg[0] == "error":
-                        code = EXIT_TIMEOUT if msg[2] == "timeout" else EXIT_BACKEND_FAILED
-                        raise FlightFault(code, f"backend {self.backend!r} failed during "
-                                          f"{what}: {msg[3]}")
+                    self._raise_if_error(msg, what)
                     if msg[1] != self.seq:
                         self.stale += 1
                         continue
