@@ -24,7 +24,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks examples
-	$(BIN)/python -m pytest -n auto  # pytest-xdist: one worker per core
+	$(BIN)/python -m pytest -n auto --dist worksteal  # pytest-xdist: a worker per core
 
 test-deep:
 	test -x $(DEEP_VENV)/bin/python || $(PYTHON) -m venv $(DEEP_VENV)
