@@ -196,12 +196,12 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
 
 @pytest.mark.parametrize("args,match", [
     (["train", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'; allowed: q, sarsa"),
-    (["train", "planar-5x5", "--episodes", "-5"], "episodes: must be >= 0, got -5"),
+    (["train", "planar-5x5", "--episodes", "-5"], "episodes: must be >= 1, got -5"),
     (["train", "planar-5x5", "--alpha", "2"], "alpha: must be in (0, 1], got 2"),
     (["train", "planar-5x5", "--epsilon-init", "1"], "epsilon_init: must be in (0, 1), got 1"),
     (["train", "planar-5x5", "--schedule", "linear"], "unknown schedule 'linear'"),
     (["compare", "planar-5x5", "--algo", "dqn"], "unknown algorithm 'dqn'"),
-    (["compare", "planar-5x5", "--episodes", "-1"], "episodes: must be >= 0, got -1"),
+    (["compare", "planar-5x5", "--episodes", "-1"], "episodes: must be >= 1, got -1"),
     (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
     (["train", "planar-5x5", "--state", "belief"], "unknown state 'belief'; allowed: paper"),
     (["train", "exploration-630", "--state", "found"],

@@ -31,7 +31,11 @@ OLD_META = {"algo": "sarsa", "episodes": 40, "wind": None, "layout": None, "seed
     ({"epsilon": -0.1}, "epsilon: must be in [0, 1], got -0.1"),
     ({"epsilon_init": 1.0}, "epsilon_init: must be in (0, 1), got 1"),
     ({"phase1_share": 2}, "phase1_share: must be in [0, 1], got 2"),
-    ({"episodes": -1}, "episodes: must be >= 0, got -1"),
+    ({"episodes": -1}, "episodes: must be >= 1, got -1"),
+    ({"episodes": 0}, "episodes: must be >= 1, got 0"),  # an untrained agent is no run
+    ({"episodes": 10**12}, "episodes: must be at most 1,000,000,000 episodes"),
+    ({"seed": 2**64}, r"seed: must be in 0 ... 2^64 - 1"),  # not taken modulo 2^64
+    ({"seed": -1}, r"seed: must be in 0 ... 2^64 - 1"),
     ({"episodes": 1.5}, "episodes: Input should be a valid integer"),
     ({"battery_bins": 0}, "battery_bins: must be >= 1, got 0"),
     ({"checkpoint_every": 0}, "checkpoint_every: must be >= 1, got 0"),

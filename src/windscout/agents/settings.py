@@ -27,7 +27,11 @@ _CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 _INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
               "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
               "phase1_share": (0.0, 1.0, True, True)}
-_MINIMA = {"episodes": 0, "layout": 0, "battery_bins": 1, "checkpoint_every": 1, "restarts": 1}
+_MINIMA = {"episodes": 1, "layout": 0, "battery_bins": 1, "checkpoint_every": 1, "restarts": 1}
+# The most episodes one run may ask for: a run's records stay in memory (about 80 bytes an
+# episode), so 10^9 is already ~80 GB; a larger number is a typo, refused before any work.
+MAX_EPISODES = 1_000_000_000
+SEED_LIMIT = 2**64  # seeds are SplitMix64 states: 0 <= seed < 2^64, never taken modulo
 # The found-set state's own defaults for the settings not given (measured: see its field).
 FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "epsilon_init": 0.5,
                   "q_init": 300.0, "checkpoint_every": 50_000, "restarts": 8}
@@ -124,6 +128,15 @@ class TrainSettings(BaseModel):
     def _at_least(cls, v: int | None, info: ValidationInfo) -> int | None:
         if v is not None and v < _MINIMA[info.field_name]:
             raise ValueError(f"must be >= {_MINIMA[info.field_name]}, got {v}")
+        if info.field_name == "episodes" and v > MAX_EPISODES:
+            raise ValueError(f"must be at most {MAX_EPISODES:,} episodes, got {v:,}")
+        return v
+
+    @field_validator("seed")
+    @classmethod
+    def _seed_range(cls, v: int) -> int:
+        if not 0 <= v < SEED_LIMIT:
+            raise ValueError(f"must be in 0 ... 2^64 - 1 (a SplitMix64 state), got {v}")
         return v
 
     def result_keys(self) -> dict[str, Any]:
