@@ -152,7 +152,7 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     """`windscout fly SCENARIO --agent RUN` (see fly_cmd)."""
     from windscout.agents.evaluate import check_agent_fits, json_safe
     from windscout.agents.io import load_agent
-    from windscout.agents.training import training_levels
+    from windscout.agents.schedules import training_levels
     from windscout.cli_learn import _agent_file, _check_wind, _rollout_table, _scenario
     from windscout.files import folder_writer, write_text
     from windscout.flight.log import FlightRecorder, flight_figure

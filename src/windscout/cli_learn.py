@@ -283,7 +283,7 @@ def evaluate_cmd(
     With --json the agent's flights first, then the sweeps ("baselines": their choices)."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.training import training_levels
+    from windscout.agents.schedules import training_levels
 
     _check_wind(wind)
     path = _agent_file(run)

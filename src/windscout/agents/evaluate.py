@@ -133,7 +133,7 @@ def evaluate_policy(policy: Policy, scenario: str | ScenarioConfig,
     else:
         cfg = load_scenario(scenario, overrides)
     if winds is None:
-        from windscout.agents.training import training_levels
+        from windscout.agents.schedules import training_levels
 
         winds = training_levels(cfg, None)
     levels = [check_wind_level(w, "winds") for w in winds]

@@ -12,10 +12,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from windscout.agents.rng import hashed_uniforms
+from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
 
 SCHEDULES = ("two-phase", "episodic", "constant")
 WIND_STREAM = 1  # the counter-based stream that draws each phase-2 episode's wind
+
+
+def training_levels(cfg: ScenarioConfig, wind: float | None) -> tuple[float, ...]:
+    """The wind levels a run trains on: `wind` if given, else the scenario's one level, else
+    all its levels (the paper's two-phase run over every wind)."""
+    if wind is not None:
+        return (float(wind),)
+    if cfg.wind.level is not None:
+        return (float(cfg.wind.level),)
+    return tuple(float(v) for v in cfg.wind.levels)
 
 
 def episodic_epsilon(e: int | np.ndarray, total: int, epsilon_init: float) -> np.ndarray:

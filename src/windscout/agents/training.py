@@ -29,7 +29,7 @@ import pyarrow.compute  # noqa: F401  (pa.compute)
 from windscout.agents.compiled import check_compilable, run_compiled
 from windscout.agents.io import load_agent, save_agent
 from windscout.agents.rng import MASK64, SplitMix64, mix64, seed_state
-from windscout.agents.schedules import TrainingPlan, make_plan
+from windscout.agents.schedules import TrainingPlan, make_plan, training_levels
 from windscout.agents.settings import ENGINES, TrainSettings
 from windscout.agents.tabular import (
     ALGORITHMS,
@@ -68,14 +68,6 @@ class TrainResult:
 
 
 Progress = Callable[[int, int, dict[str, Any]], None]
-
-
-def training_levels(cfg: ScenarioConfig, wind: float | None) -> tuple[float, ...]:
-    if wind is not None:
-        return (float(wind),)
-    if cfg.wind.level is not None:
-        return (float(cfg.wind.level),)
-    return tuple(float(v) for v in cfg.wind.levels)
 
 
 def training_plan(cfg: ScenarioConfig, settings: TrainSettings,

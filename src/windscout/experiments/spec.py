@@ -15,16 +15,18 @@ from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from windscout.agents.tabular import ALGORITHMS
 from windscout.config import (
+    EpisodesOrNull,
     _check_level,
     _read_yaml,
     format_validation_error,
     load_scenario,
+    rule,
     scenario_to_yaml,
 )
 from windscout.errors import ConfigError
@@ -34,16 +36,9 @@ class QuickConfig(BaseModel):
     """What `--quick` scales the experiment down to."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    seeds: int = 2
-    episodes: int | None = None
+    seeds: Annotated[int, rule(lambda v: v >= 1, "must be at least 1 seed")] = 2
+    episodes: EpisodesOrNull = None
     variants: list[str] | None = None
-
-    @field_validator("seeds", "episodes")
-    @classmethod
-    def _positive(cls, v: int | None) -> int | None:
-        if v is not None and v < 1:
-            raise ValueError(f"must be at least 1, got {v}")
-        return v
 
 
 class Variant(BaseModel):
@@ -52,15 +47,8 @@ class Variant(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     overrides: dict[str, Any] = {}
-    episodes: int | None = None
+    episodes: EpisodesOrNull = None
     options: dict[str, Any] = {}
-
-    @field_validator("episodes")
-    @classmethod
-    def _episodes(cls, v: int | None) -> int | None:
-        if v is not None and v < 1:
-            raise ValueError(f"must be at least 1 episode, got {v}")
-        return v
 
 
 class ExperimentConfig(BaseModel):
@@ -76,7 +64,7 @@ class ExperimentConfig(BaseModel):
     algorithms: list[str] = ["q"]
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
     seeds: int | list[int] = Field(5, description="a count (0..n-1) or an explicit list")
-    episodes: int = 200
+    episodes: Annotated[int, rule(lambda v: v >= 1, "must be at least 1 episode")] = 200
     overrides: dict[str, Any] = {}
     variants: dict[str, Variant] = Field({"default": Variant()})
     sweep: dict[str, list[Any]] = {}
@@ -109,13 +97,6 @@ class ExperimentConfig(BaseModel):
             raise ValueError(f"the seeds count must be at least 1, got {v}")
         if isinstance(v, list) and (not v or min(v) < 0):
             raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {v}")
-        return v
-
-    @field_validator("episodes")
-    @classmethod
-    def _episodes(cls, v: int) -> int:
-        if v < 1:
-            raise ValueError(f"must be at least 1 episode, got {v}")
         return v
 
     @field_validator("winds")

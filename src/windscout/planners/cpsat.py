@@ -50,7 +50,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from windscout.errors import WindscoutError
 from windscout.planners.goal_sets import GoalSets
-from windscout.planners.optimum import (
+from windscout.planners.instance import (
     POLICY,
     Optimum,
     prepare,
