@@ -56,7 +56,7 @@ from windscout.planners.instance import (
     prepare,
     sighting_bounds,
 )
-from windscout.world.dynamics import WorldTables
+from windscout.world.dynamics import Termination, WorldTables
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import Rollout, fly
 
@@ -452,7 +452,7 @@ def cpsat_optimum(tables: WorldTables, gs: GoalSets, *, t0: float,
     nodes, _ = _improve(graph, [int(graph.goal[keep[i]]) for i in tour.order], deadline)
     actions = _expand(tables, gs, graph, nodes)
     rollout = fly(tables, actions, policy=POLICY)
-    if rollout.termination != "all_found":
+    if rollout.termination != Termination.all_found.name:
         raise WindscoutError(f"the CP-SAT tour replays to {rollout.termination}, not "
                              "all_found (its legs were re-routed around pairs already flown)")
     lower = min(lower, rollout.energy)
@@ -527,7 +527,8 @@ def solve_ceiling(model: SurveyModel, wind_level: float, layout: int = 0, *,
     nodes, _ = _refine(graph, [int(graph.goal[keep[i]]) for i in tour.order])
     actions = _expand(tables, gs, graph, nodes)
     rollout = fly(tables, actions, policy=CEILING_POLICY)
-    if rollout.termination not in ("all_found", "plan_done"):
+    if rollout.termination not in (Termination.all_found.name,
+                                   Termination.plan_done.name):
         raise WindscoutError(f"the ceiling's tour replays to {rollout.termination}")
     found = min(rollout.detected, gs.n_goals)
     upper = max(upper, found)  # labels can exceed goal sets only where they are inexact

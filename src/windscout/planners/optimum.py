@@ -52,7 +52,7 @@ from windscout.planners.instance import (
     prepare,
     sighting_bounds,
 )
-from windscout.world.dynamics import WorldTables
+from windscout.world.dynamics import Termination, WorldTables
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import fly
 
@@ -118,7 +118,7 @@ def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
         if plan.actions is None:
             _no_plan(tables, gs, h, plan, deadline, time_limit_s)
     rollout = fly(tables, plan.actions, policy=POLICY)
-    if rollout.termination != "all_found" or rollout.energy != plan.energy:
+    if rollout.termination != Termination.all_found.name or rollout.energy != plan.energy:
         raise AssertionError(f"the optimum's plan replays to {rollout.termination} with "
                              f"{rollout.energy!r} %, not all_found with {plan.energy!r} %")
     proven = plan.complete and found.complete and gs.exact
@@ -208,7 +208,7 @@ def _backtrack(parents: list[int], actions: list[int], i: int) -> list[int]:
 
 def _replays(tables: WorldTables, actions: list[int]) -> bool:
     ro = fly(tables, actions, policy=POLICY)
-    return ro.termination == "all_found" and ro.steps == len(actions)
+    return ro.termination == Termination.all_found.name and ro.steps == len(actions)
 
 
 def _reuses_a_pair(tables: WorldTables, actions: list[int]) -> bool:
