@@ -40,7 +40,7 @@ def settings(episodes: int, algo: str = "q") -> TrainSettings:
 
 def new_agent(cfg, next_cell, algo: str) -> TabularAgent:
     """A fresh agent as `train` builds it from the default settings."""
-    s = settings(0, algo)
+    s = settings(1, algo)  # only its defaults are read
     return TabularAgent.create(next_cell, s.algo, alpha=s.alpha, gamma=s.gamma,
                                battery_bins=s.battery_bins,
                                leaving_q_init=cfg.reward.leaving_q_init)

@@ -72,7 +72,7 @@ def run(frames: int) -> dict[str, float]:
             lambda i, b=balls: renderer.segmentation(path[i], b), frames
         )
     five = balls_in_view(5, rng)
-    slow = max(frames // 20, 10)
+    slow = min(frames, max(frames // 20, 10))  # the slow streams: a twentieth, >= 10
     figures["depth_5_balls_fps"] = frames_per_second(lambda i: renderer.depth(path[i], five), slow)
     figures["scene_5_balls_fps"] = frames_per_second(lambda i: renderer.scene(path[i], five), slow)
     figures["render_all_5_balls_fps"] = frames_per_second(
