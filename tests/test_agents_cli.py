@@ -13,6 +13,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
+from tests.cli_run import cli
 from windscout.agents.io import load_agent
 from windscout.agents.settings import TrainSettings
 from windscout.cli_learn import register, train_cmd
@@ -256,16 +257,13 @@ def test_bad_training_settings_exit_2_with_one_line(tmp_path):
     (["--layer", "4"], "error: layer 4 is not an altitude layer; allowed 0..0"),
 ])
 def test_bad_baseline_choices_exit_2_with_one_line(args, message):
-    result = subprocess.run([sys.executable, "-m", "windscout", "coverage", "planar-5x5", *args],
-                            capture_output=True, text=True, timeout=120)
+    result = cli("coverage", "planar-5x5", *args)
     assert result.returncode == 2, result.stderr
     assert result.stderr.startswith(message) and result.stderr.count("\n") == 1
 
 
 def test_a_state_the_scenario_cannot_hold_exits_2_with_one_line(tmp_path):
-    result = subprocess.run([sys.executable, "-m", "windscout", "train", "exploration-630",
-                             "--state", "found", "--out", str(tmp_path / "x")],
-                            capture_output=True, text=True, timeout=120)
+    result = cli("train", "exploration-630", "--state", "found", "--out", str(tmp_path / "x"))
     assert result.returncode == 2
     assert result.stderr.startswith("error: --state found needs a fixed goal layout")
     assert result.stderr.count("\n") == 1 and not result.stdout

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 
 import imageio.v3 as iio
 import yaml
 
+from tests.cli_run import cli
+
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "windscout", *args], capture_output=True,
-                          text=True, timeout=300)
+    return cli(*args)
 
 
 def test_scenarios_lists_every_preset_with_its_size():

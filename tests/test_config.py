@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 
 import pytest
 
+from tests.cli_run import cli
 from windscout import ConfigError, load_scenario, preset_names
 from windscout.config import scenario_to_yaml
 
@@ -90,8 +90,7 @@ def test_unknown_field_in_yaml(tmp_path):
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "windscout", *args], capture_output=True,
-                          text=True, timeout=120)
+    return cli(*args)
 
 
 @pytest.mark.parametrize("args", [

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 import time
 from itertools import combinations
 
 import numpy as np
 import pytest
 
+from tests.cli_run import cli
 from windscout.config import load_scenario
 from windscout.errors import WindscoutError
 from windscout.planners import optimum as optimum_module
@@ -115,8 +115,7 @@ def test_the_ceiling_on_exploration_630_where_all_ten_fit_one_battery():
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "windscout", *args], capture_output=True,
-                          text=True, timeout=300)
+    return cli(*args)
 
 
 def test_ceiling_cli_writes_rollouts_that_round_trip(tmp_path):

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import sys
 from functools import lru_cache
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from tests.cli_run import cli
 from windscout.config import PAPER_WIND_LEVELS, load_scenario
 from windscout.errors import WindscoutError
 from windscout.planners.coverage import fly_coverage
@@ -167,8 +167,7 @@ def test_bad_inputs_name_what_is_wrong():
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "windscout", *args], capture_output=True,
-                          text=True, timeout=300)
+    return cli(*args)
 
 
 def test_optimum_cli_writes_rollouts_that_round_trip(tmp_path):
