@@ -89,10 +89,14 @@ def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: str | Path,
     found = np.concatenate([[0], np.cumsum(flight.detections)]).astype(int)
     fig, (ax, cam) = plt.subplots(1, 2, figsize=(9.6, 4.8), dpi=80)  # one figure, redrawn
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.1, top=0.92, wspace=0.1)
+    cam.set_axis_off()
+    image = None
     frames = []
     for n in range(1, len(flight.path) + 1):
-        ax.clear()
-        cam.clear()
+        # The map's artists go, its axes (ticks, labels) stay: ax.clear() would rebuild every
+        # tick of every frame, half the time of a frame.
+        for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images]:
+            artist.remove()
         so_far = replace(flight, path=flight.path[:n], path_m=flight.path_m[:n],
                          battery_pct=flight.battery_pct[:n],
                          labels_m=flight.labels_m[: found[n - 1]])
@@ -100,8 +104,11 @@ def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: str | Path,
                  [(flight.policy, so_far, "-")], legend=False)
         pose = np.asarray(flight.path_m[n - 1], float)
         frame = model.renderer.render(pose, balls)
-        cam.imshow(draw_detections(frame.scene, model.detector.detect(frame.segmentation, pose)))
-        cam.set_axis_off()
+        scene = draw_detections(frame.scene, model.detector.detect(frame.segmentation, pose))
+        if image is None:
+            image = cam.imshow(scene)
+        else:
+            image.set_data(scene)
         cam.set_title(f"move {n - 1}: battery {flight.battery_pct[n - 1]:.0f} %, "
                       f"{found[n - 1]}/{flight.goals} found", fontsize=9)
         fig.canvas.draw()
