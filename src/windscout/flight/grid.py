@@ -4,7 +4,8 @@ It flies exactly the world model's moves: a leg is one move between neighbouring
 centres (`world.grid.Grid`), its frame points are the poses the pipeline passes (the poses of
 `world.perception.MovePoses`), the vehicle is at each point exactly, the frames are rendered
 there by windscout's renderer (`vision.render.NumpyRenderer`, the same one the environment's
-perception uses), and the energy is the world model's cost of the move
+perception uses; its segmentation frames drawn by `flight.segment`, the same frames bit for
+bit in a fraction of the time), and the energy is the world model's cost of the move
 (`WorldTables.move_cost`, battery percent), accumulated the way `world.dynamics.step`
 accumulates it. So `fly --backend grid` gives `evaluate`'s rollout, bit for bit.
 
@@ -23,6 +24,7 @@ import numpy as np
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.errors import ConfigError
+from windscout.flight import segment
 from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
 from windscout.physics import WindField
 
@@ -60,6 +62,7 @@ class GridBackend:
         self.tables = self.model.tables(wind_level, layout, wind=wind)
         self.balls = self.tables.perception.balls
         self.renderer = self.model.renderer
+        self._fast_seg = segment.draws_like_renderer(self.renderer)
         self.battery_j = float(cfg.power.battery_wh) * 3600.0
         self._cell = -1
         self._time_s = 0.0
@@ -140,6 +143,8 @@ class GridBackend:
 
     def _frame(self, stream: str, point: np.ndarray) -> np.ndarray:
         if stream == "segmentation":
+            if self._fast_seg:
+                return segment.segmentation(self.renderer, point, self.balls)
             return self.renderer.segmentation(point, self.balls)
         if stream == "depth":
             return self.renderer.depth(point, self.balls)

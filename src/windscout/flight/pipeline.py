@@ -43,6 +43,7 @@ import importlib
 import multiprocessing as mp
 import os
 import secrets
+import select
 import signal
 import time
 from collections.abc import Sequence
@@ -221,6 +222,41 @@ def _parent_gone(parent_pid: int) -> bool:
     return os.getppid() != parent_pid
 
 
+class _Waiter:
+    """Waits on a fixed set of pipe ends and process sentinels: one `select.poll` registered
+    once, so a wait costs a system call, not the selector `connection.wait` builds anew on
+    every call (tens of µs, a good part of a move's budget)."""
+
+    def __init__(self, *ends: connection.Connection | int) -> None:
+        self._poll = select.poll()
+        self._ends: dict[int, connection.Connection | int] = {}
+        for end in ends:
+            fd = end if isinstance(end, int) else end.fileno()
+            self._ends[fd] = end
+            self._poll.register(fd, select.POLLIN | select.POLLHUP | select.POLLERR)
+
+    def wait(self, timeout_s: float) -> list[connection.Connection | int]:
+        """The ends that are ready (readable, closed or a process that ended) within
+        `timeout_s` seconds (>= 0), in the order they were registered."""
+        ready = {fd for fd, _ in self._poll.poll(max(0.0, timeout_s) * 1e3)}
+        return [end for fd, end in self._ends.items() if fd in ready]
+
+
+def _profiled(main, profile_path: str | None, *args) -> None:
+    """Run a child's `main(*args)`, under cProfile when `profile_path` is given (the stats
+    are written there, `pstats` format, when the child stops)."""
+    if profile_path is None:
+        main(*args)
+        return
+    import cProfile
+
+    profile = cProfile.Profile()
+    try:
+        profile.runcall(main, *args)
+    finally:
+        profile.dump_stats(profile_path)
+
+
 def _quiet_children() -> None:
     """Ctrl-C goes to the planner, which stops the children itself."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -286,9 +322,10 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
     ring = FrameRing(spec)
     backend = None
     frame_no = 0
+    waiter = _Waiter(cmd)
     try:
         while True:
-            if not cmd.poll(POLL_S):
+            if not waiter.wait(POLL_S):
                 if _parent_gone(parent_pid):
                     ring.unlink()
                     return
@@ -304,7 +341,8 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                         backend.close()
                         backend = None
                     backend = open_backend(backend_spec, cfg, wind_level, layout, options)
-                    tel.send(("ready", seq, _wire(backend.take_off(start_m))))
+                    tel.send(("ready", seq, _wire(backend.take_off(np.asarray(start_m,
+                                                                              float)))))
                 except Exception as exc:  # noqa: BLE001 - reported to the planner
                     tel.send(("error", seq, *_error_message(exc)))
                 continue
@@ -312,7 +350,8 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
             _, _, points_m, speed_mps, streams, timeout_s = msg
             started = time.perf_counter()
             try:
-                captures = backend.fly_leg(points_m, speed_mps, streams, timeout_s)
+                captures = backend.fly_leg(np.asarray(points_m, float), speed_mps, streams,
+                                           timeout_s)
             except Exception as exc:  # noqa: BLE001 - reported to the planner
                 tel.send(("error", seq, *_error_message(exc)))
                 continue
@@ -374,10 +413,10 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
     ring = FrameRing(spec)
     detector = SurveyModel(cfg).detector
     labels = LabelSet(cfg.detector.match_radius_m)
-    empty = np.zeros((0, 2))
+    waiter = _Waiter(ctl, frames)
     try:
         while True:
-            ready = connection.wait([ctl, frames], POLL_S)
+            ready = waiter.wait(POLL_S)
             if not ready:
                 if _parent_gone(parent_pid):
                     ring.unlink()
@@ -391,21 +430,20 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                 continue
             _, seq, items, telemetry, flown_s = frames.recv()
             started = time.perf_counter()
-            found = []
+            found: list[list[float]] = []
             for frame_no, slot, pose_m, rotation in items:
                 seg = ring.views[slot]["segmentation"]
                 if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
-                    positions = detector.detect(seg, np.array(pose_m)).positions_m
+                    positions = detector.detect(seg, pose_m).positions_m
                 else:
-                    positions = detector.detect(seg, np.array(pose_m),
+                    positions = detector.detect(seg, pose_m,
                                                 np.array(rotation).reshape(3, 3)).positions_m
                 if len(positions):
-                    found.append(positions)
+                    found.extend(positions.tolist())
                 ring.released[0] = frame_no + 1
-            positions = np.concatenate(found) if found else empty
-            new = labels.add(positions) if len(positions) else 0
-            det.send(("detections", seq, positions.tolist(), new,
-                      time.perf_counter() - started, telemetry, flown_s, len(items)))
+            new = labels.add(np.array(found, float)) if found else 0
+            det.send(("detections", seq, found, new, time.perf_counter() - started,
+                      telemetry, flown_s, len(items)))
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -439,13 +477,15 @@ class FlightPipeline:
     and slower). Timeouts (s): `leg_timeout_s` is given to the backend for each leg and the
     planner waits that long plus `grace_s` for the move's detections; `start_timeout_s` for
     take-off; `vision_timeout_s` is how long the flight process waits for vision to free a
-    frame slot. `options`: keyword options of the backend's constructor."""
+    frame slot. `options`: keyword options of the backend's constructor. `profile_dir`: run
+    each child under cProfile and write its stats there when it stops (`flight.prof`,
+    `vision.prof`; read them with `python -m pstats`)."""
 
     def __init__(self, cfg: ScenarioConfig, backend: str = "grid",
                  options: dict[str, Any] | None = None,
                  streams: Sequence[str] = ("segmentation",), leg_timeout_s: float = 60.0,
                  start_timeout_s: float = 60.0, vision_timeout_s: float = 10.0,
-                 grace_s: float = 2.0) -> None:
+                 grace_s: float = 2.0, profile_dir: str | os.PathLike | None = None) -> None:
         check_backend_name(backend)
         streams = tuple(dict.fromkeys(("segmentation", *streams)))
         unknown = [s for s in streams if s not in STREAMS]
@@ -463,11 +503,13 @@ class FlightPipeline:
         self.start_timeout_s = float(start_timeout_s)
         self.vision_timeout_s = float(vision_timeout_s)
         self.grace_s = float(grace_s)
+        self.profile_dir = None if profile_dir is None else os.fspath(profile_dir)
         self.seq = 0
         self.stale = 0  # replies discarded because their sequence number was not awaited
         self.ring: FrameRing | None = None
         self.flight: mp.Process | None = None
         self.vision: mp.Process | None = None
+        self._waiters: dict[str, _Waiter] = {}
 
     # -- lifetime --------------------------------------------------------------------------
 
@@ -486,16 +528,23 @@ class FlightPipeline:
             det_parent, det_child = ctx.Pipe(duplex=False)
             self._tel, self._det = tel_parent, det_parent
             pid = os.getpid()
+            profiles = (None, None) if self.profile_dir is None else tuple(
+                os.path.join(self.profile_dir, f"{name}.prof") for name in ("flight", "vision"))
             self.flight = ctx.Process(
-                target=_flight_main, name="windscout-flight", daemon=True,
-                args=(cmd_child, tel_child, frames_flight, self.ring.spec, pid,
-                      self.backend, self.cfg, self.vision_timeout_s))
+                target=_profiled, name="windscout-flight", daemon=True,
+                args=(_flight_main, profiles[0], cmd_child, tel_child, frames_flight,
+                      self.ring.spec, pid, self.backend, self.cfg, self.vision_timeout_s))
             self.vision = ctx.Process(
-                target=_vision_main, name="windscout-vision", daemon=True,
-                args=(frames_vision, ctl_child, det_child, self.ring.spec, pid, self.cfg))
+                target=_profiled, name="windscout-vision", daemon=True,
+                args=(_vision_main, profiles[1], frames_vision, ctl_child, det_child,
+                      self.ring.spec, pid, self.cfg))
             with _one_opencv_thread():  # inherited by the children; the parent's comes back
                 self.flight.start()
                 self.vision.start()
+            self._waiters = {
+                name: _Waiter(conn, self.flight.sentinel, self.vision.sentinel,
+                              *([self._tel] if name == "leg" else []))
+                for name, conn in (("start", self._tel), ("leg", self._det))}
             for end in (cmd_child, tel_child, frames_flight, frames_vision, ctl_child,
                         det_child):
                 end.close()  # the children hold these; a dead child's pipe then reads EOF
@@ -545,6 +594,7 @@ class FlightPipeline:
                 conn.close()
                 setattr(self, name, None)
         self.flight = self.vision = None
+        self._waiters = {}
 
     # -- one flight ------------------------------------------------------------------------
 
@@ -558,7 +608,8 @@ class FlightPipeline:
         self.seq += 1
         self._ctl.send(("begin", self.seq))
         self._cmd.send(("begin", self.seq, float(wind_level), int(layout),
-                        {**self.options, **(options or {})}, np.asarray(start_m, float)))
+                        {**self.options, **(options or {})},
+                        np.asarray(start_m, float).tolist()))
         return _unwire(self._await(self._tel, self.start_timeout_s, "take-off")[2])
 
     def fly_move(self, points_m: np.ndarray, speed_mps: float) -> MoveResult:
@@ -566,8 +617,9 @@ class FlightPipeline:
         telemetry and its detections (raises `FlightFault` on a fault)."""
         started = time.perf_counter()
         self.seq += 1
-        self._cmd.send(("leg", self.seq, np.asarray(points_m, float), float(speed_mps),
-                        self.streams, self.leg_timeout_s))
+        # Floats as Python lists: pickled several times faster than a numpy array.
+        self._cmd.send(("leg", self.seq, np.asarray(points_m, float).tolist(),
+                        float(speed_mps), self.streams, self.leg_timeout_s))
         _, _, positions, new, vision_s, telemetry, flight_s, frames = self._await(
             self._det, self.leg_timeout_s + self.grace_s, "the leg", errors=self._tel)
         return MoveResult(self.seq, np.array(positions, float).reshape(-1, 2), new,
@@ -585,21 +637,20 @@ class FlightPipeline:
         """The reply to the current sequence number on `conn`; wakes on a child's death
         and on an error reported on `errors` (the flight process's channel)."""
         deadline = time.monotonic() + timeout_s
-        watch = [conn, self.flight.sentinel, self.vision.sentinel]
-        if errors is not None:
-            watch.append(errors)
+        waiter = self._waiters["start" if errors is None else "leg"]
+        sentinels = [self.flight.sentinel, self.vision.sentinel]
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise FlightFault(EXIT_TIMEOUT, f"no answer for {what} within {timeout_s:g} s "
                                   f"(backend {self.backend!r}); raise the timeout or check "
                                   "the backend")
-            ready = connection.wait(watch, left)
+            ready = waiter.wait(left)
             if errors is not None and errors in ready:
                 try:
                     msg = errors.recv()
                 except EOFError:
-                    ready = connection.wait(watch[1:3], 1.0)
+                    ready = connection.wait(sentinels, 1.0)
                 else:
                     self._raise_if_error(msg, what)
                     self.stale += 1  # an old reply
@@ -608,7 +659,7 @@ class FlightPipeline:
                 try:
                     msg = conn.recv()
                 except EOFError:  # the sender is gone: say which one
-                    ready = connection.wait(watch[1:3], 1.0)
+                    ready = connection.wait(sentinels, 1.0)
                 else:
                     self._raise_if_error(msg, what)
                     if msg[1] != self.seq:
