@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
@@ -34,6 +34,8 @@ _STILL = np.zeros(3)
 # the same arithmetic as the grid's centres, so they match exactly; this is for callers).
 _CENTRE_TOLERANCE_M = 1e-6
 
+
+_MAX_LEGS = 100_000  # legs whose fixed facts a backend keeps (every move of a large grid)
 
 _LAST_MODEL: list = [None, None]  # (cfg, SurveyModel): a flight process flies one scenario
 
@@ -68,6 +70,7 @@ class GridBackend:
         self._time_s = 0.0
         self._energy_pct = 0.0
         self._centres = {tuple(c): n for n, c in enumerate(self.tables.grid.centres_m.tolist())}
+        self._legs: dict[tuple[int, bytes], tuple] = {}
 
     def _cell_at(self, position_m: np.ndarray) -> int:
         found = self._centres.get(tuple(np.asarray(position_m, float).tolist()))
@@ -103,6 +106,13 @@ class GridBackend:
         """One move from the current cell to the cell centre `points_m[-1]`, through the
         frame points `points_m` (k, 3) on the segment between them; one `Capture` per point.
         The move costs `WorldTables.move_cost` at the flight time before it."""
+        return list(self.iter_leg(points_m, speed_mps, streams, timeout_s))
+
+    def iter_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
+                 timeout_s: float) -> Iterator[Capture]:
+        """`fly_leg`, one `Capture` at a time as the vehicle passes each frame point (the
+        pipeline hands each frame to the vision process while the next one is filmed). The
+        backend's clock, energy and cell advance when the last capture has been taken."""
         started = time.perf_counter()
         if self._cell < 0:
             raise ConfigError("take_off before fly_leg")
@@ -110,7 +120,33 @@ class GridBackend:
         if unknown:
             raise ConfigError(f"unknown camera streams {unknown}; choose from {STREAMS}")
         points = np.asarray(points_m, float).reshape(-1, 3)
-        tables, src = self.tables, self._cell
+        src = self._cell
+        dst, action, distance_m, shares, winds = self._leg(src, points)
+        cost = self.tables.move_cost(src, action, self._time_s)
+        last = len(points) - 1
+        for n, point in enumerate(points):
+            at_s = self._time_s + shares[n] * distance_m / speed_mps
+            energy = self._energy_pct + cost if n == last else self._energy_pct + shares[n] * cost
+            frames = {s: self._frame(s, point) for s in streams}
+            # An unsteady wind is read at the point's own time (`_telemetry`).
+            yield Capture(self._telemetry(point, at_s, energy,
+                                          None if winds is None else winds[n]), frames)
+            if time.perf_counter() - started > timeout_s:
+                raise BackendTimeout(f"grid leg took longer than {timeout_s} s")
+        # As world.dynamics.step counts them: time += distance / speed, energy += cost.
+        self._time_s += distance_m / speed_mps
+        self._energy_pct += cost
+        self._cell = dst
+
+    def _leg(self, src: int, points: np.ndarray) -> tuple:
+        """What does not change between two flights of the same leg: the cell reached, the
+        action, the world model's distance, each point's share of the way (1 at the last
+        point) and, for a steady wind, the wind at each point (None otherwise)."""
+        key = (src, points.tobytes())
+        leg = self._legs.get(key)
+        if leg is not None:
+            return leg
+        tables = self.tables
         dst = self._cell_at(points[-1])
         actions = np.flatnonzero(tables.next_cell[src] == dst)
         if not len(actions):
@@ -120,26 +156,15 @@ class GridBackend:
         action = int(actions[0])
         a = tables.grid.centres_m[src].tolist()
         length_m = math.dist(a, tables.grid.centres_m[dst].tolist())
-        cost = tables.move_cost(src, action, self._time_s)
-        distance_m = float(tables.distance_m[src, action])
+        last = len(points) - 1
+        shares = [1.0 if n == last or length_m == 0.0 else math.dist(p, a) / length_m
+                  for n, p in enumerate(points.tolist())]
         # A steady wind is read once for all the points (it does not depend on the time).
-        winds = tables.wind.velocity(points, self._time_s) if tables.wind.steady else None
-        captures = []
-        for n, point in enumerate(points):
-            last = n == len(points) - 1
-            share = 1.0 if last or length_m == 0.0 else math.dist(point.tolist(), a) / length_m
-            at_s = self._time_s + share * distance_m / speed_mps
-            energy = self._energy_pct + cost if last else self._energy_pct + share * cost
-            frames = {s: self._frame(s, point) for s in streams}
-            captures.append(Capture(self._telemetry(
-                point, at_s, energy, None if winds is None else winds[n]), frames))
-            if time.perf_counter() - started > timeout_s:
-                raise BackendTimeout(f"grid leg took longer than {timeout_s} s")
-        # As world.dynamics.step counts them: time += distance / speed, energy += cost.
-        self._time_s += distance_m / speed_mps
-        self._energy_pct += cost
-        self._cell = dst
-        return captures
+        winds = tables.wind.velocity(points, 0.0) if tables.wind.steady else None
+        leg = (dst, action, float(tables.distance_m[src, action]), shares, winds)
+        if len(self._legs) < _MAX_LEGS:
+            self._legs[key] = leg
+        return leg
 
     def _frame(self, stream: str, point: np.ndarray) -> np.ndarray:
         if stream == "segmentation":

@@ -314,6 +314,69 @@ def _bad_frames(frames: dict[str, np.ndarray], views: dict[str, np.ndarray],
     return ""
 
 
+def _streams_its_legs(backend: Any) -> bool:
+    """True when the backend's `iter_leg` flies its legs: it has one, defined where its
+    `fly_leg` is or below (a subclass that overrides only `fly_leg`, e.g. to slow a leg,
+    is flown through its `fly_leg`)."""
+    def definer(name: str) -> type | None:
+        return next((k for k in type(backend).__mro__ if name in k.__dict__), None)
+
+    streams, flies = definer("iter_leg"), definer("fly_leg")
+    return streams is not None and (flies is None or issubclass(streams, flies))
+
+
+def _fly_leg(backend: Any, points: np.ndarray, speed_mps: float, streams: Sequence[str],
+             timeout_s: float, seq: int, ring: FrameRing, frame_no: int,
+             tel: connection.Connection, frames: connection.Connection, parent_pid: int,
+             release_timeout_s: float, started: float) -> int:
+    """Fly one leg and hand its frames to vision as they come (the flight process's part of
+    a move): each capture is written into the next free slot of the ring and, but the last,
+    announced at once ("frame"), so vision reads it while the next one is filmed; the last
+    goes with the leg's telemetry ("frames") when the backend has finished the leg. A
+    backend with `iter_leg` yields its captures one by one (`_streams_its_legs`); otherwise
+    `fly_leg`'s list.
+    Returns the next frame number, or -1 when vision stopped releasing slots. Errors go to
+    the planner on `tel`."""
+    held: list[tuple] = []
+    last_capture = None
+    try:
+        if _streams_its_legs(backend):
+            captures = backend.iter_leg(points, speed_mps, streams, timeout_s)
+        else:
+            captures = iter(backend.fly_leg(points, speed_mps, streams, timeout_s))
+        last = len(points) - 1
+        for n, capture in enumerate(captures):
+            slot = frame_no % ring.spec.n_slots
+            deadline = time.monotonic() + release_timeout_s
+            while frame_no - int(ring.released[0]) >= ring.spec.n_slots:  # vision reads it
+                if time.monotonic() > deadline or _parent_gone(parent_pid):
+                    tel.send(("error", seq, "timeout", "vision did not release a frame "
+                              f"slot within {release_timeout_s} s"))
+                    return -1
+                time.sleep(0.0002)
+            views = ring.views[slot]
+            bad = _bad_frames(capture.frames, views, streams)
+            if bad:
+                tel.send(("error", seq, "backend", bad))
+                return frame_no
+            for stream in streams:
+                views[stream][...] = capture.frames[stream]
+            item = (frame_no, slot, np.asarray(capture.telemetry.position_m, float).tolist(),
+                    _camera_rotation(backend, capture.telemetry))
+            frame_no += 1
+            last_capture = capture
+            if n < last:
+                frames.send(("frame", seq, item))
+            else:
+                held.append(item)
+    except Exception as exc:  # noqa: BLE001 - reported to the planner
+        tel.send(("error", seq, *_error_message(exc)))
+        return frame_no
+    telemetry = _wire(last_capture.telemetry) if last_capture is not None else None
+    frames.send(("frames", seq, held, telemetry, time.perf_counter() - started))
+    return frame_no
+
+
 def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                  frames: connection.Connection, spec: RingSpec, parent_pid: int,
                  backend_spec: str, cfg: ScenarioConfig, release_timeout_s: float) -> None:
@@ -348,44 +411,13 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                 continue
             # kind == "leg"
             _, _, points_m, speed_mps, streams, timeout_s = msg
+            points = np.asarray(points_m, float)
             started = time.perf_counter()
-            try:
-                captures = backend.fly_leg(np.asarray(points_m, float), speed_mps, streams,
-                                           timeout_s)
-            except Exception as exc:  # noqa: BLE001 - reported to the planner
-                tel.send(("error", seq, *_error_message(exc)))
-                continue
-            flown_s = time.perf_counter() - started
-            if len(captures) > spec.n_slots:
-                tel.send(("error", seq, "backend", f"{len(captures)} frames in one leg, more "
-                          f"than the ring's {spec.n_slots} slots"))
-                continue
-            items = []
-            for capture in captures:
-                slot = frame_no % spec.n_slots
-                deadline = time.monotonic() + release_timeout_s
-                while frame_no - int(ring.released[0]) >= spec.n_slots:  # vision still reads it
-                    if time.monotonic() > deadline or _parent_gone(parent_pid):
-                        tel.send(("error", seq, "timeout", "vision did not release a frame "
-                                  f"slot within {release_timeout_s} s"))
-                        return
-                    time.sleep(0.0005)
-                views = ring.views[slot]
-                bad = _bad_frames(capture.frames, views, streams)
-                if bad:
-                    tel.send(("error", seq, "backend", bad))
-                    break
-                for stream in streams:
-                    views[stream][...] = capture.frames[stream]
-                items.append((frame_no, slot,
-                              np.asarray(capture.telemetry.position_m, float).tolist(),
-                              _camera_rotation(backend, capture.telemetry)))
-                frame_no += 1
-            if len(items) < len(captures):
-                continue  # a frame did not fit: reported above
-            # The leg's telemetry rides with its frames: vision answers the planner once.
-            last = _wire(captures[-1].telemetry) if captures else None
-            frames.send(("frames", seq, items, last, flown_s))
+            frame_no = _fly_leg(backend, points, speed_mps, streams, timeout_s, seq, ring,
+                                frame_no, tel, frames, parent_pid, release_timeout_s,
+                                started)
+            if frame_no < 0:
+                return  # vision stopped releasing slots: reported
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -414,6 +446,7 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
     detector = SurveyModel(cfg).detector
     labels = LabelSet(cfg.detector.match_radius_m)
     waiter = _Waiter(ctl, frames)
+    seq, found, count, vision_s = -1, [], 0, 0.0  # the move being read
     try:
         while True:
             ready = waiter.wait(POLL_S)
@@ -428,9 +461,11 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                     return
                 labels.clear()  # "begin": a new flight
                 continue
-            _, seq, items, telemetry, flown_s = frames.recv()
+            msg = frames.recv()
+            if msg[1] != seq:  # a new move (a move cut short by a fault is dropped)
+                seq, found, count, vision_s = msg[1], [], 0, 0.0
             started = time.perf_counter()
-            found: list[list[float]] = []
+            items = [msg[2]] if msg[0] == "frame" else msg[2]
             for frame_no, slot, pose_m, rotation in items:
                 seg = ring.views[slot]["segmentation"]
                 if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
@@ -441,9 +476,15 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                 if len(positions):
                     found.extend(positions.tolist())
                 ring.released[0] = frame_no + 1
+            count += len(items)
+            if msg[0] == "frame":
+                vision_s += time.perf_counter() - started
+                continue
+            _, _, _, telemetry, flown_s = msg
             new = labels.add(np.array(found, float)) if found else 0
-            det.send(("detections", seq, found, new, time.perf_counter() - started,
-                      telemetry, flown_s, len(items)))
+            vision_s += time.perf_counter() - started
+            det.send(("detections", seq, found, new, vision_s, telemetry, flown_s, count))
+            seq = -1
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
