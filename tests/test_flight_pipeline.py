@@ -24,7 +24,7 @@ from typer.testing import CliRunner
 
 from windscout.agents.evaluate import evaluate, rollout
 from windscout.agents.training import TrainSettings, train
-from windscout.cli_fly import LOG_FILE, SUMMARY_FILE
+from windscout.cli_fly import LOG_FILE, SUMMARY_FILE, journal_path
 from windscout.cli_fly import register as register_fly
 from windscout.cli_learn import register as register_learn
 from windscout.config import load_scenario
@@ -76,6 +76,11 @@ def _alive(pid: int) -> bool:
 @pytest.fixture(scope="module")
 def planar():
     return load_scenario("planar-5x5")
+
+
+@pytest.fixture(scope="module")
+def model(planar):
+    return SurveyModel(planar)
 
 
 @pytest.fixture(scope="module")
@@ -132,6 +137,41 @@ def test_a_found_state_agent_flies_as_evaluated(planar, pipe):
                 == evaluate(found, planar, w, 0).as_dict())
 
 
+def test_the_journal_holds_every_step_as_it_is_recorded(planar, agent, pipe, tmp_path):
+    """Every step is in the journal the moment it is recorded; read back, the journal is the
+    recorder: the same log table, flights and measured energy; a last line cut short by a
+    crash is dropped, a damaged line or an existing journal is refused."""
+    journal = tmp_path / "run.journal.jsonl"
+    on_disk = []
+
+    class Watched(FlightRecorder):
+        def add(self, *args):
+            super().add(*args)
+            lines = journal.read_text().splitlines()
+            on_disk.append(sum('"step"' in line[:8] for line in lines))
+
+    recorder = Watched(journal, meta={"scenario": "planar-5x5"})
+    for w in (-1.0, 1.0):
+        flight = fly_agent(agent, planar, w, 0, pipe, recorder)
+        assert flight.as_dict() == evaluate(agent, planar, w, 0).as_dict()
+    assert on_disk == list(range(1, len(recorder.rows) + 1))  # each step on disk at once
+    recorder.close()
+    back = FlightRecorder.from_journal(journal)
+    pd.testing.assert_frame_equal(back.frame(), recorder.frame())
+    assert [f.as_dict() for f in back.flights] == [f.as_dict() for f in recorder.flights]
+    assert back.measured == recorder.measured and back.meta == {"scenario": "planar-5x5"}
+    with journal.open("a") as fh:  # the writer killed in the middle of a line
+        fh.write('{"step": {"flight": 2, "wind_le')
+    pd.testing.assert_frame_equal(FlightRecorder.from_journal(journal).frame(),
+                                  recorder.frame())
+    with pytest.raises(ConfigError, match="exists already"):
+        FlightRecorder(journal)
+    lines = journal.read_text().splitlines()
+    journal.write_text("\n".join([lines[0], lines[1][:20], *lines[2:]]) + "\n")
+    with pytest.raises(ConfigError, match="line 2 is not a flight journal line"):
+        FlightRecorder.from_journal(journal)
+
+
 def test_a_backend_with_the_wrong_camera_is_refused(planar, agent):
     with FlightPipeline(planar, "tests.flight_backends:WrongFrames") as pipe:
         pids = pipe.pids
@@ -175,6 +215,30 @@ def test_the_frames_travel_whole_through_shared_memory(planar):
             np.testing.assert_array_equal(views["scene"], model.renderer.scene(pose, balls))
         first = pipe.ring.views[0]["segmentation"]  # taken over the ball's cell
         assert (first == model.renderer.palette.ball_seg).all(axis=2).any()
+
+
+@settings(max_examples=60, deadline=None)
+@given(layout=st.integers(0, 7), x=st.floats(-40.0, 350.0), y=st.floats(-40.0, 350.0),
+       z=st.floats(1.0, 60.0), into=st.booleans())
+def test_the_grid_draws_the_renderer_segmentation_bit_for_bit(model, layout, x, y, z, into):
+    """The grid backend's numba frames are the renderer's, on any pose over any layout
+    (balls cut by the image's edges and corners included), drawn into a slot or new."""
+    from windscout.flight import segment
+
+    balls = model.perception(layout).balls
+    pose = np.array([x, y, z])
+    # poses right over a ball, where its disc is large and often cut by an edge
+    shift = (np.array([x, y]) % 9.0 / 9.0 - 0.5) * 0.8 * z  # within the ground footprint
+    near = balls.positions_m[layout % len(balls)] + shift
+    renderer = model.renderer
+    for at in (pose, np.array([*near, z])):
+        out = np.full_like(renderer._background_seg, 7) if into else None
+        drawn = segment.segmentation(renderer, at, balls, out)
+        np.testing.assert_array_equal(drawn, renderer.segmentation(at, balls))
+        assert out is None or drawn is out
+    assert (drawn == renderer.palette.ball_seg).all(axis=2).any()  # the ball near is drawn
+    with pytest.raises(ValueError, match="above the top of every ball"):
+        segment.segmentation(renderer, np.array([x, y, balls.max_radius_m]), balls)
 
 
 def test_a_stale_reply_is_never_acted_on(planar):
@@ -271,6 +335,7 @@ def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_d
     assert len(log) == record["steps"] and log["termination"].iloc[-1] == record["termination"]
     assert (tmp_path / "out" / "flight_0_w+1.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((tmp_path / "out" / SUMMARY_FILE).read_text())["exit_code"] == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.json", "out"]  # no journal
 
 
 def test_fly_refuses_bad_input(run_dir, tmp_path):
@@ -286,7 +351,15 @@ def test_fly_refuses_bad_input(run_dir, tmp_path):
     result = runner.invoke(app, ["fly", "exploration-630", "--agent", str(run_dir),
                                  "--out", str(tmp_path / "o")])
     assert isinstance(result.exception, ConfigError) and "Q-table" in str(result.exception)
-    assert _segments() == []
+    assert _segments() == [] and list(tmp_path.iterdir()) == []
+    journal_path(tmp_path / "o").write_text("")  # a run into o was killed
+    result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "0",
+                                 "--out", str(tmp_path / "o")])
+    assert isinstance(result.exception, ConfigError) and "--recover" in str(result.exception)
+    for args in (["planar-5x5"], ["--agent", str(run_dir)]):
+        result = runner.invoke(app, ["fly", "--recover", "--out", str(tmp_path / "o"), *args])
+        assert isinstance(result.exception, ConfigError) and "only --out" in str(
+            result.exception)
 
 
 @pytest.mark.parametrize("victim, code", [("flight", EXIT_FLIGHT_DIED),
@@ -424,12 +497,27 @@ def test_ctrl_c_or_sigterm_stops_cleanly_and_keeps_the_log(run_dir, tmp_path, si
     assert not any(_alive(k) for k in kids) and _segments(proc.pid) == []
     assert 1 <= len(pd.read_parquet(out / LOG_FILE))  # the steps the planner finished
     assert json.loads((out / SUMMARY_FILE).read_text())["exit_code"] == code
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["legs", "out"]  # no journal left
 
 
-def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):
-    proc = _fly_process(run_dir, tmp_path / "out", tmp_path / "legs")
+def _journal_steps(journal: Path, n: int, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if journal.exists() and journal.read_text().count('{"step"') >= n:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {n} steps in {journal}")
+
+
+def test_a_killed_planner_stops_its_children_and_keeps_every_step(planar, agent, run_dir,
+                                                                    tmp_path):
+    """kill -9 of the planner: its children stop within 2 s and unlink the shared memory,
+    no temporary file is left, and the journal holds every step it finished, which
+    `fly --recover` writes as the flight log."""
+    out = tmp_path / "out"
+    proc = _fly_process(run_dir, out, tmp_path / "legs")
     kids = _children(proc.pid)
-    _legs_flown(tmp_path / "legs", 1)
+    _journal_steps(journal_path(out), 2)
     proc.kill()
     proc.join(5)
     killed = time.monotonic()
@@ -440,3 +528,18 @@ def test_a_killed_planner_stops_its_children_within_2_s(run_dir, tmp_path):
     while _segments(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.02)
     assert _segments(proc.pid) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["legs", "out.journal.jsonl"]
+    kept = FlightRecorder.from_journal(journal_path(out)).frame()
+    flown = len(kept)
+    expected = evaluate(agent, planar, 0.0, 0)
+    assert flown >= 2 and kept["cell"].tolist() == expected.path[:flown]
+    assert kept["step"].tolist() == list(range(1, flown + 1))
+    result = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    pd.testing.assert_frame_equal(pd.read_parquet(out / LOG_FILE), kept)
+    summary = json.loads((out / SUMMARY_FILE).read_text())
+    assert summary["recovered"] and summary["steps"] == flown and summary["flights"] == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["legs", "out"]
+    again = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    assert isinstance(again.exception, ConfigError) and "no flight journal" in str(
+        again.exception)

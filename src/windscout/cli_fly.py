@@ -11,6 +11,12 @@
 Exit codes: 0 the flights finished; 2 bad input; 3 the flight process died; 4 the vision
 process died; 5 a timeout (the backend or a process did not answer); 6 the backend raised;
 130 Ctrl-C; 143 SIGTERM. On a fault the flight log up to the last step flown is still written.
+
+Every step is also appended, as it is flown, to OUT.journal.jsonl beside the folder (see
+`flight.log`); the run deletes it when OUT is written. If the planner is killed outright
+(kill -9, a crash), the journal keeps every finished step:
+
+    windscout fly --recover --out runs/fly      the journal's steps into runs/fly
 """
 
 from __future__ import annotations
@@ -28,6 +34,13 @@ from windscout.errors import ConfigError
 LOG_FILE = "flight.parquet"
 SUMMARY_FILE = "fly.json"
 MISSION_LOG_FILE = "mission-legs.parquet"
+JOURNAL_SUFFIX = ".journal.jsonl"
+
+
+def journal_path(out: Path) -> Path:
+    """Where a run into `out` journals its steps as they are flown: `OUT.journal.jsonl`
+    beside the folder (the folder itself is written whole when the run ends)."""
+    return out.parent / f"{out.name}{JOURNAL_SUFFIX}"
 
 
 def _backend_options(items: list[str] | None) -> dict[str, Any]:
@@ -99,6 +112,10 @@ def fly_cmd(
                                                "for one leg before the flight stops.")] = 60.0,
     option: Annotated[list[str] | None, typer.Option(
         "--option", help="A backend option, name=value (YAML value; repeatable).")] = None,
+    recover: Annotated[bool, typer.Option(
+        "--recover", help="Write the steps of a run that was killed (kill -9, a crash) "
+        "from its journal, OUT.journal.jsonl, into --out (the flight log, figures of its "
+        "finished flights, fly.json); takes only --out.")] = False,
     json_: JsonOption = None,
     set_: SetOption = None,
 ) -> None:
@@ -118,7 +135,17 @@ def fly_cmd(
     rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, from
     rest to rest (the ramps and settling are in the flown energy, not in the cruise-power
     prediction), in the forecast wind — and prints flown against predicted energy per
-    sortie; --json writes the same figures, per sortie and per leg."""
+    sortie; --json writes the same figures, per sortie and per leg.
+
+    Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
+    written): if the planner is killed outright, `windscout fly --recover --out OUT`
+    writes the steps it finished."""
+    if recover:
+        if scenario is not None or agent is not None or mission is not None or set_:
+            raise ConfigError("--recover takes only --out (the folder of the run that was "
+                              "killed); drop SCENARIO, --agent, --mission and --set")
+        _recover(out)
+        return
     if mission is not None:
         if scenario is not None or agent is not None or set_:
             raise ConfigError("--mission flies a mission file, not an agent; drop SCENARIO, "
@@ -154,8 +181,8 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
     from windscout.cli_learn import _agent_file, _check_wind, _rollout_table, _scenario
-    from windscout.files import folder_writer, write_text
-    from windscout.flight.log import FlightRecorder, flight_figure
+    from windscout.files import write_text
+    from windscout.flight.log import FlightRecorder
     from windscout.flight.pipeline import (
         EXIT_INTERRUPTED,
         EXIT_TERMINATED,
@@ -178,38 +205,47 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     levels = [wind] if wind is not None else list(
         training_levels(saved.cfg, saved.settings.get("wind")))
     streams = ("segmentation", "scene") if scene else ("segmentation",)
-    recorder = FlightRecorder()
-    fault: FlightFault | None = None
+    journal = journal_path(out)
+    if journal.exists():
+        raise ConfigError(f"{journal} holds the steps of a fly run into {out} that did not "
+                          f"finish; write them into {out} with `windscout fly --recover --out "
+                          f"{out}` (or delete the file), then fly again")
     pipe = FlightPipeline(cfg, backend, options, streams, leg_timeout_s=leg_timeout)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    recorder = FlightRecorder(journal, meta={
+        "scenario": scenario, "set": list(set_ or []), "agent": str(path), "backend": backend,
+        "layout": layout, "winds": levels})
+    fault: FlightFault | None = None
     console.print(f"flying {saved.agent.algo} on {cfg.name} through the {backend} backend "
-                  f"(winds {', '.join(f'{w:+g}' for w in levels)}, layout {layout})")
-    with folder_writer(out) as tmp:
-        previous = signal.signal(signal.SIGTERM, _terminate)
-        try:
-            with pipe:
-                for w in levels:
-                    fly_agent(saved.agent, cfg, w, layout, pipe, recorder)
-        except FlightFault as exc:
-            fault = exc
-        except KeyboardInterrupt:
-            fault = FlightFault(EXIT_INTERRUPTED, "interrupted (Ctrl-C); the processes were "
-                                "stopped and the log kept up to the last step")
-        except _Terminated:
-            fault = FlightFault(EXIT_TERMINATED, "terminated (SIGTERM); the processes were "
-                                "stopped and the log kept up to the last step")
-        finally:
-            signal.signal(signal.SIGTERM, previous)
-        recorder.write(tmp / LOG_FILE)
-        steps = recorder.frame()
-        for n, flight in enumerate(recorder.flights):
-            flight_figure(tmp / f"flight_{n}_w{flight.wind_level:+g}.png", cfg, flight,
-                          steps[steps["flight"] == n], backend)
-        summary = {"scenario": cfg.name, "agent": str(path), "backend": backend,
-                   "layout": layout, "winds": levels, "flights": len(recorder.flights),
-                   "steps": len(steps), "stale_replies": pipe.stale,
-                   "exit_code": 0 if fault is None else fault.exit_code,
-                   "fault": None if fault is None else str(fault)}
-        write_text(tmp / SUMMARY_FILE, json.dumps(json_safe(summary), indent=2) + "\n")
+                  f"(winds {', '.join(f'{w:+g}' for w in levels)}, layout {layout}; steps "
+                  f"journalled to {journal})")
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        with pipe:
+            for w in levels:
+                fly_agent(saved.agent, cfg, w, layout, pipe, recorder)
+    except FlightFault as exc:
+        fault = exc
+    except KeyboardInterrupt:
+        fault = FlightFault(EXIT_INTERRUPTED, "interrupted (Ctrl-C); the processes were "
+                            "stopped and the log kept up to the last step")
+    except _Terminated:
+        fault = FlightFault(EXIT_TERMINATED, "terminated (SIGTERM); the processes were "
+                            "stopped and the log kept up to the last step")
+    except BaseException:
+        if not recorder.rows:  # nothing flown: no journal to recover
+            recorder.discard()
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        recorder.close()
+    summary = {"scenario": cfg.name, "agent": str(path), "backend": backend,
+               "layout": layout, "winds": levels, "flights": len(recorder.flights),
+               "steps": len(recorder.rows), "stale_replies": pipe.stale,
+               "exit_code": 0 if fault is None else fault.exit_code,
+               "fault": None if fault is None else str(fault)}
+    steps = _write_run(out, cfg, recorder, backend, summary)
+    recorder.discard()  # its steps are in OUT now
     flights = recorder.flights
     if flights:
         rows = [(r, f"flown {m['energy_pct']:.1f} %")
@@ -228,6 +264,52 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     if fault is not None:
         console.print(f"[red]stopped[/]: {fault} (exit code {fault.exit_code})")
         raise typer.Exit(fault.exit_code)
+
+
+def _write_run(out: Path, cfg: Any, recorder: Any, backend: str, summary: dict) -> Any:
+    """The run's folder, written whole: the flight log, a figure per finished flight (when
+    `cfg`, the scenario, is given) and the summary. Returns the log's table."""
+    from windscout.agents.evaluate import json_safe
+    from windscout.files import folder_writer, write_text
+    from windscout.flight.log import flight_figure
+
+    steps = recorder.frame()
+    with folder_writer(out) as tmp:
+        recorder.write(tmp / LOG_FILE)
+        if cfg is not None:
+            for n, flight in enumerate(recorder.flights):
+                flight_figure(tmp / f"flight_{n}_w{flight.wind_level:+g}.png", cfg, flight,
+                              steps[steps["flight"] == n], backend)
+        write_text(tmp / SUMMARY_FILE, json.dumps(json_safe(summary), indent=2) + "\n")
+    return steps
+
+
+def _recover(out: Path) -> None:
+    """`windscout fly --recover --out OUT`: the journal of a killed run into OUT."""
+    from windscout.cli_learn import _scenario
+    from windscout.errors import WindscoutError
+    from windscout.flight.log import FlightRecorder
+
+    journal = journal_path(out)
+    recorder = FlightRecorder.from_journal(journal)
+    meta = recorder.meta
+    try:
+        cfg = _scenario(meta["scenario"], meta.get("set") or None)
+    except (WindscoutError, KeyError, TypeError) as exc:
+        cfg = None  # the figures need the scenario; the log does not
+        console.print(f"no figures: the run's scenario does not load ({exc})")
+    finished = len(recorder.flights)
+    summary = {"scenario": cfg.name if cfg is not None else meta.get("scenario"),
+               "agent": meta.get("agent"), "backend": meta.get("backend"),
+               "layout": meta.get("layout"), "winds": meta.get("winds"),
+               "flights": finished, "steps": len(recorder.rows), "stale_replies": None,
+               "exit_code": None, "recovered": True,
+               "fault": "the run stopped without finishing (the planner was killed, or the "
+                        f"machine stopped); its steps were recovered from {journal.name}"}
+    _write_run(out, cfg, recorder, str(meta.get("backend")), summary)
+    journal.unlink()
+    console.print(f"recovered {len(recorder.rows)} steps ({finished} finished flight(s)) from "
+                  f"{journal} into {out / LOG_FILE} and {out / SUMMARY_FILE}")
 
 
 def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: str,

@@ -18,17 +18,32 @@ model's battery after the step),
 the vision process counted new: the same as new_labels), `frames`, `flight_s` (the backend's
 leg), `vision_s` (the detector on the leg's frames), `step_s` (the planner's whole step, with
 every wait), `termination` (how the flight ended, on its last step; "" before).
+
+The journal. A recorder given a `journal` file appends every step to it as it is recorded,
+one JSON line per step (and a line per finished flight: its rollout and measured energy),
+each line written to the file with one `write` system call: a planner killed outright
+(SIGKILL, a crash) leaves every finished step on disk (the kernel holds what was written;
+a power cut is another matter: the lines are not fsynced one by one, only when a flight
+ends). `FlightRecorder.from_journal` reads it back (a last line cut short by the crash is
+dropped), the same rows, flights and measured energy, so the Parquet log can be written from
+it: `windscout fly --recover --out DIR` does. Format: a first line
+`{"windscout_flight_journal": 1, "columns": [...], "meta": {...}}`, then `{"step": {row}}`
+and `{"flight": rollout, "measured": {...}}` lines (NaN written as JSON's NaN).
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from windscout.config import ScenarioConfig
+from windscout.errors import ConfigError
 from windscout.files import atomic_write, write_figure
 from windscout.flight.backend import Telemetry
 from windscout.world.dynamics import WorldTables
@@ -44,11 +59,27 @@ COLUMNS = ("flight", "wind_level", "layout", "step", "seq", "cell", "action", "a
            "flight_s", "vision_s", "step_s", "termination")
 
 
+JOURNAL_VERSION = 1
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars as the Python numbers JSON writes."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to the flight journal")
+
+
 class FlightRecorder:
     """Collects the steps of the flights of one `fly` run (`begin` per flight, `add` per
-    step, `finish` with the flight's rollout) and writes them (`write`)."""
+    step, `finish` with the flight's rollout) and writes them (`write`).
 
-    def __init__(self) -> None:
+    `journal`: a file to append every step to as it is recorded (see the module docstring;
+    it must not exist yet); `meta`: what to say about the run in its first line (JSON
+    data: the scenario, the agent, the backend...). `close` closes it; `discard` closes and
+    deletes it (once the Parquet log is written)."""
+
+    def __init__(self, journal: str | Path | None = None,
+                 meta: dict[str, Any] | None = None) -> None:
         self.rows: list[dict] = []
         self.flights: list[Rollout] = []
         self.measured: list[dict] = []  # per finished flight: the backend's energy
@@ -58,6 +89,83 @@ class FlightRecorder:
         self._measured_j = 0.0
         self._battery_j = 0.0
         self._tables: WorldTables | None = None
+        self.meta = dict(meta or {})
+        self.journal = None if journal is None else Path(journal)
+        self._fd: int | None = None
+        if self.journal is not None:
+            try:
+                self._fd = os.open(self.journal, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                                   | os.O_APPEND, 0o666)
+            except FileExistsError:
+                raise ConfigError(f"the flight journal {self.journal} exists already (a run "
+                                  "that did not finish?); recover it or delete it") from None
+            self._append({"windscout_flight_journal": JOURNAL_VERSION,
+                          "columns": list(COLUMNS), "meta": self.meta})
+
+    def _append(self, record: dict) -> None:
+        """One line of the journal, in one write (nothing when there is no journal)."""
+        if self._fd is None:
+            return
+        line = (json.dumps(record, default=_plain) + "\n").encode()
+        while line:  # a regular file takes it whole; a short write would go on
+            line = line[os.write(self._fd, line):]
+
+    def close(self) -> None:
+        """Flush the journal to disk and close it (the recorder keeps its rows)."""
+        if self._fd is not None:
+            os.fsync(self._fd)
+            os.close(self._fd)
+            self._fd = None
+
+    def discard(self) -> None:
+        """Close and delete the journal (its steps are in the Parquet log now)."""
+        self.close()
+        if self.journal is not None:
+            self.journal.unlink(missing_ok=True)
+
+    @classmethod
+    def from_journal(cls, path: str | Path) -> FlightRecorder:
+        """The recorder of a journal: its rows, finished flights and their measured energy
+        (`meta` as written; no journal of its own). A last line without its newline (the
+        writer killed in the middle of it) is dropped; any other bad line is an error."""
+        from windscout.world.rollout import Rollout
+
+        path = Path(path)
+        try:
+            text = path.read_bytes().decode()
+        except FileNotFoundError:
+            raise ConfigError(f"no flight journal at {path}; give the --out folder of a "
+                              "`windscout fly` run that did not finish") from None
+        lines = text.split("\n")
+        lines = lines[:-1]  # after the last newline: empty, or a line cut short
+        recorder = cls()
+        for n, line in enumerate(lines):
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                raise ConfigError(f"{path} line {n + 1} is not a flight journal line; the "
+                                  "file is damaged") from None
+            if n == 0:
+                if record.get("windscout_flight_journal") != JOURNAL_VERSION:
+                    raise ConfigError(f"{path} is not a windscout flight journal (version "
+                                      f"{JOURNAL_VERSION})")
+                if record.get("columns") != list(COLUMNS):
+                    raise ConfigError(f"{path} has other columns than this windscout's "
+                                      "flight log; read it with the version that wrote it")
+                recorder.meta = record.get("meta", {})
+            elif "step" in record:
+                recorder.rows.append(record["step"])
+            elif "flight" in record:
+                steps = [r for r in recorder.rows if r["flight"] == len(recorder.flights)]
+                if steps and not steps[-1]["termination"]:
+                    steps[-1]["termination"] = record["termination"]
+                recorder.flights.append(Rollout.from_dict(record["flight"]))
+                recorder.measured.append(record["measured"])
+            else:
+                raise ConfigError(f"{path} line {n + 1}: neither a step nor a flight")
+        if not lines:
+            raise ConfigError(f"{path} is empty: the run stopped before its first line")
+        return recorder
 
     def begin(self, tables: WorldTables, take_off: Telemetry) -> None:
         self._flight += 1
@@ -112,6 +220,7 @@ class FlightRecorder:
             "vision_s": flown.vision_s if flown is not None else 0.0,
             "step_s": float(step_s), "termination": info["termination"] or "",
         })
+        self._append({"step": self.rows[-1]})
 
     def finish(self, flight: Rollout) -> None:
         """The flight ended: its rollout, and the energy the backend measured beside it."""
@@ -124,6 +233,11 @@ class FlightRecorder:
             "energy_pct": self._measured_pct - self._start_pct,
             "energy_wh": (self._measured_j - self._start_j) / 3600.0,
             "energy_pct_per_step": [r["measured_pct"] for r in steps]})
+        if self._fd is not None:
+            # The last step's termination is filled in now: the journal says it again.
+            self._append({"flight": flight.as_dict(), "measured": self.measured[-1],
+                          "termination": steps[-1]["termination"] if steps else ""})
+            os.fsync(self._fd)
 
     def frame(self) -> pd.DataFrame:
         """The steps so far as one table (the columns of `COLUMNS`)."""
