@@ -3,12 +3,13 @@
 same frames, and the rotorpy backend's real-time factor.
 
     .venv/bin/python benchmarks/bench_fly.py [--moves N] [--flights N] [--frames N]
-                                             [--rounds N] [--json]
+                                             [--rounds N] [--profile DIR] [--json]
 
 Rows (each with its reference beside it, measured in the same run, and the ratio):
 - pipeline moves/s: `FlightPipeline.fly_move` on planar-5x5, three segmentation frames per
   move through shared memory (the flight process renders them, the vision process detects
-  them), back and forth over a ball; beside it the same frames rendered and detected in one
+  them with the real detector, each frame as soon as it is in the ring), back and forth over
+  a ball; beside it the same frames rendered and detected in one
   process (`MovePerception` live with `batch = False`: the renderer and the detector on every
   whole frame, no processes, no copies). Goal: >= 500 moves/s.
 - planner flights moves/s: whole random-plan flights through `PipelineEnv` (the world model's
@@ -17,6 +18,10 @@ Rows (each with its reference beside it, measured in the same run, and the ratio
   (`FrameRing`, a pipe of slot numbers) beside pickled through a `multiprocessing.Queue`.
 - rotorpy real-time factor: simulated seconds per wall second of one leg, when
   `windscout.flight.rotorpy_backend` imports ("not available" otherwise).
+
+--profile DIR: the pipeline rows run under cProfile, one stats file per process in DIR
+(planner.prof, flight.prof, vision.prof; `python -m pstats DIR/vision.prof`). The figures of
+a profiled run are slower than the plain ones.
 
 With --json the last line is a JSON object of the figures.
 """
@@ -66,7 +71,8 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
+def pipeline_moves(cfg, moves: int, rounds: int, profile_dir: str | None = None
+                   ) -> dict[str, float]:
     """Best of `rounds` interleaved rounds (a shared machine's load comes and goes)."""
     model = SurveyModel(cfg)
     start, pair = _moves_over_a_ball(model)
@@ -75,10 +81,18 @@ def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
     poses = [perception.poses(c, a) for c, a in pair]
     speed = cfg.uav.ground_speed_mps
     best, best_ref, seen = 0.0, 0.0, 0
-    with FlightPipeline(cfg, "grid") as pipe:
+    profile = None
+    if profile_dir is not None:
+        import cProfile
+
+        Path(profile_dir).mkdir(parents=True, exist_ok=True)
+        profile = cProfile.Profile()
+    with FlightPipeline(cfg, "grid", profile_dir=profile_dir) as pipe:
         pipe.begin(0.0, 0, model.grid.centres_m[start])
         for n in range(20):  # warm-up: both processes' first frames
             pipe.fly_move(poses[n % 2], speed)
+        if profile is not None:
+            profile.enable()
         pids = [os.getpid(), *pipe.pids.values()]
         cpu = [0.0, 0.0, 0.0]  # planner, flight, vision: CPU seconds per move, best round
         for _ in range(rounds):
@@ -95,6 +109,9 @@ def pipeline_moves(cfg, moves: int, rounds: int) -> dict[str, float]:
                 perception.move(*pair[n % 2])
             best_ref = max(best_ref, moves / (time.perf_counter() - started))
         stale = pipe.stale
+    if profile is not None:
+        profile.disable()
+        profile.dump_stats(str(Path(profile_dir) / "planner.prof"))
     assert seen > 0, "the benchmark's moves should see the ball"
     return {"pipeline_moves_per_s": best, "in_process_moves_per_s": best_ref,
             "planner_cpu_ms_per_move": cpu[0] * 1e3, "flight_cpu_ms_per_move": cpu[1] * 1e3,
@@ -208,12 +225,14 @@ def main() -> None:
     parser.add_argument("--flights", type=int, default=40, help="random-plan flights")
     parser.add_argument("--frames", type=int, default=3000, help="frames for the ring/queue")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; best kept")
+    parser.add_argument("--profile", metavar="DIR", help="cProfile each process of the "
+                        "pipeline rows into DIR (slower figures)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON last")
     args = parser.parse_args()
     cfg = load_scenario(SCENARIO)
     figures: dict[str, float | str | None] = {"cores": os.cpu_count(),
                                               "load_1min": os.getloadavg()[0]}
-    figures.update(pipeline_moves(cfg, args.moves, args.rounds))
+    figures.update(pipeline_moves(cfg, args.moves, args.rounds, args.profile))
     figures.update(planner_flights(cfg, args.flights, args.rounds))
     figures.update(frame_throughput(cfg, args.frames))
     rtf = rotorpy_rtf(cfg)

@@ -2,13 +2,18 @@
 moves the vehicle through a `FlightBackend`) and vision (a child that reads the frames and
 returns the detections), in step through shared memory and small pipes.
 
-    planner ──leg(seq, frame points)──► flight ──fly_leg──► backend
+    planner ──leg(seq, frame points)──► flight ──iter_leg / fly_leg──► backend
        ▲                                  │ frames → shared-memory ring (no pickling)
        │◄───────errors(seq)───────────────┤
-       │                                  └──frames(seq, slots, true poses, telemetry)─► vision
-       └◄──detections(seq, ground positions, new labels, telemetry)─────────────────────┘
+       │                                  ├──frame(seq, slot, true pose)──────────► vision
+       │                                  └──frames(seq, last slot, telemetry)────► vision
+       └◄──detections(seq, ground positions, new labels, telemetry)─────────────────┘
 
-The leg's telemetry rides with its frames through vision, so the planner wakes once per move.
+The leg's telemetry rides with its last frame through vision, so the planner wakes once per
+move. Each frame but the last is announced as soon as it is in the ring, so vision reads
+frame k while the flight process films frame k + 1 (a backend with `iter_leg` hands over
+each capture as it is taken; the grid backend has one). The planner still waits for the
+move's detections before it chooses the next move, as the world model's step needs them.
 Each frame's true pose travels with it: the position, and the camera's rotation when the
 backend's camera is body-fixed (the backend's `camera_rotation(telemetry)`, None for a
 gimbal-stabilised nadir camera), so vision geolocates a tilted frame along its tilted rays.
@@ -27,8 +32,14 @@ change within `POLL_S` and exits, unlinking the segment. A backend that raises, 
 longer than its timeout, is reported to the planner. The planner raises `FlightFault` whose
 `exit_code` says what happened (`EXIT_CODES`); Ctrl-C (SIGINT) reaches only the planner (the
 children ignore it) and stops everything the same way (exit code 130; `windscout fly` treats
-SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps no log: the children still
-stop and unlink the segment.
+SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps the steps it finished in its
+journal (`flight.log`, `windscout fly --recover`); the children still stop and unlink the
+segment.
+
+Speed. Every waiting process waits on one `select.poll` registered once (`_Waiter`);
+points, poses, detections and telemetry travel as Python floats (pickled several times
+faster than numpy arrays). `benchmarks/bench_fly.py` measures moves per second; `profile_dir`
+runs each child under cProfile.
 
 The children are forked (the scenario and the ring's layout are inherited; each flight's
 backend is opened in the flight process from its name and options, which travel in the
