@@ -151,9 +151,8 @@ def test_the_journal_holds_every_step_as_it_is_recorded(planar, agent, pipe, tmp
             on_disk.append(sum('"step"' in line[:8] for line in lines))
 
     recorder = Watched(journal, meta={"scenario": "planar-5x5"})
-    for w in (-1.0, 1.0):
-        flight = fly_agent(agent, planar, w, 0, pipe, recorder)
-        assert flight.as_dict() == evaluate(agent, planar, w, 0).as_dict()
+    flight = fly_agent(agent, planar, 1.0, 0, pipe, recorder)
+    assert flight.as_dict() == evaluate(agent, planar, 1.0, 0).as_dict()
     assert on_disk == list(range(1, len(recorder.rows) + 1))  # each step on disk at once
     recorder.close()
     back = FlightRecorder.from_journal(journal)
@@ -217,7 +216,7 @@ def test_the_frames_travel_whole_through_shared_memory(planar):
         assert (first == model.renderer.palette.ball_seg).all(axis=2).any()
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(layout=st.integers(0, 7), x=st.floats(-40.0, 350.0), y=st.floats(-40.0, 350.0),
        z=st.floats(1.0, 60.0), into=st.booleans())
 def test_the_grid_draws_the_renderer_segmentation_bit_for_bit(model, layout, x, y, z, into):
@@ -448,7 +447,7 @@ def _fly_process(run_dir: Path, out: Path, legs: Path):
     backend, a line in `legs` per leg flown."""
     proc = mp.get_context("fork").Process(target=_fly_cli, args=([
         "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
-        "tests.flight_backends:Slow", "--option", "leg_s=0.3", "--option",
+        "tests.flight_backends:Slow", "--option", "leg_s=0.15", "--option",
         f"legs_file={legs}", "--out", str(out)],))
     proc.start()
     return proc

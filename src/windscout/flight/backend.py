@@ -10,10 +10,12 @@ Like rotorpy's winds (one class, one method), a backend is swapped by name:
 and returns one `Capture` per point: the telemetry when the vehicle passed it (closest
 approach) and the camera frames taken there, from the vehicle's *true* pose. The pipeline
 passes the poses where a move takes its frames (`world.perception.MovePoses`), so the vision
-process sees what a drifting vehicle sees. A backend may also have `iter_leg` (same
-arguments), yielding the same captures one at a time as they are taken: the pipeline then
-hands each frame to the vision process while the next one is filmed (the grid backend has
-one; `flight.pipeline._streams_its_legs` says when it is used).
+process sees what a drifting vehicle sees. A backend may also have `iter_leg` (the same
+arguments and `frame_buffers=None`), yielding the same captures one at a time as they are
+taken: the pipeline then hands each frame to the vision process while the next one is
+filmed, and passes `frame_buffers`, a callable giving the arrays (a shared-memory slot) to
+film the next capture into (a capture whose frames are those arrays is not copied). The grid
+backend has one; `flight.pipeline._streams_its_legs` says when it is used.
 
 Frames: `segmentation` (H, W, 3) uint8 RGB class colours, `depth` (H, W) float32 metres,
 `scene` (H, W, 3) uint8 RGB. Coordinates: the world frame of SPEC §1 (x, y metres on the

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -64,7 +64,9 @@ class GridBackend:
         self.tables = self.model.tables(wind_level, layout, wind=wind)
         self.balls = self.tables.perception.balls
         self.renderer = self.model.renderer
-        self._fast_seg = segment.draws_like_renderer(self.renderer)
+        # A subclass that films its own frames (`_frame`) is filmed through them.
+        self._fast_seg = (segment.draws_like_renderer(self.renderer)
+                          and type(self)._frame is GridBackend._frame)
         self.battery_j = float(cfg.power.battery_wh) * 3600.0
         self._cell = -1
         self._time_s = 0.0
@@ -109,10 +111,16 @@ class GridBackend:
         return list(self.iter_leg(points_m, speed_mps, streams, timeout_s))
 
     def iter_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
-                 timeout_s: float) -> Iterator[Capture]:
+                 timeout_s: float, frame_buffers: Callable[[], dict[str, np.ndarray]] | None
+                 = None) -> Iterator[Capture]:
         """`fly_leg`, one `Capture` at a time as the vehicle passes each frame point (the
         pipeline hands each frame to the vision process while the next one is filmed). The
-        backend's clock, energy and cell advance when the last capture has been taken."""
+        backend's clock, energy and cell advance when the last capture has been taken.
+
+        `frame_buffers`: called before each capture, where to draw its frames (a dict of
+        (H, W, 3) uint8 / (H, W) float32 arrays by stream, e.g. a shared-memory slot); the
+        capture's frames are then those very arrays (segmentation drawn in place, the other
+        streams rendered and copied in)."""
         started = time.perf_counter()
         if self._cell < 0:
             raise ConfigError("take_off before fly_leg")
@@ -127,7 +135,10 @@ class GridBackend:
         for n, point in enumerate(points):
             at_s = self._time_s + shares[n] * distance_m / speed_mps
             energy = self._energy_pct + cost if n == last else self._energy_pct + shares[n] * cost
-            frames = {s: self._frame(s, point) for s in streams}
+            if frame_buffers is None:
+                frames = {s: self._frame(s, point) for s in streams}
+            else:
+                frames = self._frames_into(frame_buffers(), streams, point)
             # An unsteady wind is read at the point's own time (`_telemetry`).
             yield Capture(self._telemetry(point, at_s, energy,
                                           None if winds is None else winds[n]), frames)
@@ -165,6 +176,22 @@ class GridBackend:
         if len(self._legs) < _MAX_LEGS:
             self._legs[key] = leg
         return leg
+
+    def _frames_into(self, buffers: dict[str, np.ndarray], streams: Sequence[str],
+                     point: np.ndarray) -> dict[str, np.ndarray]:
+        frames = {}
+        for s in streams:
+            if s == "segmentation" and self._fast_seg:
+                frames[s] = segment.segmentation(self.renderer, point, self.balls, buffers[s])
+                continue
+            frame = self._frame(s, point)
+            out = buffers[s]
+            if np.shape(frame) != out.shape or np.asarray(frame).dtype != out.dtype:
+                frames[s] = frame  # not the camera's frame: left for the caller to refuse
+                continue
+            out[...] = frame
+            frames[s] = out
+        return frames
 
     def _frame(self, stream: str, point: np.ndarray) -> np.ndarray:
         if stream == "segmentation":

@@ -336,6 +336,10 @@ def _streams_its_legs(backend: Any) -> bool:
     return streams is not None and (flies is None or issubclass(streams, flies))
 
 
+class _SlotTimeout(Exception):
+    """Vision did not release a frame slot in time (the flight process stops)."""
+
+
 def _fly_leg(backend: Any, points: np.ndarray, speed_mps: float, streams: Sequence[str],
              timeout_s: float, seq: int, ring: FrameRing, frame_no: int,
              tel: connection.Connection, frames: connection.Connection, parent_pid: int,
@@ -344,48 +348,61 @@ def _fly_leg(backend: Any, points: np.ndarray, speed_mps: float, streams: Sequen
     a move): each capture is written into the next free slot of the ring and, but the last,
     announced at once ("frame"), so vision reads it while the next one is filmed; the last
     goes with the leg's telemetry ("frames") when the backend has finished the leg. A
-    backend with `iter_leg` yields its captures one by one (`_streams_its_legs`); otherwise
-    `fly_leg`'s list.
+    backend with `iter_leg` yields its captures one by one (`_streams_its_legs`) and is
+    given the next free slot to film into (`frame_buffers`: no copy when it does);
+    otherwise `fly_leg`'s list, copied into the ring.
     Returns the next frame number, or -1 when vision stopped releasing slots. Errors go to
     the planner on `tel`."""
     held: list[tuple] = []
     last_capture = None
+    n_slots = ring.spec.n_slots
+    next_no = frame_no
+
+    def free_slot() -> dict[str, np.ndarray]:
+        """The views of the slot of the next frame, once vision has released it."""
+        deadline = time.monotonic() + release_timeout_s
+        while next_no - int(ring.released[0]) >= n_slots:  # vision still reads it
+            if time.monotonic() > deadline or _parent_gone(parent_pid):
+                raise _SlotTimeout
+            time.sleep(0.0002)
+        return ring.views[next_no % n_slots]
+
     try:
         if _streams_its_legs(backend):
-            captures = backend.iter_leg(points, speed_mps, streams, timeout_s)
+            captures = backend.iter_leg(points, speed_mps, streams, timeout_s,
+                                        frame_buffers=free_slot)
         else:
             captures = iter(backend.fly_leg(points, speed_mps, streams, timeout_s))
         last = len(points) - 1
         for n, capture in enumerate(captures):
-            slot = frame_no % ring.spec.n_slots
-            deadline = time.monotonic() + release_timeout_s
-            while frame_no - int(ring.released[0]) >= ring.spec.n_slots:  # vision reads it
-                if time.monotonic() > deadline or _parent_gone(parent_pid):
-                    tel.send(("error", seq, "timeout", "vision did not release a frame "
-                              f"slot within {release_timeout_s} s"))
-                    return -1
-                time.sleep(0.0002)
-            views = ring.views[slot]
+            views = free_slot()
             bad = _bad_frames(capture.frames, views, streams)
             if bad:
                 tel.send(("error", seq, "backend", bad))
-                return frame_no
+                return next_no
             for stream in streams:
-                views[stream][...] = capture.frames[stream]
-            item = (frame_no, slot, np.asarray(capture.telemetry.position_m, float).tolist(),
+                frame = capture.frames[stream]
+                if frame is not views[stream]:  # filmed elsewhere: into the ring
+                    views[stream][...] = frame
+            item = (next_no, next_no % n_slots,
+                    np.asarray(capture.telemetry.position_m, float).tolist(),
                     _camera_rotation(backend, capture.telemetry))
-            frame_no += 1
+            next_no += 1
             last_capture = capture
             if n < last:
                 frames.send(("frame", seq, item))
             else:
                 held.append(item)
+    except _SlotTimeout:
+        tel.send(("error", seq, "timeout", "vision did not release a frame slot within "
+                  f"{release_timeout_s} s"))
+        return -1
     except Exception as exc:  # noqa: BLE001 - reported to the planner
         tel.send(("error", seq, *_error_message(exc)))
-        return frame_no
+        return next_no
     telemetry = _wire(last_capture.telemetry) if last_capture is not None else None
     frames.send(("frames", seq, held, telemetry, time.perf_counter() - started))
-    return frame_no
+    return next_no
 
 
 def _flight_main(cmd: connection.Connection, tel: connection.Connection,
