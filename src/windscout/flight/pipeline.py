@@ -2,13 +2,18 @@
 moves the vehicle through a `FlightBackend`) and vision (a child that reads the frames and
 returns the detections), in step through shared memory and small pipes.
 
-    planner ──leg(seq, frame points)──► flight ──fly_leg──► backend
+    planner ──leg(seq, frame points)──► flight ──iter_leg / fly_leg──► backend
        ▲                                  │ frames → shared-memory ring (no pickling)
        │◄───────errors(seq)───────────────┤
-       │                                  └──frames(seq, slots, true poses, telemetry)─► vision
-       └◄──detections(seq, ground positions, new labels, telemetry)─────────────────────┘
+       │                                  ├──frame(seq, slot, true pose)──────────► vision
+       │                                  └──frames(seq, last slot, telemetry)────► vision
+       └◄──detections(seq, ground positions, new labels, telemetry)─────────────────┘
 
-The leg's telemetry rides with its frames through vision, so the planner wakes once per move.
+The leg's telemetry rides with its last frame through vision, so the planner wakes once per
+move. Each frame but the last is announced as soon as it is in the ring, so vision reads
+frame k while the flight process films frame k + 1 (a backend with `iter_leg` hands over
+each capture as it is taken; the grid backend has one). The planner still waits for the
+move's detections before it chooses the next move, as the world model's step needs them.
 Each frame's true pose travels with it: the position, and the camera's rotation when the
 backend's camera is body-fixed (the backend's `camera_rotation(telemetry)`, None for a
 gimbal-stabilised nadir camera), so vision geolocates a tilted frame along its tilted rays.
@@ -27,8 +32,14 @@ change within `POLL_S` and exits, unlinking the segment. A backend that raises, 
 longer than its timeout, is reported to the planner. The planner raises `FlightFault` whose
 `exit_code` says what happened (`EXIT_CODES`); Ctrl-C (SIGINT) reaches only the planner (the
 children ignore it) and stops everything the same way (exit code 130; `windscout fly` treats
-SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps no log: the children still
-stop and unlink the segment.
+SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps the steps it finished in its
+journal (`flight.log`, `windscout fly --recover`); the children still stop and unlink the
+segment.
+
+Speed. Every waiting process waits on one `select.poll` registered once (`_Waiter`);
+points, poses, detections and telemetry travel as Python floats (pickled several times
+faster than numpy arrays). `benchmarks/bench_fly.py` measures moves per second; `profile_dir`
+runs each child under cProfile.
 
 The children are forked (the scenario and the ring's layout are inherited; each flight's
 backend is opened in the flight process from its name and options, which travel in the
@@ -43,6 +54,7 @@ import importlib
 import multiprocessing as mp
 import os
 import secrets
+import select
 import signal
 import time
 from collections.abc import Sequence
@@ -221,6 +233,41 @@ def _parent_gone(parent_pid: int) -> bool:
     return os.getppid() != parent_pid
 
 
+class _Waiter:
+    """Waits on a fixed set of pipe ends and process sentinels: one `select.poll` registered
+    once, so a wait costs a system call, not the selector `connection.wait` builds anew on
+    every call (tens of µs, a good part of a move's budget)."""
+
+    def __init__(self, *ends: connection.Connection | int) -> None:
+        self._poll = select.poll()
+        self._ends: dict[int, connection.Connection | int] = {}
+        for end in ends:
+            fd = end if isinstance(end, int) else end.fileno()
+            self._ends[fd] = end
+            self._poll.register(fd, select.POLLIN | select.POLLHUP | select.POLLERR)
+
+    def wait(self, timeout_s: float) -> list[connection.Connection | int]:
+        """The ends that are ready (readable, closed or a process that ended) within
+        `timeout_s` seconds (>= 0), in the order they were registered."""
+        ready = {fd for fd, _ in self._poll.poll(max(0.0, timeout_s) * 1e3)}
+        return [end for fd, end in self._ends.items() if fd in ready]
+
+
+def _profiled(main, profile_path: str | None, *args) -> None:
+    """Run a child's `main(*args)`, under cProfile when `profile_path` is given (the stats
+    are written there, `pstats` format, when the child stops)."""
+    if profile_path is None:
+        main(*args)
+        return
+    import cProfile
+
+    profile = cProfile.Profile()
+    try:
+        profile.runcall(main, *args)
+    finally:
+        profile.dump_stats(profile_path)
+
+
 def _quiet_children() -> None:
     """Ctrl-C goes to the planner, which stops the children itself."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -278,6 +325,86 @@ def _bad_frames(frames: dict[str, np.ndarray], views: dict[str, np.ndarray],
     return ""
 
 
+def _streams_its_legs(backend: Any) -> bool:
+    """True when the backend's `iter_leg` flies its legs: it has one, defined where its
+    `fly_leg` is or below (a subclass that overrides only `fly_leg`, e.g. to slow a leg,
+    is flown through its `fly_leg`)."""
+    def definer(name: str) -> type | None:
+        return next((k for k in type(backend).__mro__ if name in k.__dict__), None)
+
+    streams, flies = definer("iter_leg"), definer("fly_leg")
+    return streams is not None and (flies is None or issubclass(streams, flies))
+
+
+class _SlotTimeout(Exception):
+    """Vision did not release a frame slot in time (the flight process stops)."""
+
+
+def _fly_leg(backend: Any, points: np.ndarray, speed_mps: float, streams: Sequence[str],
+             timeout_s: float, seq: int, ring: FrameRing, frame_no: int,
+             tel: connection.Connection, frames: connection.Connection, parent_pid: int,
+             release_timeout_s: float, started: float) -> int:
+    """Fly one leg and hand its frames to vision as they come (the flight process's part of
+    a move): each capture is written into the next free slot of the ring and, but the last,
+    announced at once ("frame"), so vision reads it while the next one is filmed; the last
+    goes with the leg's telemetry ("frames") when the backend has finished the leg. A
+    backend with `iter_leg` yields its captures one by one (`_streams_its_legs`) and is
+    given the next free slot to film into (`frame_buffers`: no copy when it does);
+    otherwise `fly_leg`'s list, copied into the ring.
+    Returns the next frame number, or -1 when vision stopped releasing slots. Errors go to
+    the planner on `tel`."""
+    held: list[tuple] = []
+    last_capture = None
+    n_slots = ring.spec.n_slots
+    next_no = frame_no
+
+    def free_slot() -> dict[str, np.ndarray]:
+        """The views of the slot of the next frame, once vision has released it."""
+        deadline = time.monotonic() + release_timeout_s
+        while next_no - int(ring.released[0]) >= n_slots:  # vision still reads it
+            if time.monotonic() > deadline or _parent_gone(parent_pid):
+                raise _SlotTimeout
+            time.sleep(0.0002)
+        return ring.views[next_no % n_slots]
+
+    try:
+        if _streams_its_legs(backend):
+            captures = backend.iter_leg(points, speed_mps, streams, timeout_s,
+                                        frame_buffers=free_slot)
+        else:
+            captures = iter(backend.fly_leg(points, speed_mps, streams, timeout_s))
+        last = len(points) - 1
+        for n, capture in enumerate(captures):
+            views = free_slot()
+            bad = _bad_frames(capture.frames, views, streams)
+            if bad:
+                tel.send(("error", seq, "backend", bad))
+                return next_no
+            for stream in streams:
+                frame = capture.frames[stream]
+                if frame is not views[stream]:  # filmed elsewhere: into the ring
+                    views[stream][...] = frame
+            item = (next_no, next_no % n_slots,
+                    np.asarray(capture.telemetry.position_m, float).tolist(),
+                    _camera_rotation(backend, capture.telemetry))
+            next_no += 1
+            last_capture = capture
+            if n < last:
+                frames.send(("frame", seq, item))
+            else:
+                held.append(item)
+    except _SlotTimeout:
+        tel.send(("error", seq, "timeout", "vision did not release a frame slot within "
+                  f"{release_timeout_s} s"))
+        return -1
+    except Exception as exc:  # noqa: BLE001 - reported to the planner
+        tel.send(("error", seq, *_error_message(exc)))
+        return next_no
+    telemetry = _wire(last_capture.telemetry) if last_capture is not None else None
+    frames.send(("frames", seq, held, telemetry, time.perf_counter() - started))
+    return next_no
+
+
 def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                  frames: connection.Connection, spec: RingSpec, parent_pid: int,
                  backend_spec: str, cfg: ScenarioConfig, release_timeout_s: float) -> None:
@@ -286,9 +413,10 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
     ring = FrameRing(spec)
     backend = None
     frame_no = 0
+    waiter = _Waiter(cmd)
     try:
         while True:
-            if not cmd.poll(POLL_S):
+            if not waiter.wait(POLL_S):
                 if _parent_gone(parent_pid):
                     ring.unlink()
                     return
@@ -304,49 +432,20 @@ def _flight_main(cmd: connection.Connection, tel: connection.Connection,
                         backend.close()
                         backend = None
                     backend = open_backend(backend_spec, cfg, wind_level, layout, options)
-                    tel.send(("ready", seq, _wire(backend.take_off(start_m))))
+                    tel.send(("ready", seq, _wire(backend.take_off(np.asarray(start_m,
+                                                                              float)))))
                 except Exception as exc:  # noqa: BLE001 - reported to the planner
                     tel.send(("error", seq, *_error_message(exc)))
                 continue
             # kind == "leg"
             _, _, points_m, speed_mps, streams, timeout_s = msg
+            points = np.asarray(points_m, float)
             started = time.perf_counter()
-            try:
-                captures = backend.fly_leg(points_m, speed_mps, streams, timeout_s)
-            except Exception as exc:  # noqa: BLE001 - reported to the planner
-                tel.send(("error", seq, *_error_message(exc)))
-                continue
-            flown_s = time.perf_counter() - started
-            if len(captures) > spec.n_slots:
-                tel.send(("error", seq, "backend", f"{len(captures)} frames in one leg, more "
-                          f"than the ring's {spec.n_slots} slots"))
-                continue
-            items = []
-            for capture in captures:
-                slot = frame_no % spec.n_slots
-                deadline = time.monotonic() + release_timeout_s
-                while frame_no - int(ring.released[0]) >= spec.n_slots:  # vision still reads it
-                    if time.monotonic() > deadline or _parent_gone(parent_pid):
-                        tel.send(("error", seq, "timeout", "vision did not release a frame "
-                                  f"slot within {release_timeout_s} s"))
-                        return
-                    time.sleep(0.0005)
-                views = ring.views[slot]
-                bad = _bad_frames(capture.frames, views, streams)
-                if bad:
-                    tel.send(("error", seq, "backend", bad))
-                    break
-                for stream in streams:
-                    views[stream][...] = capture.frames[stream]
-                items.append((frame_no, slot,
-                              np.asarray(capture.telemetry.position_m, float).tolist(),
-                              _camera_rotation(backend, capture.telemetry)))
-                frame_no += 1
-            if len(items) < len(captures):
-                continue  # a frame did not fit: reported above
-            # The leg's telemetry rides with its frames: vision answers the planner once.
-            last = _wire(captures[-1].telemetry) if captures else None
-            frames.send(("frames", seq, items, last, flown_s))
+            frame_no = _fly_leg(backend, points, speed_mps, streams, timeout_s, seq, ring,
+                                frame_no, tel, frames, parent_pid, release_timeout_s,
+                                started)
+            if frame_no < 0:
+                return  # vision stopped releasing slots: reported
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -374,10 +473,11 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
     ring = FrameRing(spec)
     detector = SurveyModel(cfg).detector
     labels = LabelSet(cfg.detector.match_radius_m)
-    empty = np.zeros((0, 2))
+    waiter = _Waiter(ctl, frames)
+    seq, found, count, vision_s = -1, [], 0, 0.0  # the move being read
     try:
         while True:
-            ready = connection.wait([ctl, frames], POLL_S)
+            ready = waiter.wait(POLL_S)
             if not ready:
                 if _parent_gone(parent_pid):
                     ring.unlink()
@@ -389,23 +489,30 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
                     return
                 labels.clear()  # "begin": a new flight
                 continue
-            _, seq, items, telemetry, flown_s = frames.recv()
+            msg = frames.recv()
+            if msg[1] != seq:  # a new move (a move cut short by a fault is dropped)
+                seq, found, count, vision_s = msg[1], [], 0, 0.0
             started = time.perf_counter()
-            found = []
+            items = [msg[2]] if msg[0] == "frame" else msg[2]
             for frame_no, slot, pose_m, rotation in items:
                 seg = ring.views[slot]["segmentation"]
                 if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
-                    positions = detector.detect(seg, np.array(pose_m)).positions_m
+                    positions = detector.detect(seg, pose_m).positions_m
                 else:
-                    positions = detector.detect(seg, np.array(pose_m),
+                    positions = detector.detect(seg, pose_m,
                                                 np.array(rotation).reshape(3, 3)).positions_m
                 if len(positions):
-                    found.append(positions)
+                    found.extend(positions.tolist())
                 ring.released[0] = frame_no + 1
-            positions = np.concatenate(found) if found else empty
-            new = labels.add(positions) if len(positions) else 0
-            det.send(("detections", seq, positions.tolist(), new,
-                      time.perf_counter() - started, telemetry, flown_s, len(items)))
+            count += len(items)
+            if msg[0] == "frame":
+                vision_s += time.perf_counter() - started
+                continue
+            _, _, _, telemetry, flown_s = msg
+            new = labels.add(np.array(found, float)) if found else 0
+            vision_s += time.perf_counter() - started
+            det.send(("detections", seq, found, new, vision_s, telemetry, flown_s, count))
+            seq = -1
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
     finally:
@@ -439,13 +546,15 @@ class FlightPipeline:
     and slower). Timeouts (s): `leg_timeout_s` is given to the backend for each leg and the
     planner waits that long plus `grace_s` for the move's detections; `start_timeout_s` for
     take-off; `vision_timeout_s` is how long the flight process waits for vision to free a
-    frame slot. `options`: keyword options of the backend's constructor."""
+    frame slot. `options`: keyword options of the backend's constructor. `profile_dir`: run
+    each child under cProfile and write its stats there when it stops (`flight.prof`,
+    `vision.prof`; read them with `python -m pstats`)."""
 
     def __init__(self, cfg: ScenarioConfig, backend: str = "grid",
                  options: dict[str, Any] | None = None,
                  streams: Sequence[str] = ("segmentation",), leg_timeout_s: float = 60.0,
                  start_timeout_s: float = 60.0, vision_timeout_s: float = 10.0,
-                 grace_s: float = 2.0) -> None:
+                 grace_s: float = 2.0, profile_dir: str | os.PathLike | None = None) -> None:
         check_backend_name(backend)
         streams = tuple(dict.fromkeys(("segmentation", *streams)))
         unknown = [s for s in streams if s not in STREAMS]
@@ -463,11 +572,13 @@ class FlightPipeline:
         self.start_timeout_s = float(start_timeout_s)
         self.vision_timeout_s = float(vision_timeout_s)
         self.grace_s = float(grace_s)
+        self.profile_dir = None if profile_dir is None else os.fspath(profile_dir)
         self.seq = 0
         self.stale = 0  # replies discarded because their sequence number was not awaited
         self.ring: FrameRing | None = None
         self.flight: mp.Process | None = None
         self.vision: mp.Process | None = None
+        self._waiters: dict[str, _Waiter] = {}
 
     # -- lifetime --------------------------------------------------------------------------
 
@@ -486,16 +597,23 @@ class FlightPipeline:
             det_parent, det_child = ctx.Pipe(duplex=False)
             self._tel, self._det = tel_parent, det_parent
             pid = os.getpid()
+            profiles = (None, None) if self.profile_dir is None else tuple(
+                os.path.join(self.profile_dir, f"{name}.prof") for name in ("flight", "vision"))
             self.flight = ctx.Process(
-                target=_flight_main, name="windscout-flight", daemon=True,
-                args=(cmd_child, tel_child, frames_flight, self.ring.spec, pid,
-                      self.backend, self.cfg, self.vision_timeout_s))
+                target=_profiled, name="windscout-flight", daemon=True,
+                args=(_flight_main, profiles[0], cmd_child, tel_child, frames_flight,
+                      self.ring.spec, pid, self.backend, self.cfg, self.vision_timeout_s))
             self.vision = ctx.Process(
-                target=_vision_main, name="windscout-vision", daemon=True,
-                args=(frames_vision, ctl_child, det_child, self.ring.spec, pid, self.cfg))
+                target=_profiled, name="windscout-vision", daemon=True,
+                args=(_vision_main, profiles[1], frames_vision, ctl_child, det_child,
+                      self.ring.spec, pid, self.cfg))
             with _one_opencv_thread():  # inherited by the children; the parent's comes back
                 self.flight.start()
                 self.vision.start()
+            self._waiters = {
+                name: _Waiter(conn, self.flight.sentinel, self.vision.sentinel,
+                              *([self._tel] if name == "leg" else []))
+                for name, conn in (("start", self._tel), ("leg", self._det))}
             for end in (cmd_child, tel_child, frames_flight, frames_vision, ctl_child,
                         det_child):
                 end.close()  # the children hold these; a dead child's pipe then reads EOF
@@ -545,6 +663,7 @@ class FlightPipeline:
                 conn.close()
                 setattr(self, name, None)
         self.flight = self.vision = None
+        self._waiters = {}
 
     # -- one flight ------------------------------------------------------------------------
 
@@ -558,7 +677,8 @@ class FlightPipeline:
         self.seq += 1
         self._ctl.send(("begin", self.seq))
         self._cmd.send(("begin", self.seq, float(wind_level), int(layout),
-                        {**self.options, **(options or {})}, np.asarray(start_m, float)))
+                        {**self.options, **(options or {})},
+                        np.asarray(start_m, float).tolist()))
         return _unwire(self._await(self._tel, self.start_timeout_s, "take-off")[2])
 
     def fly_move(self, points_m: np.ndarray, speed_mps: float) -> MoveResult:
@@ -566,8 +686,9 @@ class FlightPipeline:
         telemetry and its detections (raises `FlightFault` on a fault)."""
         started = time.perf_counter()
         self.seq += 1
-        self._cmd.send(("leg", self.seq, np.asarray(points_m, float), float(speed_mps),
-                        self.streams, self.leg_timeout_s))
+        # Floats as Python lists: pickled several times faster than a numpy array.
+        self._cmd.send(("leg", self.seq, np.asarray(points_m, float).tolist(),
+                        float(speed_mps), self.streams, self.leg_timeout_s))
         _, _, positions, new, vision_s, telemetry, flight_s, frames = self._await(
             self._det, self.leg_timeout_s + self.grace_s, "the leg", errors=self._tel)
         return MoveResult(self.seq, np.array(positions, float).reshape(-1, 2), new,
@@ -585,21 +706,20 @@ class FlightPipeline:
         """The reply to the current sequence number on `conn`; wakes on a child's death
         and on an error reported on `errors` (the flight process's channel)."""
         deadline = time.monotonic() + timeout_s
-        watch = [conn, self.flight.sentinel, self.vision.sentinel]
-        if errors is not None:
-            watch.append(errors)
+        waiter = self._waiters["start" if errors is None else "leg"]
+        sentinels = [self.flight.sentinel, self.vision.sentinel]
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise FlightFault(EXIT_TIMEOUT, f"no answer for {what} within {timeout_s:g} s "
                                   f"(backend {self.backend!r}); raise the timeout or check "
                                   "the backend")
-            ready = connection.wait(watch, left)
+            ready = waiter.wait(left)
             if errors is not None and errors in ready:
                 try:
                     msg = errors.recv()
                 except EOFError:
-                    ready = connection.wait(watch[1:3], 1.0)
+                    ready = connection.wait(sentinels, 1.0)
                 else:
                     self._raise_if_error(msg, what)
                     self.stale += 1  # an old reply
@@ -608,7 +728,7 @@ class FlightPipeline:
                 try:
                     msg = conn.recv()
                 except EOFError:  # the sender is gone: say which one
-                    ready = connection.wait(watch[1:3], 1.0)
+                    ready = connection.wait(sentinels, 1.0)
                 else:
                     self._raise_if_error(msg, what)
                     if msg[1] != self.seq:
