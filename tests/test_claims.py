@@ -1,0 +1,144 @@
+"""The statistics behind every verdict of the reproduction report (issue 10): intervals
+from the bootstrap, ratios of means, censoring, and the one verdict function."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from windscout.experiments.stats import (
+    BY_DESIGN,
+    CONTRADICTED,
+    DESIGN,
+    HOLDS,
+    INCONCLUSIVE,
+    Interval,
+    approx,
+    bootstrap_mean,
+    censored_summary,
+    ge,
+    gt,
+    le,
+    lt,
+    paired_difference,
+    ratio_of_means,
+)
+
+
+def test_bootstrap_of_a_constant_is_the_constant():
+    iv = bootstrap_mean([4.0] * 6)
+    assert (iv.value, iv.low, iv.high, iv.n) == (4.0, 4.0, 4.0, 6)
+
+
+def test_bootstrap_interval_contains_the_mean_and_is_reproducible():
+    values = [15, 5, 10, 1, 27]
+    a, b = bootstrap_mean(values), bootstrap_mean(values)
+    assert a == b  # fixed bootstrap seed
+    assert a.value == pytest.approx(11.6)
+    assert 1 <= a.low < 11.6 < a.high <= 27  # a percentile interval stays inside the data
+    # the issue's example: Student t gave [-0.9, 24.1]; the bootstrap never leaves the data
+    assert a.low > 0
+
+
+def test_intervals_are_clipped_to_the_possible_range():
+    share = bootstrap_mean([0.0, 1.0, 1.0, 1.0], bounds=(0.0, 1.0))
+    assert 0.0 <= share.low <= share.high <= 1.0
+    neg = bootstrap_mean([-5.0, -1.0, 3.0], bounds=(0.0, 10.0))
+    assert neg.low == 0.0
+
+
+def test_no_interval_below_three_seeds():
+    iv = bootstrap_mean([10.0, -40.0])
+    assert not iv.shown and math.isnan(iv.low)
+    assert iv.text(1) == "-15.0 (n=2, too few for an interval)"
+    assert gt(-100).verdict(iv) == INCONCLUSIVE
+
+
+def test_cluster_resamples_whole_units():
+    # two values per seed: three units, not six
+    iv = bootstrap_mean([1, 1, 2, 2, 3, 3], cluster=[0, 0, 1, 1, 2, 2])
+    assert iv.n == 3 and iv.value == pytest.approx(2.0)
+
+
+def test_paired_difference_of_a_shift_is_exact():
+    a = np.array([3.0, 9.0, 1.0, 7.0])
+    iv = paired_difference(a + 2.5, a)
+    assert (iv.value, iv.low, iv.high) == pytest.approx((2.5, 2.5, 2.5))
+
+
+def test_ratio_of_means_is_not_the_mean_of_ratios():
+    rl = [9.0, 9.0, 4.0]
+    sweep = [1.0, 3.0, 4.0]
+    iv = ratio_of_means(rl, sweep)
+    assert iv.value == pytest.approx(22 / 8)
+    assert iv.value != pytest.approx(np.mean(np.divide(rl, sweep)))
+    assert iv.low >= 0
+
+
+def test_ratio_of_means_pairs_the_units():
+    # b = 2a exactly: every paired resample has ratio 0.5, an unpaired one would not
+    a = np.array([1.0, 5.0, 2.0, 8.0, 3.0])
+    iv = ratio_of_means(a, 2 * a)
+    assert (iv.low, iv.high) == pytest.approx((0.5, 0.5))
+
+
+@pytest.mark.parametrize(("test", "iv", "verdict"), [
+    (gt(2), Interval(3, 2.5, 3.5, 5), HOLDS),
+    (gt(2), Interval(3, 2.0, 3.5, 5), INCONCLUSIVE),  # '>' is strict
+    (ge(2), Interval(3, 2.0, 3.5, 5), HOLDS),
+    (gt(2), Interval(1, 0.5, 2.0, 5), CONTRADICTED),
+    (lt(1), Interval(0.5, 0.2, 0.9, 5), HOLDS),
+    (le(1), Interval(2, 1.1, 3.0, 5), CONTRADICTED),
+    (approx(10), Interval(11.6, 5.4, 18.8, 5), INCONCLUSIVE),  # the issue's §4.1 example
+    (approx(10), Interval(11, 7.0, 14.0, 5), HOLDS),
+    (approx(10), Interval(30, 20.0, 40.0, 5), CONTRADICTED),
+    (approx(-50), Interval(-50, -50, -50, 3), HOLDS),
+    (approx(-50), Interval(-20, -25, -15, 3), CONTRADICTED),
+    (DESIGN, Interval(math.nan, math.nan, math.nan, 0), BY_DESIGN),
+])
+def test_verdicts_with_known_answers(test, iv, verdict):
+    assert test.verdict(iv) == verdict
+
+
+def test_each_test_states_its_tolerance():
+    assert approx(10).tolerance() == "≈ 10: within ×/÷ 1.5, [6.7, 15]"
+    assert gt(2).tolerance() == "> 2"
+    assert approx(4, 1.25).region == pytest.approx((3.2, 5.0))
+
+
+_tests = st.one_of(
+    st.builds(gt, st.floats(-100, 100)), st.builds(lt, st.floats(-100, 100)),
+    st.builds(ge, st.floats(-100, 100)), st.builds(le, st.floats(-100, 100)),
+    st.builds(approx, st.floats(0.1, 100) | st.floats(-100, -0.1), st.floats(1.01, 4)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(_tests, st.lists(st.floats(-200, 200), min_size=1, max_size=12))
+def test_holds_never_while_the_interval_crosses_the_claim(test, values):
+    iv = bootstrap_mean(values)
+    verdict = test.verdict(iv)
+    lo, hi = test.region
+    if verdict == HOLDS:
+        assert iv.shown
+        strict_low = test.kind == "gt"
+        strict_high = test.kind == "lt"
+        assert (iv.low > lo) if strict_low else (iv.low >= lo)
+        assert (iv.high < hi) if strict_high else (iv.high <= hi)
+    if verdict == CONTRADICTED:  # the whole interval outside the claim's side
+        assert iv.shown and (iv.high <= lo or iv.low >= hi)
+    if not iv.shown:
+        assert verdict == INCONCLUSIVE
+
+
+def test_censored_runs_are_reported_as_censored():
+    c = censored_summary([120, 2000, 2000, 300], [False, True, True, False], 2000)
+    assert (c.k, c.n) == (2, 4)
+    assert c.text(0) == "≥ 1105 (mean), 2 of 4 never converged"
+    none = censored_summary([2000, 2000, 2000], [True] * 3, 2000)
+    assert none.text(0) == "≥ 2000, 3 of 3 never converged"
+    full = censored_summary([100, 200, 300], [False] * 3, 2000)
+    assert full.text(0).startswith("200 [")
