@@ -222,19 +222,29 @@ def reproduce(
     backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
     address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
     workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
+    json_file: Annotated[Path | None, typer.Option(
+        "--json", help="Also write the claim table as JSON to this file (id, section, claim, "
+        "paper, ours, ci_low, ci_high, unit, verdict, note per row).")] = None,
+    readme: Annotated[Path | None, typer.Option(
+        help="Also write the README's results section (Markdown: the verdict count and the "
+        "claim table) to this file.")] = None,
 ) -> None:
     """Reproduce every result of the paper's section 4 and write report.md and report.html:
-    for each claim the paper's number, ours with a 95 % CI over seeds, and the verdict.
+    for each claim the paper's number, ours with a 95 % bootstrap CI over seeds, the test
+    the paper's words make, and the verdict computed from them.
     Rerunning resumes: finished cells are not recomputed, and the report is drawn from
     what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
 
     with _cell_progress() as progress:
         md, html, reports, wall = run(out, quick=quick, backend=backend, workers=workers,
-                                      address=address, progress=progress)
+                                      address=address, progress=progress,
+                                      json_path=json_file, readme_block=readme)
     for name, report in reports.items():
         _print_run(name, report)
     console.print(f"report: {md} (and {html}), {wall:.0f} s")
+    if json_file is not None:
+        console.print(f"claims: {json_file}")
     if any(r.failed for r in reports.values()):
         raise typer.Exit(1)
 

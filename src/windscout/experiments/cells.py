@@ -6,7 +6,9 @@ trained agent and every flight as a full rollout record — which the runner sav
 rows (`store.ResultStore`) so that analyses and figures never train or fly again.
 
 Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight) or
-"coverage" (the sweep), with the same metric columns where they apply. Paths are JSON lists
+"coverage" (the sweep along `coverage_axis`; with the option `coverage_axes` also
+"coverage:<axis>" per further axis, "x", "y" or "best"), with the same metric columns where
+they apply. Paths are JSON lists
 of cell indices. `CellResult.flights` lists the flights in the order of their rows.
 """
 
@@ -73,8 +75,12 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
     for level in levels:
         flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True)))
         if options.get("coverage", True):
-            flights.append(("coverage", fly_coverage(cfg, float(level), layout,
-                                                     axis=options.get("coverage_axis", "x"))))
+            axis = options.get("coverage_axis", "x")
+            flights.append(("coverage", fly_coverage(cfg, float(level), layout, axis=axis)))
+            for extra in options.get("coverage_axes", ()):  # more sweeps: "coverage:<axis>"
+                if extra != axis:
+                    flights.append((f"coverage:{extra}",
+                                    fly_coverage(cfg, float(level), layout, axis=extra)))
     rows = pd.DataFrame([_flight_row(kind, f, charger, settings.episodes) for kind, f in flights])
     table = pd.concat([episodes, rows], ignore_index=True)
     table["termination"] = table["termination"].astype(str)

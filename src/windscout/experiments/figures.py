@@ -19,6 +19,7 @@ import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
+from windscout.experiments.stats import MIN_UNITS  # noqa: E402
 from windscout.files import write_figure  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 
@@ -31,21 +32,27 @@ def save(fig, path: Path) -> list[Path]:
     return out
 
 
-def mean_band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean over axis 0 with a 95 % t-interval band (rows = seeds)."""
+def mean_band(values: np.ndarray, bounds: tuple[float, float] | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over axis 0 with a 95 % t-interval band (rows = seeds), clipped to the possible
+    range `bounds`; no band (low = high = mean) below `stats.MIN_UNITS` seeds."""
     values = np.asarray(values, float)
     mean = np.nanmean(values, axis=0)
     n = np.sum(np.isfinite(values), axis=0)
-    if values.shape[0] < 2:
+    if values.shape[0] < MIN_UNITS:
         return mean, mean, mean
     sem = np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
     half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sem
-    return mean, mean - half, mean + half
+    low, high = mean - half, mean + half
+    if bounds is not None:
+        low, high = np.clip(low, *bounds), np.clip(high, *bounds)
+    return mean, low, high
 
 
 def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
-          colour=None) -> None:
-    """Plot `value` per episode (or per `window`-episode block), mean over seeds ± 95 % CI."""
+          colour=None, bounds: tuple[float, float] | None = None) -> None:
+    """Plot `value` per episode (or per `window`-episode block), mean over seeds ± 95 % CI
+    (clipped to `bounds`, none below 3 seeds)."""
     pivot = episodes.pivot_table(index="seed", columns="episode", values=value)
     data = pivot.to_numpy()
     x = pivot.columns.to_numpy()
@@ -53,7 +60,7 @@ def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
         n = data.shape[1] // window
         data = data[:, : n * window].reshape(len(data), n, window).sum(axis=2)
         x = x[: n * window].reshape(n, window)[:, 0] + window / 2
-    mean, low, high = mean_band(data)
+    mean, low, high = mean_band(data, bounds)
     line, = ax.plot(x, mean, label=f"{label} (n={len(data)})", color=colour)
     ax.fill_between(x, low, high, alpha=0.25, color=line.get_color())
 

@@ -10,6 +10,7 @@ so the spec can read the registry without an import cycle.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -20,7 +21,20 @@ import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.experiments.figures import curve, policy_heatmaps, save
-from windscout.experiments.report import Claim, Estimate, Section
+from windscout.experiments.report import Claim, Section
+from windscout.experiments.stats import (
+    DESIGN,
+    Interval,
+    approx,
+    bootstrap_mean,
+    censored_summary,
+    ge,
+    gt,
+    le,
+    lt,
+    paired_difference,
+    ratio_of_means,
+)
 from windscout.experiments.store import ResultStore
 from windscout.viz import flight_gif, paths_figure
 from windscout.world.dynamics import Termination
@@ -44,6 +58,28 @@ def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
     return rows
 
 
+def estimate(values, bounds: tuple[float, float] | None = None,
+             cluster=None) -> Interval:
+    """The table cells' statistic: `stats.bootstrap_mean` (a mean with its 95 % bootstrap
+    interval, none below 3 units)."""
+    return bootstrap_mean(list(values), bounds=bounds,
+                          cluster=None if cluster is None else list(cluster))
+
+
+def per_unit(rows: pd.DataFrame, values: pd.Series, unit=("seed",)) -> pd.Series:
+    """`values` (aligned with `rows`) averaged per unit (default the seed, which is also
+    its layout): the independent units the bootstrap resamples."""
+    return values.groupby([rows[u] for u in unit]).mean()
+
+
+def paired(a_rows: pd.DataFrame, a: pd.Series, b_rows: pd.DataFrame, b: pd.Series,
+           unit=("seed",)) -> tuple[np.ndarray, np.ndarray]:
+    """Per-unit means of a and b over the units both have, aligned (for paired statistics)."""
+    ma, mb = per_unit(a_rows, a, unit), per_unit(b_rows, b, unit)
+    common = ma.index.intersection(mb.index)
+    return ma.loc[common].to_numpy(float), mb.loc[common].to_numpy(float)
+
+
 def _scenario(store: ResultStore, rows: pd.DataFrame) -> ScenarioConfig:
     """The resolved scenario of the first cell among `rows`, as its saved agent holds it."""
     return store.agent(str(rows["cell_id"].iloc[0])).cfg
@@ -55,48 +91,86 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def first_all_found(episodes: pd.DataFrame) -> list[float]:
-    """Per seed: the first training episode (1-based) that found every goal."""
+def first_all_found(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Per (algo, seed): the first training episode (1-based) that found every goal, and
+    whether the run never did (`censored`, at the run's length)."""
     out = []
-    for _, g in episodes.groupby(["algo", "seed"]):
-        hit = g.index[g["detected"] >= g["goals"]]
-        out.append(float(g.loc[hit[0], "episode"] + 1) if len(hit) else np.nan)
-    return out
-
-
-def converged_at(episodes: pd.DataFrame, window: int = 50, share: float = 0.5) -> list[float]:
-    """Per seed: the first episode from which `share` of the next `window` episodes find every
-    goal (censored at the run's length when never)."""
-    out = []
-    for _, g in episodes.groupby(["algo", "seed"]):
+    for (algo, seed), g in episodes.groupby(["algo", "seed"]):
         gs = g.sort_values("episode")
-        ok = (gs["detected"] >= gs["goals"]).to_numpy().astype(float)
-        if len(ok) < window:
-            out.append(float(len(ok)))
-            continue
-        rate = np.convolve(ok, np.ones(window) / window, mode="valid")
-        hit = np.flatnonzero(rate >= share)
-        out.append(float(hit[0] + 1) if len(hit) else float(len(ok)))
-    return out
+        hit = np.flatnonzero((gs["detected"] >= gs["goals"]).to_numpy())
+        out.append({"algo": algo, "seed": seed, "censored": not len(hit),
+                    "episodes": float(hit[0] + 1) if len(hit) else float(len(gs))})
+    return pd.DataFrame(out, columns=["algo", "seed", "censored", "episodes"])
 
 
-def rise_time(episodes: pd.DataFrame, window: int = 10, fraction: float = 0.8) -> list[float]:
+CONVERGED = ("converged: the first episode from which at least {share:.0%} of the next "
+             "{window} training episodes find every goal; a run that never gets there is "
+             "censored at its length")
+
+
+def converged_at(episodes: pd.DataFrame, window: int = 50, share: float = 0.5,
+                 limit: int | None = None) -> pd.DataFrame:
+    """Per (algo, seed): the episodes to converge by the criterion `CONVERGED` (first
+    `limit` episodes only, if given), and whether the run is censored (never converged)."""
+    out = []
+    for (algo, seed), g in episodes.groupby(["algo", "seed"]):
+        gs = g.sort_values("episode")
+        ok = (gs["detected"] >= gs["goals"]).to_numpy().astype(float)[:limit]
+        hit = np.array([], int)
+        if len(ok) >= window:
+            rate = np.convolve(ok, np.ones(window) / window, mode="valid")
+            hit = np.flatnonzero(rate >= share - 1e-12)
+        out.append({"algo": algo, "seed": seed, "censored": not len(hit),
+                    "episodes": float(hit[0] + 1) if len(hit) else float(len(ok))})
+    return pd.DataFrame(out, columns=["algo", "seed", "censored", "episodes"])
+
+
+def rise_time(episodes: pd.DataFrame, window: int = 10, fraction: float = 0.8) -> pd.Series:
     """Per seed: the first episode whose `window`-episode mean reward has risen `fraction` of
     the way from the first window to the final level (mean of the last 10 % of windows)."""
-    out = []
-    for _, g in episodes.groupby(["algo", "seed"]):
+    out = {}
+    for seed, g in episodes.groupby("seed"):
         r = g.sort_values("episode")["return"].to_numpy()
         n = len(r) // window
         if n < 2:
-            out.append(np.nan)
+            out[seed] = np.nan
             continue
         means = r[: n * window].reshape(n, window).mean(axis=1)
         final = means[-max(1, n // 10):].mean()
         target = means[0] + fraction * (final - means[0])
         hit = np.flatnonzero(means >= target) if final >= means[0] else np.flatnonzero(
             means <= target)
-        out.append(float((hit[0] + 1) * window) if len(hit) else float(n * window))
-    return out
+        out[seed] = float((hit[0] + 1) * window) if len(hit) else float(n * window)
+    return pd.Series(out, dtype=float)
+
+
+def found_all(rows: pd.DataFrame) -> pd.Series:
+    return (rows["detected"] >= rows["goals"]).astype(float)
+
+
+def _optimum_rows(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
+    """The clairvoyant optimum (known goals, `planners.optimum`) of each (wind, layout) of
+    `flights`, from the store's per-layout cache (`shared.optimum`): energy, moves, objects
+    found on one battery, proven; NaN where there is none (with the reason)."""
+    from windscout.experiments.shared import optimum
+
+    out = []
+    for (w, layout), g in flights.groupby(["wind_level", "layout"]):
+        cfg = store.agent(str(g["cell_id"].iloc[0])).cfg
+        out.append({"wind_level": float(w), "layout": int(layout),
+                    **optimum(store, cfg, float(w), int(layout))})
+    return pd.DataFrame(out)
+
+
+def with_gap(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
+    """`flights` with the optimum's energy and the optimality gap (% more energy than the
+    optimum, `planners.instance.gap_pct`'s rule: only flights that found every goal)."""
+    opt = _optimum_rows(store, flights)
+    merged = flights.merge(opt, on=["wind_level", "layout"], how="left")
+    ok = (merged["termination"] == Termination.all_found.name) & (merged["opt_energy"] > 0)
+    merged["gap_pct"] = np.where(ok, 100.0 * (merged["energy"] / merged["opt_energy"] - 1.0),
+                                 np.nan)
+    return merged
 
 
 # -- §4.1 -----------------------------------------------------------------------------------
@@ -110,13 +184,16 @@ def _variant(table: pd.DataFrame, name: str) -> pd.DataFrame:
 
 def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
            out: Path) -> Section:
+    from windscout.experiments.shared import sweep_moves
+
     sec = Section(exp.title, exp.claim)
     learning, converged = _variant(table, "constant"), _variant(table, "episodic")
     winds = sorted({float(w) for w in table["wind"].dropna()}, reverse=True)
     high = max(winds)
-    fig, axes = plt.subplots(1, len(winds), figsize=(6 * len(winds), 3.6),
+    shown = [w for w in winds if w in (high, 0.0)] or winds[:1]
+    fig, axes = plt.subplots(1, len(shown), figsize=(6 * len(shown), 3.6),
                              constrained_layout=True, squeeze=False)
-    for ax, w in zip(axes[0], winds):
+    for ax, w in zip(axes[0], shown):
         curve(ax, _episodes(learning, wind=w), "return", "RL planner (ε-greedy training)")
         cov = _flights(learning, "coverage", wind=w)
         ax.axhline(cov["return"].mean(), color="tab:red", ls="--",
@@ -127,48 +204,133 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax.legend(fontsize=8)
     fig.suptitle("Reward per episode, RL against complete coverage (planar-5x5)")
     sec.figures += save(fig, out / "planar_rewards")
+    sec.captions["planar_rewards"] = (
+        "Paper (rewards_comparison): the sweep's reward is a flat −50 in high wind while RL "
+        "rises within about 10 episodes. Ours: the same panels, mean over seeds with a 95 % "
+        "band (none below 3 seeds).")
 
+    cfg = _scenario(store, learning)
+    sweep = sweep_moves(store, cfg)
+    sec.claims.append(Claim(
+        "4.1-sweep-moves", "4.1", "complete coverage of the 5×5 grid takes 29 steps", "29",
+        Interval.point(sweep["moves"]), approx(29, 1.1), "moves", digits=0,
+        detail=f"the planned sweep through all {sweep['cells']} cell centres",
+        note="a count: tolerance ×/÷ 1.1; a sweep of 25 cell centres from a corner needs "
+             f"{sweep['cells'] - 1} moves, so 29 must count something else (turns?)"))
     cov = _flights(learning, "coverage", wind=high)
-    rewards = _scenario(store, cov).reward
+    rewards = cfg.reward
     # the paper's reward without step costs: C_r per detection plus the ending's reward
-    cov_reward = Estimate.of(cov["detected"] * rewards.detection + cov["termination"].map(
-        lambda end: Termination[end].reward(rewards)))
+    paper_reward = cov["detected"] * rewards.detection + cov["termination"].map(
+        lambda end: Termination[end].reward(rewards))
     sec.claims.append(Claim(
-        "4.1", "in high wind the sweep runs out just after the first ball: reward "
-        "(detections + terminal) about −50", "−50",
-        f"{cov_reward.text(1)}; balls found {Estimate.of(cov['detected']).text(1)}",
-        bool(abs(cov_reward.mean + 50) < 1e-6
-             and (cov["termination"] == Termination.battery_empty.name).all()),
-        "ours counts the step costs in the return too; this row is C_r·detections + the "
-        "ending's reward"))
-    first = Estimate.of(first_all_found(_episodes(learning, wind=high)))
+        "4.1-sweep-reward", "4.1", "in high wind the sweep's reward is about −50",
+        "≈ −50", estimate(per_unit(cov, paper_reward)), approx(-50), "",
+        detail=f"{(cov['termination'] == Termination.battery_empty.name).mean():.0%} of sweeps "
+               "end on an empty battery",
+        note="ours counts step costs in the return; this row is C_r·detections + the "
+             "ending's reward, as the paper's −50"))
     sec.claims.append(Claim(
-        "4.1", "the RL planner finds all balls within about 10 episodes", "≈ 10",
-        f"first episode finding all: {first.text(1)}", bool(first.mean <= 20)))
+        "4.1-sweep-first-ball", "4.1", "in high wind the sweep runs out of battery just "
+        "after the first ball", "1 ball", estimate(per_unit(cov, cov["detected"].astype(float)),
+                                                   bounds=(0, float(cov["goals"].max()))),
+        approx(1), "balls"))
+    first = first_all_found(_episodes(learning, wind=high))
+    cens = censored_summary(first["episodes"], first["censored"],
+                            float(_episodes(learning)["episode"].max() + 1))
+    sec.claims.append(Claim(
+        "4.1-ten-episodes", "4.1", "the RL planner finds all balls within about 10 episodes "
+        f"(w/Wmax {high:+g}, constant ε)", "≈ 10", cens.interval, approx(10), "episodes",
+        digits=1, censored=cens, detail="first training episode that finds all"))
     ev = _flights(converged, "eval")
-    ok = (ev["detected"] >= ev["goals"]).mean()
-    sec.claims.append(Claim("4.1", "the learned greedy path finds all 4 balls at every wind",
-                            "all", f"{ok:.0%} of greedy flights", bool(ok == 1.0)))
+    sec.claims.append(Claim(
+        "4.1-all-winds", "4.1", "the learned greedy path finds all 4 balls at every wind",
+        "all", estimate(per_unit(ev, found_all(ev)), bounds=(0, 1)), ge(1.0), "share",
+        digits=2, detail=f"greedy flights at {len(winds)} winds "
+                         f"({', '.join(f'{w:+g}' for w in sorted(winds))})"))
+
+    gaps = with_gap(store, ev)
+    sec.claims.append(Claim(
+        "4.1-optimal", "4.1", "the RL planner's path converges toward the optimum "
+        "(its energy within 5 % of the clairvoyant optimum's)", "optimal",
+        estimate(gaps["gap_pct"], bounds=(0, math.inf), cluster=gaps["seed"]), le(5.0),
+        "% above optimum",
+        detail=f"{gaps['gap_pct'].notna().mean():.0%} of greedy flights find all "
+               "(the gap counts those only)",
+        note="optimum: planners.optimum.solve_optimum with known goals; gap as "
+             "planners.optimum.gap_pct"))
+    calm = gaps[np.isclose(gaps["wind_level"], 0.0)]
+    if len(calm):
+        extra = per_unit(calm, calm["steps"] - calm["opt_steps"])
+        sec.claims.append(Claim(
+            "4.1-calm-steps", "4.1", "in calm air the step costs do not force the agent to "
+            "minimise its steps", "more steps than needed", estimate(extra), gt(0),
+            "moves more than the optimum", note="greedy moves − the least-energy plan's moves, "
+            "per seed, w/Wmax 0"))
+    low_cr = table[table["variant"] == "low-cr"]
+    if len(low_cr):
+        base = _flights(converged, "eval", wind=0.0)
+        low = _flights(low_cr, "eval", wind=0.0)
+        a, b = paired(base, base["steps"].astype(float), low, low["steps"].astype(float))
+        c_r = store.agent(str(low["cell_id"].iloc[0])).cfg.reward.detection
+        sec.claims.append(Claim(
+            "4.1-lower-cr", "4.1", f"reducing C_r (here {rewards.detection:g} → {c_r:g}) "
+            "makes the calm-air path shorter", "fewer steps", paired_difference(a, b), gt(0),
+            "moves saved", note="paired by seed: greedy moves at C_r as preset − at the "
+            "reduced C_r, w/Wmax 0"))
+    # the paper's episodic ε against a constant ε: episodes to converge, same length
+    n_first = int(min(_episodes(learning)["episode"].max(),
+                      _episodes(converged)["episode"].max())) + 1
+    crit = {"window": 10, "share": 0.8}
+    c_const = converged_at(_episodes(learning, wind=high), limit=n_first, **crit)
+    c_epi = converged_at(_episodes(converged, wind=high), limit=n_first, **crit)
+    both = c_const.merge(c_epi, on=["algo", "seed"], suffixes=("_c", "_e"))
+    any_cens = bool(both["censored_c"].any() or both["censored_e"].any())
+    diff = paired_difference(both["episodes_c"], both["episodes_e"])
+    sec.claims.append(Claim(
+        "4.1-episodic-eps", "4.1", "the episodic ε converges faster than a constant ε "
+        f"(w/Wmax {high:+g})", "episodic faster", diff, gt(0), "episodes saved",
+        censored=censored_summary(both["episodes_e"], both["censored_e"] | both["censored_c"],
+                                  n_first) if any_cens else None,
+        note=CONVERGED.format(**crit) + f"; first {n_first} episodes of each arm; "
+             "paired by seed: constant − episodic"))
+
+    rows = []
+    for w in sorted(winds):
+        g = gaps[np.isclose(gaps["wind_level"], w)]
+        rows.append([f"{w:+g}", estimate(per_unit(g, g["energy"])).text(1),
+                     estimate(per_unit(g, g["opt_energy"])).text(1),
+                     estimate(g["gap_pct"], cluster=g["seed"]).text(1),
+                     estimate(per_unit(g, g["steps"].astype(float))).text(1),
+                     estimate(per_unit(g, g["opt_steps"].astype(float))).text(1)])
+    sec.tables.append("Optimality gap of the learned greedy plans (energy % of a battery):\n\n"
+                      + _md_table(["w/Wmax", "RL energy", "optimum energy", "gap %", "RL moves",
+                                   "optimum moves"], rows))
 
     cfg = _scenario(store, converged)
     panels = []
-    for w in winds:
+    for w in shown:
         rl = _flights(converged, "eval", wind=w).iloc[0]
-        sweep = _flights(converged, "coverage", wind=w).iloc[0]
+        sw = _flights(converged, "coverage", wind=w).iloc[0]
         panels.append({"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
                        "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} %\n"
-                                f"sweep {sweep['steps']} moves, {sweep['energy']:.0f} %",
+                                f"sweep {sw['steps']} moves, {sw['energy']:.0f} %",
                        "paths": [("RL greedy", store.flight(rl), "-"),
-                                 ("coverage sweep", store.flight(sweep), "--")]})
+                                 ("coverage sweep", store.flight(sw), "--")]})
     sec.figures += paths_figure(panels, out / "planar_paths",
                                "The RL planner's path against the complete-coverage sweep")
+    sec.captions["planar_paths"] = (
+        "Paper (OptimumvsNaive): the RL path against the complete-coverage sweep, wind along x "
+        "(left) and none (right). Ours: the saved greedy and sweep flights of the first seed, "
+        "arrows give the direction of flight.")
     rows = []
-    for w in winds:
+    for w in sorted(winds):
         for rec in ("eval", "coverage"):
             f = _flights(converged, rec, wind=w)
             rows.append([f"{w:+g}", "RL" if rec == "eval" else "coverage",
-                         Estimate.of(f["detected"]).text(1), Estimate.of(f["energy"]).text(1),
-                         Estimate.of(f["steps"]).text(1), Estimate.of(f["flight_time_s"]).text(0)])
+                         estimate(per_unit(f, f["detected"].astype(float))).text(1),
+                         estimate(per_unit(f, f["energy"])).text(1),
+                         estimate(per_unit(f, f["steps"].astype(float))).text(1),
+                         estimate(per_unit(f, f["flight_time_s"])).text(0)])
     sec.tables.append(_md_table(["w/Wmax", "planner", "balls found", "energy %", "moves",
                                  "flight time s"], rows))
     sec.figures += _heatmaps(exp, converged, store, out, "planar")
@@ -240,19 +402,20 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         for w in winds:
             ep = _episodes(default, algo=algo, wind=w)
             last = ep[ep["episode"] >= ep["episode"].max() * 0.9]
-            r = Estimate.of(last.groupby("seed")["return"].mean())
-            e = Estimate.of(last.groupby("seed")["energy"].mean())
+            r = estimate(last.groupby("seed")["return"].mean())
+            e = estimate(last.groupby("seed")["energy"].mean(), bounds=(0, math.inf))
             means.append(r.mean)
-            errs.append(r.high - r.mean)
+            errs.append(_err(r))
             emeans.append(e.mean)
-            eerrs.append(e.high - e.mean)
+            eerrs.append(_err(e))
             ev = _flights(default, "eval", algo=algo, wind=w)
             rows.append([ALGO_NAMES[algo], f"{w:+g}", r.text(1), e.text(1),
-                         f"{(ev['detected'] >= ev['goals']).mean():.0%}",
-                         f"{ev['visited_charger'].mean():.0%}"])
+                         f"{found_all(ev).mean():.0%}", f"{ev['visited_charger'].mean():.0%}",
+                         estimate(per_unit(ev, ev["energy"])).text(1)])
         x = np.arange(len(winds)) + (n - (len(algos) - 1) / 2) * width
-        axes[0].bar(x, means, width, yerr=errs, label=ALGO_NAMES[algo], capsize=3)
-        axes[1].bar(x, emeans, width, yerr=eerrs, label=ALGO_NAMES[algo], capsize=3)
+        axes[0].bar(x, means, width, yerr=np.array(errs).T, label=ALGO_NAMES[algo], capsize=3)
+        axes[1].bar(x, emeans, width, yerr=np.array(eerrs).T, label=ALGO_NAMES[algo],
+                    capsize=3)
     for ax, label in zip(axes, ("A) average reward, last 10 % of episodes",
                                 "B) average energy (battery %), last 10 %")):
         ax.set_xticks(np.arange(len(winds)), [f"{w:+g}" for w in winds])
@@ -260,53 +423,93 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax.set_title(label, fontsize=10)
         ax.legend(fontsize=8)
     sec.figures += save(fig, out / "sparse_rewards_energy")
+    sec.captions["sparse_rewards_energy"] = (
+        "Paper (grid_prior): reward and energy of Q-learning and SARSA per wind, last 10 % of "
+        "episodes. Ours: the same, 95 % bootstrap intervals over seeds (none below 3).")
     sec.tables.append(_md_table(["algorithm", "w/Wmax", "reward (last 10 %)", "energy %",
-                                 "greedy finds both", "greedy visits charger"], rows))
+                                 "greedy finds both", "greedy visits charger",
+                                 "greedy energy %"], rows))
 
     wmax = max(winds)
     ev = _flights(default, "eval", wind=wmax)
-    done = ev[ev["detected"] >= ev["goals"]]
-    holds = bool(len(done) and done["visited_charger"].all())
+    done = ev[found_all(ev) == 1]
+    unit = ("algo", "seed")
     sec.claims.append(Claim(
-        "4.2", "at Wmax every path that finishes visits the charger", "all",
-        f"{len(done)}/{len(ev)} greedy flights finish; {done['visited_charger'].mean():.0%} of "
-        "them through the charger" if len(done) else f"0/{len(ev)} greedy flights finish",
-        holds if len(done) else False,
-        "" if len(done) else "no greedy flight finished at Wmax: more episodes needed"))
-    half = [w for w in winds if np.isclose(w, 0.5)]
-    if half and {"q", "sarsa"} <= set(algos):
-        q = _flights(default, "eval", algo="q", wind=0.5)["visited_charger"]
-        s = _flights(default, "eval", algo="sarsa", wind=0.5)["visited_charger"]
+        "4.2-wmax-charger", "4.2", "at Wmax every path that finds both goals visits the "
+        "charger", "all", estimate(per_unit(done, done["visited_charger"], unit), bounds=(0, 1)),
+        ge(1.0), "share", digits=2,
+        detail=f"{len(done)} of {len(ev)} greedy flights (both algorithms) find both"))
+    all_ev = _flights(default, "eval")
+    first = (all_ev["detected_one_battery"] >= 1).astype(float)
+    sec.claims.append(Claim(
+        "4.2-goal1-one-battery", "4.2", "goal 1 is reached on a single battery by both "
+        "algorithms (every wind)", "both", estimate(per_unit(all_ev, first, unit),
+                                                     bounds=(0, 1)), ge(1.0), "share", digits=2,
+        note="share of greedy flights with a goal found before the first recharge or the "
+             "end of the battery"))
+    if 0.5 in winds and {"q", "sarsa"} <= set(algos):
+        q = _flights(default, "eval", algo="q", wind=0.5)
+        sa = _flights(default, "eval", algo="sarsa", wind=0.5)
         sec.claims.append(Claim(
-            "4.2", "at Wmax/2 SARSA visits the charger, Q-learning does not",
-            "SARSA yes, Q no", f"SARSA {s.mean():.0%}, Q-learning {q.mean():.0%} of seeds",
-            bool(s.mean() >= 0.5 > q.mean()),
-            "" if s.mean() >= 0.5 > q.mean() else
-            "in our layout the charger lies beside goal 1, near the cheapest route, so both "
-            "learners mostly pass through it; SARSA does so more often"))
+            "4.2-sarsa-charger", "4.2", "at Wmax/2 SARSA's path visits the charger",
+            "SARSA yes", estimate(per_unit(sa, sa["visited_charger"]), bounds=(0, 1)), gt(0.5),
+            "share of seeds", digits=2))
+        sec.claims.append(Claim(
+            "4.2-q-no-charger", "4.2", "at Wmax/2 Q-learning's path reaches goal 2 without "
+            "recharging", "Q no", estimate(per_unit(q, q["visited_charger"]), bounds=(0, 1)),
+            lt(0.5), "share visiting the charger", digits=2))
+        a, b = paired(q, q["energy"], sa, sa["energy"])
+        sec.claims.append(Claim(
+            "4.2-sarsa-cheaper", "4.2", "at Wmax/2 SARSA's path has the lower overall cost",
+            "SARSA lower", paired_difference(a, b), gt(0), "% battery (Q − SARSA)",
+            detail=f"Q {np.mean(a):.1f} %, SARSA {np.mean(b):.1f} %" if len(a) else "",
+            note="greedy flights' energy, paired by seed"))
+    if {"q", "sarsa"} <= set(algos):
+        q = _flights(default, "eval", algo="q")
+        sa = _flights(default, "eval", algo="sarsa")
+        a, b = paired(sa, sa["battery_end"], q, q["battery_end"], ("seed", "wind_level"))
+        sec.claims.append(Claim(
+            "4.2-sarsa-conservative", "4.2", "SARSA's paths are more conservative (more battery "
+            "left) than Q-learning's", "SARSA more conservative",
+            paired_difference(a, b), gt(0), "% battery left (SARSA − Q)",
+            note="paired by seed and wind over all winds; units resampled: (seed, wind)"))
     moved = table[table["variant"] == "charger-moved"]
+    crit = {"window": 50, "share": 0.5}
     for algo in algos if len(moved) else ():
-        base = Estimate.of(converged_at(_episodes(default, wind=wmax, algo=algo)))
-        far = Estimate.of(converged_at(_episodes(moved, wind=wmax, algo=algo)))
-        ratio = far.mean / base.mean if base.mean > 0 else np.nan
-        censored = int(_episodes(moved, algo=algo)["episode"].max()) + 1
+        base = converged_at(_episodes(default, wind=wmax, algo=algo), **crit)
+        far = converged_at(_episodes(moved, wind=wmax, algo=algo), **crit)
+        limit = float(_episodes(moved, algo=algo)["episode"].max() + 1)
+        both = base.merge(far, on=["algo", "seed"], suffixes=("_b", "_m"))
+        cens = censored_summary(both["episodes_m"], both["censored_m"] | both["censored_b"],
+                                limit)
+        base_c = censored_summary(base["episodes"], base["censored"],
+                                  float(_episodes(default, algo=algo)["episode"].max() + 1))
+        ratio = ratio_of_means(both["episodes_m"], both["episodes_b"])
         sec.claims.append(Claim(
-            "4.2", f"{ALGO_NAMES[algo]}: moving the charger multiplies the episodes to converge "
-            "at Wmax by ~10", "≈ 10×", f"{base.text(0)} → {far.text(0)} episodes "
-            f"({ratio:.1f}×)", bool(ratio >= 3),
-            f"converged: half of the next 50 ε-greedy episodes find both balls; a run that "
-            f"never converges counts as {censored}, so the ratio is a lower bound"))
-        fig, ax = plt.subplots(figsize=(6.5, 3.6), constrained_layout=True)
-        for name, frame in (("charger as in the preset", default), ("charger moved", moved)):
-            ep = _episodes(frame, wind=wmax).copy()
-            ep["found_all"] = (ep["detected"] >= ep["goals"]).astype(float)
-            curve(ax, ep[ep["algo"] == algos[0]], "found_all", name, window=50)
-        ax.set_xlabel("episode")
-        ax.set_ylabel("episodes finding both balls (per 50)")
-        ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algos[0]]}", fontsize=10)
-        ax.legend(fontsize=8)
+            f"4.2-charger-moved-{algo}", "4.2", f"{ALGO_NAMES[algo]}: moving the charger "
+            "multiplies the episodes to converge at Wmax by about 10", "≈ 10×", ratio,
+            approx(10), "×", censored=cens if cens.k else None,
+            detail=f"preset charger {base_c.text(0)}, moved {cens.text(0)} episodes",
+            note=CONVERGED.format(**crit) + "; censored runs are never made into a ratio"))
+    if len(moved):
+        fig, axes = plt.subplots(1, len(algos), figsize=(6 * len(algos), 3.6),
+                                 constrained_layout=True, squeeze=False)
+        for ax, algo in zip(axes[0], algos):
+            for name, frame in (("charger as in the preset", default), ("charger moved", moved)):
+                ep = _episodes(frame, wind=wmax, algo=algo).copy()
+                ep["found_all"] = found_all(ep)
+                curve(ax, ep, "found_all", name, window=50, bounds=(0, 50))
+            ax.set_xlabel("episode")
+            ax.set_ylabel("episodes finding both balls (per 50)")
+            ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algo]}", fontsize=10)
+            ax.legend(fontsize=8)
         sec.figures += save(fig, out / "sparse_charger_moved")
+        sec.captions["sparse_charger_moved"] = (
+            "Paper (§4.2, text): moving the charger multiplies the episodes to a reliable "
+            "convergence by about 10. Ours: the share of training episodes that find both "
+            "goals, per 50 episodes, for each algorithm.")
     cfg = _scenario(store, default)
+    half = 0.5 in winds
     panels = []
     for algo in algos:
         fl = _flights(default, "eval", algo=algo, wind=0.5 if half else wmax)
@@ -321,11 +524,20 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     return sec
 
 
+def _err(iv: Interval) -> tuple[float, float]:
+    """Error-bar lengths below and above the mean (0 where no interval is shown)."""
+    if not iv.shown:
+        return (0.0, 0.0)
+    return (max(iv.value - iv.low, 0.0), max(iv.high - iv.value, 0.0))
+
+
 # -- §4.3 -----------------------------------------------------------------------------------
 
 
 def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
              out: Path) -> Section:
+    from windscout.experiments.shared import layer_visibility
+
     sec = Section(exp.title, exp.claim)
     fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
     late = {}
@@ -334,27 +546,64 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         if not len(ep):
             continue
         curve(ax, ep, "return", variant, window=10)
-        last = ep[ep["episode"] >= ep["episode"].max() * 0.8]
-        late[variant] = (Estimate.of(last.groupby("seed")["return"].mean()),
-                         Estimate.of(last.groupby("seed")["detected"].mean()))
+        late[variant] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
     ax.set_xlabel("episode")
     ax.set_ylabel("collected reward per 10 episodes")
     ax.set_title("3-D against planar on exploration-630 (objects relocated every 100 "
                  "episodes)", fontsize=9)
     ax.legend(fontsize=8)
     sec.figures += save(fig, out / "altitude_rewards")
-    if {"3d", "planar"} <= set(late):
-        (r3, d3), (rp, dp) = late["3d"], late["planar"]
+    sec.captions["altitude_rewards"] = (
+        "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
+        "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts).")
+    three = [v for v in late if v != "planar"]
+    if "planar" in late and three:
+        v3, lp = three[0], late["planar"]
+        l3 = late[v3]
+        a, b = paired(l3, l3["return"], lp, lp["return"])
         sec.claims.append(Claim(
-            "4.3", "3-D motion collects higher rewards (more objects per battery) than planar",
-            "3-D > planar", f"last 20 % of episodes: reward 3-D {r3.text(1)} vs planar "
-            f"{rp.text(1)}; objects {d3.text(2)} vs {dp.text(2)}", bool(r3.mean > rp.mean)))
-        c3 = Estimate.of(rise_time(_episodes(table[table["variant"] == "3d"])))
-        cp = Estimate.of(rise_time(_episodes(table[table["variant"] == "planar"])))
+            "4.3-reward", "4.3", "3-D motion collects higher rewards than planar", "3-D > planar",
+            paired_difference(a, b), gt(0), "reward per episode (3-D − planar)",
+            detail=f"3-D {np.mean(a):.1f}, planar {np.mean(b):.1f}" if len(a) else "",
+            note=f"last 20 % of training episodes, paired by seed; variant {v3}"))
+        a, b = paired(l3, l3["detected"].astype(float), lp, lp["detected"].astype(float))
         sec.claims.append(Claim(
-            "4.3", "…but converges slower", "3-D slower",
-            f"episodes until the 10-episode reward first reaches 80 % of its final level: "
-            f"3-D {c3.text(0)}, planar {cp.text(0)}", bool(c3.mean > cp.mean)))
+            "4.3-objects", "4.3", "3-D motion detects more objects per battery life than planar",
+            "3-D > planar", paired_difference(a, b), gt(0), "objects (3-D − planar)",
+            detail=f"3-D {np.mean(a):.2f}, planar {np.mean(b):.2f}" if len(a) else ""))
+        r3 = rise_time(_episodes(table[table["variant"] == v3]))
+        rp = rise_time(_episodes(table[table["variant"] == "planar"]))
+        common = r3.index.intersection(rp.index)
+        sec.claims.append(Claim(
+            "4.3-slower", "4.3", "…but 3-D converges slower", "3-D slower",
+            paired_difference(r3.loc[common], rp.loc[common]), gt(0),
+            "episodes (3-D − planar)",
+            detail=f"3-D {r3.mean():.0f}, planar {rp.mean():.0f} episodes",
+            note="episodes until the 10-episode mean reward first reaches 80 % of the way to "
+                 "its final level; paired by seed"))
+    first3 = table[table["variant"] == (three[0] if three else table["variant"].iloc[0])]
+    if len(first3):
+        cfg = _scenario(store, first3)
+        layouts = sorted({int(x) for x in _episodes(first3)["layout"]})[:3]
+        vis = [layer_visibility(store, cfg, lay) for lay in layouts]
+        shares = np.array([v["share"] for v in vis])
+        sec.tables.append("Share of goals the detector can see from each layer (every move "
+                          f"into the layer; layouts {layouts}):\n\n" + _md_table(
+                              ["altitude m", *[f"{a:g}" for a in vis[0]["altitudes_m"]]],
+                              [["goals visible", *[f"{x:.0%}" for x in shares.mean(axis=0)]]]))
+        sec.claims.append(Claim(
+            "4.3-upper-blind", "4.3", "the upper altitude is high enough that the detector "
+            "misses some objects", "some missed", Interval.point(float(shares[:, -1].mean())),
+            lt(1.0), "share visible at the top layer", digits=2,
+            detail=f"at {vis[0]['altitudes_m'][-1]:g} m; lowest layer "
+                   f"{shares[:, 0].mean():.0%}"))
+        sec.claims.append(Claim(
+            "4.3-trade-off", "4.3", "a higher layer still sees goals (the altitude trade-off "
+            "exists: wider view, fewer detections)", "trade-off",
+            Interval.point(float(shares[:, 1:].max(axis=1).mean())), gt(0.5),
+            "best share above the lowest layer", digits=2,
+            note="if no upper layer sees most goals, climbing never pays and 3-D cannot beat "
+                 "planar"))
     return sec
 
 
@@ -362,16 +611,21 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
                    out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     ev = _flights(table, "eval")
-    steps = {}
-    for variant in ("3d", "planar"):
-        f = ev[(ev["variant"] == variant) & (ev["detected"] >= ev["goals"])]
-        steps[variant] = Estimate.of(f["steps"])
+    moves = {}
+    for variant, paper_moves in (("3d", 5), ("planar", 7)):
+        f = ev[ev["variant"] == variant]
+        steps = f["steps"].astype(float).where(found_all(f) == 1)
+        moves[variant] = (f, steps)
+        sec.claims.append(Claim(
+            f"4.3-moves-{variant}", "4.3", f"{'3-D' if variant == '3d' else 'planar'} movement "
+            f"detects all objects in {paper_moves} steps", f"{paper_moves}",
+            estimate(per_unit(f, steps)), approx(paper_moves), "moves",
+            detail=f"{found_all(f).mean():.0%} of greedy flights find all (moves of those)"))
+    (f3, s3), (fp, sp) = moves["3d"], moves["planar"]
+    a, b = paired(fp, sp, f3, s3)
     sec.claims.append(Claim(
-        "4.3", "3-D movement detects all objects in 5 steps, planar motion in 7", "5 vs 7",
-        f"greedy moves to find all: 3-D {steps['3d'].text(1)}, planar "
-        f"{steps['planar'].text(1)}",
-        bool(steps["3d"].mean < steps["planar"].mean),
-        "fewest possible (breadth-first search over the detector's output): 5 and 7"))
+        "4.3-fewer-moves", "4.3", "3-D movement needs fewer steps than planar", "5 < 7",
+        paired_difference(a, b), gt(0), "moves (planar − 3-D)", note="paired by seed"))
     panels = []
     for variant in ("3d", "planar"):
         f = ev[ev["variant"] == variant]
@@ -385,6 +639,9 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
                        "paths": [(f"{variant} greedy", store.flight(r), "-")]})
     sec.figures += paths_figure(panels, out / "altitude_paths",
                                "Greedy paths with and without altitude changes (altitude-3d)")
+    sec.captions["altitude_paths"] = (
+        "Paper (3Dmovement): 5 steps with altitude changes against 7 planar. Ours: the saved "
+        "greedy flights of the first seed, arrows give the direction of flight.")
     sec.figures += _heatmaps(exp, table, store, out, "altitude3d")
     return sec
 
@@ -392,12 +649,25 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
 # -- §4.4 -----------------------------------------------------------------------------------
 
 
+AXIS_NAMES = {"coverage": "x", "coverage:y": "y", "coverage:best": "best"}
+
+
+def _sweeps(table: pd.DataFrame) -> list[tuple[str, str]]:
+    """(record kind, axis) of the sweeps the cells flew: "coverage" is the sweep along x
+    (lines along the wind), "coverage:y" across it, "coverage:best" the axis of lower
+    planned energy."""
+    kinds = set(table["record"])
+    return [(k, a) for k, a in AXIS_NAMES.items() if k in kinds]
+
+
 def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     winds = sorted({float(w) for w in table["wind"].dropna()})
     algos = [a for a in exp.algorithms if a in set(table["algo"])]
-    planners = [("eval", a, ALGO_NAMES[a]) for a in algos] + [("coverage", algos[0], "coverage")]
+    sweeps = _sweeps(table)
+    planners = [("eval", a, ALGO_NAMES[a]) for a in algos] + [
+        (k, algos[0], f"sweep {axis}") for k, axis in sweeps]
     panels = (("unlimited", "time_all", "A) time to detect all, unlimited battery, "
                "10 learning episodes (s)"),
               ("unlimited-1000", "time_all", "A') the same after 1000 learning episodes (s)"),
@@ -413,43 +683,67 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             means, errs = [], []
             for w in winds:
                 f = _flights(frame, rec, wind=w, algo=algo)
-                values = (f["flight_time_s"].where(f["detected"] >= f["goals"])
-                          if metric == "time_all" else f[metric])
-                est = Estimate.of(values)
+                values = (f["flight_time_s"].where(found_all(f) == 1)
+                          if metric == "time_all" else f[metric].astype(float))
+                est = estimate(per_unit(f, values), bounds=(0, math.inf))
                 means.append(est.mean)
-                errs.append(0.0 if np.isnan(est.high) else est.high - est.mean)
-                rows.append([variant, name, f"{w:+g}", est.text(1),
-                             f"{(f['detected'] >= f['goals']).mean():.0%}"])
+                errs.append(_err(est))
+                rows.append([variant, name, f"{w:+g}", est.text(1), f"{found_all(f).mean():.0%}"])
             x = np.arange(len(winds)) + (n - (len(planners) - 1) / 2) * width
-            ax.bar(x, means, width, yerr=errs, capsize=3, label=name)
+            ax.bar(x, means, width, yerr=np.array(errs).T, capsize=3, label=name)
         ax.set_xticks(np.arange(len(winds)), [f"{w:g}" for w in winds])
         ax.set_xlabel("w/Wmax")
         ax.set_title(label, fontsize=9)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         if metric == "time_all":
             ax.set_yscale("log")
     sec.figures += save(fig, out / "exploration_time_and_objects")
+    sec.captions["exploration_time_and_objects"] = (
+        "Paper (traversed_time): flight time to find all with unlimited battery after 10 "
+        "episodes (left) and objects found within one battery (right), RL against the sweep. "
+        "Ours: the same for Q-learning, SARSA and the sweep along x (with the wind), y "
+        "(across it) and the axis of lower planned energy.")
     sec.tables.append(_md_table(["battery", "planner", "w/Wmax", "value (95 % CI over "
                                  "layouts)", "found all"], rows))
     one = table[table["variant"] == "one-battery"]
+    unlimited = table[table["variant"] == "unlimited-1000"]
+    ceiling = _ceiling(store, one) if len(one) else pd.DataFrame()
+    fit: dict[str, list[float]] = {}
     for algo in algos:
-        for w, paper_ratio, threshold in ((0.5, "> 2×", 2.0), (1.0, "≈ 4×", 3.0)):
-            rl = _flights(one, "eval", wind=w, algo=algo).sort_values("seed")
-            cov = _flights(one, "coverage", wind=w, algo=algo).sort_values("seed")
-            if not len(rl) or not len(cov):
+        for w, paper_ratio, test in ((0.5, "> 2×", gt(2.0)), (1.0, "≈ 4×", approx(4.0))):
+            rl = _flights(one, "eval", wind=w, algo=algo)
+            if not len(rl):
                 continue
-            ratios = (rl["detected_one_battery"].to_numpy()
-                      / np.maximum(cov["detected_one_battery"].to_numpy(), 1))
-            est = Estimate.of(ratios)
-            cap = 10 / max(cov["detected_one_battery"].mean(), 1)
-            sec.claims.append(Claim(
-                "4.4", f"{ALGO_NAMES[algo]}: within one battery at w/Wmax = {w:g} RL detects "
-                f"{paper_ratio} the sweep's objects", paper_ratio,
-                f"{est.text(2)}× (RL {rl['detected_one_battery'].mean():.1f} vs sweep "
-                f"{cov['detected_one_battery'].mean():.1f} of 10)", bool(est.mean >= threshold),
-                "" if est.mean >= threshold else
-                f"our sweep finds more in wind than the paper's (battery = one calm sweep, "
-                f"SPEC §6), so at most {cap:.1f}× is possible with 10 objects"))
+            for kind, axis in sweeps:
+                cov = _flights(one, kind, wind=w, algo=algo)
+                a, b = paired(rl, rl["detected_one_battery"].astype(float), cov,
+                              cov["detected_one_battery"].astype(float))
+                iv = ratio_of_means(a, b)
+                fit.setdefault(axis, []).append(abs(math.log(max(iv.value, 1e-9)
+                                                             / test.value)))
+                cap = ceiling[np.isclose(ceiling["wind_level"], w)] if len(ceiling) else ceiling
+                cap_text = ""
+                if len(cap) and cap["opt_one_battery"].notna().any():
+                    c = float(cap["opt_one_battery"].mean())
+                    cap_text = (f"; clairvoyant ceiling {c:.1f} objects, "
+                                f"{c / max(np.mean(b), 1e-9):.2f}× the sweep")
+                sec.claims.append(Claim(
+                    f"4.4-objects-{algo}-w{w:g}-{axis}", "4.4",
+                    f"{ALGO_NAMES[algo]}: within one battery at w/Wmax = {w:g} RL detects "
+                    f"{paper_ratio} the objects of the sweep (lines along {axis})", paper_ratio,
+                    iv, test, "×", digits=2,
+                    detail=f"RL {np.mean(a):.1f} vs sweep {np.mean(b):.1f} of "
+                           f"{int(rl['goals'].max())}{cap_text}",
+                    note="ratio of means, paired by layout"))
+    if fit:
+        best = min(fit, key=lambda k: float(np.mean(fit[k])))
+        per = ", ".join(f"{k}: {np.exp(np.mean(v)):.2f}" for k, v in fit.items())
+        sec.text += (f"\n\n**Which sweep did the paper use?** Of the sweeps flown, the one "
+                     f"along {best} gives ratios closest to the paper's (> 2× at 0.5, ≈ 4× at "
+                     f"1; geometric mean factor off the paper's number per axis — {per}). The "
+                     "§4.4 verdicts depend on this choice: a sweep flown with its lines along "
+                     "the wind pays the headwind on every other line, one across it does "
+                     "not; the paper does not say which it flew.")
     for variant, when in (("unlimited", "10"), ("unlimited-1000", "1000")):
         unl = table[table["variant"] == variant]
         for algo in algos:
@@ -457,31 +751,137 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             cov0 = _flights(unl, "coverage", wind=0.0, algo=algo)
             if not len(rl0) or not len(cov0):
                 continue
-            a = Estimate.of(rl0["flight_time_s"].where(rl0["detected"] >= rl0["goals"]))
-            b = Estimate.of(cov0["flight_time_s"].where(cov0["detected"] >= cov0["goals"]))
-            ok_rl = float((rl0["detected"] >= rl0["goals"]).mean())
-            ok_cov = float((cov0["detected"] >= cov0["goals"]).mean())
-            holds = bool(a.mean < b.mean and ok_rl >= ok_cov)
+            a, b = paired(rl0, rl0["flight_time_s"].where(found_all(rl0) == 1),
+                          cov0, cov0["flight_time_s"].where(found_all(cov0) == 1))
             sec.claims.append(Claim(
-                "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited battery: after {when} learning "
-                "episodes RL finds all objects faster than the sweep", "RL faster",
-                f"RL {a.text(0)} s ({ok_rl:.0%} of flights find all) vs sweep {b.text(0)} s "
-                f"({ok_cov:.0%})", holds,
-                "" if holds or when != "10" else "10 episodes do not teach a tabular agent "
-                "where 10 random objects lie; its greedy flight still explores"))
+                f"4.4-time-{when}-{algo}", "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited "
+                f"battery: after {when} learning episodes RL finds all objects faster than "
+                "the sweep", "RL faster", ratio_of_means(a, b), lt(1.0), "× the sweep's time",
+                digits=2, detail=f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; "
+                f"{found_all(rl0).mean():.0%} of RL flights find all" if len(a) else
+                f"{found_all(rl0).mean():.0%} of RL flights find all",
+                note="ratio of means over layouts where both find all"))
+    if len(unlimited):
+        ev = _flights(unlimited, "eval")
+        gaps = with_gap(store, ev)
+        rows = []
+        for w in winds:
+            g = gaps[np.isclose(gaps["wind_level"], w)]
+            for algo in algos:
+                ga = g[g["algo"] == algo]
+                rows.append([f"{w:+g}", ALGO_NAMES[algo],
+                             estimate(per_unit(ga, ga["energy"])).text(1),
+                             estimate(per_unit(ga, ga["opt_energy"])).text(1),
+                             estimate(per_unit(ga, ga["gap_pct"]), bounds=(0, math.inf)).text(1)])
+        sec.tables.append("Optimality gap of the plans learned in 1000 episodes (unlimited "
+                          "battery; energy % of a battery):\n\n" + _md_table(
+                              ["w/Wmax", "planner", "RL energy", "optimum energy", "gap %"],
+                              rows))
+        sec.claims.append(Claim(
+            "4.4-gap", "4.4", "the learned plans are near-optimal (within 5 % of the "
+            "clairvoyant optimum's energy)", "energy-aware", estimate(
+                gaps["gap_pct"], bounds=(0, math.inf), cluster=gaps["seed"]), le(5.0),
+            "% above optimum", detail=f"{gaps['gap_pct'].notna().mean():.0%} of greedy flights "
+            "find all (the gap counts those only)"))
     if len(one):
+        cfg = _scenario(store, one)
+        from windscout.world.model import SurveyModel
+
+        model = SurveyModel(cfg)
+        calm = model.power.straight_calm_cost() * 100.0 / model.capacity  # % per calm cell
+        km = 100.0 / calm * cfg.world.cell_m[0] / 1000.0
+        minutes = km * 1000.0 / cfg.uav.ground_speed_mps / 60.0
+        sec.claims.append(Claim(
+            "4.4-battery", "4.4", "the battery lasts about 20 min at 22 m/s (≈ 26.4 km)",
+            "20 min", Interval.point(minutes), approx(20, 1.1), "min in calm air", digits=1,
+            detail=f"{km:.1f} km at {cfg.uav.ground_speed_mps:g} m/s; capacity "
+                   f"{model.capacity:.1f} units",
+            note="the reproduction's setting (experiment override); ours "
+                 "(scale_to_sweep) is reported beside it in the variant one-battery-ours"))
         w = winds[-1]
         rl = _flights(one, "eval", wind=w, algo=algos[-1]).iloc[0]
-        cov = _flights(one, "coverage", wind=w, seed=rl["seed"]).iloc[0]
-        panel = {"cfg": store.agent(str(rl["cell_id"])).cfg, "wind": w,
-                 "layout": int(rl["layout"]),
+        paths = [("RL greedy", store.flight(rl), "-")]
+        for kind, axis in sweeps[:2]:
+            c = _flights(one, kind, wind=w, seed=rl["seed"]).iloc[0]
+            paths.append((f"sweep {axis}", store.flight(c), "--" if axis == "x" else ":"))
+        panel = {"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
                  "title": f"w/Wmax {w:g}, layout {int(rl['seed'])}: {ALGO_NAMES[algos[-1]]} "
-                          f"finds {int(rl['detected_one_battery'])}, sweep "
-                          f"{int(cov['detected_one_battery'])} in one battery",
-                 "paths": [("RL greedy", store.flight(rl), "-"),
-                           ("coverage sweep", store.flight(cov), "--")]}
+                          f"finds {int(rl['detected_one_battery'])} in one battery",
+                 "paths": paths}
         sec.figures += paths_figure([panel], out / "exploration_paths",
                                    "One battery on the 630 m field")
+        sec.captions["exploration_paths"] = (
+            "Ours: the RL greedy flight and the sweeps on one battery (arrows: direction of "
+            "flight). The paper shows no such figure.")
+    ours = table[table["variant"] == "one-battery-ours"]
+    for algo in algos if len(ours) else ():
+        for w in (0.5, 1.0):
+            rl = _flights(ours, "eval", wind=w, algo=algo)
+            cov = _flights(ours, "coverage", wind=w, algo=algo)
+            if not len(rl) or not len(cov):
+                continue
+            a, b = paired(rl, rl["detected_one_battery"].astype(float), cov,
+                          cov["detected_one_battery"].astype(float))
+            test = gt(2.0) if w == 0.5 else approx(4.0)
+            sec.claims.append(Claim(
+                f"4.4-objects-{algo}-w{w:g}-x-ours", "4.4",
+                f"{ALGO_NAMES[algo]}: the same at w/Wmax = {w:g}, sweep along x, with our "
+                "battery (one calm sweep)", "> 2×" if w == 0.5 else "≈ 4×",
+                ratio_of_means(a, b), test, "×", digits=2,
+                detail=f"RL {np.mean(a):.1f} vs sweep {np.mean(b):.1f}",
+                note="windscout's preset battery (scale_to_sweep), shown where the battery "
+                     "changes the verdict"))
+    return sec
+
+
+def _ceiling(store: ResultStore, one: pd.DataFrame) -> pd.DataFrame:
+    """The clairvoyant ceiling of a one-battery flight per (wind, layout): objects the
+    optimum with known goals (unlimited battery, the least energy to find all) finds within
+    one battery."""
+    from windscout.experiments.shared import optimum
+
+    ev = _flights(one, "eval")
+    out = []
+    for (w, layout), g in ev[ev["wind_level"] > 0].groupby(["wind_level", "layout"]):
+        cfg = store.agent(str(g["cell_id"].iloc[0])).cfg
+        out.append({"wind_level": float(w), "layout": int(layout),
+                    **optimum(store, cfg, float(w), int(layout), unlimited=True)})
+    return pd.DataFrame(out)
+
+
+def drag_section(out: Path) -> Section:
+    """The paper's drag data: Table 1 (c_d per heading angle and airspeed) and DragTheta
+    (drag against the angle between flight and wind, one line per airspeed), from
+    `physics.drag.DragTable.paper()` — the data every move's cost is computed from."""
+    from windscout.physics.drag import DragTable
+
+    table = DragTable.paper()
+    sec = Section("§2 The drag data (Table 1 and DragTheta)",
+                  "The drag coefficient of the paper's drone per angle between its flight and "
+                  "the wind (0° tailwind, 180° headwind) and airspeed: the database of every "
+                  "move's energy cost.")
+    header = ["θ °", *[f"{v:g} m/s" for v in table.airspeeds_mps]]
+    rows = [[f"{a:g}", *[f"{c:.3f}" for c in table.cd[i]]]
+            for i, a in enumerate(table.angles_deg)]
+    sec.tables.append(_md_table(header, rows))
+    fig, ax = plt.subplots(figsize=(6.5, 3.8), constrained_layout=True)
+    angles = np.append(table.angles_deg, 360.0)
+    for j, v in enumerate(table.airspeeds_mps):
+        ax.plot(angles, np.append(table.cd[:, j], table.cd[0, j]), marker="o", ms=3,
+                label=f"{v:g} m/s")
+    ax.set_xlabel("θ, angle between flight direction and wind (°)")
+    ax.set_ylabel("drag coefficient c_d")
+    ax.set_xticks(np.arange(0, 361, 45))
+    ax.legend(fontsize=7, title="airspeed", ncol=2)
+    sec.figures += save(fig, out / "drag_theta")
+    sec.captions["drag_theta"] = (
+        "Paper (DragTheta): drag coefficient against heading relative to the wind, one line "
+        "per relative velocity. Ours: the same drawn from the shipped table "
+        "(src/windscout/data/drag_coefficients.csv).")
+    sec.claims.append(Claim(
+        "2-drag-table", "2", "the drag coefficient is tabulated at 8 heading angles",
+        "8 angles", Interval.point(len(table.angles_deg)), DESIGN, "angles", digits=0,
+        detail=f"{len(table.airspeeds_mps)} airspeeds"))
     return sec
 
 

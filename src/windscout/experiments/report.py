@@ -1,58 +1,88 @@
 """The reproduction report: for each claim of the paper, the paper's number, ours with a 95 %
-confidence interval over seeds, and whether it holds; Markdown with the figures, and a
+bootstrap interval (`stats`), the test the paper's words make and the verdict computed from
+them; Markdown with the figures, and a
 self-contained HTML copy (figures inlined)."""
 
 from __future__ import annotations
 
 import base64
 import html
-import math
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
+from windscout.experiments.stats import (
+    BY_DESIGN,
+    INCONCLUSIVE,
+    VERDICTS,
+    Censored,
+    Interval,
+    Test,
+)
 from windscout.files import write_text
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """A mean over seeds with its 95 % confidence interval (Student t)."""
-
-    mean: float
-    low: float
-    high: float
-    n: int
-
-    @classmethod
-    def of(cls, values) -> Estimate:
-        v = np.asarray([x for x in values if x is not None and np.isfinite(x)], float)
-        if len(v) == 0:
-            return cls(math.nan, math.nan, math.nan, 0)
-        mean = float(v.mean())
-        if len(v) < 2 or np.all(v == v[0]):
-            return cls(mean, mean, mean, len(v))
-        half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
-        return cls(mean, mean - half, mean + half, len(v))
-
-    def text(self, digits: int = 2) -> str:
-        if self.n == 0:
-            return "n/a"
-        if self.low == self.high:
-            return f"{self.mean:.{digits}f} (n={self.n})"
-        d = digits
-        return f"{self.mean:.{d}f} [{self.low:.{d}f}, {self.high:.{d}f}] (n={self.n})"
 
 
 @dataclass
 class Claim:
+    """One row of the claim table: the paper's words and number, ours (`estimate`, a 95 %
+    bootstrap interval, `stats`), the test the paper's words make (`test`, with its stated
+    tolerance) and the verdict computed from the two — never written by hand.
+
+    `detail` adds context to our number (the two means of a ratio, the ceiling); `note` says
+    why a verdict may differ from the paper's; `censored` (a `stats.Censored`) replaces the
+    interval for durations some runs never reached: such a row is inconclusive unless every
+    run is censored beyond the claim's whole range (then contradicted)."""
+
+    id: str
     section: str
     statement: str
     paper: str
-    ours: str
-    holds: bool | None
-    why: str = ""
+    estimate: Interval | None
+    test: Test
+    unit: str = ""
+    detail: str = ""
+    note: str = ""
+    digits: int = 1
+    censored: Censored | None = None
+
+    @property
+    def verdict(self) -> str:
+        if self.test.kind == "design":
+            return BY_DESIGN
+        if self.censored is not None and self.censored.k:
+            return INCONCLUSIVE
+        if self.estimate is None:
+            return INCONCLUSIVE
+        return self.test.verdict(self.estimate)
+
+    @property
+    def ours(self) -> str:
+        if self.censored is not None and self.censored.k:
+            text = self.censored.text(self.digits)
+        elif self.estimate is None:
+            text = "n/a"
+        else:
+            text = self.estimate.text(self.digits, self.unit)
+        return text + (f"; {self.detail}" if self.detail else "")
+
+    def row(self) -> dict:
+        """The row of `reproduce --json`."""
+        est = self.estimate
+        shown = est is not None and est.shown and not (self.censored and self.censored.k)
+
+        def num(x):
+            return None if x is None or not np.isfinite(x) else float(x)
+
+        return {"id": self.id, "section": self.section, "claim": self.statement,
+                "paper": self.paper, "ours": self.ours,
+                "value": num(est.value) if est is not None else None,
+                "ci_low": num(est.low) if shown else None,
+                "ci_high": num(est.high) if shown else None,
+                "n": est.n if est is not None else 0, "unit": self.unit,
+                "tolerance": self.test.tolerance(), "verdict": self.verdict,
+                "note": self.note}
 
 
 @dataclass
@@ -62,24 +92,50 @@ class Section:
     figures: list[Path] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
     tables: list[str] = field(default_factory=list)  # Markdown tables
+    captions: dict[str, str] = field(default_factory=dict)  # figure stem: caption
 
 
-def _verdict(holds: bool | None) -> str:
-    return {True: "holds", False: "does not hold", None: "—"}[holds]
+QUICK_WARNING = ("**Quick run (3 seeds, fewer episodes): its verdicts are indicative only; "
+                 "the full run (`windscout reproduce`) decides.**")
 
 
-def write_report(out: str | Path, sections: list[Section], header: str) -> tuple[Path, Path]:
-    """Write report.md and report.html into `out`; return their paths."""
+def verdict_counts(claims: list[Claim]) -> dict[str, int]:
+    """How many claims got each verdict (every verdict named, zeros included)."""
+    return {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+
+
+def counts_text(claims: list[Claim]) -> str:
+    counts = verdict_counts(claims)
+    return (f"{len(claims)} claims: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS))
+
+
+def claims_table(claims: list[Claim]) -> list[str]:
+    """The Markdown claim table (also what the README's results section shows)."""
+    lines = ["| id | § | claim | paper | ours (95 % bootstrap CI) | test | verdict | note |",
+             "|---|---|---|---|---|---|---|---|"]
+    for c in claims:
+        lines.append(f"| {c.id} | {c.section} | {c.statement} | {c.paper} | {c.ours} | "
+                     f"{c.test.tolerance()} | **{c.verdict}** | {c.note} |")
+    return lines
+
+
+def write_claims_json(path: str | Path, claims: list[Claim], meta: dict) -> Path:
+    """The claim table as JSON (`reproduce --json FILE`), written atomically."""
+    doc = {**meta, "counts": verdict_counts(claims), "claims": [c.row() for c in claims]}
+    return write_text(Path(path), json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+
+
+def write_report(out: str | Path, sections: list[Section], header: str,
+                 quick: bool = False) -> tuple[Path, Path]:
+    """Write report.md and report.html into `out`; return their paths. A quick report says
+    on every section that its verdicts are indicative only."""
     out = Path(out)
     claims = [c for s in sections for c in s.claims]
-    lines = ["# windscout reproduction report", "", header, "", "## Claims", "",
-             "| § | claim | paper | ours (95 % CI over seeds) | verdict |",
-             "|---|---|---|---|---|"]
-    for c in claims:
-        verdict = _verdict(c.holds) + (f" — {c.why}" if c.why else "")
-        lines.append(f"| {c.section} | {c.statement} | {c.paper} | {c.ours} | {verdict} |")
+    warn = [QUICK_WARNING, ""] if quick else []
+    lines = ["# windscout reproduction report", "", *warn, header, "", "## Claims", "",
+             *warn, counts_text(claims) + ".", "", *claims_table(claims)]
     for s in sections:
-        lines += ["", f"## {s.title}", ""]
+        lines += ["", f"## {s.title}", "", *warn]
         if s.text:
             lines += [s.text, ""]
         for table in s.tables:
@@ -88,6 +144,8 @@ def write_report(out: str | Path, sections: list[Section], header: str) -> tuple
             if fig.suffix == ".svg":  # the SVG copy lies beside the PNG
                 continue
             lines += [f"![{fig.stem}]({fig.relative_to(out).as_posix()})", ""]
+            if fig.stem in s.captions:
+                lines += [f"*{s.captions[fig.stem]}*", ""]
     md = "\n".join(lines) + "\n"
     md_path = write_text(out / "report.md", md)
     html_path = write_text(out / "report.html", _html(md, out))

@@ -167,7 +167,7 @@ class ExperimentConfig(BaseModel):
 
 TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
 CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
-                "eval_winds"}
+                "coverage_axes", "eval_winds"}
 
 
 def train_settings(options: dict[str, Any], algo: str, episodes: int, wind: float | None,

@@ -1,0 +1,116 @@
+"""What several cells and analyses share, computed once per (scenario, wind, layout) and
+cached on disk beside the experiments' results: the clairvoyant optimum (known goals,
+`planners.optimum.solve_optimum`), the planned full sweep, and which goals each altitude
+layer can see.
+
+The cache lives in `<results>/_shared/<kind>-<key>.json`; the key is a hash of the resolved
+scenario (`config.scenario_to_yaml`), the wind, the layout and the windscout version, so an
+edited scenario never reuses a stale entry. Files are written atomically; a damaged entry is
+computed again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from windscout.config import ScenarioConfig, scenario_to_yaml
+from windscout.files import write_text
+
+SHARED = "_shared"
+
+
+def _key(kind: str, cfg: ScenarioConfig, **extra: Any) -> str:
+    from windscout import __version__
+
+    text = json.dumps({"kind": kind, "scenario": scenario_to_yaml(cfg), **extra,
+                       "version": __version__}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def cached(folder: Path, kind: str, cfg: ScenarioConfig, compute: Callable[[], dict],
+           **extra: Any) -> dict:
+    """`compute()` (a JSON-able dict), read from the cache `folder` if computed before."""
+    path = Path(folder) / f"{kind}-{_key(kind, cfg, **extra)}.json"
+    if path.is_file():
+        try:
+            return json.loads(path.read_text())
+        except (OSError, ValueError):
+            pass  # damaged: compute again
+    value = compute()
+    write_text(path, json.dumps(value, allow_nan=True))
+    return value
+
+
+def shared_folder(store) -> Path:
+    """The cache folder of the results folder that holds `store` (a `ResultStore`)."""
+    return Path(store.folder).parent / SHARED
+
+
+def optimum(store, cfg: ScenarioConfig, wind_level: float, layout: int, *,
+            unlimited: bool = False, time_limit_s: float = 20.0) -> dict:
+    """The optimum of (cfg, wind, layout) — with `unlimited`, of the same field with an
+    unlimited battery (its objects found within one battery are the clairvoyant ceiling of a
+    one-battery flight) — as {opt_energy, opt_steps, opt_one_battery, opt_proven, opt_why};
+    NaN values and the reason where there is none."""
+    from windscout.planners.optimum import optimum_or_reason
+    from windscout.world.model import SurveyModel
+
+    if unlimited:
+        cfg = cfg.model_copy(update={"battery": cfg.battery.model_copy(
+            update={"unlimited": True})})
+
+    def compute() -> dict:
+        opt, why = optimum_or_reason(SurveyModel(cfg), wind_level, layout,
+                                     time_limit_s=time_limit_s)
+        if opt is None:
+            return {"opt_energy": math.nan, "opt_steps": math.nan,
+                    "opt_one_battery": math.nan, "opt_proven": False, "opt_why": why}
+        r = opt.rollout
+        return {"opt_energy": float(r.energy), "opt_steps": int(r.steps),
+                "opt_one_battery": int(r.detected_one_battery), "opt_proven": bool(opt.proven),
+                "opt_why": opt.note}
+
+    return cached(shared_folder(store), "optimum", cfg, compute, wind=float(wind_level),
+                  layout=int(layout), limit=time_limit_s)
+
+
+def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
+    """The planned full sweep of the lowest layer (calm air, layout 0): its moves and cells."""
+    from windscout.planners.coverage import coverage_plan
+    from windscout.world.model import SurveyModel
+
+    def compute() -> dict:
+        tables = SurveyModel(cfg).tables(0.0, 0, live=False)
+        plan = coverage_plan(tables, axis)
+        return {"moves": len(plan.actions), "cells": int(np.prod(cfg.world.shape[:2]))}
+
+    return cached(shared_folder(store), "sweep", cfg, compute, axis=axis)
+
+
+def layer_visibility(store, cfg: ScenarioConfig, layout: int) -> dict:
+    """Per altitude layer, the share of the layout's goals that some move ending in that
+    layer detects (the detector's own output, `planners.goal_sets`): {"altitudes_m": [...],
+    "share": [...]}."""
+    from windscout.planners.goal_sets import goal_sets
+    from windscout.world.model import SurveyModel
+
+    def compute() -> dict:
+        tables = SurveyModel(cfg).tables(0.0, layout)
+        gs = goal_sets(tables)
+        nxt = tables.next_cell
+        layer = np.array([tables.grid.cell(int(c))[2] for c in range(tables.grid.n_cells)])
+        shares = []
+        for k in range(len(cfg.world.altitudes_m)):
+            into = (nxt >= 0) & (layer[np.maximum(nxt, 0)] == k)
+            seen = int(np.bitwise_or.reduce(gs.found[into])) if into.any() else 0
+            shares.append(bin(seen).count("1") / max(gs.n_goals, 1))
+        return {"altitudes_m": [float(a) for a in cfg.world.altitudes_m], "share": shares}
+
+    return cached(shared_folder(store), "visibility", cfg, compute, layout=int(layout))
