@@ -142,3 +142,47 @@ def test_censored_runs_are_reported_as_censored():
     assert none.text(0) == "≥ 2000, 3 of 3 never converged"
     full = censored_summary([100, 200, 300], [False] * 3, 2000)
     assert full.text(0).startswith("200 [")
+
+
+def test_the_reproduction_battery_is_the_papers():
+    # 20 min at 22 m/s in calm air: the exploration experiment's capacity override
+    from windscout.experiments.spec import cell_scenario, load_experiment
+    from windscout.world.model import SurveyModel
+
+    exp = load_experiment("exploration")
+    cell = next(c for c in exp.cells(quick=True) if c.variant == "one-battery")
+    model = SurveyModel(cell_scenario(cell.as_dict()))
+    pct_per_cell = model.power.straight_calm_cost() * 100.0 / model.capacity
+    metres = 100.0 / pct_per_cell * model.cfg.world.cell_m[0]
+    assert metres / model.cfg.uav.ground_speed_mps == pytest.approx(20 * 60, rel=1e-4)
+    ours = next(c for c in exp.cells() if c.variant == "one-battery-ours")
+    assert SurveyModel(cell_scenario(ours.as_dict())).capacity == pytest.approx(
+        model.capacity / 2, rel=1e-3)  # the preset's battery: one calm sweep, half the paper's
+
+
+def test_the_readme_block_is_replaced_between_its_markers(tmp_path):
+    from windscout.experiments.reproduce import README_BEGIN, README_END, write_readme_block
+
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n\nbefore\n\n<!-- results:begin -->\n<!-- results:end -->\n\nafter\n")
+    block = f"{README_BEGIN}\n\n| a | b |\n\n{README_END}"
+    write_readme_block(readme, block)
+    once = readme.read_text()
+    write_readme_block(readme, block)  # again: the same file, nothing doubled
+    assert readme.read_text() == once
+    assert once.startswith("# x\n\nbefore\n\n") and once.endswith("\n\nafter\n")
+    assert once.count("| a | b |") == 1
+
+
+def test_goals_visible_per_layer_follow_the_detector_area_rule():
+    from windscout.config import load_scenario
+    from windscout.experiments.shared import visible_share
+
+    preset = visible_share(load_scenario("exploration-630", {}))
+    # the audit: 100/81/54/28/1 % of radii 0.3-0.8 m at 30/45/60/75/90 m
+    assert preset["share"] == pytest.approx([1.0, 0.81, 0.54, 0.28, 0.01], abs=0.02)
+    visible = visible_share(load_scenario("exploration-630", {"goals.radius_m": [0.5, 1.2]}))
+    assert visible["share"][:2] == [1.0, 1.0] and 0.5 < visible["share"][-1] < 0.7
+    assert all(a >= b for a, b in zip(visible["share"], visible["share"][1:]))  # monotone
+    fewer = visible_share(load_scenario("exploration-630", {"detector.min_area_px": 16}))
+    assert all(f <= p for f, p in zip(fewer["share"], preset["share"]))

@@ -165,29 +165,62 @@ def test_local_process_pool_and_ray_give_identical_results(small, tmp_path):
 def test_quick_reproduction_end_to_end(tmp_path):
     from windscout.experiments.reproduce import reproduce
 
-    md, html, reports, wall = reproduce(tmp_path, quick=True)
+    claims_json = tmp_path / "claims.json"
+    md, html, reports, wall = reproduce(tmp_path, quick=True, json_path=claims_json,
+                                        readme_block=tmp_path / "readme.md")
     assert not any(r.failed for r in reports.values())
     _check_report(md, html, tmp_path)
+    _check_claims_json(claims_json, md)
     first = md.read_text()
     with pytest.MonkeyPatch.context() as patch:  # the report again: no training, no flying
         _forbid_training_and_flying(patch)
-        md, html, reports, _ = reproduce(tmp_path, quick=True)
+        md, html, reports, _ = reproduce(tmp_path, quick=True, json_path=claims_json)
     assert all(not r.ran and not r.rerun for r in reports.values())
     _check_report(md, html, tmp_path)
     claims = [line for line in first.splitlines() if line.startswith("| 4.")]
     assert claims == [line for line in md.read_text().splitlines() if line.startswith("| 4.")]
+    readme = (tmp_path / "readme.md").read_text()  # the README block is the report's table
+    assert all(line in readme for line in claims)
 
 
 def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
     text = md.read_text()
     rows = [line for line in text.splitlines() if line.startswith("| 4.")]
-    assert len(rows) >= 10
+    assert len(rows) >= 25
     for row in rows:
-        ours = row.split("|")[4]
+        ours = row.split("|")[5]
         assert any(ch.isdigit() for ch in ours) and "n/a" not in ours, row
+    # a quick report says on every section that its verdicts are indicative only
+    sections = text.split("\n## ")[1:]
+    assert sections and all("indicative only" in s for s in sections)
     assert html.read_text().count("data:image/png;base64,") >= 5
     figures = list((tmp_path / "figures").glob("*.png"))
     assert len(figures) >= 8 and all(p.with_suffix(".svg").exists() for p in figures)
+    assert (tmp_path / "figures" / "drag_theta.png").exists()
+
+
+def _check_claims_json(path: Path, md: Path) -> None:
+    from windscout.experiments.stats import HOLDS, VERDICTS
+
+    doc = json.loads(path.read_text())
+    rows = doc["claims"]
+    assert doc["quick"] is True and len(rows) >= 25
+    keys = {"id", "section", "claim", "paper", "ours", "ci_low", "ci_high", "unit", "verdict",
+            "note"}
+    assert all(keys <= set(r) for r in rows)
+    assert len({r["id"] for r in rows}) == len(rows)
+    assert sum(doc["counts"].values()) == len(rows)
+    text = md.read_text()
+    for r in rows:
+        assert r["verdict"] in VERDICTS
+        assert f"| {r['id']} |" in text and f"**{r['verdict']}**" in text
+        if r["ci_low"] is not None:
+            assert r["ci_low"] <= r["value"] <= r["ci_high"], r
+        if r["verdict"] == HOLDS and r["tolerance"].startswith(">"):
+            assert r["ci_low"] > float(r["tolerance"][2:]), r  # never holds across the line
+    # the §4.4 rows show the three sweep axes
+    ids = {r["id"] for r in rows}
+    assert {"4.4-objects-q-w1-x", "4.4-objects-q-w1-y", "4.4-objects-q-w1-best"} <= ids
 
 
 def test_cells_save_their_agent_and_every_flight(two_cells):

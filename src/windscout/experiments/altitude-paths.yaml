@@ -7,11 +7,11 @@ analysis: altitude-paths
 scenario: altitude-3d
 algorithms: [q]
 winds: [0.0]
-seeds: 5
+seeds: 10
 episodes: 400
 options: {schedule: episodic, epsilon_init: 0.1}
 variants:
   3d: {}
   planar:
     overrides: {world.altitudes_m: [30.0]}
-quick: {seeds: 2, episodes: 300}
+quick: {seeds: 3, episodes: 300}

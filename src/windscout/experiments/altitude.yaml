@@ -1,6 +1,12 @@
 # Paper §4.3, 3-D path planning on the 630 m field (its figure "3DnPlanar"): collected reward
-# per 10-episode window, 3-D against planar, over 5 object layouts (seed n uses layout seed n),
-# objects relocated every 100 episodes, wind drawn per episode.
+# per 10-episode window, 3-D against planar, over the object layouts (seed n uses layout seed
+# n), objects relocated every 100 episodes, wind drawn per episode; the paper's two-phase ε
+# (constant ε per wind, then the episodic ε over all winds).
+# Two pairs: the preset's goals (radii 0.3-0.8 m: the detector's 4-pixel minimum leaves the
+# upper layers almost blind, 100/80/54/28/2 % of goals visible at 30/45/60/75/90 m), and
+# "visible" goals (radii 0.5-1.2 m: 100/100/96/77/58 %), so that climbing trades a wider view
+# for fewer detections, the trade-off the paper describes.
+# Design: 10 seeds x 1 layout each, paired across 3-D and planar.
 name: altitude
 title: "§4.3 3-D against planar exploration on the 630 m field"
 claim: "Operating in 3-D gives higher rewards (more objects per battery) but converges slower."
@@ -8,11 +14,17 @@ analysis: altitude
 scenario: exploration-630
 algorithms: [q]
 winds: [null]
-seeds: 5
+seeds: 10
 episodes: 1000
-options: {schedule: episodic, epsilon_init: 0.1, layout_seed_from_seed: true}
+options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, layout_seed_from_seed: true}
 variants:
   3d: {}
   planar:
     overrides: {world.altitudes_m: [30.0]}
-quick: {seeds: 2, episodes: 300}
+  3d-visible:
+    overrides: {goals.radius_m: [0.5, 1.2]}
+    episodes: 3000
+  planar-visible:
+    overrides: {world.altitudes_m: [30.0], goals.radius_m: [0.5, 1.2]}
+    episodes: 3000
+quick: {seeds: 3, episodes: 300}

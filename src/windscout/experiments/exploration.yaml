@@ -11,16 +11,27 @@ analysis: exploration
 scenario: exploration-630
 algorithms: [q, sarsa]
 winds: [0.0, 0.5, 1.0]
-seeds: 5
+# Design: 10 seeds x 1 layout each (seed n flies layout n), paired across planners.
+seeds: 10
 episodes: 2000
-options: {schedule: episodic, epsilon_init: 0.1, layout_seed_from_seed: true, coverage_axis: x}
-overrides: {goals.relocate_every: null}  # one layout per seed: the paper's 5 goal distributions
+# the sweep along x (lines along the wind), and also across it (y) and the axis of lower
+# planned energy (best): the §4.4 verdicts depend on which one the paper flew
+options: {schedule: episodic, epsilon_init: 0.1, layout_seed_from_seed: true, coverage_axis: x,
+          coverage_axes: [y, best]}
+# One layout per seed; the paper's battery: 20 min at 22 m/s in calm air (26.4 km). Capacity
+# in cost units = 1200 s x 22 m/s / 30 m per cell x 2.7568 units per calm cell = 2426.0
+# (tests/test_claims.py checks it); the scenario preset sizes it to one calm sweep (13.2 km),
+# which the variant one-battery-ours keeps.
+overrides: {goals.relocate_every: null, battery.scale_to_sweep: false, battery.capacity: 2426.0}
 variants:
   one-battery: {}
-  unlimited:
+  one-battery-ours:
+    overrides: {battery.scale_to_sweep: true}
+  unlimited:  # the claim is at no wind; its untrained flights are long (thousands of moves)
     overrides: {battery.unlimited: true}
     episodes: 10
+    winds: [0.0]
   unlimited-1000:
     overrides: {battery.unlimited: true}
     episodes: 1000
-quick: {seeds: 1, episodes: 400}
+quick: {seeds: 3, episodes: 300, variants: [one-battery, unlimited, unlimited-1000]}

@@ -534,76 +534,77 @@ def _err(iv: Interval) -> tuple[float, float]:
 # -- §4.3 -----------------------------------------------------------------------------------
 
 
+ALTITUDE_PAIRS = (("3d", "planar"), ("3d-visible", "planar-visible"))
+
+
 def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
              out: Path) -> Section:
-    from windscout.experiments.shared import layer_visibility
+    from windscout.experiments.shared import visible_share
 
     sec = Section(exp.title, exp.claim)
-    fig, ax = plt.subplots(figsize=(7, 3.8), constrained_layout=True)
-    late = {}
-    for variant in exp.resolved_variants():
-        ep = _episodes(table[table["variant"] == variant])
-        if not len(ep):
+    variants = [v for v in exp.resolved_variants() if v in set(table["variant"])]
+    fig, axes = plt.subplots(1, 2 if any(p[0] in variants for p in ALTITUDE_PAIRS[1:]) else 1,
+                             figsize=(13, 3.8), constrained_layout=True, squeeze=False)
+    vis_rows = []
+    for n, (v3, vp) in enumerate(ALTITUDE_PAIRS):
+        if v3 not in variants or vp not in variants:
             continue
-        curve(ax, ep, "return", variant, window=10)
-        late[variant] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
-    ax.set_xlabel("episode")
-    ax.set_ylabel("collected reward per 10 episodes")
-    ax.set_title("3-D against planar on exploration-630 (objects relocated every 100 "
-                 "episodes)", fontsize=9)
-    ax.legend(fontsize=8)
-    sec.figures += save(fig, out / "altitude_rewards")
-    sec.captions["altitude_rewards"] = (
-        "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
-        "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts).")
-    three = [v for v in late if v != "planar"]
-    if "planar" in late and three:
-        v3, lp = three[0], late["planar"]
-        l3 = late[v3]
+        ax = axes[0][min(n, axes.shape[1] - 1)]
+        late = {}
+        for variant in (v3, vp):
+            ep = _episodes(table[table["variant"] == variant])
+            curve(ax, ep, "return", variant, window=10)
+            late[variant] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
+        cfg = _scenario(store, table[table["variant"] == v3])
+        vis = visible_share(cfg)
+        vis_rows.append([v3, *[f"{x:.0%}" for x in vis["share"]]])
+        ax.set_xlabel("episode")
+        ax.set_ylabel("collected reward per 10 episodes")
+        ax.set_title(f"{v3} against {vp} (goals visible per layer: "
+                     + "/".join(f"{x:.0%}" for x in vis["share"]) + ")", fontsize=8)
+        ax.legend(fontsize=8)
+        suffix = "" if v3 == "3d" else f" ({v3})"
+        l3, lp = late[v3], late[vp]
         a, b = paired(l3, l3["return"], lp, lp["return"])
         sec.claims.append(Claim(
-            "4.3-reward", "4.3", "3-D motion collects higher rewards than planar", "3-D > planar",
-            paired_difference(a, b), gt(0), "reward per episode (3-D − planar)",
+            f"4.3-reward-{v3}", "4.3", f"3-D motion collects higher rewards than planar{suffix}",
+            "3-D > planar", paired_difference(a, b), gt(0), "reward per episode (3-D − planar)",
             detail=f"3-D {np.mean(a):.1f}, planar {np.mean(b):.1f}" if len(a) else "",
-            note=f"last 20 % of training episodes, paired by seed; variant {v3}"))
+            note="last 20 % of training episodes, paired by seed (= layout)"))
         a, b = paired(l3, l3["detected"].astype(float), lp, lp["detected"].astype(float))
         sec.claims.append(Claim(
-            "4.3-objects", "4.3", "3-D motion detects more objects per battery life than planar",
-            "3-D > planar", paired_difference(a, b), gt(0), "objects (3-D − planar)",
+            f"4.3-objects-{v3}", "4.3", "3-D motion detects more objects per battery life than "
+            f"planar{suffix}", "3-D > planar", paired_difference(a, b), gt(0),
+            "objects (3-D − planar)",
             detail=f"3-D {np.mean(a):.2f}, planar {np.mean(b):.2f}" if len(a) else ""))
         r3 = rise_time(_episodes(table[table["variant"] == v3]))
-        rp = rise_time(_episodes(table[table["variant"] == "planar"]))
+        rp = rise_time(_episodes(table[table["variant"] == vp]))
         common = r3.index.intersection(rp.index)
         sec.claims.append(Claim(
-            "4.3-slower", "4.3", "…but 3-D converges slower", "3-D slower",
+            f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower{suffix}", "3-D slower",
             paired_difference(r3.loc[common], rp.loc[common]), gt(0),
             "episodes (3-D − planar)",
             detail=f"3-D {r3.mean():.0f}, planar {rp.mean():.0f} episodes",
             note="episodes until the 10-episode mean reward first reaches 80 % of the way to "
                  "its final level; paired by seed"))
-    first3 = table[table["variant"] == (three[0] if three else table["variant"].iloc[0])]
-    if len(first3):
-        cfg = _scenario(store, first3)
-        layouts = sorted({int(x) for x in _episodes(first3)["layout"]})[:3]
-        vis = [layer_visibility(store, cfg, lay) for lay in layouts]
-        shares = np.array([v["share"] for v in vis])
-        sec.tables.append("Share of goals the detector can see from each layer (every move "
-                          f"into the layer; layouts {layouts}):\n\n" + _md_table(
-                              ["altitude m", *[f"{a:g}" for a in vis[0]["altitudes_m"]]],
-                              [["goals visible", *[f"{x:.0%}" for x in shares.mean(axis=0)]]]))
         sec.claims.append(Claim(
-            "4.3-upper-blind", "4.3", "the upper altitude is high enough that the detector "
-            "misses some objects", "some missed", Interval.point(float(shares[:, -1].mean())),
-            lt(1.0), "share visible at the top layer", digits=2,
-            detail=f"at {vis[0]['altitudes_m'][-1]:g} m; lowest layer "
-                   f"{shares[:, 0].mean():.0%}"))
-        sec.claims.append(Claim(
-            "4.3-trade-off", "4.3", "a higher layer still sees goals (the altitude trade-off "
-            "exists: wider view, fewer detections)", "trade-off",
-            Interval.point(float(shares[:, 1:].max(axis=1).mean())), gt(0.5),
-            "best share above the lowest layer", digits=2,
-            note="if no upper layer sees most goals, climbing never pays and 3-D cannot beat "
-                 "planar"))
+            f"4.3-upper-blind-{v3}", "4.3", "the upper altitude is high enough that the "
+            f"detector misses some objects{suffix}", "some missed",
+            Interval.point(vis["share"][-1]), lt(1.0), "share visible at the top layer",
+            digits=2, detail=f"at {vis['altitudes_m'][-1]:g} m (radius ≥ "
+                             f"{vis['min_radius_m'][-1]:.2f} m needed)",
+            note="a ball centred under the camera covers π r²/gsd² px; the detector drops "
+                 f"components under {cfg.detector.min_area_px} px"))
+    sec.figures += save(fig, out / "altitude_rewards")
+    sec.captions["altitude_rewards"] = (
+        "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
+        "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts); "
+        "right, with goals the upper layers can see (the variant 3d-visible).")
+    if vis_rows:
+        alts = visible_share(_scenario(store, table))["altitudes_m"]
+        sec.tables.append("Share of goals the detector can see from each layer (ball centred "
+                          "under the camera):\n\n" + _md_table(
+                              ["variant", *[f"{a:g} m" for a in alts]], vis_rows))
     return sec
 
 
@@ -726,7 +727,8 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 if len(cap) and cap["opt_one_battery"].notna().any():
                     c = float(cap["opt_one_battery"].mean())
                     cap_text = (f"; clairvoyant ceiling {c:.1f} objects, "
-                                f"{c / max(np.mean(b), 1e-9):.2f}× the sweep")
+                                f"{c / max(np.mean(b), 1e-9):.2f}× the sweep "
+                                f"(over {len(cap)} layouts)")
                 sec.claims.append(Claim(
                     f"4.4-objects-{algo}-w{w:g}-{axis}", "4.4",
                     f"{ALGO_NAMES[algo]}: within one battery at w/Wmax = {w:g} RL detects "
@@ -753,16 +755,18 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 continue
             a, b = paired(rl0, rl0["flight_time_s"].where(found_all(rl0) == 1),
                           cov0, cov0["flight_time_s"].where(found_all(cov0) == 1))
+            trained = int(rl0["episode"].max())  # what the cells trained (quick: fewer)
             sec.claims.append(Claim(
                 f"4.4-time-{when}-{algo}", "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited "
-                f"battery: after {when} learning episodes RL finds all objects faster than "
-                "the sweep", "RL faster", ratio_of_means(a, b), lt(1.0), "× the sweep's time",
+                f"battery: after {trained} learning episodes (paper: {when}) RL finds all "
+                "objects faster than the sweep", "RL faster", ratio_of_means(a, b), lt(1.0),
+                "× the sweep's time",
                 digits=2, detail=f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; "
                 f"{found_all(rl0).mean():.0%} of RL flights find all" if len(a) else
                 f"{found_all(rl0).mean():.0%} of RL flights find all",
                 note="ratio of means over layouts where both find all"))
     if len(unlimited):
-        ev = _flights(unlimited, "eval")
+        ev = _optimum_layouts(store, _flights(unlimited, "eval"))
         gaps = with_gap(store, ev)
         rows = []
         for w in winds:
@@ -793,7 +797,7 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         minutes = km * 1000.0 / cfg.uav.ground_speed_mps / 60.0
         sec.claims.append(Claim(
             "4.4-battery", "4.4", "the battery lasts about 20 min at 22 m/s (≈ 26.4 km)",
-            "20 min", Interval.point(minutes), approx(20, 1.1), "min in calm air", digits=1,
+            "20 min", Interval.point(minutes), DESIGN, "min in calm air", digits=1,
             detail=f"{km:.1f} km at {cfg.uav.ground_speed_mps:g} m/s; capacity "
                    f"{model.capacity:.1f} units",
             note="the reproduction's setting (experiment override); ours "
@@ -834,13 +838,32 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     return sec
 
 
+def _is_quick(store: ResultStore) -> bool:
+    """Whether the store's last run was `--quick` (its experiment.json says so)."""
+    import json
+
+    try:
+        return bool(json.loads((store.folder / "experiment.json").read_text()).get("quick"))
+    except (OSError, ValueError):
+        return False
+
+
+def _optimum_layouts(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
+    """`flights` restricted to the layouts whose optimum is computed: all, or in a quick run
+    of a large field (over 1000 cells) the first layout only (each optimum costs seconds)."""
+    cfg = store.agent(str(flights["cell_id"].iloc[0])).cfg
+    if _is_quick(store) and np.prod(cfg.world.shape) > 1000:
+        return flights[flights["layout"] == flights["layout"].min()]
+    return flights
+
+
 def _ceiling(store: ResultStore, one: pd.DataFrame) -> pd.DataFrame:
     """The clairvoyant ceiling of a one-battery flight per (wind, layout): objects the
     optimum with known goals (unlimited battery, the least energy to find all) finds within
     one battery."""
     from windscout.experiments.shared import optimum
 
-    ev = _flights(one, "eval")
+    ev = _optimum_layouts(store, _flights(one, "eval"))
     out = []
     for (w, layout), g in ev[ev["wind_level"] > 0].groupby(["wind_level", "layout"]):
         cfg = store.agent(str(g["cell_id"].iloc[0])).cfg

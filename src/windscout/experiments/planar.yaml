@@ -9,8 +9,9 @@ claim: "In high wind the sweep runs out of battery just after the first ball (re
 analysis: planar
 scenario: planar-5x5
 algorithms: [q]
-winds: [1.0, 0.0]
-seeds: 5
+winds: [1.0, 0.5, 0.0, -0.5, -1.0]  # "at every wind": all five
+# Design: 10 seeds; the layout is the preset's (fixed per seed 0), so seeds are training runs.
+seeds: 10
 episodes: 150
 options: {coverage_axis: x}
 variants:
@@ -19,4 +20,8 @@ variants:
     options: {schedule: constant, epsilon: 0.1}
   episodic:
     options: {schedule: episodic, epsilon_init: 0.1}
-quick: {seeds: 2, episodes: 100}
+  # the paper: in calm air, reducing C_r (the detection reward) makes the path shorter
+  low-cr:
+    overrides: {reward.detection: 25.0}
+    options: {schedule: episodic, epsilon_init: 0.1}
+quick: {seeds: 3, episodes: 100}

@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -152,13 +153,19 @@ def write_report(out: str | Path, sections: list[Section], header: str,
     return md_path, html_path
 
 
+def _inline(text: str) -> str:
+    """Escaped text with the report's inline Markdown: **bold** and *italic*."""
+    out = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", html.escape(text))
+    return re.sub(r"(?<![\w*])\*(?!\s)(.+?)(?<!\s)\*(?![\w*])", r"<i>\1</i>", out)
+
+
 def _html(md: str, root: Path) -> str:
     """A small Markdown-to-HTML for the report's own constructs, figures inlined."""
     body: list[str] = []
     in_table = False
     for line in md.splitlines():
         if line.startswith("|"):
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            cells = [_inline(c.strip()) for c in line.strip("|").split("|")]
             if set("".join(cells)) <= set("-: "):
                 continue
             tag = "th" if not in_table else "td"
@@ -181,7 +188,7 @@ def _html(md: str, root: Path) -> str:
         elif line.startswith("# "):
             body.append(f"<h1>{html.escape(line[2:])}</h1>")
         elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
+            body.append(f"<p>{_inline(line)}</p>")
     if in_table:
         body.append("</table>")
     style = ("body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;"

@@ -1,7 +1,7 @@
 """What several cells and analyses share, computed once per (scenario, wind, layout) and
 cached on disk beside the experiments' results: the clairvoyant optimum (known goals,
-`planners.optimum.solve_optimum`), the planned full sweep, and which goals each altitude
-layer can see.
+`planners.optimum.solve_optimum`) and the planned full sweep; and (cheap, not cached) the
+share of goals each altitude layer can see.
 
 The cache lives in `<results>/_shared/<kind>-<key>.json`; the key is a hash of the resolved
 scenario (`config.scenario_to_yaml`), the wind, the layout and the windscout version, so an
@@ -94,23 +94,27 @@ def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
     return cached(shared_folder(store), "sweep", cfg, compute, axis=axis)
 
 
-def layer_visibility(store, cfg: ScenarioConfig, layout: int) -> dict:
-    """Per altitude layer, the share of the layout's goals that some move ending in that
-    layer detects (the detector's own output, `planners.goal_sets`): {"altitudes_m": [...],
-    "share": [...]}."""
-    from windscout.planners.goal_sets import goal_sets
-    from windscout.world.model import SurveyModel
+def visible_share(cfg: ScenarioConfig) -> dict:
+    """Per altitude layer, the share of the scenario's goals large enough for the detector
+    there: a ball of radius r centred under the nadir camera at height h covers
+    π r² / gsd² pixels (gsd = h / f, f the focal length in pixels), and the detector drops
+    components under `detector.min_area_px`. Random radii are uniform over `goals.radius_m`,
+    so the share is exact for the distribution; fixed radii are counted. Returns
+    {"altitudes_m": [...], "share": [...], "min_radius_m": [...]}."""
+    from windscout.vision import PinholeCamera
 
-    def compute() -> dict:
-        tables = SurveyModel(cfg).tables(0.0, layout)
-        gs = goal_sets(tables)
-        nxt = tables.next_cell
-        layer = np.array([tables.grid.cell(int(c))[2] for c in range(tables.grid.n_cells)])
-        shares = []
-        for k in range(len(cfg.world.altitudes_m)):
-            into = (nxt >= 0) & (layer[np.maximum(nxt, 0)] == k)
-            seen = int(np.bitwise_or.reduce(gs.found[into])) if into.any() else 0
-            shares.append(bin(seen).count("1") / max(gs.n_goals, 1))
-        return {"altitudes_m": [float(a) for a in cfg.world.altitudes_m], "share": shares}
-
-    return cached(shared_folder(store), "visibility", cfg, compute, layout=int(layout))
+    cam = PinholeCamera(cfg.camera.width_px, cfg.camera.height_px, cfg.camera.hfov_deg)
+    g, min_area = cfg.goals, cfg.detector.min_area_px
+    out = {"altitudes_m": [], "share": [], "min_radius_m": []}
+    for h in cfg.world.altitudes_m:
+        r_min = math.sqrt(min_area / math.pi) * h / cam.fx  # radius covering min_area px
+        if g.layout == "fixed" and g.radii_m is not None:
+            share = float(np.mean([r >= r_min for r in g.radii_m]))
+        else:
+            lo, hi = g.radius_m
+            share = 1.0 if r_min <= lo else 0.0 if r_min > hi else (
+                (hi - r_min) / (hi - lo) if hi > lo else 1.0)
+        out["altitudes_m"].append(float(h))
+        out["share"].append(share)
+        out["min_radius_m"].append(r_min)
+    return out

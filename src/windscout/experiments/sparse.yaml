@@ -7,7 +7,7 @@ analysis: sparse
 scenario: sparse-charging
 algorithms: [q, sarsa]
 winds: [-1.0, -0.5, 0.0, 0.5, 1.0]
-seeds: 5
+seeds: 10
 episodes: 6000
 # constant ε (the paper's first phase), so the episodes to converge do not depend on the
 # run's length; battery bins, because whether to recharge depends on the battery
@@ -17,4 +17,4 @@ variants:
   charger-moved:
     overrides: {world.charger: [7, 7, 0]}
     episodes: 20000
-quick: {seeds: 2, episodes: 2000}
+quick: {seeds: 3, episodes: 2000}

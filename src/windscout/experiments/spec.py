@@ -49,6 +49,17 @@ class Variant(BaseModel):
     overrides: dict[str, Any] = {}
     episodes: EpisodesOrNull = None
     options: dict[str, Any] = {}
+    winds: list[float | None] | None = None  # its own wind levels (default: the experiment's)
+
+    @field_validator("winds")
+    @classmethod
+    def _winds(cls, v: list[float | None] | None) -> list[float | None] | None:
+        for level in v or ():
+            if level is not None:
+                _check_level(level)
+        if v is not None and not v:
+            raise ValueError("needs at least one wind level (or leave winds out)")
+        return v
 
 
 class ExperimentConfig(BaseModel):
@@ -140,7 +151,7 @@ class ExperimentConfig(BaseModel):
                 episodes = min(episodes, self.quick.episodes)
             options = {**self.options, **v.options}
             for algo in self.algorithms:
-                for wind in self.winds:
+                for wind in v.winds or self.winds:
                     for seed in self.seed_list(quick):
                         out.append(Cell(self.name, self.scenario, name, v.overrides, algo,
                                         wind, seed, episodes, options))
