@@ -23,9 +23,47 @@ from windscout.experiments.stats import MIN_UNITS  # noqa: E402
 from windscout.files import write_figure  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 
+# Reuse of figures already drawn: `reproduce` turns it on when the figures folder was drawn
+# from exactly these cells by exactly this code (its stamp, `figures_stamp`), so a re-run
+# over finished cells does not spend its time drawing the same pixels again.
+REUSE = {"on": False}
+
+
+def reusable(*paths: Path) -> bool:
+    """Whether the figure files `paths` may be reused as they are (see `REUSE`)."""
+    return REUSE["on"] and all(Path(p).is_file() for p in paths)
+
+
+def figures_stamp(cell_ids: list[str]) -> str:
+    """A hash of what the figures are drawn from: the cells (their ids hash their specs,
+    scenarios and the windscout version) and the source of the analyses and of the maps."""
+    import hashlib
+    from importlib import resources
+
+    h = hashlib.sha256("\n".join(sorted(cell_ids)).encode())
+    for package in ("windscout.experiments", "windscout.viz"):
+        for f in sorted(resources.files(package).iterdir(), key=lambda f: f.name):
+            if f.name.endswith(".py"):
+                h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def paths(panels, path: Path, title: str) -> list[Path]:
+    """`viz.paths_figure`, reusing the files where allowed (`REUSE`)."""
+    from windscout.viz import paths_figure
+
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):
+        return files
+    return paths_figure(panels, path, title)
+
 
 def save(fig, path: Path) -> list[Path]:
-    """Save as PNG and SVG; return both paths."""
+    """Save as PNG and SVG; return both paths (reused where allowed, `REUSE`)."""
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):
+        plt.close(fig)
+        return files
     out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
            write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
     plt.close(fig)

@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
-from windscout.experiments.figures import curve, policy_heatmaps, save
+from windscout.experiments.figures import curve, policy_heatmaps, reusable, save
+from windscout.experiments.figures import paths as paths_figure
 from windscout.experiments.report import Claim, Section
 from windscout.experiments.stats import (
     DESIGN,
@@ -36,7 +37,7 @@ from windscout.experiments.stats import (
     ratio_of_means,
 )
 from windscout.experiments.store import ResultStore
-from windscout.viz import flight_gif, paths_figure
+from windscout.viz import flight_gif
 from windscout.world.dynamics import Termination
 
 if TYPE_CHECKING:
@@ -346,6 +347,9 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultSto
     from windscout.env import SurveyEnv
     from windscout.viz import camera_figure
 
+    files = [out / "planar_camera.png", out / "planar_camera.svg", out / "planar_flight.gif"]
+    if reusable(*files):
+        return files
     rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])
     row = rows.sort_values("seed", kind="stable").iloc[0]
     cfg = store.agent(str(row["cell_id"])).cfg

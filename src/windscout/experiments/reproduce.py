@@ -7,6 +7,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from windscout.experiments.figures import REUSE, figures_stamp
 from windscout.experiments.paper import analyse, drag_section
 from windscout.experiments.report import (
     QUICK_WARNING,
@@ -51,18 +52,24 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     workers = workers or default_workers()
     started_ray = backend == "ray" and start_ray(workers, address)  # one session for all
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
+    stamp_file = out / "figures" / ".stamp"
+    stamp = figures_stamp([c.id for e in specs for c in e.cells(quick)])
     try:
         for exp in specs:
             table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
                                            workers=workers, address=address,
                                            progress=progress, pool=pool)
             reports[exp.name] = report
+            # a figure drawn from these very cells by this very code is not drawn again
+            REUSE["on"] = (not any(r.ran for r in reports.values()) and stamp_file.is_file()
+                           and stamp_file.read_text() == stamp)
             section = analyse(exp, table, ResultStore.of(exp, out / "results"), out / "figures")
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
             sections.append(section)
     finally:
+        REUSE["on"] = False
         if pool is not None:
             pool.shutdown()
         if started_ray:
@@ -77,6 +84,8 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               f"are in each experiment file (`src/windscout/experiments/*.yaml`); "
               + DESIGN_TEXT + " " + STATS_TEXT)
     md, html = write_report(out, sections, header, quick=quick)
+    if not any(r.failed for r in reports.values()):
+        write_text(stamp_file, stamp)
     claims = [c for s in sections for c in s.claims]
     meta = {"quick": quick, "wall_s": round(wall, 1), "experiments": list(experiments),
             "design": {e.name: design(e, quick) for e in specs}}

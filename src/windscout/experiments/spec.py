@@ -145,6 +145,7 @@ class ExperimentConfig(BaseModel):
         if quick and self.quick.variants is not None:
             variants = {k: v for k, v in variants.items() if k in self.quick.variants}
         out = []
+        resolved: dict[tuple[str, int | None], str] = {}  # one scenario YAML per layout
         for name, v in variants.items():
             episodes = v.episodes or self.episodes
             if quick and self.quick.episodes:
@@ -153,8 +154,13 @@ class ExperimentConfig(BaseModel):
             for algo in self.algorithms:
                 for wind in v.winds or self.winds:
                     for seed in self.seed_list(quick):
-                        out.append(Cell(self.name, self.scenario, name, v.overrides, algo,
-                                        wind, seed, episodes, options))
+                        c = Cell(self.name, self.scenario, name, v.overrides, algo, wind, seed,
+                                 episodes, options)
+                        key = (name, seed if options.get("layout_seed_from_seed") else None)
+                        if key not in resolved:
+                            resolved[key] = scenario_to_yaml(cell_scenario(c.as_dict()))
+                        c.__dict__["scenario_yaml"] = resolved[key]  # cached_property
+                        out.append(c)
         return out
 
     def check(self) -> None:
@@ -219,14 +225,19 @@ class Cell:
                 "options": self.options}
 
     @cached_property
+    def scenario_yaml(self) -> str:
+        """The fully resolved scenario of the cell (`cell_scenario`), as YAML; cells of one
+        variant and layout share it (`ExperimentConfig.cells` resolves it once for them)."""
+        return scenario_to_yaml(cell_scenario(self.as_dict()))
+
+    @cached_property
     def id(self) -> str:
         """A hash of everything that decides the result: the cell, the fully resolved
         scenario (so an edited scenario file or a retuned preset is a new cell) and the
         windscout version."""
         from windscout import __version__
 
-        resolved = scenario_to_yaml(cell_scenario(self.as_dict()))
-        text = json.dumps({"cell": self.as_dict(), "scenario": resolved,
+        text = json.dumps({"cell": self.as_dict(), "scenario": self.scenario_yaml,
                            "version": __version__}, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
