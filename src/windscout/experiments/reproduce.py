@@ -95,7 +95,9 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         warn = [QUICK_WARNING, ""] if quick else []
         block = "\n".join([
             README_BEGIN, "", *warn, f"{counts_text(claims)} ({'quick' if quick else 'full'} "
-            f"run, {wall:.0f} s; {meta['design']}).", "", *claims_table(claims), "",
+            f"run; report written in {wall:.0f} s).", "", "Design: " + "; ".join(
+                f"{k}: {v}" for k, v in meta["design"].items()) + ".", "",
+            *claims_table(claims), "",
             README_END])
         write_readme_block(Path(readme_block), block)
     return md, html, reports, wall
