@@ -19,33 +19,78 @@ import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
+from windscout.experiments.stats import MIN_UNITS  # noqa: E402
 from windscout.files import write_figure  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 
+# Reuse of figures already drawn: `reproduce` turns it on when the figures folder was drawn
+# from exactly these cells by exactly this code (its stamp, `figures_stamp`), so a re-run
+# over finished cells does not spend its time drawing the same pixels again.
+REUSE = {"on": False}
+
+
+def reusable(*paths: Path) -> bool:
+    """Whether the figure files `paths` may be reused as they are (see `REUSE`)."""
+    return REUSE["on"] and all(Path(p).is_file() for p in paths)
+
+
+def figures_stamp(cell_ids: list[str]) -> str:
+    """A hash of what the figures are drawn from: the cells (their ids hash their specs,
+    scenarios and the windscout version) and the source of the analyses and of the maps."""
+    import hashlib
+    from importlib import resources
+
+    h = hashlib.sha256("\n".join(sorted(cell_ids)).encode())
+    for package in ("windscout.experiments", "windscout.viz"):
+        for f in sorted(resources.files(package).iterdir(), key=lambda f: f.name):
+            if f.name.endswith(".py"):
+                h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def paths(panels, path: Path, title: str) -> list[Path]:
+    """`viz.paths_figure`, reusing the files where allowed (`REUSE`)."""
+    from windscout.viz import paths_figure
+
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):
+        return files
+    return paths_figure(panels, path, title)
+
 
 def save(fig, path: Path) -> list[Path]:
-    """Save as PNG and SVG; return both paths."""
+    """Save as PNG and SVG; return both paths (reused where allowed, `REUSE`)."""
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):
+        plt.close(fig)
+        return files
     out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
            write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
     plt.close(fig)
     return out
 
 
-def mean_band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean over axis 0 with a 95 % t-interval band (rows = seeds)."""
+def mean_band(values: np.ndarray, bounds: tuple[float, float] | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over axis 0 with a 95 % t-interval band (rows = seeds), clipped to the possible
+    range `bounds`; no band (low = high = mean) below `stats.MIN_UNITS` seeds."""
     values = np.asarray(values, float)
     mean = np.nanmean(values, axis=0)
     n = np.sum(np.isfinite(values), axis=0)
-    if values.shape[0] < 2:
+    if values.shape[0] < MIN_UNITS:
         return mean, mean, mean
     sem = np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
     half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sem
-    return mean, mean - half, mean + half
+    low, high = mean - half, mean + half
+    if bounds is not None:
+        low, high = np.clip(low, *bounds), np.clip(high, *bounds)
+    return mean, low, high
 
 
 def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
-          colour=None) -> None:
-    """Plot `value` per episode (or per `window`-episode block), mean over seeds ± 95 % CI."""
+          colour=None, bounds: tuple[float, float] | None = None) -> None:
+    """Plot `value` per episode (or per `window`-episode block), mean over seeds ± 95 % CI
+    (clipped to `bounds`, none below 3 seeds)."""
     pivot = episodes.pivot_table(index="seed", columns="episode", values=value)
     data = pivot.to_numpy()
     x = pivot.columns.to_numpy()
@@ -53,7 +98,7 @@ def curve(ax, episodes: pd.DataFrame, value: str, label: str, window: int = 1,
         n = data.shape[1] // window
         data = data[:, : n * window].reshape(len(data), n, window).sum(axis=2)
         x = x[: n * window].reshape(n, window)[:, 0] + window / 2
-    mean, low, high = mean_band(data)
+    mean, low, high = mean_band(data, bounds)
     line, = ax.plot(x, mean, label=f"{label} (n={len(data)})", color=colour)
     ax.fill_between(x, low, high, alpha=0.25, color=line.get_color())
 

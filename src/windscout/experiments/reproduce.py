@@ -7,8 +7,16 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from windscout.experiments.paper import analyse
-from windscout.experiments.report import Section, write_report
+from windscout.experiments.figures import REUSE, figures_stamp
+from windscout.experiments.paper import analyse, drag_section
+from windscout.experiments.report import (
+    QUICK_WARNING,
+    Section,
+    claims_table,
+    counts_text,
+    write_claims_json,
+    write_report,
+)
 from windscout.experiments.runner import (
     RunReport,
     default_workers,
@@ -18,6 +26,7 @@ from windscout.experiments.runner import (
 )
 from windscout.experiments.spec import load_experiment
 from windscout.experiments.store import ResultStore
+from windscout.files import write_text
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
 
@@ -26,31 +35,41 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               workers: int | None = None, address: str | None = None,
               experiments: tuple[str, ...] = PAPER_EXPERIMENTS,
               progress: Callable[[str, int, int], None] | None = None,
+              json_path: str | Path | None = None,
+              readme_block: str | Path | None = None,
               ) -> tuple[Path, Path, dict[str, RunReport], float]:
-    """Run (or resume) the paper's experiments into `out` and write report.md / report.html.
-    Over finished cells this trains and flies nothing: the figures read what the cells saved.
+    """Run (or resume) the paper's experiments into `out` and write report.md / report.html
+    (and with `json_path` the claim table as JSON, with `readme_block` the README's results
+    section as Markdown). Over finished cells this trains and flies nothing: the figures
+    read what the cells saved.
 
     Returns the two report paths, what each experiment ran, and the wall time (s)."""
     out = Path(out)
     specs = [load_experiment(name) for name in experiments]  # all validated before any work
     start = time.perf_counter()
-    sections: list[Section] = []
+    sections: list[Section] = [drag_section(out / "figures")]
     reports: dict[str, RunReport] = {}
     workers = workers or default_workers()
     started_ray = backend == "ray" and start_ray(workers, address)  # one session for all
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
+    stamp_file = out / "figures" / ".stamp"
+    stamp = figures_stamp([c.id for e in specs for c in e.cells(quick)])
     try:
         for exp in specs:
             table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
                                            workers=workers, address=address,
                                            progress=progress, pool=pool)
             reports[exp.name] = report
+            # a figure drawn from these very cells by this very code is not drawn again
+            REUSE["on"] = (not any(r.ran for r in reports.values()) and stamp_file.is_file()
+                           and stamp_file.read_text() == stamp)
             section = analyse(exp, table, ResultStore.of(exp, out / "results"), out / "figures")
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
             sections.append(section)
     finally:
+        REUSE["on"] = False
         if pool is not None:
             pool.shutdown()
         if started_ray:
@@ -62,7 +81,61 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               f"*Visual Exploration and Energy-aware Path Planning via Reinforcement Learning*, "
               f"section 4. Backend {backend}; {wall:.0f} s on {platform.node() or 'this machine'}"
               f" ({platform.processor() or platform.machine()}). Seeds per cell and episodes "
-              f"are in each experiment file (`src/windscout/experiments/*.yaml`); 95 % "
-              f"confidence intervals are Student-t over seeds.")
-    md, html = write_report(out, sections, header)
+              f"are in each experiment file (`src/windscout/experiments/*.yaml`); "
+              + DESIGN_TEXT + " " + STATS_TEXT)
+    md, html = write_report(out, sections, header, quick=quick)
+    if not any(r.failed for r in reports.values()):
+        write_text(stamp_file, stamp)
+    claims = [c for s in sections for c in s.claims]
+    meta = {"quick": quick, "wall_s": round(wall, 1), "experiments": list(experiments),
+            "design": {e.name: design(e, quick) for e in specs}}
+    if json_path is not None:
+        write_claims_json(json_path, claims, meta)
+    if readme_block is not None:
+        warn = [QUICK_WARNING, ""] if quick else []
+        block = "\n".join([
+            README_BEGIN, "", *warn, f"{counts_text(claims)} ({'quick' if quick else 'full'} "
+            f"run; report written in {wall:.0f} s).", "", "Design: " + "; ".join(
+                f"{k}: {v}" for k, v in meta["design"].items()) + ".", "",
+            *claims_table(claims), "",
+            README_END])
+        write_readme_block(Path(readme_block), block)
     return md, html, reports, wall
+
+
+README_BEGIN = ("<!-- results:begin (generated by `windscout reproduce --readme README.md`; "
+                "do not edit) -->")
+README_END = "<!-- results:end -->"
+
+
+def write_readme_block(path: Path, block: str) -> Path:
+    """Replace the results block between `README_BEGIN`/`README_END` in `path` (a README
+    that has the markers), or write the block alone (a new or other file); atomically."""
+    text = path.read_text() if path.is_file() else ""
+    begin, end = README_BEGIN.split(" (")[0], README_END
+    if begin in text and end in text:
+        head = text[:text.index(begin)]
+        tail = text[text.index(end) + len(end):]
+        return write_text(path, head + block + tail)
+    return write_text(path, block + "\n")
+
+
+DESIGN_TEXT = ("Design: each seed of an experiment is its own goal layout where the experiment "
+               "says `layout_seed_from_seed`; planners that share seeds share their layouts "
+               "and are compared paired.")
+STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (= layouts), paired where two "
+              "planners share them, fixed bootstrap seed, clipped to the possible range, none "
+              "shown below 3 seeds; verdicts from the interval alone (`experiments/stats.py`): "
+              "holds = the whole interval on the claim's side, contradicted = the whole "
+              "interval on the other side, else inconclusive; ≈ x = within ×/÷ 1.5 unless the "
+              "row states otherwise.")
+
+
+def design(exp, quick: bool) -> str:
+    """The seeds × layouts × winds design of an experiment, in words."""
+    seeds = len(exp.seed_list(quick))
+    layouts = seeds if exp.options.get("layout_seed_from_seed") else 1
+    winds = ", ".join("all" if w is None else f"{w:+g}" for w in exp.winds)
+    return (f"{seeds} seeds × {layouts} layout{'s' if layouts != 1 else ''} "
+            f"({'one per seed' if layouts > 1 else 'fixed'}), winds {winds}, "
+            f"{len(exp.cells(quick))} cells")

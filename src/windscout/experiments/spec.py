@@ -49,6 +49,17 @@ class Variant(BaseModel):
     overrides: dict[str, Any] = {}
     episodes: EpisodesOrNull = None
     options: dict[str, Any] = {}
+    winds: list[float | None] | None = None  # its own wind levels (default: the experiment's)
+
+    @field_validator("winds")
+    @classmethod
+    def _winds(cls, v: list[float | None] | None) -> list[float | None] | None:
+        for level in v or ():
+            if level is not None:
+                _check_level(level)
+        if v is not None and not v:
+            raise ValueError("needs at least one wind level (or leave winds out)")
+        return v
 
 
 class ExperimentConfig(BaseModel):
@@ -134,16 +145,22 @@ class ExperimentConfig(BaseModel):
         if quick and self.quick.variants is not None:
             variants = {k: v for k, v in variants.items() if k in self.quick.variants}
         out = []
+        resolved: dict[tuple[str, int | None], str] = {}  # one scenario YAML per layout
         for name, v in variants.items():
             episodes = v.episodes or self.episodes
             if quick and self.quick.episodes:
                 episodes = min(episodes, self.quick.episodes)
             options = {**self.options, **v.options}
             for algo in self.algorithms:
-                for wind in self.winds:
+                for wind in v.winds or self.winds:
                     for seed in self.seed_list(quick):
-                        out.append(Cell(self.name, self.scenario, name, v.overrides, algo,
-                                        wind, seed, episodes, options))
+                        c = Cell(self.name, self.scenario, name, v.overrides, algo, wind, seed,
+                                 episodes, options)
+                        key = (name, seed if options.get("layout_seed_from_seed") else None)
+                        if key not in resolved:
+                            resolved[key] = scenario_to_yaml(cell_scenario(c.as_dict()))
+                        c.__dict__["scenario_yaml"] = resolved[key]  # cached_property
+                        out.append(c)
         return out
 
     def check(self) -> None:
@@ -167,7 +184,7 @@ class ExperimentConfig(BaseModel):
 
 TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
 CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
-                "eval_winds"}
+                "coverage_axes", "eval_winds"}
 
 
 def train_settings(options: dict[str, Any], algo: str, episodes: int, wind: float | None,
@@ -208,14 +225,19 @@ class Cell:
                 "options": self.options}
 
     @cached_property
+    def scenario_yaml(self) -> str:
+        """The fully resolved scenario of the cell (`cell_scenario`), as YAML; cells of one
+        variant and layout share it (`ExperimentConfig.cells` resolves it once for them)."""
+        return scenario_to_yaml(cell_scenario(self.as_dict()))
+
+    @cached_property
     def id(self) -> str:
         """A hash of everything that decides the result: the cell, the fully resolved
         scenario (so an edited scenario file or a retuned preset is a new cell) and the
         windscout version."""
         from windscout import __version__
 
-        resolved = scenario_to_yaml(cell_scenario(self.as_dict()))
-        text = json.dumps({"cell": self.as_dict(), "scenario": resolved,
+        text = json.dumps({"cell": self.as_dict(), "scenario": self.scenario_yaml,
                            "version": __version__}, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
