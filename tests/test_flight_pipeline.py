@@ -222,7 +222,7 @@ def test_the_frames_travel_whole_through_shared_memory(planar):
 def test_the_grid_draws_the_renderer_segmentation_bit_for_bit(model, layout, x, y, z, into):
     """The grid backend's numba frames are the renderer's, on any pose over any layout
     (balls cut by the image's edges and corners included), drawn into a slot or new."""
-    from windscout.flight import segment
+    from windscout.vision import batch
 
     balls = model.perception(layout).balls
     pose = np.array([x, y, z])
@@ -232,12 +232,12 @@ def test_the_grid_draws_the_renderer_segmentation_bit_for_bit(model, layout, x, 
     renderer = model.renderer
     for at in (pose, np.array([*near, z])):
         out = np.full_like(renderer._background_seg, 7) if into else None
-        drawn = segment.segmentation(renderer, at, balls, out)
+        drawn = batch.segmentation_frame(renderer, at, balls, out)
         np.testing.assert_array_equal(drawn, renderer.segmentation(at, balls))
         assert out is None or drawn is out
     assert (drawn == renderer.palette.ball_seg).all(axis=2).any()  # the ball near is drawn
     with pytest.raises(ValueError, match="above the top of every ball"):
-        segment.segmentation(renderer, np.array([x, y, balls.max_radius_m]), balls)
+        batch.segmentation_frame(renderer, np.array([x, y, balls.max_radius_m]), balls)
 
 
 def test_a_stale_reply_is_never_acted_on(planar):

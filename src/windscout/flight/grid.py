@@ -24,9 +24,9 @@ import numpy as np
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.errors import ConfigError
-from windscout.flight import segment
 from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
 from windscout.physics import WindField
+from windscout.vision import batch
 
 _LEVEL_QUAT = np.array([0.0, 0.0, 0.0, 1.0])  # x, y, z, w: level, yaw 0
 _STILL = np.zeros(3)
@@ -65,7 +65,7 @@ class GridBackend:
         self.balls = self.tables.perception.balls
         self.renderer = self.model.renderer
         # A subclass that films its own frames (`_frame`) is filmed through them.
-        self._fast_seg = (segment.draws_like_renderer(self.renderer)
+        self._fast_seg = (batch.draws_like_renderer(self.renderer)
                           and type(self)._frame is GridBackend._frame)
         self.battery_j = float(cfg.power.battery_wh) * 3600.0
         self._cell = -1
@@ -182,7 +182,7 @@ class GridBackend:
         frames = {}
         for s in streams:
             if s == "segmentation" and self._fast_seg:
-                frames[s] = segment.segmentation(self.renderer, point, self.balls, buffers[s])
+                frames[s] = batch.segmentation_frame(self.renderer, point, self.balls, buffers[s])
                 continue
             frame = self._frame(s, point)
             out = buffers[s]
@@ -196,7 +196,7 @@ class GridBackend:
     def _frame(self, stream: str, point: np.ndarray) -> np.ndarray:
         if stream == "segmentation":
             if self._fast_seg:
-                return segment.segmentation(self.renderer, point, self.balls)
+                return batch.segmentation_frame(self.renderer, point, self.balls)
             return self.renderer.segmentation(point, self.balls)
         if stream == "depth":
             return self.renderer.depth(point, self.balls)

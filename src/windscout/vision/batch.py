@@ -97,14 +97,8 @@ def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centr
             if (extents[j, 0] - x > reach_x or x - extents[j, 1] > reach_x
                     or y - extents[j, 2] > reach_y or extents[j, 3] - y > reach_y):
                 continue
-            for i in range(4):
-                e = extents[j, i] - (x if i < 2 else y)
-                depth = z - 2.0 * radii[j] if (e > 0.0) == wants_max[i] else z
-                pix = box_centre[i] + box_scale[i] * (e / depth)
-                bound = box_sign[i] * np.floor(box_sign[i] * pix + 1e-6)
-                bound = min(max(bound, box_min[i]), box_max[i])
-                boxes[m, i] = int(bound)
-            if boxes[m, 0] <= boxes[m, 1] and boxes[m, 2] <= boxes[m, 3]:
+            if _pixel_box(boxes[m], j, x, y, z, extents, radii, wants_max, box_sign,
+                          box_centre, box_scale, box_min, box_max):
                 which[m] = j
                 wu0 = min(wu0, boxes[m, 0])
                 wu1 = max(wu1, boxes[m, 1])
@@ -116,17 +110,8 @@ def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centr
         # Ray casting inside each box, as NumpyRenderer._ray_boxes does.
         for q in range(m):
             j = which[q]
-            r = radii[j]
-            oc0 = x - ball_xy[j, 0]
-            oc1 = y - ball_xy[j, 1]
-            oc2 = z - r
-            c = oc0 * oc0 + oc1 * oc1 + oc2 * oc2 - r * r
-            for v in range(boxes[q, 2], boxes[q, 3] + 1):
-                bv = dy[v] * oc1 - oc2
-                for u in range(boxes[q, 0], boxes[q, 1] + 1):
-                    b = bv + dx[u] * oc0
-                    if b * b - ray_sq[v, u] * c >= 0.0:
-                        mask[v, u] = 1
+            _cast_rays(mask, boxes[q], x, y, z, ball_xy[j, 0], ball_xy[j, 1], radii[j], dx, dy,
+                       ray_sq)
         # Rows of the window: pixel count, first column, sum of columns; each set pixel
         # counted once (marked 3) though boxes may overlap.
         for v in range(wv0, wv1 + 1):
@@ -207,3 +192,79 @@ def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centr
                 for uu in range(boxes[q, 0], boxes[q, 1] + 1):
                     mask[vv, uu] = 0
     return counts, found, undecided
+
+
+@njit(cache=True, inline="always")
+def _pixel_box(box, j, x, y, z, extents, radii, wants_max, box_sign, box_centre, box_scale,
+               box_min, box_max):
+    """`NumpyRenderer._pixel_boxes` for ball j seen from (x, y, z), bound by bound, into
+    `box` (4,) int64 [u0, u1, v0, v1]; True when the box is not empty (the ball in view)."""
+    for i in range(4):
+        e = extents[j, i] - (x if i < 2 else y)
+        depth = z - 2.0 * radii[j] if (e > 0.0) == wants_max[i] else z
+        pix = box_centre[i] + box_scale[i] * (e / depth)
+        bound = box_sign[i] * np.floor(box_sign[i] * pix + 1e-6)
+        bound = min(max(bound, box_min[i]), box_max[i])
+        box[i] = int(bound)
+    return box[0] <= box[1] and box[2] <= box[3]
+
+
+@njit(cache=True, inline="always")
+def _cast_rays(mask, box, x, y, z, bx, by, r, dx, dy, ray_sq):
+    """`NumpyRenderer._ray_boxes` inside `box`: where the pixel-centre ray from (x, y, z)
+    hits the ball at (bx, by, r) of radius r (b = d·(C − S), hit iff b² − |d|² c >= 0),
+    `mask[v, u]` (H, W) uint8 becomes 1."""
+    oc0 = x - bx
+    oc1 = y - by
+    oc2 = z - r
+    c = oc0 * oc0 + oc1 * oc1 + oc2 * oc2 - r * r
+    for v in range(box[2], box[3] + 1):
+        bv = dy[v] * oc1 - oc2
+        for u in range(box[0], box[1] + 1):
+            b = bv + dx[u] * oc0
+            if b * b - ray_sq[v, u] * c >= 0.0:
+                mask[v, u] = 1
+
+
+def draws_like_renderer(renderer: object) -> bool:
+    """True when `segmentation_frame` draws this renderer's frames: the plain
+    `NumpyRenderer` (a subclass may draw differently)."""
+    return type(renderer) is NumpyRenderer
+
+
+def segmentation_frame(renderer: NumpyRenderer, pose_m: np.ndarray, balls: Balls,
+                       out: np.ndarray | None = None) -> np.ndarray:
+    """The segmentation frame (H, W, 3) uint8 of `renderer.segmentation(pose_m, balls)` for
+    a nadir camera at `pose_m` (X, Y, Z) metres, bit for bit, drawn in numba into `out` when
+    given (an (H, W, 3) uint8 array, e.g. a shared-memory slot) or a new array: the
+    background, then each ball's pixel box cast as `detect_poses` casts it. ValueError, as
+    the renderer's, when the camera is not above every ball."""
+    x, y, z = renderer._camera(pose_m, balls)
+    if out is None:
+        out = renderer._background_seg.copy()
+    else:
+        np.copyto(out, renderer._background_seg)
+    _paint_frame(out, x, y, z, balls.box_extents_m, balls.positions_m, balls.radii_m,
+                 _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre,
+                 renderer._box_scale, renderer._box_min, renderer._box_max, renderer._dx,
+                 renderer._dy, renderer._ray_sq, renderer._ball_seg)
+    return out
+
+
+@njit(cache=True)
+def _paint_frame(out, x, y, z, extents, ball_xy, radii, wants_max, box_sign, box_centre,
+                 box_scale, box_min, box_max, dx, dy, ray_sq, ball):
+    box = np.empty(4, np.int64)
+    mask = np.zeros(ray_sq.shape, np.uint8)
+    for j in range(radii.shape[0]):
+        if _pixel_box(box, j, x, y, z, extents, radii, wants_max, box_sign, box_centre,
+                      box_scale, box_min, box_max):
+            _cast_rays(mask, box, x, y, z, ball_xy[j, 0], ball_xy[j, 1], radii[j], dx, dy,
+                       ray_sq)
+            for v in range(box[2], box[3] + 1):  # the hits painted, the mask cleared
+                for u in range(box[0], box[1] + 1):
+                    if mask[v, u]:
+                        out[v, u, 0] = ball[0]
+                        out[v, u, 1] = ball[1]
+                        out[v, u, 2] = ball[2]
+                        mask[v, u] = 0
