@@ -129,7 +129,8 @@ def test_coverage_along_x_is_the_papers_sweep(app, tmp_path):
 
 
 def test_coverage_greedy(app, tmp_path):
-    result = runner.invoke(app, ["coverage", "planar-5x5", "--planner", "greedy", "--json",
+    result = runner.invoke(app, ["coverage", "planar-5x5", "--wind", "0", "--planner", "greedy",
+                                 "--json",
                                  str(tmp_path / "g.json")], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
     data = _document(tmp_path / "g.json")

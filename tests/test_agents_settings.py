@@ -40,7 +40,7 @@ OLD_META = {"algo": "sarsa", "episodes": 40, "wind": None, "layout": None, "seed
     ({"battery_bins": 0}, "battery_bins: must be >= 1, got 0"),
     ({"checkpoint_every": 0}, "checkpoint_every: must be >= 1, got 0"),
     ({"layout": -1}, "layout: must be >= 0, got -1"),
-    ({"wind": math.inf}, "wind: must be a finite normalised level"),
+    ({"wind": math.inf}, "wind: must be a finite number, got inf"),
     ({"algo": "dqn"}, "algo: unknown algorithm 'dqn'; allowed: q, sarsa, expected-sarsa, "
                       "double-q"),
     ({"schedule": "linear"}, "schedule: unknown schedule 'linear'; allowed: two-phase"),

@@ -273,7 +273,7 @@ def test_a_seeded_reset_replays_the_episode_even_with_relocation():
 
 @pytest.mark.parametrize("level", [float("nan"), float("inf"), 5.0])
 def test_wind_levels_must_be_finite_normalised(level):
-    with pytest.raises(windscout.ConfigError, match="finite and within ±2"):
+    with pytest.raises(windscout.ConfigError, match="finite (and within ±2|number)"):
         windscout.load_scenario("planar-5x5", {"wind.level": level})
     env = SurveyEnv("planar-5x5")
     with pytest.raises(windscout.ConfigError, match="options\\['wind'\\]"):

@@ -71,7 +71,7 @@ def test_every_shipped_experiment_validates():
      r"options \['shedule'\]: known are"),
     (("options: {schedule: constant, epsilon: 0.1}", "options: {alpha: 2}"),
      r"variant default: training settings: alpha: must be in \(0, 1\], got 2"),
-    (("winds: [1.0]", "winds: [.nan]"), "finite and within"),
+    (("winds: [1.0]", "winds: [.nan]"), "winds.0: must be a finite number"),
     (("analysis: planar", "analysis: planer"),
      "unknown analysis 'planer'; allowed: planar, sparse, altitude, altitude-paths, "
      "exploration, none"),

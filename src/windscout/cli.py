@@ -6,11 +6,13 @@
     windscout demo --out DIR                 render a scenario and fly a short random episode
 
 Every command takes `--set key=value` overrides (values are YAML: `--set world.start=[2,2,0]`).
-Bad input gets a one-line error and exit code 2.
+Bad input gets a one-line error and exit code 2; Ctrl-C (SIGINT) exits 130 and SIGTERM 143,
+with one line, keeping the work already finished (checkpoints, finished cells).
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -18,10 +20,27 @@ from typing import Annotated
 import numpy as np
 import typer
 from rich.table import Table
+from typer.exceptions import TyperException
 
-from windscout.cli_options import ScenarioArg, SetOption, console, scenario_from_cli
-from windscout.config import check_wind_level, load_scenario, preset_names, scenario_to_yaml
+from windscout.cli_options import (
+    AddressOption,
+    BackendOption,
+    ScenarioArg,
+    SetOption,
+    check_ray_address,
+    console,
+    run_identity,
+    scenario_from_cli,
+)
+from windscout.config import (
+    check_seed,
+    check_wind_level,
+    load_scenario,
+    preset_names,
+    scenario_to_yaml,
+)
 from windscout.errors import WindscoutError
+from windscout.files import out_lock
 
 app = typer.Typer(
     help="windscout: energy-aware visual exploration with drones (wind, drag-based energy, "
@@ -32,6 +51,23 @@ app = typer.Typer(
     add_completion=False,
 )
 _scenario = scenario_from_cli
+
+
+def _version(given: bool) -> None:
+    if given:
+        from windscout import __version__
+
+        console.print(f"windscout {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True,
+        help="Print the version and exit.")] = False) -> None:
+    """windscout: energy-aware visual exploration with drones (wind, drag-based energy, a
+    camera and detector, RL flight planning). Start with `windscout scenarios`, then
+    `windscout render planar-5x5 --out runs/render`."""
 # render --gif's own training default (not `train`'s): a short run at one wind, episodic ε
 GIF_EPISODES = 300
 
@@ -70,7 +106,7 @@ def show(scenario: ScenarioArg, set_: SetOption = None) -> None:
 def render(
     scenario: ScenarioArg,
     out: Annotated[Path, typer.Option(help="Folder for the PNG files.")] = Path("runs/render"),
-    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
     gif: Annotated[bool, typer.Option(help="Also fly the greedy plan of an agent and save "
                                       "flight.gif (map + camera inset).")] = False,
     agent: Annotated[Path | None, typer.Option(help="Agent folder or .npz for --gif; "
@@ -125,6 +161,7 @@ def demo(
     from windscout.world.grid import ACTION_NAMES
 
     check_wind_level(wind)
+    check_seed(seed)
     cfg = _scenario(scenario, set_)
     for path in render_scenario(cfg, out, wind):
         console.print(f"wrote {path}")
@@ -188,26 +225,34 @@ def experiment(
     file: Annotated[str, typer.Argument(help="A shipped experiment name or a YAML file.")],
     out: Annotated[Path, typer.Option(help="Results folder.")] = Path("runs/experiments"),
     quick: Annotated[bool, typer.Option(help="Fewer seeds and episodes.")] = False,
-    backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
-    address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
     workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
 ) -> None:
-    """Run one experiment's cells (resuming: finished cells are skipped) into OUT/NAME."""
+    """Run one experiment's cells (resuming: finished cells are skipped) into OUT/NAME.
+
+    FILE is a shipped experiment (planar, sparse, altitude-paths, altitude, exploration) or
+    your own YAML; see "Experiment files" in the README for the keys and an example."""
     from windscout.experiments.paper import analyse
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
     from windscout.experiments.store import ResultStore
 
     exp = load_experiment(file)
-    with _cell_progress() as progress:
-        table, report = run_experiment(exp, out, quick=quick, backend=backend, address=address,
-                                       workers=workers, progress=progress)
+    _check_backend(backend, address, workers)
     store = ResultStore.of(exp, out)
-    section = analyse(exp, table, store, store.folder / "figures")
+    with out_lock(store.folder, f"experiment {file}", run_identity(exp.name, quick)):
+        with _cell_progress() as progress:
+            table, report = run_experiment(exp, out, quick=quick, backend=backend,
+                                           address=address, workers=workers,
+                                           progress=progress)
+        section = analyse(exp, table, store, store.folder / "figures")
     _print_run(exp.name, report)
     for claim in section.claims:
         console.print(f"  {claim.statement}: paper {claim.paper}; ours {claim.ours}")
     results = out / exp.name / "results.parquet"
+    if len(table) and not section.claims:
+        _print_summary(table)
     if results.exists():
         console.print(f"results: {results}")
     if report.failed:
@@ -219,8 +264,8 @@ def reproduce(
     out: Annotated[Path, typer.Option(help="Report folder.")] = Path("runs/reproduce"),
     quick: Annotated[bool, typer.Option(help="Same pipeline, fewer seeds and episodes "
                                         "(under a minute).")] = False,
-    backend: Annotated[str, typer.Option(help="local (process pool) or ray.")] = "local",
-    address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
     workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
 ) -> None:
     """Reproduce every result of the paper's section 4 and write report.md and report.html:
@@ -229,7 +274,9 @@ def reproduce(
     what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
 
-    with _cell_progress() as progress:
+    _check_backend(backend, address, workers)
+    with out_lock(out, "reproduce", run_identity("reproduce", quick)), \
+            _cell_progress() as progress:
         md, html, reports, wall = run(out, quick=quick, backend=backend, workers=workers,
                                       address=address, progress=progress)
     for name, report in reports.items():
@@ -237,6 +284,43 @@ def reproduce(
     console.print(f"report: {md} (and {html}), {wall:.0f} s")
     if any(r.failed for r in reports.values()):
         raise typer.Exit(1)
+
+
+def _check_backend(backend: str, address: str | None, workers: int | None) -> None:
+    """Refuse a backend or Ray address that cannot run, before any work; announce a local
+    Ray instance."""
+    from windscout.experiments.runner import default_workers
+
+    if backend not in ("local", "ray"):
+        raise WindscoutError(f"--backend {backend!r}: allowed are local and ray")
+    if address is not None and backend != "ray":
+        raise WindscoutError("--address has no effect with --backend local; add --backend ray "
+                             "or leave --address out")
+    if backend == "ray":
+        if address is not None:
+            check_ray_address(address)
+        else:
+            console.print(f"starting a local Ray instance ({workers or default_workers()} "
+                          "workers); pass --address HOST:PORT to use a cluster")
+
+
+def _print_summary(table) -> None:
+    """The finished cells' flights, per variant, algorithm and record kind: for experiments
+    whose analysis prints no claims (`analysis: none`)."""
+    flights = table[table["record"] != "episode"]
+    if not len(flights):
+        return
+    summary = flights.groupby(["variant", "algo", "record"], sort=False).agg(
+        flights=("return", "size"), mean_return=("return", "mean"),
+        mean_found=("detected", "mean"), mean_energy=("energy", "mean"))
+    out = Table(title="mean over seeds and winds of each variant's flights")
+    for col in ("variant", "algo", "flight", "flights", "return", "found", "energy %"):
+        out.add_column(col, justify="left" if col in ("variant", "algo", "flight") else "right")
+    for (variant, algo, record), row in summary.iterrows():
+        out.add_row(str(variant), str(algo), str(record), str(int(row["flights"])),
+                    f"{row['mean_return']:+.1f}", f"{row['mean_found']:.2f}",
+                    f"{row['mean_energy']:.1f}")
+    console.print(out)
 
 
 def _print_run(name: str, report) -> None:
@@ -270,15 +354,77 @@ def _cell_progress():
 
 
 
-def main() -> None:
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt (not an Exception,
+    so no `except Exception` swallows it)."""
+
+
+def _terminate(signum: int, frame) -> None:
+    raise Terminated
+
+
+STOPPED = ("the work already finished is kept (checkpoints, finished cells); run the same "
+           "command again (train: with --resume) to continue")
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Run the CLI on `argv` (default: the process's arguments) and return the exit code:
+    0 done, 1 failed cells, 2 bad input (one line on stderr: "error: ..."), 130 Ctrl-C,
+    143 SIGTERM; a command's own codes (`fly`: 3-6) pass through."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    command = typer.main.get_command(app)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        app()
+        _check_empty_values(args)
+        with command.make_context("windscout", args) as ctx:
+            command.invoke(ctx)
+        return 0
+    except typer.Exit as exc:
+        return exc.exit_code
+    except TyperException as exc:  # click's usage errors, one line instead of a usage box
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            exc.show()
+            return 0
+        ctx = getattr(exc, "ctx", None)
+        where = ctx.command_path if ctx is not None else "windscout"
+        return _error(f"{exc.format_message()} (see `{where} --help`)")
     except (WindscoutError, OSError, UnicodeDecodeError) as exc:
-        message = " ".join(str(exc).split())  # one line, never wrapped
+        message = str(exc)
         if not isinstance(exc, WindscoutError):
             message = f"{type(exc).__name__}: {message}"
-        sys.stderr.write(f"error: {message}\n")
-        sys.exit(2)
+        return _error(message)
+    except (KeyboardInterrupt, typer.Abort):
+        return _error(f"interrupted (Ctrl-C); {STOPPED}", 130)
+    except Terminated:
+        return _error(f"terminated (SIGTERM); {STOPPED}", 143)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _error(message: str, code: int = 2) -> int:
+    console.file.flush()
+    sys.stderr.write(f"error: {' '.join(message.split())}\n")  # one line, never wrapped
+    return code
+
+
+def _check_empty_values(args: list[str]) -> None:
+    """An option given an empty value (`--out ''`, `--json=`) is refused before parsing:
+    an empty path would silently mean the current folder."""
+    for n, arg in enumerate(args):
+        if arg == "--":
+            return
+        name, eq, value = arg.partition("=")
+        if not name.startswith("--"):
+            continue
+        if (eq and not value.strip()) or (not eq and n + 1 < len(args)
+                                           and args[n + 1].strip() == ""
+                                           and not args[n + 1]):
+            raise WindscoutError(f"{name} '': an empty value; give one (see `windscout "
+                                 "--help`)")
+
+
+def main() -> None:
+    sys.exit(run())
 
 
 if __name__ == "__main__":

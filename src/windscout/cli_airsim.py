@@ -18,6 +18,7 @@ from typing import Annotated
 import typer
 
 from windscout import cli_options as opts
+from windscout.config import check_layout
 
 
 def airsim_fake_cmd(
@@ -37,6 +38,7 @@ def airsim_fake_cmd(
     from windscout.flight.airsim_fake import FakeAirSim
 
     cfg = opts.scenario_from_cli(scenario, set_)
+    check_layout(cfg, layout)
     fake = FakeAirSim(cfg, layout, port=port, response_s=response_s).start()
     opts.console.print(f"fake AirSim for {cfg.name} (layout {layout}) on 127.0.0.1:{fake.port};"
                        " Ctrl-C stops it")

@@ -24,6 +24,7 @@ import typer
 from rich.table import Table
 
 from windscout import cli_options as opts
+from windscout.config import check_seed
 from windscout.errors import ConfigError
 
 CALIBRATION_BACKENDS = ("rotorpy",)
@@ -45,7 +46,8 @@ def _levels(text: str) -> tuple[float, ...]:
 def calibrate_cmd(
     scenario: opts.ScenarioArg,
     out: Annotated[Path, typer.Option(help="The vehicle profile YAML to write.")],
-    backend: Annotated[str, typer.Option(help="The flight backend that flies the legs.")] = (
+    backend: Annotated[str, typer.Option(metavar=opts.choices(CALIBRATION_BACKENDS),
+                                         help="The flight backend that flies the legs.")] = (
         "rotorpy"),
     headings: Annotated[int, typer.Option(min=1, help="Headings, evenly spaced from +x.")] = 8,
     levels: Annotated[str, typer.Option(help="Wind levels w/Wmax, comma-separated.")] = (
@@ -76,6 +78,7 @@ def calibrate_cmd(
         raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
                           f"'{backend}'")
     wind_levels = _levels(levels)
+    check_seed(seed)
     cfg = opts.scenario_from_cli(scenario, set_)
     n = headings * len(wind_levels)
     opts.console.print(f"flying {n} legs at {cfg.uav.ground_speed_mps:g} m/s on {backend} ...")

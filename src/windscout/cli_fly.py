@@ -23,6 +23,7 @@ from typing import Annotated, Any
 import typer
 
 from windscout.cli_options import JsonOption, SetOption, console
+from windscout.config import check_layout
 from windscout.errors import ConfigError
 
 LOG_FILE = "flight.parquet"
@@ -167,11 +168,10 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     from windscout.world.rollout import rollouts_document
 
     _check_wind(wind)
-    if layout < 0:
-        raise ConfigError(f"--layout {layout}: must be >= 0")
     check_backend_name(backend)
     options = _backend_options(option)
     cfg = _scenario(scenario, set_)
+    check_layout(cfg, layout)
     path = _agent_file(agent)
     saved = load_agent(path)
     check_agent_fits(saved.agent, cfg)

@@ -21,28 +21,34 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.agents.settings import TrainSettings
+from windscout.agents.settings import _CHOICES, ALGORITHMS, TrainSettings
 from windscout.cli_options import (
     JsonOption,
     ScenarioArg,
     SetOption,
     WindOption,
+    choices,
     console,
+    run_identity,
     scenario_from_cli,
 )
-from windscout.config import ScenarioConfig, check_wind_level
+from windscout.config import ScenarioConfig, check_layout, check_wind_level, scenario_to_yaml
 from windscout.errors import ConfigError
+from windscout.files import out_lock
 
 _scenario = scenario_from_cli
 # compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
 # and should have converged there
 COMPARE_EPISODES = 3000
 
+BASELINES = ("sweep", "lawnmower", "greedy")
 PlannerOption = Annotated[str | None, typer.Option(
+    metavar=choices(BASELINES),
     help="Baseline: sweep (every cell centre of a layer), lawnmower (lines spaced by the "
     "camera footprint and --overlap) or greedy (the cheapest unseen cell next). Default: "
     "sweep, or lawnmower when --overlap is given.")]
 AxisOption = Annotated[str, typer.Option(
+    metavar=choices(("x", "y", "best")),
     help="Sweep/lawnmower lines along x, y, or best: the axis the energy model says is "
     "cheaper for this wind.")]
 LayerOption = Annotated[int, typer.Option(help="Altitude layer of the sweep/lawnmower.")]
@@ -51,10 +57,15 @@ OverlapOption = Annotated[float | None, typer.Option(
     "from the camera footprint (default 0.6 with --planner lawnmower).")]
 
 
+_SETTING_CHOICES = {"algo": ALGORITHMS, **_CHOICES}
+
+
 def _setting(name: str) -> Any:
     """A `train` option whose help is the `TrainSettings` field's description and default
-    (the option itself defaults to None: not given)."""
-    return typer.Option(help=TrainSettings.option_help(name))
+    (the option itself defaults to None: not given); options with a set of values list
+    them."""
+    metavar = choices(_SETTING_CHOICES[name]) if name in _SETTING_CHOICES else None
+    return typer.Option(help=TrainSettings.option_help(name), metavar=metavar)
 
 
 def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
@@ -205,8 +216,6 @@ def train_cmd(
     bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
     continues a stopped run."""
     from windscout.agents.tabular import found_sets
-    from windscout.agents.training import CURVE_FILE, train
-    from windscout.viz import write_learning_curve
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
@@ -218,6 +227,40 @@ def train_cmd(
         "battery_bins": battery_bins, "q_init": q_init, "state": state, "restarts": restarts,
         "checkpoint_every": checkpoint_every})
     found_sets(cfg, settings.state)  # refuse a scenario the state does not fit, before any output
+    settings.check_fits(cfg)
+    if settings.layout is not None:
+        check_layout(cfg, settings.layout)
+    with _train_lock(out, scenario, cfg, settings, resume):
+        _train_with_bar(cfg, settings, out, resume)
+
+
+def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume: bool):
+    """The lock of the run folder `out`, checked before any work: refuse a second run into
+    it, a run over a finished or other run without --resume, and a --resume of a folder
+    that another run (another scenario or settings) wrote last."""
+    from contextlib import contextmanager
+
+    from windscout.agents.training import AGENT_FILE, _check_out
+
+    identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
+
+    @contextmanager
+    def held():
+        with out_lock(out, f"train {scenario}", identity) as previous:
+            _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
+            if resume and previous and previous.get("run") not in (None, identity):
+                raise ConfigError(f"{out} was last written by `{previous.get('command')}`, "
+                                  "another run (its scenario, --set options or settings "
+                                  "differ); resume it with the same ones, or use a new --out")
+            yield
+
+    return held()
+
+
+def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
+    from windscout.agents.training import CURVE_FILE, train
+    from windscout.viz import write_learning_curve
+
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
     console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
                   f"seed {settings.seed}, {settings.engine} engine) into {out}")
@@ -288,8 +331,7 @@ def evaluate_cmd(
     _check_wind(wind)
     path = _agent_file(run)
     saved = load_agent(path)
-    if layout < 0:
-        raise ConfigError(f"--layout {layout}: must be >= 0")
+    check_layout(saved.cfg, layout)
     levels = [wind] if wind is not None else list(
         training_levels(saved.cfg, saved.settings.get("wind")))
     rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live) for w in levels]
@@ -307,7 +349,7 @@ def evaluate_cmd(
 
 def coverage_cmd(
     scenario: ScenarioArg,
-    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 0.0,
+    wind: Annotated[float, typer.Option(help="Normalised wind level w/Wmax.")] = 1.0,
     planner: PlannerOption = None,
     axis: AxisOption = "best",
     layer: LayerOption = 0,
@@ -327,8 +369,7 @@ def coverage_cmd(
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
-    if layout < 0:
-        raise ConfigError(f"--layout {layout}: must be >= 0")
+    check_layout(cfg, layout)
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     ro = base.rollout
     optima = _optima(cfg, [wind], layout)
@@ -351,9 +392,11 @@ def compare_cmd(
     png: Annotated[Path | None, typer.Option(
         help="PNG of both paths (default: compare_w<W>.png in the agent folder).")] = None,
     out: Annotated[Path | None, typer.Option(
-        help="Where to train when no --agent is given, reused if it holds that run "
-        "(default: runs/compare/<scenario>_<algo>_w<W>_layout<L>_seed<S>).")] = None,
-    algo: Annotated[str, typer.Option(help="Algorithm when training first.")]
+        help="Where to train when no --agent is given, reused if it holds that run. "
+        "Default: a folder under runs/compare named by scenario, algo, wind, layout and "
+        "seed.")] = None,
+    algo: Annotated[str, typer.Option(metavar=choices(ALGORITHMS),
+                                      help="Algorithm when training first.")]
     = TrainSettings.default_of("algo"),
     episodes: Annotated[int, typer.Option(help="Episodes when training first.")]
     = COMPARE_EPISODES,
@@ -380,8 +423,7 @@ def compare_cmd(
 
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
-    if layout < 0:
-        raise ConfigError(f"--layout {layout}: must be >= 0")
+    check_layout(cfg, layout)
     if agent is not None:
         path = _agent_file(agent)
         trained = load_agent(path).agent
@@ -394,7 +436,10 @@ def compare_cmd(
         again = path.exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
-        trained = train(cfg, settings, folder, resume=again).agent
+        settings.check_fits(cfg)
+        with out_lock(folder, f"compare {scenario}",
+                      run_identity("train", scenario_to_yaml(cfg), settings.result_keys())):
+            trained = train(cfg, settings, folder, resume=again).agent
     bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout

@@ -25,7 +25,7 @@ import typer
 from rich.table import Table
 
 from windscout import cli_options as opts
-from windscout.config import PAPER_WIND_LEVELS, check_wind_level
+from windscout.config import PAPER_WIND_LEVELS, check_layout, check_wind_level
 
 
 def optimum_cmd(
@@ -52,6 +52,7 @@ def optimum_cmd(
     if wind is not None:
         check_wind_level(wind)
     cfg = opts.scenario_from_cli(scenario, set_)
+    check_layout(cfg, layout)
     model = SurveyModel(cfg)
     winds = PAPER_WIND_LEVELS if wind is None else (wind,)
     if ceiling:

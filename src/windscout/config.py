@@ -9,7 +9,9 @@ overrides (``{"world.start": [2, 2, 0]}``) and validates the result.
 from __future__ import annotations
 
 import copy
+import json
 import math
+import typing
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
@@ -22,6 +24,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -44,9 +47,26 @@ def rule(ok: Callable[[Any], bool], text: str) -> AfterValidator:
     return AfterValidator(check)
 
 
+# Sizes refused before anything is allocated (each is far above what the model is tested on;
+# a larger value is a typo that would otherwise end in a MemoryError after minutes).
+MAX_CELLS = 100_000  # cells of the grid (x · y · layers); the largest preset has 2205
+MAX_SIDE_PX = 4096  # camera pixels along each side
+MAX_FRAME_PX = 3840 * 2160  # camera pixels in one frame (4K UHD)
+SEED_LIMIT = 2**64  # seeds are 64-bit generator states: 0 <= seed < 2^64, never taken modulo
+
+
+def check_seed(value: Any, name: str = "--seed") -> int:
+    """A seed from the user: an integer in 0 ... 2^64 - 1, or a one-line `ConfigError`."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < SEED_LIMIT:
+        raise ConfigError(f"{name} {value!r}: a seed must be an integer in 0 ... 2^64 - 1")
+    return value
+
+
 Positive = Annotated[float, rule(lambda v: v > 0, "must be positive")]
+Seed = Annotated[int, rule(lambda v: 0 <= v < SEED_LIMIT, "must be in 0 ... 2^64 - 1")]
 NonNegative = Annotated[float, rule(lambda v: v >= 0, "must be >= 0")]
-Pixels = Annotated[int, rule(lambda v: v >= 8, "must be at least 8 px")]
+Pixels = Annotated[int, rule(lambda v: 8 <= v <= MAX_SIDE_PX,
+                             f"must be in 8 ... {MAX_SIDE_PX} px")]
 GridSize = Annotated[tuple[int, int], rule(
     lambda v: min(v) >= 1, "must be at least 1 cell along each axis")]
 CellSize = Annotated[tuple[float, float], rule(lambda v: min(v) > 0, "must be positive metres")]
@@ -88,8 +108,45 @@ def check_wind_level(level: float, name: str = "--wind") -> float:
     return value
 
 
+def _admits_bool(annotation: Any) -> bool:
+    """Whether a field's type takes true/false somewhere (bool, Any, or a union or container
+    holding one; a nested model checks its own fields)."""
+    if annotation is bool or annotation is Any:
+        return True
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return True
+    if typing.get_origin(annotation) is Literal:
+        return any(isinstance(a, bool) for a in typing.get_args(annotation))
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) is Annotated:
+        args = args[:1]
+    return any(_admits_bool(a) for a in args if a is not Ellipsis)
+
+
+def _holds_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, list | tuple) and any(_holds_bool(v) for v in value)
+
+
+def refuse_bools(model: type[BaseModel], value: Any, info: ValidationInfo) -> Any:
+    """A field validator (mode "before"): true/false where the field takes numbers is an
+    error, not 1/0 (pydantic's lax mode would take `max_steps: true` as 1)."""
+    field = model.model_fields.get(info.field_name or "")
+    if field is not None and not _admits_bool(field.annotation) and _holds_bool(value):
+        raise ValueError(f"takes numbers, not true/false; got {json.dumps(value)}")
+    return value
+
+
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Every config section: unknown keys, NaN/inf and true/false for numbers are refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bools_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        return refuse_bools(cls, value, info)
 
 
 class WorldConfig(_Model):
@@ -130,6 +187,11 @@ class WorldConfig(_Model):
 
     @model_validator(mode="after")
     def _cells_inside(self) -> WorldConfig:
+        if self.n_cells > MAX_CELLS:
+            nx, ny, nz = self.shape
+            raise ValueError(f"a grid of {nx} x {ny} x {nz} = {self.n_cells:,} cells is more "
+                             f"than the {MAX_CELLS:,} allowed; give a smaller size_cells or "
+                             "fewer altitudes_m")
         for name in ("start", "charger"):
             cell = getattr(self, name)
             if cell is not None and not _inside(cell, self.shape):
@@ -228,17 +290,24 @@ class GoalsConfig(_Model):
         None, description="fixed: one radius per ball (cells first, then positions_m)")
     on_cell_centres: bool = Field(True, description="random: snap balls to cell centres")
     relocate_every: EpisodesOrNull = Field(None, description="episodes per layout; null = never")
-    seed: int = Field(0, description="seed of the layout generator")
+    seed: Seed = Field(0, description="seed of the layout generator")
 
     @model_validator(mode="after")
     def _fixed_has_places(self) -> GoalsConfig:
         if self.layout == "fixed" and not (self.cells or self.positions_m):
             raise ValueError("layout 'fixed' needs cells or positions_m")
+        if self.cells and len(set(self.cells)) != len(self.cells):
+            twice = sorted({c for c in self.cells if self.cells.count(c) > 1})
+            raise ValueError(f"cells lists {[list(c) for c in twice]} more than once; one "
+                             "ball per cell")
         if self.radii_m is not None:
-            if self.layout != "fixed" or len(self.radii_m) != self.n_goals:
-                raise ValueError(
-                    f"radii_m needs layout 'fixed' and one radius per ball ({self.n_goals}), "
-                    f"got {len(self.radii_m)}")
+            if self.layout != "fixed":
+                raise ValueError("radii_m needs layout 'fixed' (a random layout draws its "
+                                 "radii from radius_m)")
+            if len(self.radii_m) != self.n_goals:
+                raise ValueError(f"radii_m has {len(self.radii_m)} radii but the fixed layout "
+                                 f"has {self.n_goals} balls (cells, then positions_m); give "
+                                 "one radius per ball")
             if min(self.radii_m) <= 0:
                 raise ValueError(f"radii_m must be positive metres, got {list(self.radii_m)}")
         return self
@@ -258,7 +327,15 @@ class CameraConfig(_Model):
     hfov_deg: Annotated[float, rule(lambda v: 0 < v < 180, "must be in (0, 180) degrees")] = 90.0
     frames_per_move: FramesPerMove = Field(
         3, description="frames along each move: start, middle, end")
-    texture_seed: int = Field(0, description="seed of the ground texture in the scene stream")
+    texture_seed: Seed = Field(0, description="seed of the ground texture in the scene stream")
+
+    @model_validator(mode="after")
+    def _frame_size(self) -> CameraConfig:
+        if self.width_px * self.height_px > MAX_FRAME_PX:
+            raise ValueError(f"a frame of {self.width_px} x {self.height_px} px is more than "
+                             f"the {MAX_FRAME_PX:,} px allowed (4K UHD); give a smaller "
+                             "width_px or height_px")
+        return self
 
 
 class DetectorConfig(_Model):
@@ -333,8 +410,6 @@ class ScenarioConfig(_Model):
                     f"goals.cells {list(cell)} is outside the {nx}x{ny} grid; "
                     f"allowed i in 0..{nx - 1}, j in 0..{ny - 1}"
                 )
-        if g.cells and len(set(g.cells)) != len(g.cells):
-            raise ValueError("goals.cells lists a cell twice; one ball per cell")
         if g.cells and len(g.cells) > nx * ny:
             raise ValueError(f"goals.cells has more goals than the {nx * ny} cells")
         width, height = nx * self.world.cell_m[0], ny * self.world.cell_m[1]
@@ -363,16 +438,141 @@ def preset_names() -> list[str]:
     return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
 
 
-def _read_yaml(text: str, source: str) -> dict[str, Any]:
+# What a YAML input may be, checked while it is read (before any of it is used): its size,
+# how deep it nests, and how many values it holds once its aliases are expanded (an "alias
+# bomb" of nine nested aliases is 10^9 values from a few hundred bytes). Scenario and
+# experiment files are a few kB; these are far above that and far below trouble.
+MAX_YAML_BYTES = 100_000
+MAX_YAML_DEPTH = 64
+MAX_YAML_VALUES = 100_000
+
+
+class _Refused(yaml.MarkedYAMLError):
+    """A YAML input windscout does not read (too deep, too many values, a key twice)."""
+
+
+class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """PyYAML's safe loader (libyaml's where PyYAML has it; no Python tag is ever
+    constructed) that also refuses a key given twice in one mapping."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[tuple[str, str], Any] = {}
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+                    continue
+                key = (key_node.tag, key_node.value)
+                if key in seen:
+                    raise _Refused(problem=f"the key {key_node.value!r} is given twice (first "
+                                   f"at line {seen[key].start_mark.line + 1}); give each key once",
+                                   problem_mark=key_node.start_mark)
+                seen[key] = key_node
+        return super().construct_mapping(node, deep)
+
+
+def _check_graph(root: Any) -> None:
+    """Refuse a node graph nested deeper than MAX_YAML_DEPTH or holding more than
+    MAX_YAML_VALUES values with every alias expanded (counted memoised per node, so an
+    alias bomb is counted without being expanded)."""
+    sizes: dict[int, int] = {}
+
+    def size(node: Any, depth: int) -> int:
+        if depth > MAX_YAML_DEPTH:
+            raise _Refused(problem=f"nested more than {MAX_YAML_DEPTH} levels deep",
+                           problem_mark=node.start_mark)
+        if id(node) not in sizes:
+            if isinstance(node, yaml.SequenceNode):
+                total = 1 + sum(size(n, depth + 1) for n in node.value)
+            elif isinstance(node, yaml.MappingNode):
+                total = 1 + sum(size(k, depth + 1) + size(v, depth + 1) for k, v in node.value)
+            else:
+                total = 1
+            sizes[id(node)] = min(total, MAX_YAML_VALUES + 1)
+        return sizes[id(node)]
+
+    if size(root, 1) > MAX_YAML_VALUES:
+        raise _Refused(problem=f"more than {MAX_YAML_VALUES:,} values once its aliases are "
+                       "expanded", problem_mark=root.start_mark)
+
+
+def _check_flow_depth(text: str, source: str) -> None:
+    """Refuse flow collections (`[`, `{`) nested deeper than MAX_YAML_DEPTH before PyYAML
+    sees them: its scanner looks ahead over a whole run of openers, in time quadratic in
+    their number (100 000 `[` take seconds before the composer's own depth check)."""
+    depth, quote, line = 0, "", 1
+    comment = False
+    previous = "\n"
+    for char in text:
+        if char == "\n":
+            line += 1
+            comment = False
+        elif comment:
+            pass
+        elif quote:
+            if char == quote:
+                quote = ""
+        elif char in "'\"":
+            quote = char
+        elif char == "#" and previous in " \t\n":
+            comment = True
+        elif char in "[{":
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise ConfigError(f"{source} at line {line}: nested more than "
+                                  f"{MAX_YAML_DEPTH} levels deep")
+        elif char in "]}":
+            depth = max(0, depth - 1)
+        previous = char
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """The value of a YAML text, or a one-line `ConfigError` naming `source`, where and why:
+    more than MAX_YAML_BYTES, malformed, a Python tag (never constructed), a key given
+    twice, nested more than MAX_YAML_DEPTH levels, or more than MAX_YAML_VALUES values after
+    alias expansion (all checked before anything is constructed)."""
+    if len(text) > MAX_YAML_BYTES:
+        raise ConfigError(f"{source}: {len(text):,} characters is more than the "
+                          f"{MAX_YAML_BYTES:,} a windscout YAML may have")
+    _check_flow_depth(text, source)
+    loader = None
     try:
-        data = yaml.safe_load(text)
+        loader = _StrictLoader(text)  # its reader refuses control characters at once
+        node = loader.get_single_node()
+        if node is not None:
+            _check_graph(node)
+        return None if node is None else loader.construct_document(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or "not valid YAML"
+        if isinstance(exc, _Refused):
+            raise ConfigError(f"{source}{where}: {problem}") from None
+        if "constructor for the tag" in problem:
+            problem = f"{problem}; windscout reads plain YAML, without tags"
         raise ConfigError(f"{source}: malformed YAML{where}: {problem}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a YAML input file `path`, size-checked before it is read."""
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise ConfigError(f"{what} {path} is {size:,} bytes, more than the "
+                          f"{MAX_YAML_BYTES:,} a windscout YAML may have")
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {path} is not UTF-8 text (byte {exc.start}); give a YAML "
+                          "file") from None
+
+
+def _read_yaml(text: str, source: str) -> dict[str, Any]:
+    data = parse_yaml(text, source)
     if data is None:
-        data = {}
+        raise ConfigError(f"{source} is empty; give the sections to change (see `windscout "
+                          "show planar-5x5`) or name a preset (`windscout scenarios`)")
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: the top level must be a mapping of sections, got "
                           f"{type(data).__name__}")
@@ -389,7 +589,7 @@ def scenario_source(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
     if path.suffix in (".yaml", ".yml") or path.exists():
         if not path.is_file():
             raise ConfigError(f"scenario file {text_name} does not exist")
-        return _read_yaml(path.read_text(), text_name), text_name
+        return _read_yaml(read_text_file(path, "scenario file"), text_name), text_name
     raise ConfigError(
         f"unknown scenario '{text_name}'; presets: {', '.join(preset_names())} "
         f"(or give a path to a .yaml file)"
@@ -442,6 +642,8 @@ def format_validation_error(
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = unknown
+        elif err["type"] == "finite_number":
+            msg = f"must be a finite number, got {err['input']}"
         lines.append(f"{source}: {loc}: {msg}")
     return "; ".join(lines)
 
@@ -467,7 +669,58 @@ def load_scenario(
     data, source = scenario_source(name_or_path)
     data = apply_overrides(data, overrides)
     data.setdefault("name", Path(str(name_or_path)).stem)
-    return validate_scenario(data, source)
+    check_effective(data, source)
+    cfg = validate_scenario(data, source)
+    _check_data_files(cfg, source)
+    return cfg
+
+
+# Goal keys that only one kind of layout reads (scenario_to_yaml leaves out the others).
+_FIXED_ONLY = ("cells", "positions_m", "radii_m")
+_RANDOM_ONLY = ("count", "relocate_every")
+
+
+def check_effective(data: dict[str, Any], source: str) -> None:
+    """Refuse a setting the scenario `data` (a user's file and overrides, before validation)
+    gives but its configuration never reads, saying why (rather than ignoring it)."""
+    goals = data.get("goals")
+    if not isinstance(goals, dict):
+        return
+    layout = goals.get("layout", GoalsConfig.model_fields["layout"].default)
+    unused = _RANDOM_ONLY if layout == "fixed" else _FIXED_ONLY
+    for key in unused:
+        if goals.get(key) is not None:
+            why = ("a fixed layout has the balls of cells and positions_m" if layout == "fixed"
+                   else f"layout {layout!r} draws goals.count balls")
+            change = "random" if layout == "fixed" else "fixed"
+            raise ConfigError(f"{source}: goals.{key} has no effect: {why}; remove it, or set "
+                              f"goals.layout={change}")
+
+
+def _check_data_files(cfg: ScenarioConfig, source: str) -> None:
+    """Load the data files the scenario names now, so `show` fails where a run would."""
+    from windscout.errors import DataFileError
+
+    try:
+        if cfg.power.drag_file is not None:
+            from windscout.physics.drag import DragTable
+
+            DragTable.from_csv(cfg.power.drag_file)
+        if cfg.wind.kind == "gridded" and cfg.wind.grid_file is not None:
+            if not Path(cfg.wind.grid_file).is_file():
+                raise DataFileError(f"wind.grid_file {cfg.wind.grid_file} does not exist")
+    except DataFileError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def check_layout(cfg: ScenarioConfig, layout: int, name: str = "--layout") -> int:
+    """A goal layout index from the user: >= 0, and 0 on a fixed layout (it has one)."""
+    if cfg.goals.layout == "fixed" and layout != 0:
+        raise ConfigError(f"{name} {layout}: {cfg.name} has a fixed goal layout, which has "
+                          "only layout 0; drop the option or use a random layout")
+    if isinstance(layout, bool) or not isinstance(layout, int) or not 0 <= layout < SEED_LIMIT:
+        raise ConfigError(f"{name} {layout!r}: a layout index is an integer in 0 ... 2^64 - 1")
+    return layout
 
 
 def parse_set_options(items: list[str] | None) -> dict[str, Any]:
@@ -477,16 +730,17 @@ def parse_set_options(items: list[str] | None) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"--set {item!r}: expected key=value, e.g. --set world.start=[2,2,0]")
-        try:
-            overrides[key.strip()] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"--set {item!r}: the value is not valid YAML") from None
+        overrides[key.strip()] = parse_yaml(raw, f"--set {item!r}")
     return overrides
 
 
 def scenario_to_yaml(cfg: ScenarioConfig) -> str:
-    """The resolved config as YAML (lists, not tuples), loadable again by `load_scenario`."""
-    return yaml.safe_dump(_plain(cfg.model_dump()), sort_keys=False)
+    """The resolved config as YAML (lists, not tuples), loadable again by `load_scenario`;
+    the goal keys the layout does not read are left out (`check_effective`)."""
+    data = cfg.model_dump()
+    if cfg.goals.layout == "fixed":
+        del data["goals"]["count"]  # the others a fixed layout does not read are null
+    return yaml.safe_dump(_plain(data), sort_keys=False)
 
 
 def _plain(value: Any) -> Any:

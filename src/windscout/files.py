@@ -1,25 +1,43 @@
 """Atomic file writing: a crash never leaves a half-written result behind.
 
 Everything windscout writes goes to a temporary file in the same folder first and is then
-moved into place with `os.replace`, which is atomic on POSIX and Windows.
+moved into place with `os.replace`, which is atomic on POSIX and Windows. Temporary names
+carry `TMP_MARK` (".<name>.partial-XXXX"), so what a killed run left is recognised and
+removed by the next run that locks the folder (`out_lock`).
+
+A run that writes into an output folder over time (train, experiment, reproduce) holds the
+folder's lock (`out_lock`): a second run into the same folder is refused with one line
+naming the first, and a lock left by a killed run is taken over (the lock is the kernel's
+`flock`, released when its process dies, kill -9 included).
 """
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
+import socket
 import tempfile
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from windscout.errors import ConfigError
+
+TMP_MARK = ".partial-"  # in every temporary name: ".<name>.partial-XXXX<suffix>"
+LOCK_FILE = ".windscout-lock"  # JSON: the run that holds (or last held) the folder
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call `write(tmp_path)` and move the result to `path` atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}{TMP_MARK}", suffix=path.suffix,
+                               dir=path.parent)
     os.close(fd)
     try:
         write(Path(tmp))
@@ -74,11 +92,9 @@ def folder_writer(path: str | Path) -> Iterator[Path]:
     """Write a whole folder atomically: yields a temporary folder beside `path`, which
     replaces `path` (and whatever was there) when the block ends without an exception; on
     an exception the temporary folder is removed and `path` is left as it was."""
-    import shutil
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}{TMP_MARK}", dir=path.parent))
     try:
         yield tmp
     except BaseException:
@@ -86,8 +102,94 @@ def folder_writer(path: str | Path) -> Iterator[Path]:
         raise
     old = None
     if path.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
+        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old{TMP_MARK}", dir=path.parent))
         os.replace(path, old / path.name)
     os.replace(tmp, path)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def remove_partial(folder: str | Path) -> list[Path]:
+    """Remove the temporary files and folders (`TMP_MARK`) that killed writers left anywhere
+    under `folder`; only call it while holding the folder's lock. Returns what it removed."""
+    removed = []
+    for root, dirs, files in os.walk(folder):
+        for name in [*files, *dirs]:
+            if name.startswith(".") and TMP_MARK in name:
+                path = Path(root) / name
+                if path.is_dir():
+                    shutil.rmtree(path, ignore_errors=True)
+                    dirs.remove(name)
+                else:
+                    path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
+
+
+def check_out_folder(folder: str | Path, option: str = "--out") -> Path:
+    """An output folder from the user: not empty, not a file; created if missing."""
+    text = str(folder)
+    if not text.strip():
+        raise ConfigError(f"{option} {text!r}: give a folder name")
+    path = Path(folder)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{option} {path}: is a file, not a folder; give a folder name")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _read_lock(fd: int) -> dict[str, Any] | None:
+    os.lseek(fd, 0, os.SEEK_SET)
+    raw = os.read(fd, 65536)
+    try:
+        record = json.loads(raw)
+    except ValueError:
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def _write_lock(fd: int, record: dict[str, Any]) -> None:
+    os.lseek(fd, 0, os.SEEK_SET)
+    os.ftruncate(fd, 0)
+    os.write(fd, json.dumps(record).encode())
+    os.fsync(fd)
+
+
+@contextmanager
+def out_lock(folder: str | Path, command: str, run: str,
+             option: str = "--out") -> Iterator[dict[str, Any] | None]:
+    """Hold the lock of output folder `folder` (created if missing) for one run.
+
+    `command` says what runs (shown to a second run, which is refused with `ConfigError`);
+    `run` is the run's identity (a hash of what decides its result) that `--resume` checks.
+    Yields the record of the run that held the folder before (None if none): its
+    `command`, `run`, `pid`, `host`, `started` and `ended` (False: it was killed). Taking
+    the lock removes the temporary files killed writers left (`remove_partial`)."""
+    path = check_out_folder(folder, option)
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): no lock, the rest as usual
+        fcntl = None
+    fd = os.open(path / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                other = _read_lock(fd) or {}
+                raise ConfigError(
+                    f"{option} {path} is in use by another windscout run (`"
+                    f"{other.get('command', '?')}`, pid {other.get('pid', '?')} on "
+                    f"{other.get('host', '?')}); wait for it to end or choose another "
+                    f"{option}") from None
+        previous = _read_lock(fd)
+        record = {"command": command, "run": run, "pid": os.getpid(),
+                  "host": socket.gethostname(), "started": time.time(), "ended": False}
+        _write_lock(fd, record)
+        remove_partial(path)
+        try:
+            yield previous
+        finally:  # any end this process sees (an error, Ctrl-C); not kill -9
+            _write_lock(fd, {**record, "ended": True})
+    finally:
+        os.close(fd)  # releases the flock

@@ -18,10 +18,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, STATES, TabularAgent
-from windscout.config import ScenarioConfig, scenario_to_yaml, validate_scenario
+from windscout.config import ScenarioConfig, parse_yaml, scenario_to_yaml, validate_scenario
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write
 from windscout.world.grid import Grid
@@ -74,6 +73,25 @@ def _bad(path: Path, why: str) -> DataFileError:
         "`windscout train`, or resume the run with --resume if its checkpoint is intact")
 
 
+def _check_meta(path: Path, settings: dict[str, Any], done: int, version: int, alpha: float,
+                gamma: float) -> None:
+    """The metadata's numbers are what a run can have written: valid training settings,
+    0 <= episodes_done <= episodes, a known version, alpha and gamma in range."""
+    from windscout.agents.settings import TrainSettings
+
+    try:
+        episodes = TrainSettings.from_dict(settings).episodes
+    except ConfigError as exc:
+        raise _bad(path, f"its training settings do not load: {exc}") from None
+    if not 0 <= done <= episodes:
+        raise _bad(path, f"episodes_done {done} is outside 0 ... {episodes} (its settings' "
+                         "episodes)")
+    if version < 1:
+        raise _bad(path, f"format version {version} is not a version (1 ... {VERSION})")
+    if not (0 < alpha <= 1 and 0 <= gamma <= 1):
+        raise _bad(path, f"alpha {alpha} or gamma {gamma} is outside (0, 1] / [0, 1]")
+
+
 def load_agent(path: str | Path) -> SavedAgent:
     """Read an agent file; any damage raises `DataFileError` saying so."""
     path = Path(path)
@@ -104,15 +122,18 @@ def load_agent(path: str | Path) -> SavedAgent:
         state = str(meta.get("state", "paper"))
     except (ValueError, KeyError, TypeError) as exc:
         raise _bad(path, f"unreadable metadata: {exc}") from None
+    _check_meta(path, settings, done, version, alpha, gamma)
     if version > VERSION:
         raise DataFileError(f"agent file {path} has format version {version}; this windscout "
                             f"reads up to {VERSION}; upgrade windscout")
     if algo not in ALGORITHMS:
         raise _bad(path, f"unknown algorithm {algo!r}")
     try:
-        cfg = validate_scenario(yaml.safe_load(str(arrays["config_yaml"])) or {},
-                                f"{path} (config)")
-    except (ConfigError, yaml.YAMLError) as exc:
+        data = parse_yaml(str(arrays["config_yaml"]), f"{path} (config)")
+        if not isinstance(data, dict):
+            raise ConfigError(f"not a mapping but {type(data).__name__}")
+        cfg = validate_scenario(data, f"{path} (config)")
+    except ConfigError as exc:
         raise _bad(path, f"its scenario config does not load: {exc}") from None
     grid = Grid.from_config(cfg.world)
     tables = np.ascontiguousarray(arrays["tables"], dtype=np.float64)

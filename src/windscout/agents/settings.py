@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationIn
 
 from windscout.agents.schedules import SCHEDULES
 from windscout.agents.tabular import ALGORITHMS, STATES, check_algorithm
-from windscout.config import format_validation_error
+from windscout.config import SEED_LIMIT, format_validation_error, refuse_bools
 from windscout.errors import ConfigError
 
 ENGINES = ("compiled", "reference")
@@ -31,7 +31,10 @@ _MINIMA = {"episodes": 1, "layout": 0, "battery_bins": 1, "checkpoint_every": 1,
 # The most episodes one run may ask for: a run's records stay in memory (about 80 bytes an
 # episode), so 10^9 is already ~80 GB; a larger number is a typo, refused before any work.
 MAX_EPISODES = 1_000_000_000
-SEED_LIMIT = 2**64  # seeds are SplitMix64 states: 0 <= seed < 2^64, never taken modulo
+_MAXIMA = {"episodes": MAX_EPISODES, "battery_bins": 1000, "restarts": 1000}
+_UNITS = {"episodes": " episodes", "battery_bins": " bins", "restarts": " restarts"}
+# The most Q-table entries (float64) a run may allocate: 2^27 entries are 1 GiB.
+MAX_TABLE_ENTRIES = 2**27
 # The found-set state's own defaults for the settings not given (measured: see its field).
 FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "epsilon_init": 0.5,
                   "q_init": 300.0, "checkpoint_every": 50_000, "restarts": 8}
@@ -42,7 +45,7 @@ class TrainSettings(BaseModel):
     which change how it is computed, not what). Invalid values raise `ConfigError` with one
     line naming the field and what is allowed."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     algo: str = Field("q", description="the TD learner: q (Q-learning, eq:QQQ), sarsa "
                       "(eq:sars), expected-sarsa or double-q")
@@ -94,6 +97,11 @@ class TrainSettings(BaseModel):
             raise ConfigError(format_validation_error(
                 exc, "training settings", unknown=f"unknown setting; known: {known}")) from None
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bools_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        return refuse_bools(cls, value, info)
+
     @field_validator("algo")
     @classmethod
     def _algo(cls, v: str) -> str:
@@ -128,8 +136,9 @@ class TrainSettings(BaseModel):
     def _at_least(cls, v: int | None, info: ValidationInfo) -> int | None:
         if v is not None and v < _MINIMA[info.field_name]:
             raise ValueError(f"must be >= {_MINIMA[info.field_name]}, got {v}")
-        if info.field_name == "episodes" and v > MAX_EPISODES:
-            raise ValueError(f"must be at most {MAX_EPISODES:,} episodes, got {v:,}")
+        most = _MAXIMA.get(info.field_name)
+        if v is not None and most is not None and v > most:
+            raise ValueError(f"must be at most {most:,}{_UNITS[info.field_name]}, got {v:,}")
         return v
 
     @field_validator("seed")
@@ -138,6 +147,25 @@ class TrainSettings(BaseModel):
         if not 0 <= v < SEED_LIMIT:
             raise ValueError(f"must be in 0 ... 2^64 - 1 (a SplitMix64 state), got {v}")
         return v
+
+    def check_fits(self, cfg: Any) -> None:
+        """Refuse, before anything is allocated, a Q-table of more than MAX_TABLE_ENTRIES
+        entries for the scenario `cfg` (a `ScenarioConfig`)."""
+        from windscout.agents.tabular import N_WIND_LEVELS
+        from windscout.world.grid import Grid
+
+        grid = Grid.from_config(cfg.world)
+        n_cells, n_actions = grid.n_cells, grid.n_actions
+        found = 2**cfg.goals.n_goals if self.state == "found" else 1
+        tables = 2 if self.algo == "double-q" else 1
+        entries = tables * n_cells * N_WIND_LEVELS * self.battery_bins * found * n_actions
+        if entries > MAX_TABLE_ENTRIES:
+            raise ConfigError(
+                f"training settings: a Q-table of {entries:,} entries ({n_cells} cells x "
+                f"{N_WIND_LEVELS} winds x {self.battery_bins} battery bins x {found} found "
+                f"sets x {n_actions} actions{' x 2 tables' if tables == 2 else ''}) is more "
+                f"than the {MAX_TABLE_ENTRIES:,} allowed; use fewer battery_bins or a "
+                "smaller grid")
 
     def result_keys(self) -> dict[str, Any]:
         """The settings that decide the result (a resumed run must match them)."""

@@ -180,7 +180,8 @@ def start_ray(workers: int, address: str | None) -> bool:
         raise WindscoutError("--backend ray needs Ray: pip install 'windscout[ray]'") from None
     if ray.is_initialized():
         return False
-    kwargs = {"address": address} if address else {"num_cpus": workers}
+    # never attach to a cluster found by chance (RAY_ADDRESS, /tmp/ray): "local" starts one
+    kwargs = {"address": address} if address else {"address": "local", "num_cpus": workers}
     ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
     return True
 

@@ -11,50 +11,70 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+)
 
 from windscout.agents.tabular import ALGORITHMS
 from windscout.config import (
     EpisodesOrNull,
     _check_level,
     _read_yaml,
+    check_wind_level,
     format_validation_error,
     load_scenario,
+    preset_names,
+    read_text_file,
+    refuse_bools,
     rule,
     scenario_to_yaml,
 )
 from windscout.errors import ConfigError
 
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # a folder name: no path, no dot-dot
 
-class QuickConfig(BaseModel):
+
+class _Spec(BaseModel):
+    """Every part of an experiment file: unknown keys, NaN/inf and true/false for numbers
+    are refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bools_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        return refuse_bools(cls, value, info)
+
+
+class QuickConfig(_Spec):
     """What `--quick` scales the experiment down to."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
     seeds: Annotated[int, rule(lambda v: v >= 1, "must be at least 1 seed")] = 2
     episodes: EpisodesOrNull = None
     variants: list[str] | None = None
 
 
-class Variant(BaseModel):
+class Variant(_Spec):
     """A named arm of an experiment: scenario overrides, and optionally its own episode
     count and cell options."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
     overrides: dict[str, Any] = {}
     episodes: EpisodesOrNull = None
     options: dict[str, Any] = {}
 
 
-class ExperimentConfig(BaseModel):
+class ExperimentConfig(_Spec):
     """One experiment of the paper's section 4 (or your own)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     name: str = Field(description="short id, also the results folder name")
     title: str = ""
@@ -70,6 +90,14 @@ class ExperimentConfig(BaseModel):
     sweep: dict[str, list[Any]] = {}
     options: dict[str, Any] = Field({}, description="passed to the analysis and cell runner")
     quick: QuickConfig = QuickConfig()
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not NAME.fullmatch(v) or ".." in v:
+            raise ValueError(f"{v!r} is not a folder name: letters, digits, '_', '-' and '.', "
+                             "at most 64, no '/' or '..' (it names the results folder)")
+        return v
 
     @field_validator("algorithms")
     @classmethod
@@ -95,8 +123,11 @@ class ExperimentConfig(BaseModel):
     def _seeds(cls, v: int | list[int]) -> int | list[int]:
         if isinstance(v, int) and v < 1:
             raise ValueError(f"the seeds count must be at least 1, got {v}")
-        if isinstance(v, list) and (not v or min(v) < 0):
-            raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {v}")
+        if isinstance(v, list) and (not v or min(v) < 0 or max(v) >= 2**64):
+            raise ValueError(f"seeds must be a non-empty list of integers in 0 ... 2^64 - 1, "
+                             f"got {v}")
+        if isinstance(v, list) and len(set(v)) != len(v):
+            raise ValueError(f"seeds lists a seed twice, got {v}")
         return v
 
     @field_validator("winds")
@@ -153,14 +184,16 @@ class ExperimentConfig(BaseModel):
 
         for variant, v in self.resolved_variants().items():
             try:
-                load_scenario(self.scenario, v.overrides)
+                cfg = load_scenario(self.scenario, v.overrides)
                 options = {**self.options, **v.options}
                 unknown = set(options) - CELL_OPTIONS
                 if unknown:
                     raise ConfigError(f"options {sorted(unknown)}: known are "
                                       f"{', '.join(sorted(CELL_OPTIONS))}")
+                check_cell_options(options)
                 for algo in self.algorithms:
-                    TrainSettings(**train_settings(options, algo, 1, None, 0))
+                    settings = TrainSettings(**train_settings(options, algo, 1, None, 0))
+                    settings.check_fits(cfg)
             except (ConfigError, TypeError, ValueError) as exc:
                 raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
 
@@ -168,6 +201,24 @@ class ExperimentConfig(BaseModel):
 TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
 CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
                 "eval_winds"}
+COVERAGE_AXES = ("x", "y", "best")
+
+
+def check_cell_options(options: dict[str, Any]) -> None:
+    """The values of the cell options that are not training settings (those are checked
+    by `TrainSettings`): one-line `ConfigError` naming the option and what is allowed."""
+    for key in ("layout_seed_from_seed", "coverage"):
+        if key in options and not isinstance(options[key], bool):
+            raise ConfigError(f"options.{key} {options[key]!r}: give true or false")
+    axis = options.get("coverage_axis", "x")
+    if axis not in COVERAGE_AXES:
+        raise ConfigError(f"options.coverage_axis {axis!r}: allowed {', '.join(COVERAGE_AXES)}")
+    winds = options.get("eval_winds", [0.0])
+    if not isinstance(winds, list) or not winds or any(isinstance(w, bool) for w in winds):
+        raise ConfigError(f"options.eval_winds {winds!r}: give a non-empty list of wind levels "
+                          "w/Wmax, e.g. [-1, 0, 1]")
+    for w in winds:
+        check_wind_level(w, "options.eval_winds")
 
 
 def train_settings(options: dict[str, Any], algo: str, episodes: int, wind: float | None,
@@ -243,10 +294,27 @@ def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
             raise ConfigError(
                 f"unknown experiment '{text_name}'; shipped: {', '.join(shipped_experiments())} "
                 f"(or give a path to a .yaml file)")
-        data, source = _read_yaml(path.read_text(), text_name), text_name
+        data = _read_yaml(read_text_file(path, "experiment file"), text_name)
+        source = text_name
+        data = _scenario_beside(data, path)
     try:
         exp = ExperimentConfig.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, source)) from None
     exp.check()
     return exp
+
+
+def _scenario_beside(data: dict[str, Any], path: Path) -> dict[str, Any]:
+    """An experiment file's `scenario` path is relative to the file (not to the current
+    folder); it becomes absolute, so the cells (other processes) find it too. Presets stay
+    names."""
+    scenario = data.get("scenario")
+    if not isinstance(scenario, str) or scenario in preset_names():
+        return data
+    target = Path(scenario)
+    if not target.is_absolute():
+        target = path.resolve().parent / target
+    if target.suffix not in (".yaml", ".yml") and not target.exists():
+        return data  # not a path: load_scenario names the presets
+    return {**data, "scenario": str(target)}
