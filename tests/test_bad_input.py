@@ -636,3 +636,26 @@ def test_wind_defaults_agree_across_commands(capsys):
     defaults = {f.__name__: inspect.signature(f).parameters["wind"].default
                 for f in (cli.render, cli.demo, cli_learn.coverage_cmd, cli_learn.compare_cmd)}
     assert set(defaults.values()) == {1.0}, defaults
+
+
+# ---------------------------------------------------------------------------------------------
+# A new user's first hour: the README's experiment file, and what `analysis: none` prints
+
+
+def test_the_readmes_experiment_file_is_valid(tmp_path):
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    block = readme[readme.index("```yaml\nname: mine") + len("```yaml\n"):]
+    (tmp_path / "mine.yaml").write_text(block[:block.index("```")])
+    exp = load_experiment(tmp_path / "mine.yaml")
+    assert len(exp.cells()) == 2 * 2 * 5 * 4 and len(exp.cells(quick=True)) == 2 * 2 * 2 * 4
+
+
+def test_an_experiment_without_analysis_prints_a_summary(capsys, tmp_path):
+    path = _experiment(tmp_path, episodes=3, options={"coverage_axis": "best"})
+    code, out, err = _cli(capsys, "experiment", path, "--out", tmp_path / "res",
+                          "--workers", "1")
+    assert code == 0, err
+    flat = "".join(out.split())
+    assert "meanoverseedsandwinds" in flat and "default" in flat and "coverage" in flat
+    assert (tmp_path / "res" / "mine" / "results.parquet").exists()
+    _nothing_partial(tmp_path)

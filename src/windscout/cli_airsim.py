@@ -61,7 +61,7 @@ def airsim_settings_cmd(
     """AirSim's settings.json for `windscout fly --backend airsim` on SCENARIO: a
     SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
     gimbal-stabilised camera whose Scene, DepthPerspective and Segmentation streams have the
-    scenario's camera size and field of view (SPEC §3)."""
+    scenario's camera size and field of view (docs/model.md §3)."""
     import json
 
     from windscout.files import write_text

@@ -1,6 +1,6 @@
 """Validated configuration: one model per part of the paper's world, loaded from YAML.
 
-Every default lives here, once, with its unit and its source (the paper or SPEC.md).
+Every default lives here, once, with its unit and its source (the paper or docs/model.md).
 A scenario is a `ScenarioConfig`; the four paper scenarios ship as YAML presets in
 `windscout/scenarios/`, and `load_scenario` resolves a preset name or a path, applies dotted
 overrides (``{"world.start": [2, 2, 0]}``) and validates the result.
@@ -88,7 +88,7 @@ def _allowed(shape: tuple[int, int, int]) -> str:
     return f"allowed i in 0..{nx - 1}, j in 0..{ny - 1}, k in 0..{nz - 1}"
 
 
-MAX_WIND_LEVEL = 2.0  # |w/Wmax| allowed: the range the physics is tested on (SPEC §2)
+MAX_WIND_LEVEL = 2.0  # |w/Wmax| allowed: the range the physics is tested on (docs/model.md §2)
 
 
 def _check_level(level: float) -> None:
@@ -150,7 +150,7 @@ class _Model(BaseModel):
 
 
 class WorldConfig(_Model):
-    """The grid world (SPEC §1): cell (i, j, k) has its centre at
+    """The grid world (docs/model.md §1): cell (i, j, k) has its centre at
     ((i + 0.5)·cell_x_m, (j + 0.5)·cell_y_m, altitudes_m[k])."""
 
     size_cells: GridSize = Field((5, 5), description="cells along x and y")
@@ -200,7 +200,7 @@ class WorldConfig(_Model):
 
 
 class WindConfig(_Model):
-    """The wind (SPEC §1–2). Levels are normalised, w/Wmax; positive blows toward +x when
+    """The wind (docs/model.md §1–2). Levels are normalised, w/Wmax; positive blows toward +x when
     direction_deg is 0. `level: null` draws a level from `levels` each episode."""
 
     kind: Literal["constant", "shear", "gridded", "gusts"] = "constant"
@@ -245,8 +245,8 @@ class UAVConfig(_Model):
 
 
 class PowerConfig(_Model):
-    """Step costs (SPEC §2). `paper`: drag-table model in battery percent, calibrated so that
-    one straight cell into the maximum headwind costs `headwind_cost`. `rotary`: Zeng, Xu &
+    """Step costs (docs/model.md §2). `paper`: drag-table model in battery percent, calibrated
+    so that one straight cell into the maximum headwind costs `headwind_cost`. `rotary`: Zeng, Xu &
     Zhang (2019) rotary-wing propulsion power, energy in joules, battery in Wh."""
 
     model: Literal["paper", "rotary"] = "paper"
@@ -320,7 +320,7 @@ class GoalsConfig(_Model):
 
 
 class CameraConfig(_Model):
-    """The nadir pinhole camera (SPEC §3): f = width / 2 / tan(hfov / 2) = 128 px."""
+    """The nadir pinhole camera (docs/model.md §3): f = width / 2 / tan(hfov / 2) = 128 px."""
 
     width_px: Pixels = 256
     height_px: Pixels = 144
@@ -339,7 +339,7 @@ class CameraConfig(_Model):
 
 
 class DetectorConfig(_Model):
-    """The colour-segmentation detector (SPEC §3, paper §3.2)."""
+    """The colour-segmentation detector (docs/model.md §3, paper §3.2)."""
 
     lower_rgb: tuple[int, int, int] = Field((200, 80, 0), description="inRange lower bound")
     upper_rgb: tuple[int, int, int] = Field((255, 160, 60), description="inRange upper bound")
@@ -361,7 +361,7 @@ class DetectorConfig(_Model):
 
 
 class RewardConfig(_Model):
-    """Rewards (paper §3.1, SPEC §4): r_t = −cost + detection·new_detections + terminal."""
+    """Rewards (paper §3.1, docs/model.md §4): r_t = −cost + detection·new_detections + terminal."""
 
     detection: float = Field(50.0, description="C_r, per newly detected object")
     all_found: float = Field(100.0, description="all goals found (ends)")

@@ -1,4 +1,4 @@
-"""Planners and baselines (paper §3.1 and §4, SPEC §5).
+"""Planners and baselines (paper §3.1 and §4, docs/model.md §5).
 
 - `tabular`: the TD learners (Q-learning eq:QQQ, SARSA eq:sars, Expected SARSA, Double Q)
   over the table [cell, wind level, battery bin, action], and the reference episode that

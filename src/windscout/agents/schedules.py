@@ -1,4 +1,4 @@
-"""Exploration schedules and the paper's two-phase training plan (SPEC §5, paper §3.1).
+"""Exploration schedules and the paper's two-phase training plan (docs/model.md §5, paper §3.1).
 
 A training run is a `TrainingPlan`: for every episode e its phase, wind level, ε and goal
 layout, all fixed before the first episode. Both training engines read the same plan, and a

@@ -1,4 +1,4 @@
-"""Tabular TD control, the reference path (SPEC §5, paper §2.2 and §3.1).
+"""Tabular TD control, the reference path (docs/model.md §5, paper §2.2 and §3.1).
 
 The Q-table is indexed [cell, wind level, battery bin, action]: the cell flattens the paper's
 (x, y, z) as (k·ny + j)·nx + i (`Grid`), the wind level is the nearest of the paper's five

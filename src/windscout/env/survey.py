@@ -1,4 +1,4 @@
-"""The survey environment: the paper's world behind the Gymnasium API (SPEC §4)."""
+"""The survey environment: the paper's world behind the Gymnasium API (docs/model.md §4)."""
 
 from __future__ import annotations
 

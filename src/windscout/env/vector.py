@@ -1,4 +1,5 @@
-"""A batch of survey environments stepped in lockstep, in numba (SPEC §4, one env per lane).
+"""A batch of survey environments stepped in lockstep, in numba (one env per lane;
+docs/model.md §4).
 
 `gymnasium.make_vec("windscout/planar-5x5-v0", num_envs=N)` (the default vectorization mode
 of every windscout id, or `vectorization_mode="vector_entry_point"`) builds a
@@ -22,7 +23,7 @@ mask forbids (pruned, or outside Discrete(A)) raises `InvalidActionError` naming
 before any lane moves, so the batch is left as it was.
 
 ## Infos
-A dict of arrays with one row per lane, the single env's keys (SPEC §4): action_mask (N, A)
+A dict of arrays with one row per lane, the single env's keys (docs/model.md §4): action_mask (N, A)
 int8, battery, energy, new_detections, detected, goals, position_m (N, 3), wind (N, 2),
 wind_level, recharged, flight_time_s, layout; and for the single env's `termination` (None or
 a name) `termination_code` (int8: 0 while running, else the `Termination` value, whose name is

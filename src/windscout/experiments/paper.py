@@ -449,7 +449,7 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 f"{cov['detected_one_battery'].mean():.1f} of 10)", bool(est.mean >= threshold),
                 "" if est.mean >= threshold else
                 f"our sweep finds more in wind than the paper's (battery = one calm sweep, "
-                f"SPEC §6), so at most {cap:.1f}× is possible with 10 objects"))
+                f"docs/model.md §6), so at most {cap:.1f}× is possible with 10 objects"))
     for variant, when in (("unlimited", "10"), ("unlimited-1000", "1000")):
         unl = table[table["variant"] == variant]
         for algo in algos:

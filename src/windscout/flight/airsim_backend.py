@@ -19,13 +19,13 @@ segmentation ID `ball_segmentation_id` and everything else ID 0, and maps AirSim
 windscout's class colours (balls `Palette.ball_seg`, all else `ground_seg`), so the scenario's
 colour detector reads AirSim's frames unchanged.
 
-Coordinates: windscout's world frame (SPEC §1: x east, y north, z up, metres) against AirSim's
-NED frame, whose origin is where the vehicle spawned: world = origin_m + (e, n, −d). `origin_m`
-defaults to the ground under the take-off position. The vehicle keeps yaw 0 (facing north),
-so a nadir camera's image columns grow with +x and rows with −y, as windscout's camera.
+Coordinates: windscout's world frame (docs/model.md §1: x east, y north, z up, metres) against
+AirSim's NED frame, whose origin is where the vehicle spawned: world = origin_m + (e, n, −d).
+`origin_m` defaults to the ground under the take-off position. The vehicle keeps yaw 0 (facing
+north), so a nadir camera's image columns grow with +x and rows with −y, as windscout's camera.
 
 Energy — AirSim has no battery API in standard builds, so the energy is an ESTIMATE, not a
-measurement: the scenario's power model (SPEC §2, `SurveyModel.power`) integrated over the
+measurement: the scenario's power model (docs/model.md §2, `SurveyModel.power`) integrated over the
 flown track, step by step: each step's horizontal displacement d along its heading u in the
 wind w set at the vehicle costs `power.lateral_cost(u, d, w)` (the model's airspeed is
 |V_g·u − w| at the scenario's ground speed V_g, not the speed flown), climbs cost the scenario's
@@ -65,7 +65,7 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
    `windscout airsim-settings SCENARIO --out settings.json` writes it (`airsim_settings`): a
    SimpleFlight multirotor, ClockType SteppableClock, and the camera `bottom_center` looking
    down (Pitch −90, gimbal-stabilised) with CaptureSettings for Scene, DepthPerspective and
-   Segmentation at the scenario's Width, Height and FOV_Degrees (SPEC §3). SettingsVersion
+   Segmentation at the scenario's Width, Height and FOV_Degrees (docs/model.md §3). SettingsVersion
    1.2 is AirSim's and Colosseum's; Cosys-AirSim documents its own.
 2. Start the Unreal map with AirSim (e.g. `./Blocks.sh -windowed`); its RPC server listens on
    port 41451. Put the balls (meshes named e.g. Ball_0, Ball_1, ...) where the scenario's

@@ -13,7 +13,7 @@ passes the poses where a move takes its frames (`world.perception.MovePoses`), s
 process sees what a drifting vehicle sees.
 
 Frames: `segmentation` (H, W, 3) uint8 RGB class colours, `depth` (H, W) float32 metres,
-`scene` (H, W, 3) uint8 RGB. Coordinates: the world frame of SPEC §1 (x, y metres on the
+`scene` (H, W, 3) uint8 RGB. Coordinates: the world frame of docs/model.md §1 (x, y metres on the
 field, z metres up). Energy: `energy_j` is the electrical energy the backend measured since
 take-off, `energy_pct` the same as percent of the scenario's battery (the grid backend's is
 the world model's cost, exactly).

@@ -394,7 +394,7 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
             found = []
             for frame_no, slot, pose_m, rotation in items:
                 seg = ring.views[slot]["segmentation"]
-                if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
+                if rotation is None:  # a nadir camera: the docs/model.md §3 formula, as in the env
                     positions = detector.detect(seg, np.array(pose_m)).positions_m
                 else:
                     positions = detector.detect(seg, np.array(pose_m),

@@ -27,7 +27,8 @@ integrated by the trapezoid rule per step; `energy_pct` is percent of `power.bat
 
 Camera: frames of `windscout.vision.render.NumpyRenderer` at the vehicle's true position at
 each point's closest approach — `camera="nadir"` (default) a gimbal-stabilised nadir camera
-as in SPEC §3; `camera="body"` a camera fixed to the body looking along −z_body, which tilts
+as in docs/model.md §3; `camera="body"` a camera fixed to the body looking along −z_body,
+which tilts
 with the attitude (`PinholeCamera.pixel_to_ground(..., rotation=R)` geolocates its pixels;
 R from `Telemetry.attitude_quat`). `take_off` places the vehicle hovering at the position,
 rotors at hover speed (the climb from the ground is not flown).

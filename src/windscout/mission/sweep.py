@@ -5,7 +5,7 @@ Lanes are parallel lines `spacing_m` apart across the field, clipped to where su
 run (`Field.flyable`) and stopped `EDGE_INSET_M` short of its edge, flown back and forth; the
 connections between lanes go around the no-fly areas. The spacing is the camera footprint
 across the track at the altitude times (1 − side overlap); the camera triggers every footprint
-length along the track times (1 − forward overlap). The camera is the paper's (SPEC §3,
+length along the track times (1 − forward overlap). The camera is the paper's (docs/model.md §3,
 `ScenarioConfig().camera`: 256 × 144 px, 90° horizontal field of view, footprint 2h × 1.125h),
 its image width across the track (a gimbal yawed with the drone).
 
@@ -57,7 +57,7 @@ MAX_LANES = 2000
 
 
 def paper_camera() -> PinholeCamera:
-    """The scenario config's camera (SPEC §3)."""
+    """The scenario config's camera (docs/model.md §3)."""
     from windscout.config import ScenarioConfig
 
     cam = ScenarioConfig.model_fields["camera"].default

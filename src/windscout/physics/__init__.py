@@ -1,4 +1,4 @@
-"""Physics of the paper's drone: drag table, power models, wind fields (SPEC §2)."""
+"""Physics of the paper's drone: drag table, power models, wind fields (docs/model.md §2)."""
 
 from windscout.physics.drag import DragTable
 from windscout.physics.power import (

@@ -1,4 +1,4 @@
-"""The drone's drag coefficient c_d(θ, V) from the paper's CFD table (SPEC §2).
+"""The drone's drag coefficient c_d(θ, V) from the paper's CFD table (docs/model.md §2).
 
 θ is the angle between the flight direction and the wind (0° tailwind, 180° headwind), V the
 airspeed. Interpolation is linear in θ on the periodic 45° grid and linear in V, with V clamped

@@ -1,4 +1,4 @@
-"""Power models: what one move costs, in units of a reference battery (SPEC §2).
+"""Power models: what one move costs, in units of a reference battery (docs/model.md §2).
 
 Two models share one interface (`PowerModel`), so a scenario swaps them with one config line:
 
@@ -54,7 +54,7 @@ class PowerModel(Protocol):
 
 @dataclass(frozen=True)
 class PaperPowerModel:
-    """cost = headwind_cost · c_d(θ, V)·V²·(d / cell) / (c_d(180°, V_ref)·V_ref²), SPEC §2,
+    """cost = headwind_cost · c_d(θ, V)·V²·(d / cell) / (c_d(180°, V_ref)·V_ref²), docs/model.md §2,
     with V_ref = V_g + Wmax (32 m/s in the paper)."""
 
     drag: DragTable

@@ -4,7 +4,8 @@ One file format for the mission planner (`windscout plan --vehicle`), the scorer
 flight calibration (`windscout calibrate` writes one). A profile states:
 
 - `cruise_speed_mps`, `battery_wh`, `reserve_fraction` (kept for landing; never planned on);
-- `power`: the shape of power against heading and wind — `paper` (the CFD drag table, SPEC §2)
+- `power`: the shape of power against heading and wind — `paper` (the CFD drag table,
+  docs/model.md §2)
   or `rotary` (Zeng, Xu & Zhang 2019, eq. 12, with its eight parameters);
 - `endurance_min`: calm-air endurance at cruise speed, which scales the model to Wh — calm
   cruise draws `battery_wh` over `endurance_min` (for `rotary` it may be left out: the

@@ -1,4 +1,4 @@
-"""Wind fields behind one interface, `velocity(positions_m, t_s) -> (n, 2) m/s` (SPEC §2).
+"""Wind fields behind one interface, `velocity(positions_m, t_s) -> (n, 2) m/s` (docs/model.md §2).
 
 Like rotorpy's wind models, each field is a small class; swapping one for another changes one
 line. Positions are (n, 3) metres (x east, y north, z up); the result is the horizontal wind

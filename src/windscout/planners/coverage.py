@@ -1,4 +1,5 @@
-"""The complete-coverage baselines (paper §4, SPEC §5): a boustrophedon sweep and the lawnmower.
+"""The complete-coverage baselines (paper §4, docs/model.md §5): a boustrophedon sweep and
+the lawnmower.
 
 `sweep_cells` visits every cell centre of one altitude layer once, line by line along x (or
 y), reversing direction on every line, starting from the corner of the start cell. The

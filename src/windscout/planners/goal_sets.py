@@ -1,4 +1,4 @@
-"""Which goals each move finds (SPEC §3), as bit sets, from the camera's real detections.
+"""Which goals each move finds (docs/model.md §3), as bit sets, from the camera's real detections.
 
 A planner that knows the goals plans over (cell, set of goals found). The environment counts
 LABELS, not goals (rule 6 of `world.dynamics`: all found when len(labels) >= n_goals), so the

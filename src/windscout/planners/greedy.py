@@ -3,7 +3,7 @@
 "Cheapest" is the energy model's: the shortest path over the grid (Dijkstra), each move
 weighted by its battery percent (`tables.move_cost`, i.e. `tables.costs` for a steady wind),
 through the moves still valid (`state.mask`: a move already flown is pruned for the
-episode, SPEC §4) and never off the grid.
+episode, docs/model.md §4) and never off the grid.
 
 "Seen" is defined from the camera, not from what the detector found: a ground cell (i, j) is
 seen once its centre has lain inside the ground footprint of a frame taken along a flown

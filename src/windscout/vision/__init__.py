@@ -1,4 +1,4 @@
-"""Camera, renderer, detector and drawing: the paper's computer vision module (SPEC §3)."""
+"""Camera, renderer, detector and drawing: the paper's computer vision module (docs/model.md §3)."""
 
 from windscout.vision.camera import PinholeCamera
 from windscout.vision.detect import ColourDetector, Detections, Detector

@@ -1,4 +1,4 @@
-"""Segment and detect many camera poses at once (SPEC §3): the fast twin of
+"""Segment and detect many camera poses at once (docs/model.md §3): the fast twin of
 `NumpyRenderer.segmentation` followed by `ColourDetector.detect`, in numba.
 
 Per pose, only the pixels a ball can cover are cast: the pixel boxes of

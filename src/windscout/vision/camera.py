@@ -1,4 +1,4 @@
-"""The drone's nadir pinhole camera and the paper's pixel-to-ground formula (SPEC §3).
+"""The drone's nadir pinhole camera and the paper's pixel-to-ground formula (docs/model.md §3).
 
 World axes: x east, y north, z up, metres. The camera looks straight down (gimbal pitch 270°,
 yaw 0); image column u grows with +x, row v grows with −y. A pixel (u, v) is sampled at its
@@ -100,7 +100,7 @@ class PinholeCamera:
     def footprint_m(self, height_m: float) -> tuple[float, float]:
         """Ground footprint (width along x, height along y) in metres at `height_m` above z = 0.
 
-        SPEC §3: 2h × 1.125h for the default camera.
+        docs/model.md §3: 2h × 1.125h for the default camera.
         """
         if not height_m > 0.0:
             raise ValueError(f"height_m must be > 0 m, got {height_m!r}")
@@ -110,7 +110,7 @@ class PinholeCamera:
                         rotation: ArrayLike | None = None) -> np.ndarray:
         """The paper's label formula: ground point (O_x, O_y) seen at pixel (u, v), metres.
 
-        O_x = X + (u − c_x)·Z / f_x,  O_y = Y − (v − c_y)·Z / f_y  (SPEC §3, scales 1).
+        O_x = X + (u − c_x)·Z / f_x,  O_y = Y − (v − c_y)·Z / f_y  (docs/model.md §3, scales 1).
         `u`, `v` are broadcastable arrays of (sub-)pixel coordinates; returns (..., 2) float64.
         With `rotation` (3, 3) (a tilted camera, see `as_rotation`), the pixel's ray
         d = R·((u − c_x)/f_x, −(v − c_y)/f_y, −1) meets z = 0 at C + (Z / −d_z)·d; NaN where

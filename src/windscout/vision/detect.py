@@ -1,4 +1,4 @@
-"""The paper's detector: colour range, connected components, pixel-to-ground (SPEC §3).
+"""The paper's detector: colour range, connected components, pixel-to-ground (docs/model.md §3).
 
 segmentation image -> cv2.inRange mask -> cv2.connectedComponentsWithStats (8-connectivity)
 -> components with area >= min_area_px -> centroid and bounding box -> ground position by
@@ -60,7 +60,7 @@ def _rgb_triple(name: str, value: ArrayLike) -> tuple[int, int, int]:
 
 
 class ColourDetector:
-    """Colour-segmentation detector of the paper (SPEC §3).
+    """Colour-segmentation detector of the paper (docs/model.md §3).
 
     `lower_rgb`, `upper_rgb`: inclusive per-channel colour range, RGB (the segmentation image
     is RGB); the default contains `Palette().ball_seg` = (255, 120, 0) and excludes the ground.

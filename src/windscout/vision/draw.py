@@ -1,4 +1,4 @@
-"""Detections drawn on the scene stream, as in the paper's simulation figure (SPEC §3)."""
+"""Detections drawn on the scene stream, as in the paper's simulation figure (docs/model.md §3)."""
 
 from __future__ import annotations
 

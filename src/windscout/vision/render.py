@@ -1,4 +1,4 @@
-"""A numpy ray caster standing in for AirSim's three camera streams (SPEC §3).
+"""A numpy ray caster standing in for AirSim's three camera streams (docs/model.md §3).
 
 The world is the ground plane z = 0 plus orange balls resting on it. For every ball that may be
 in view, a conservative pixel box is found by projecting the 8 corners of the ball's bounding
@@ -144,7 +144,7 @@ _BOX_SIGN = _constant([-1.0, 1.0, -1.0, 1.0])
 
 
 class NumpyRenderer:
-    """Ray-cast segmentation, depth and scene images of balls on a ground plane (SPEC §3).
+    """Ray-cast segmentation, depth and scene images of balls on a ground plane (docs/model.md §3).
 
     Arguments: `camera` (intrinsics and image size), `palette` (segmentation class colours and
     the balls' scene albedo), `texture_seed` (fixes the scene's ground texture; the texture is
@@ -266,7 +266,7 @@ class NumpyRenderer:
     def segmentation(self, camera_xyz: ArrayLike, balls: Balls,
                      rotation: ArrayLike | None = None) -> np.ndarray:
         """Segmentation image, (H, W, 3) uint8 RGB: `ball_seg` where a ray hits a ball, else
-        `ground_seg` (hard labels, SPEC §3)."""
+        `ground_seg` (hard labels, docs/model.md §3)."""
         xyz = self._camera(camera_xyz, balls)
         seg = self._background_seg.copy()
         if rotation is not None:

@@ -50,7 +50,7 @@ def battery_scale() -> ScalarMappable:
 
 def goals_found(balls: Balls, labels_m, match_radius_m: float) -> np.ndarray:
     """(n_balls,) bool: a detector label lies within `match_radius_m` of the ball (the label
-    matching rule of SPEC §3)."""
+    matching rule of docs/model.md §3)."""
     labels = np.asarray(labels_m, float).reshape(-1, 2)
     if not len(labels):
         return np.zeros(len(balls.positions_m), bool)

@@ -1,4 +1,5 @@
-"""The rules of a survey flight, stated once (SPEC §4): frozen tables, an episode state, `step`.
+"""The rules of a survey flight, stated once (docs/model.md §4): frozen tables, an episode
+state, `step`.
 
 As in gymnax (`EnvParams`, `EnvState`, one pure `step_env`) and Gymnasium toy-text (`P[s][a]`):
 `WorldTables` holds everything fixed for an episode — one scenario, one wind, one goal
@@ -9,7 +10,7 @@ every planner call these and write no rule again.
 
 One step, `step(tables, state, action)`, in this order:
 
-    #  rule (SPEC §4)                                          reward           ends with
+    #  rule (docs/model.md §4)                                          reward           ends with
     1  the action is out of range or pruned: InvalidActionError
     2  prune (cell, action) for the rest of the episode;
        steps += 1

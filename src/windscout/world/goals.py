@@ -1,4 +1,4 @@
-"""Goal layouts: where the orange balls lie (paper §4; SPEC §6).
+"""Goal layouts: where the orange balls lie (paper §4; docs/model.md §6).
 
 A layout is a pure function of the scenario's goals config and a layout index, so relocation
 every N episodes replays exactly: layout n comes from `default_rng([seed, n])`.

@@ -1,4 +1,4 @@
-"""The grid world of SPEC §1: cells, their centres, and the ten actions.
+"""The grid world of docs/model.md §1: cells, their centres, and the ten actions.
 
 Actions run counter-clockwise from east, so lateral action a flies heading a·45°:
 0 E, 1 NE, 2 N, 3 NW, 4 W, 5 SW, 6 S, 7 SE, 8 up (k+1), 9 down (k−1). Planar grids (one

@@ -1,5 +1,5 @@
-"""Label matching (SPEC §3): the paper's segmentation process labels each detection with its
-ground position; a detection within `radius_m` of an existing label is the same object,
+"""Label matching (docs/model.md §3): the paper's segmentation process labels each detection
+with its ground position; a detection within `radius_m` of an existing label is the same object,
 otherwise it is a new label and earns the detection reward."""
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 
 def wind_index(level: float | np.ndarray) -> int | np.ndarray:
-    """The Q-table's wind index: the nearest paper level (SPEC §2); elementwise (int64) for
+    """The Q-table's wind index: the nearest paper level (docs/model.md §2); elementwise (int64) for
     an array of levels."""
     levels = np.asarray(level, dtype=np.float64)
     distinct, inverse = np.unique(levels, return_inverse=True)  # a run has a few levels

@@ -1,4 +1,4 @@
-"""What the camera detects along each move (SPEC §3): frames along the move, each rendered
+"""What the camera detects along each move (docs/model.md §3): frames along the move, each rendered
 by the renderer and read by the detector; detections are credited to the move.
 
 The world is static within a goal layout, so `MovePerception(cache=True)` runs the real

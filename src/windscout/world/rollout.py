@@ -1,4 +1,5 @@
-"""The rollout record: one flight, whoever flew it (SPEC §4; ARCHITECTURE "one rollout record").
+"""The rollout record: one flight, whoever flew it (docs/model.md §4; ARCHITECTURE "one
+rollout record").
 
 The environment, the compiled kernel, the coverage sweeps, and later the optimum and the live
 pipeline all describe a flight with this one record; `evaluate --json`, `coverage --json` and
