@@ -555,6 +555,35 @@ def test_show_keeps_out_of_the_lock_and_lock_names_the_holder(tmp_path):
         assert previous["run"] == "id-1" and previous["ended"]
 
 
+def test_taking_a_lock_removes_what_killed_writers_left_anywhere_below(tmp_path):
+    store = tmp_path / "mine"
+    (store / "cells" / "abc").mkdir(parents=True)
+    left = [store / "cells" / f".abc.parquet{TMP_MARK}x1.parquet",
+            store / "cells" / "abc" / f".agent.npz{TMP_MARK}x2.npz",
+            store / f".figures{TMP_MARK}x3"]
+    left[0].write_bytes(b"half")
+    left[1].write_bytes(b"half")
+    left[2].mkdir()
+    kept = store / "cells" / "abc" / "agent.npz"
+    kept.write_bytes(b"whole")
+    with out_lock(store, "experiment mine", "id"):
+        assert not any(p.exists() for p in left) and kept.exists()
+
+
+def test_ray_starts_locally_and_says_so_unless_given_an_address(capsys, monkeypatch):
+    ray = pytest.importorskip("ray")
+    from windscout.cli import _check_backend
+    from windscout.experiments.runner import start_ray
+
+    _check_backend("ray", None, 3)
+    assert "starting a local Ray instance (3 workers)" in capsys.readouterr().out
+    calls = []
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    monkeypatch.setattr(ray, "init", lambda **kwargs: calls.append(kwargs))
+    assert start_ray(3, None) and calls[-1]["address"] == "local"  # never a found cluster
+    assert start_ray(3, "10.0.0.5:6379") and calls[-1]["address"] == "10.0.0.5:6379"
+
+
 # ---------------------------------------------------------------------------------------------
 # Signals and kill -9 (a process each)
 
@@ -604,6 +633,37 @@ def test_kill_9_leaves_a_folder_the_next_run_resumes(capsys, tmp_path):
     assert code == 0, err
     assert load_agent(out / "agent.npz").episodes_done == episodes
     _nothing_partial(out)
+
+
+def test_ctrl_c_during_an_experiment_keeps_the_finished_cells(tmp_path):
+    path = _experiment(tmp_path, seeds=40, episodes=200)
+    out = tmp_path / "res"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+    proc = subprocess.Popen([sys.executable, "-m", "windscout", "experiment", str(path),
+                             "--out", str(out), "--workers", "1"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    cells = out / "mine" / "cells"
+    deadline = time.monotonic() + 120
+    def finished() -> list[Path]:
+        return [p for p in cells.glob("*.parquet") if not p.name.startswith(".")]
+
+    while not finished():
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.startswith("error: interrupted (Ctrl-C)") and err.count("\n") == 1, err
+    done = finished()
+    assert 1 <= len(done) < 40
+    exp = load_experiment(path)
+    from windscout.experiments.store import ResultStore
+
+    store = ResultStore.of(exp, out)
+    assert sum(store.done(c) for c in exp.cells()) == len(done)
+    _nothing_partial(out)
+    assert json.loads((out / "mine" / LOCK_FILE).read_text())["ended"]
 
 
 # ---------------------------------------------------------------------------------------------
