@@ -636,11 +636,13 @@ def test_kill_9_leaves_a_folder_the_next_run_resumes(capsys, tmp_path):
 
 
 def test_ctrl_c_during_an_experiment_keeps_the_finished_cells(tmp_path):
+    """Ctrl-C at a terminal reaches the whole process group, pool workers included: one
+    line, exit 130 within seconds (the queued cells never start), finished cells kept."""
     path = _experiment(tmp_path, seeds=40, episodes=200)
     out = tmp_path / "res"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
     proc = subprocess.Popen([sys.executable, "-m", "windscout", "experiment", str(path),
-                             "--out", str(out), "--workers", "1"],
+                             "--out", str(out), "--workers", "2"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
     cells = out / "mine" / "cells"
     deadline = time.monotonic() + 120
@@ -651,8 +653,10 @@ def test_ctrl_c_during_an_experiment_keeps_the_finished_cells(tmp_path):
         assert proc.poll() is None, proc.stderr.read()
         assert time.monotonic() < deadline
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    os.killpg(proc.pid, signal.SIGINT)
+    start = time.monotonic()
     _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - start < 20
     assert proc.returncode == 130, err
     assert err.startswith("error: interrupted (Ctrl-C)") and err.count("\n") == 1, err
     done = finished()

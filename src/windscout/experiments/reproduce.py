@@ -52,7 +52,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
             sections.append(section)
     finally:
         if pool is not None:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
         if started_ray:
             import ray
 

@@ -159,7 +159,7 @@ def _round(cells: list[Cell], workers: int, cell: CellFunction,
                 yield _outcome(futures.pop(fut), fut.result)
     finally:
         if pool is not lent:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
 
 
 def _outcome(c: Cell, get: Callable[[], CellResult]) -> tuple[Cell, CellResult | None,
