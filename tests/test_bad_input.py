@@ -536,13 +536,19 @@ def test_a_stale_lock_and_partial_files_of_a_killed_run_are_recovered(capsys, tm
 
 
 def test_resume_refuses_a_folder_another_run_wrote_last(capsys, tmp_path):
+    """The mixed folder of a race: the checkpoint is this run's, but another run (with the
+    same files) wrote into the folder last."""
     out = tmp_path / "run"
     out.mkdir()
     _agent(out / "agent.npz", done=5)
     (out / LOCK_FILE).write_text(json.dumps({"command": "train sparse-charging",
                                              "run": "another", "ended": True}))
-    _refused(capsys, ["train", "planar-5x5", "--out", out, "--resume"],
-             "was last written by `train sparse-charging`, another run")
+    for _ in range(2):  # a refused run leaves the folder's record as it was
+        _refused(capsys, ["train", "planar-5x5", "--out", out, "--resume"],
+                 "was last written by `train sparse-charging`, another run", "may be mixed")
+    # a checkpoint of other settings is refused by train itself, saying what differs
+    _refused(capsys, ["train", "planar-5x5", "--out", out, "--resume", "--seed", "3"],
+             "holds a run with other settings: seed 0 (given 3)")
 
 
 def test_show_keeps_out_of_the_lock_and_lock_names_the_holder(tmp_path):

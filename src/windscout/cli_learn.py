@@ -238,23 +238,32 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
     """The lock of the run folder `out`, checked before any work: refuse a second run into
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
-    from contextlib import contextmanager
-
     from windscout.agents.training import AGENT_FILE, _check_out
 
     identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
 
-    @contextmanager
-    def held():
-        with out_lock(out, f"train {scenario}", identity) as previous:
-            _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
-            if resume and previous and previous.get("run") not in (None, identity):
-                raise ConfigError(f"{out} was last written by `{previous.get('command')}`, "
-                                  "another run (its scenario, --set options or settings "
-                                  "differ); resume it with the same ones, or use a new --out")
-            yield
+    def check(previous: dict | None) -> None:
+        _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
+        if (resume and previous and previous.get("run") not in (None, identity)
+                and _holds(out / AGENT_FILE, identity)):
+            # the checkpoint is this run's but another run wrote here last: a mixed folder
+            # (a checkpoint of another run is refused by train itself, saying what differs)
+            raise ConfigError(f"{out} was last written by `{previous.get('command')}`, "
+                              "another run (its scenario, --set options or settings differ), "
+                              "so its files may be mixed; start again in a new --out")
 
-    return held()
+    return out_lock(out, f"train {scenario}", identity, check=check)
+
+
+def _holds(path: Path, identity: str) -> bool:
+    """Whether the checkpoint `path` (if any) is of the run `identity`."""
+    from windscout.agents.io import load_agent
+
+    if not path.is_file():
+        return False
+    saved = load_agent(path)
+    return identity == run_identity("train", scenario_to_yaml(saved.cfg),
+                                    TrainSettings.from_dict(saved.settings).result_keys())
 
 
 def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:

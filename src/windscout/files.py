@@ -156,14 +156,16 @@ def _write_lock(fd: int, record: dict[str, Any]) -> None:
 
 
 @contextmanager
-def out_lock(folder: str | Path, command: str, run: str,
-             option: str = "--out") -> Iterator[dict[str, Any] | None]:
+def out_lock(folder: str | Path, command: str, run: str, option: str = "--out",
+             check: Callable[[dict[str, Any] | None], None] | None = None,
+             ) -> Iterator[dict[str, Any] | None]:
     """Hold the lock of output folder `folder` (created if missing) for one run.
 
     `command` says what runs (shown to a second run, which is refused with `ConfigError`);
     `run` is the run's identity (a hash of what decides its result) that `--resume` checks.
     Yields the record of the run that held the folder before (None if none): its
-    `command`, `run`, `pid`, `host`, `started` and `ended` (False: it was killed). Taking
+    `command`, `run`, `pid`, `host`, `started` and `ended` (False: it was killed).
+    `check(previous)` may refuse the run (raise) before the folder's record names it. Taking
     the lock removes the temporary files killed writers left (`remove_partial`)."""
     path = check_out_folder(folder, option)
     try:
@@ -183,6 +185,8 @@ def out_lock(folder: str | Path, command: str, run: str,
                     f"{other.get('host', '?')}); wait for it to end or choose another "
                     f"{option}") from None
         previous = _read_lock(fd)
+        if check is not None:
+            check(previous)
         record = {"command": command, "run": run, "pid": os.getpid(),
                   "host": socket.gethostname(), "started": time.time(), "ended": False}
         _write_lock(fd, record)
