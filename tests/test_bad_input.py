@@ -486,6 +486,16 @@ def test_train_out_faults(make, message, capsys, tmp_path):
     _nothing_partial(tmp_path)
 
 
+def test_fly_never_replaces_a_file_with_its_folder(capsys, tmp_path):
+    agent = _agent(tmp_path / "agent.npz")
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes")
+    _refused(capsys, ["fly", "planar-5x5", "--agent", agent, "--backend", "grid", "--out",
+                      notes], "notes.txt is a file, not a folder")
+    assert notes.read_text() == "my notes"
+    _nothing_partial(tmp_path)
+
+
 def test_an_unwritable_out_is_one_line(capsys):
     _refused(capsys, ["train", "planar-5x5", "--out", "/proc/windscout-cannot-write"],
              "/proc/windscout-cannot-write")

@@ -93,6 +93,8 @@ def folder_writer(path: str | Path) -> Iterator[Path]:
     replaces `path` (and whatever was there) when the block ends without an exception; on
     an exception the temporary folder is removed and `path` is left as it was."""
     path = Path(path)
+    if path.exists() and not path.is_dir():  # never replace a user's file with a folder
+        raise ConfigError(f"{path} is a file, not a folder; give a folder name")
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}{TMP_MARK}", dir=path.parent))
     try:
