@@ -21,7 +21,7 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.agents.settings import _CHOICES, ALGORITHMS, TrainSettings
+from windscout.agents.settings import ALGORITHMS, CHOICES, TrainSettings
 from windscout.cli_options import (
     JsonOption,
     ScenarioArg,
@@ -57,7 +57,7 @@ OverlapOption = Annotated[float | None, typer.Option(
     "from the camera footprint (default 0.6 with --planner lawnmower).")]
 
 
-_SETTING_CHOICES = {"algo": ALGORITHMS, **_CHOICES}
+_SETTING_CHOICES = {"algo": ALGORITHMS, **CHOICES}
 
 
 def _setting(name: str) -> Any:

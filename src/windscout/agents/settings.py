@@ -22,7 +22,7 @@ from windscout.errors import ConfigError
 ENGINES = ("compiled", "reference")
 NOT_RESULT_KEYS = ("engine", "checkpoint_every")  # how a run is computed, not what it computes
 
-_CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
+CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 # Allowed intervals of the bounded numbers: (low, high, low allowed, high allowed).
 _INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
               "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
@@ -107,10 +107,10 @@ class TrainSettings(BaseModel):
     def _algo(cls, v: str) -> str:
         return check_algorithm(v)
 
-    @field_validator(*_CHOICES)
+    @field_validator(*CHOICES)
     @classmethod
     def _one_of(cls, v: str, info: ValidationInfo) -> str:
-        allowed = _CHOICES[info.field_name]
+        allowed = CHOICES[info.field_name]
         if v not in allowed:
             raise ValueError(f"unknown {info.field_name} {v!r}; allowed: {', '.join(allowed)}")
         return v
