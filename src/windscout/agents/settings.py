@@ -72,7 +72,7 @@ class TrainSettings(BaseModel):
     battery_bins: int = Field(1, description="battery bins in the Q-table's state")
     q_init: float = Field(0.0, description="initial value of every action that stays in the "
                           "grid (above any return: optimistic, exploring what it has not tried)")
-    state: str = Field("paper", description="the Q-table's state: paper ([x, y, z, wind], "
+    state: str = Field("paper", description="the Q-table's state: paper (cell x, y, z and wind, "
                        "the paper's) or found (also the set of goals found so far, a bitmask "
                        "of 2^n_goals entries; fixed goal layouts of at most 8 goals). found "
                        "brings its own defaults for the settings not given: "
