@@ -604,50 +604,70 @@ def test_ray_starts_locally_and_says_so_unless_given_an_address(capsys, monkeypa
 # Signals and kill -9 (a process each)
 
 
-def _train_process(out: Path, episodes: int) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
-    return subprocess.Popen(
-        [sys.executable, "-m", "windscout", "train", "planar-5x5", "--out", str(out),
-         "--episodes", str(episodes), "--checkpoint-every", "2000", "--wind", "1"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+TRAIN_SLOW = ["--engine", "reference", "--wind", "1", "--checkpoint-every", "10"]
 
 
-def _wait_for_checkpoint(proc: subprocess.Popen, out: Path, timeout_s: float = 120) -> None:
+def _wait_for(path: Path, alive, timeout_s: float = 120) -> None:
     deadline = time.monotonic() + timeout_s
-    while not (out / "agent.npz").exists():
-        assert proc.poll() is None, proc.stderr.read()
-        assert time.monotonic() < deadline, "no checkpoint written"
-        time.sleep(0.05)
+    while not path.exists():
+        assert alive(), f"ended before {path} was written"
+        assert time.monotonic() < deadline, f"{path} not written"
+        time.sleep(0.02)
 
 
 @pytest.mark.parametrize("sig,code,word", [(signal.SIGINT, 130, "interrupted (Ctrl-C)"),
                                            (signal.SIGTERM, 143, "terminated (SIGTERM)")])
-def test_a_signal_during_train_keeps_the_checkpoint_and_says_so(sig, code, word, tmp_path):
+def test_a_signal_during_train_keeps_the_checkpoint_and_says_so(sig, code, word, tmp_path,
+                                                                 capsys):
+    """The signal reaches the CLI's main thread mid-run (as from a terminal or `kill`), in
+    this process: the command ends with one line and its exit code, the checkpoint kept."""
+    import threading
+
     out = tmp_path / "run"
-    proc = _train_process(out, 10**8)
-    _wait_for_checkpoint(proc, out)
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == code, err
+    running = threading.Event()
+    running.set()
+
+    def signal_at_first_checkpoint() -> None:
+        _wait_for(out / "agent.npz", running.is_set)
+        if running.is_set():
+            os.kill(os.getpid(), sig)
+
+    thread = threading.Thread(target=signal_at_first_checkpoint, daemon=True)
+    thread.start()
+    try:
+        result = _cli(capsys, "train", "planar-5x5", "--out", out, "--episodes", "100000",
+                      *TRAIN_SLOW)
+    finally:
+        running.clear()
+        thread.join(timeout=30)
+    returned, _, err = result
+    assert returned == code, err
     assert err.startswith(f"error: {word}") and err.count("\n") == 1, err
     assert "--resume" in err
     saved = load_agent(out / "agent.npz")
-    assert 0 < saved.episodes_done < 10**8
+    assert 0 < saved.episodes_done < 100_000 and saved.episodes_done % 10 == 0
+    assert json.loads((out / LOCK_FILE).read_text())["ended"]
     _nothing_partial(out)
 
 
 def test_kill_9_leaves_a_folder_the_next_run_resumes(capsys, tmp_path):
     out = tmp_path / "run"
-    episodes = 60_000
-    proc = _train_process(out, episodes)
-    _wait_for_checkpoint(proc, out)
+    episodes = 200
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "windscout", "train", "planar-5x5", "--out", str(out),
+         "--episodes", str(episodes), *TRAIN_SLOW],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    _wait_for(out / "agent.npz", lambda: proc.poll() is None)
     proc.kill()
     proc.wait(timeout=30)
     record = json.loads((out / LOCK_FILE).read_text())
-    assert not record["ended"] and record["pid"] == proc.pid
+    assert not record["ended"] and record["pid"] == proc.pid  # what kill -9 leaves
+    assert load_agent(out / "agent.npz").episodes_done < episodes
     code, _, err = _cli(capsys, "train", "planar-5x5", "--out", out, "--resume")
     assert code == 0, err
     assert load_agent(out / "agent.npz").episodes_done == episodes
+    assert json.loads((out / LOCK_FILE).read_text())["ended"]
     _nothing_partial(out)
 
 
