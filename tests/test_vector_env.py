@@ -19,7 +19,8 @@ from windscout.world.dynamics import NAMES
 IDS = ["windscout/Survey-v0"] + [f"windscout/{n}-v0" for n in windscout.preset_names()]
 # planar-5x5 with goals relocated every 2 episodes, a step limit and a small battery: every
 # way an episode ends, and the layout changing under the lanes.
-RELOCATING = {"goals.layout": "random", "goals.count": 3, "goals.relocate_every": 2,
+RELOCATING = {"goals.layout": "random", "goals.cells": None, "goals.count": 3,
+              "goals.relocate_every": 2,
               "goals.on_cell_centres": False, "goals.radius_m": [0.3, 0.8]}
 SHORT = {"world.max_steps": 6, "battery.capacity": 60.0}
 

@@ -693,7 +693,8 @@ def check_effective(data: dict[str, Any], source: str) -> None:
             why = ("a fixed layout has the balls of cells and positions_m" if layout == "fixed"
                    else f"layout {layout!r} draws goals.count balls")
             change = "random" if layout == "fixed" else "fixed"
-            raise ConfigError(f"{source}: goals.{key} has no effect: {why}; remove it, or set "
+            raise ConfigError(f"{source}: goals.{key} has no effect: {why}; remove it (from "
+                              f"an override: --set goals.{key}=null), or set "
                               f"goals.layout={change}")
 
 
