@@ -635,7 +635,9 @@ def test_a_signal_during_train_keeps_the_checkpoint_and_says_so(sig, code, word,
     thread = threading.Thread(target=signal_at_first_checkpoint, daemon=True)
     thread.start()
     try:
-        result = _cli(capsys, "train", "planar-5x5", "--out", out, "--episodes", "100000",
+        # enough episodes to be mid-run long after the signal; few enough that a signal
+        # that never arrived fails the test in seconds rather than hanging it
+        result = _cli(capsys, "train", "planar-5x5", "--out", out, "--episodes", "5000",
                       *TRAIN_SLOW)
     finally:
         running.clear()
@@ -645,7 +647,7 @@ def test_a_signal_during_train_keeps_the_checkpoint_and_says_so(sig, code, word,
     assert err.startswith(f"error: {word}") and err.count("\n") == 1, err
     assert "--resume" in err
     saved = load_agent(out / "agent.npz")
-    assert 0 < saved.episodes_done < 100_000 and saved.episodes_done % 10 == 0
+    assert 0 < saved.episodes_done < 5000 and saved.episodes_done % 10 == 0
     assert json.loads((out / LOCK_FILE).read_text())["ended"]
     _nothing_partial(out)
 

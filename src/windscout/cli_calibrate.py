@@ -63,6 +63,9 @@ def calibrate_cmd(
     """Fly HEADINGS x LEVELS straight legs at the scenario's ground speed, fit the rotary
     power model (Zeng et al. 2019: blade-profile, induced and parasite terms) to the flown
     power by least squares, and write the vehicle profile (physics/vehicle.py format)."""
+    if backend not in CALIBRATION_BACKENDS:  # before the imports: rotorpy takes seconds
+        raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
+                          f"'{backend}'")
     from windscout.files import write_text
     from windscout.flight.calibrate import (
         PROFILE_NAME,
@@ -74,9 +77,6 @@ def calibrate_cmd(
     )
     from windscout.physics.vehicle import vehicle_to_yaml
 
-    if backend not in CALIBRATION_BACKENDS:
-        raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
-                          f"'{backend}'")
     wind_levels = _levels(levels)
     check_seed(seed)
     cfg = opts.scenario_from_cli(scenario, set_)
