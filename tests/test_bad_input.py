@@ -498,7 +498,9 @@ def test_fly_never_replaces_a_file_with_its_folder(capsys, tmp_path):
 
 def test_an_unwritable_out_is_one_line(capsys):
     _refused(capsys, ["train", "planar-5x5", "--out", "/proc/windscout-cannot-write"],
-             "/proc/windscout-cannot-write")
+             "--out /proc/windscout-cannot-write: cannot write there")
+    _refused(capsys, ["experiment", "planar", "--out", "/proc/windscout-cannot-write"],
+             "cannot write there")
 
 
 def test_empty_out_is_refused_not_the_current_folder(capsys, tmp_path, monkeypatch):

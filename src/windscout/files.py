@@ -136,7 +136,13 @@ def check_out_folder(folder: str | Path, option: str = "--out") -> Path:
     path = Path(folder)
     if path.exists() and not path.is_dir():
         raise ConfigError(f"{option} {path}: is a file, not a folder; give a folder name")
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=path, prefix=f".probe{TMP_MARK}")
+        probe.close()
+    except OSError as exc:
+        raise ConfigError(f"{option} {path}: cannot write there ({exc.strerror or exc}); "
+                          "choose a folder you can write") from None
     return path
 
 
