@@ -24,6 +24,7 @@ import typer
 from rich.table import Table
 
 from windscout import cli_options as opts
+from windscout.config import check_seed
 from windscout.errors import ConfigError
 
 CALIBRATION_BACKENDS = ("rotorpy",)
@@ -45,7 +46,8 @@ def _levels(text: str) -> tuple[float, ...]:
 def calibrate_cmd(
     scenario: opts.ScenarioArg,
     out: Annotated[Path, typer.Option(help="The vehicle profile YAML to write.")],
-    backend: Annotated[str, typer.Option(help="The flight backend that flies the legs.")] = (
+    backend: Annotated[str, typer.Option(metavar=opts.choices(CALIBRATION_BACKENDS),
+                                         help="The flight backend that flies the legs.")] = (
         "rotorpy"),
     headings: Annotated[int, typer.Option(min=1, help="Headings, evenly spaced from +x.")] = 8,
     levels: Annotated[str, typer.Option(help="Wind levels w/Wmax, comma-separated.")] = (
@@ -61,6 +63,9 @@ def calibrate_cmd(
     """Fly HEADINGS x LEVELS straight legs at the scenario's ground speed, fit the rotary
     power model (Zeng et al. 2019: blade-profile, induced and parasite terms) to the flown
     power by least squares, and write the vehicle profile (physics/vehicle.py format)."""
+    if backend not in CALIBRATION_BACKENDS:  # before the imports: rotorpy takes seconds
+        raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
+                          f"'{backend}'")
     from windscout.files import write_text
     from windscout.flight.calibrate import (
         PROFILE_NAME,
@@ -72,10 +77,8 @@ def calibrate_cmd(
     )
     from windscout.physics.vehicle import vehicle_to_yaml
 
-    if backend not in CALIBRATION_BACKENDS:
-        raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
-                          f"'{backend}'")
     wind_levels = _levels(levels)
+    check_seed(seed)
     cfg = opts.scenario_from_cli(scenario, set_)
     n = headings * len(wind_levels)
     opts.console.print(f"flying {n} legs at {cfg.uav.ground_speed_mps:g} m/s on {backend} ...")

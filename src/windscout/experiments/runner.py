@@ -159,7 +159,7 @@ def _round(cells: list[Cell], workers: int, cell: CellFunction,
                 yield _outcome(futures.pop(fut), fut.result)
     finally:
         if pool is not lent:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
 
 
 def _outcome(c: Cell, get: Callable[[], CellResult]) -> tuple[Cell, CellResult | None,
@@ -180,7 +180,8 @@ def start_ray(workers: int, address: str | None) -> bool:
         raise WindscoutError("--backend ray needs Ray: pip install 'windscout[ray]'") from None
     if ray.is_initialized():
         return False
-    kwargs = {"address": address} if address else {"num_cpus": workers}
+    # never attach to a cluster found by chance (RAY_ADDRESS, /tmp/ray): "local" starts one
+    kwargs = {"address": address} if address else {"address": "local", "num_cpus": workers}
     ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
     return True
 

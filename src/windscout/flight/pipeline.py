@@ -496,7 +496,7 @@ def _vision_main(frames: connection.Connection, ctl: connection.Connection,
             items = [msg[2]] if msg[0] == "frame" else msg[2]
             for frame_no, slot, pose_m, rotation in items:
                 seg = ring.views[slot]["segmentation"]
-                if rotation is None:  # a nadir camera: the SPEC §3 formula, as in the env
+                if rotation is None:  # a nadir camera: the docs/model.md §3 formula, as in the env
                     positions = detector.detect(seg, pose_m).positions_m
                 else:
                     positions = detector.detect(seg, pose_m,
