@@ -86,6 +86,13 @@ def _scenario(store: ResultStore, rows: pd.DataFrame) -> ScenarioConfig:
     return store.agent(str(rows["cell_id"].iloc[0])).cfg
 
 
+
+def _publish(sec: Section, fig, out: Path, name: str, caption: str) -> None:
+    """Save `fig` as out/name (.png and .svg) into the section, with its caption: what the
+    paper shows, what ours shows."""
+    sec.figures += save(fig, out / name)
+    sec.captions[name] = caption
+
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -204,11 +211,10 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax.set_title(f"w/Wmax = {w:+g}")
         ax.legend(fontsize=8)
     fig.suptitle("Reward per episode, RL against complete coverage (planar-5x5)")
-    sec.figures += save(fig, out / "planar_rewards")
-    sec.captions["planar_rewards"] = (
+    _publish(sec, fig, out, "planar_rewards", (
         "Paper (rewards_comparison): the sweep's reward is a flat −50 in high wind while RL "
         "rises within about 10 episodes. Ours: the same panels, mean over seeds with a 95 % "
-        "band (none below 3 seeds).")
+        "band (none below 3 seeds)."))
 
     cfg = _scenario(store, learning)
     sweep = sweep_moves(store, cfg)
@@ -426,10 +432,9 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax.set_xlabel("w/Wmax")
         ax.set_title(label, fontsize=10)
         ax.legend(fontsize=8)
-    sec.figures += save(fig, out / "sparse_rewards_energy")
-    sec.captions["sparse_rewards_energy"] = (
+    _publish(sec, fig, out, "sparse_rewards_energy", (
         "Paper (grid_prior): reward and energy of Q-learning and SARSA per wind, last 10 % of "
-        "episodes. Ours: the same, 95 % bootstrap intervals over seeds (none below 3).")
+        "episodes. Ours: the same, 95 % bootstrap intervals over seeds (none below 3)."))
     sec.tables.append(_md_table(["algorithm", "w/Wmax", "reward (last 10 %)", "energy %",
                                  "greedy finds both", "greedy visits charger",
                                  "greedy energy %"], rows))
@@ -507,11 +512,10 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             ax.set_ylabel("episodes finding both balls (per 50)")
             ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algo]}", fontsize=10)
             ax.legend(fontsize=8)
-        sec.figures += save(fig, out / "sparse_charger_moved")
-        sec.captions["sparse_charger_moved"] = (
+        _publish(sec, fig, out, "sparse_charger_moved", (
             "Paper (§4.2, text): moving the charger multiplies the episodes to a reliable "
             "convergence by about 10. Ours: the share of training episodes that find both "
-            "goals, per 50 episodes, for each algorithm.")
+            "goals, per 50 episodes, for each algorithm."))
     cfg = _scenario(store, default)
     half = 0.5 in winds
     panels = []
@@ -599,11 +603,10 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                              f"{vis['min_radius_m'][-1]:.2f} m needed)",
             note="a ball centred under the camera covers π r²/gsd² px; the detector drops "
                  f"components under {cfg.detector.min_area_px} px"))
-    sec.figures += save(fig, out / "altitude_rewards")
-    sec.captions["altitude_rewards"] = (
+    _publish(sec, fig, out, "altitude_rewards", (
         "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
         "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts); "
-        "right, with goals the upper layers can see (the variant 3d-visible).")
+        "right, with goals the upper layers can see (the variant 3d-visible)."))
     if vis_rows:
         alts = visible_share(_scenario(store, table))["altitudes_m"]
         sec.tables.append("Share of goals the detector can see from each layer (ball centred "
@@ -702,12 +705,11 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax.legend(fontsize=7)
         if metric == "time_all":
             ax.set_yscale("log")
-    sec.figures += save(fig, out / "exploration_time_and_objects")
-    sec.captions["exploration_time_and_objects"] = (
+    _publish(sec, fig, out, "exploration_time_and_objects", (
         "Paper (traversed_time): flight time to find all with unlimited battery after 10 "
         "episodes (left) and objects found within one battery (right), RL against the sweep. "
         "Ours: the same for Q-learning, SARSA and the sweep along x (with the wind), y "
-        "(across it) and the axis of lower planned energy.")
+        "(across it) and the axis of lower planned energy."))
     sec.tables.append(_md_table(["battery", "planner", "w/Wmax", "value (95 % CI over "
                                  "layouts)", "found all"], rows))
     one = table[table["variant"] == "one-battery"]
@@ -900,11 +902,10 @@ def drag_section(out: Path) -> Section:
     ax.set_ylabel("drag coefficient c_d")
     ax.set_xticks(np.arange(0, 361, 45))
     ax.legend(fontsize=7, title="airspeed", ncol=2)
-    sec.figures += save(fig, out / "drag_theta")
-    sec.captions["drag_theta"] = (
+    _publish(sec, fig, out, "drag_theta", (
         "Paper (DragTheta): drag coefficient against heading relative to the wind, one line "
         "per relative velocity. Ours: the same drawn from the shipped table "
-        "(src/windscout/data/drag_coefficients.csv).")
+        "(src/windscout/data/drag_coefficients.csv)."))
     sec.claims.append(Claim(
         "2-drag-table", "2", "the drag coefficient is tabulated at 8 heading angles",
         "8 angles", Interval.point(len(table.angles_deg)), DESIGN, "angles", digits=0,

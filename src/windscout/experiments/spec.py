@@ -19,11 +19,8 @@ from pathlib import Path
 from typing import Annotated, Any
 
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
-    ValidationInfo,
     field_validator,
 )
 
@@ -31,13 +28,13 @@ from windscout.agents.tabular import ALGORITHMS
 from windscout.config import (
     EpisodesOrNull,
     _check_level,
+    _Model,
     _read_yaml,
     check_wind_level,
     format_validation_error,
     load_scenario,
     preset_names,
     read_text_file,
-    refuse_bools,
     rule,
     scenario_to_yaml,
 )
@@ -46,16 +43,9 @@ from windscout.errors import ConfigError
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # a folder name: no path, no dot-dot
 
 
-class _Spec(BaseModel):
-    """Every part of an experiment file: unknown keys, NaN/inf and true/false for numbers
-    are refused."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_bools_for_numbers(cls, value: Any, info: ValidationInfo) -> Any:
-        return refuse_bools(cls, value, info)
+class _Spec(_Model):
+    """Every part of an experiment file: as every config section, unknown keys, NaN/inf and
+    true/false for numbers are refused."""
 
 
 class QuickConfig(_Spec):
