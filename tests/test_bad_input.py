@@ -763,3 +763,25 @@ def test_an_experiment_without_analysis_prints_a_summary(capsys, tmp_path):
     assert "meanoverseedsandwinds" in flat and "default" in flat and "coverage" in flat
     assert (tmp_path / "res" / "mine" / "results.parquet").exists()
     _nothing_partial(tmp_path)
+
+
+def test_the_overlap_range_the_help_states_is_the_range_taken(capsys, tmp_path):
+    """The finding: `coverage --overlap` took 0.2 and 0.9 while its help said 0.4-0.8, and
+    0.2 ended with `plan_done`, which the docs did not list. Now the help states the range
+    the command takes ([0, 1), the paper's 0.4-0.8 named beside it), 1 and above are
+    refused, and docs/model.md lists every ending there is, `plan_done` included."""
+    code, out, _ = _cli(capsys, "coverage", "--help")
+    assert code == 0 and "[0, 1)" in " ".join(out.split())
+    _refused(capsys, ["coverage", "planar-5x5", "--overlap", "1.0"], "overlap")
+    record = tmp_path / "c.json"
+    code, _, err = _cli(capsys, "coverage", "planar-5x5", "--overlap", "0.2", "--wind", "0",
+                        "--json", record)
+    assert code == 0, err
+    (flight,) = [r for r in json.loads(record.read_text())["rollouts"]
+                 if r["policy"] == "lawnmower"]
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "model.md").read_text()
+    from windscout.world.dynamics import Termination
+
+    endings = [t.name for t in Termination if t is not Termination.running]
+    assert "plan_done" in endings and all(f"`{name}`" in docs for name in endings)
+    assert flight["termination"] in endings
