@@ -72,5 +72,10 @@ def check_ray_address(address: str, timeout_s: float = RAY_CONNECT_S) -> None:
 
 
 def scenario_from_cli(name: str, sets: list[str] | None) -> ScenarioConfig:
-    """The scenario `name` (preset or YAML path) with the `--set key=value` overrides."""
-    return load_scenario(name, parse_set_options(sets))
+    """The scenario `name` (preset or YAML path) with the `--set key=value` overrides, its
+    data files (drag table, wind grid) loaded once to check them."""
+    from windscout.physics import check_data_files
+
+    cfg = load_scenario(name, parse_set_options(sets))
+    check_data_files(cfg, name)
+    return cfg

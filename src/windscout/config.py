@@ -670,9 +670,7 @@ def load_scenario(
     data = apply_overrides(data, overrides)
     data.setdefault("name", Path(str(name_or_path)).stem)
     check_effective(data, source)
-    cfg = validate_scenario(data, source)
-    _check_data_files(cfg, source)
-    return cfg
+    return validate_scenario(data, source)
 
 
 # Goal keys that only one kind of layout reads (scenario_to_yaml leaves out the others).
@@ -696,22 +694,6 @@ def check_effective(data: dict[str, Any], source: str) -> None:
             raise ConfigError(f"{source}: goals.{key} has no effect: {why}; remove it (from "
                               f"an override: --set goals.{key}=null), or set "
                               f"goals.layout={change}")
-
-
-def _check_data_files(cfg: ScenarioConfig, source: str) -> None:
-    """Load the data files the scenario names now, so `show` fails where a run would."""
-    from windscout.errors import DataFileError
-
-    try:
-        if cfg.power.drag_file is not None:
-            from windscout.physics.drag import DragTable
-
-            DragTable.from_csv(cfg.power.drag_file)
-        if cfg.wind.kind == "gridded" and cfg.wind.grid_file is not None:
-            if not Path(cfg.wind.grid_file).is_file():
-                raise DataFileError(f"wind.grid_file {cfg.wind.grid_file} does not exist")
-    except DataFileError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
 
 
 def check_layout(cfg: ScenarioConfig, layout: int, name: str = "--layout") -> int:
