@@ -217,19 +217,23 @@ def test_ball_mesh_recolours_airsims_segmentation_ids_to_the_class_colours():
     assert len(MODEL.detector.detect(last.frames["segmentation"], last.telemetry.position_m))
 
 
+def _fly_east(backend):
+    """Take off at the start cell, fly one leg east filming segmentation, close; the leg."""
+    try:
+        backend.take_off(MODEL.grid.centres_m[START])
+        return backend.fly_leg(_move_poses(START, EAST), 22.0, ("segmentation",), 30.0)
+    finally:
+        backend.close()
+
+
 def test_a_ball_mesh_matching_nothing_is_a_config_error():
     with FakeAirSim(CFG) as fake, pytest.raises(ConfigError, match="ball_mesh"):
         _backend(fake, ball_mesh="Sphere_.*")
 
 
 def test_the_fake_option_serves_the_fake_from_the_backends_process():
-    backend = make_backend("airsim", CFG, wind_level=0.0, fake=True, timeout_s=2,
-                           step_s=STEP_S)
-    try:
-        backend.take_off(MODEL.grid.centres_m[START])
-        leg = backend.fly_leg(_move_poses(START, EAST), 22.0, ("segmentation",), 30.0)
-    finally:
-        backend.close()
+    leg = _fly_east(make_backend("airsim", CFG, wind_level=0.0, fake=True, timeout_s=2,
+                                 step_s=STEP_S))
     np.testing.assert_allclose(leg[-1].telemetry.position_m,
                                MODEL.grid.centres_m[MODEL.grid.next_cell[START, EAST]],
                                atol=1e-6)
@@ -347,13 +351,8 @@ def test_airsim_fake_command_serves_a_backend_from_another_process():
     try:
         line = server.stdout.readline()
         assert f"127.0.0.1:{port}" in line, server.stderr.read()
-        backend = make_backend("airsim", CFG, wind_level=0.5, port=port, timeout_s=5,
-                               step_s=STEP_S)
-        try:
-            backend.take_off(MODEL.grid.centres_m[START])
-            leg = backend.fly_leg(_move_poses(START, EAST), 22.0, ("segmentation",), 30.0)
-        finally:
-            backend.close()
+        leg = _fly_east(make_backend("airsim", CFG, wind_level=0.5, port=port, timeout_s=5,
+                                     step_s=STEP_S))
         assert leg[-1].frames["segmentation"].shape == (144, 256, 3)
         server.send_signal(signal.SIGINT)
         assert server.wait(10) == 0

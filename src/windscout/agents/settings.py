@@ -151,21 +151,19 @@ class TrainSettings(BaseModel):
     def check_fits(self, cfg: Any) -> None:
         """Refuse, before anything is allocated, a Q-table of more than MAX_TABLE_ENTRIES
         entries for the scenario `cfg` (a `ScenarioConfig`)."""
-        from windscout.agents.tabular import N_WIND_LEVELS
+        from windscout.agents.tabular import found_sets, table_shape
         from windscout.world.grid import Grid
 
         grid = Grid.from_config(cfg.world)
-        n_cells, n_actions = grid.n_cells, grid.n_actions
-        found = 2**cfg.goals.n_goals if self.state == "found" else 1
-        tables = 2 if self.algo == "double-q" else 1
-        entries = tables * n_cells * N_WIND_LEVELS * self.battery_bins * found * n_actions
+        shape = table_shape(grid.n_cells, grid.n_actions, self.algo, self.battery_bins,
+                            found_sets(cfg, self.state))
+        entries = math.prod(shape)
         if entries > MAX_TABLE_ENTRIES:
             raise ConfigError(
-                f"training settings: a Q-table of {entries:,} entries ({n_cells} cells x "
-                f"{N_WIND_LEVELS} winds x {self.battery_bins} battery bins x {found} found "
-                f"sets x {n_actions} actions{' x 2 tables' if tables == 2 else ''}) is more "
-                f"than the {MAX_TABLE_ENTRIES:,} allowed; use fewer battery_bins or a "
-                "smaller grid")
+                f"training settings: a Q-table of {entries:,} entries (shape "
+                f"{' x '.join(map(str, shape))}: tables, cells, winds, battery bins, "
+                f"{'found sets, ' if len(shape) == 6 else ''}actions) is more than the "
+                f"{MAX_TABLE_ENTRIES:,} allowed; use fewer battery_bins or a smaller grid")
 
     def result_keys(self) -> dict[str, Any]:
         """The settings that decide the result (a resumed run must match them)."""

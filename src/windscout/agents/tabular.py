@@ -70,6 +70,15 @@ def found_sets(cfg: ScenarioConfig, state: str) -> int | None:
     return 2 ** goals.n_goals
 
 
+def table_shape(n_cells: int, n_actions: int, algo: str, battery_bins: int,
+                found_sets: int | None = None) -> tuple[int, ...]:
+    """The shape of an agent's Q-tables: (tables, cells, winds, battery bins[, found sets],
+    actions), two tables for Double Q."""
+    found_axis = () if found_sets is None else (int(found_sets),)
+    return (2 if algo == "double-q" else 1, n_cells, N_WIND_LEVELS, battery_bins, *found_axis,
+            n_actions)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def battery_bin(battery_pct: float, bins: int) -> int:
     """The Q-table's battery index: `bins` equal slices of 0…100 % (100 % in the top one;
@@ -108,11 +117,9 @@ class TabularAgent:
         if battery_bins < 1:
             raise ConfigError(f"battery_bins must be at least 1, got {battery_bins}")
         n_cells, n_actions = next_cell.shape
-        n_tables = 2 if algo == "double-q" else 1
-        found_axis = () if found_sets is None else (int(found_sets),)
-        tables = np.full((n_tables, n_cells, N_WIND_LEVELS, battery_bins, *found_axis,
-                          n_actions), float(q_init))
-        leaving = (next_cell < 0).reshape(1, n_cells, 1, 1, *(1 for _ in found_axis), n_actions)
+        shape = table_shape(n_cells, n_actions, algo, battery_bins, found_sets)
+        tables = np.full(shape, float(q_init))
+        leaving = (next_cell < 0).reshape(1, n_cells, *(1 for _ in shape[2:-1]), n_actions)
         tables[np.broadcast_to(leaving, tables.shape)] = leaving_q_init
         return cls(algo=algo, tables=tables, alpha=float(alpha), gamma=float(gamma))
 
