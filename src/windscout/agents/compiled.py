@@ -112,37 +112,48 @@ def _scan(q0, q1, double, row, bits, n_actions):
     """Over the valid actions, in index order: the best policy value (QA + QB for Double Q),
     its first action and how many tie with it, the sum and count of the values, and the first
     argmax of each table alone (Double Q's bootstrap)."""
+    # Row views: indexed by the loop variable, the loads need no negative-index fix-up.
+    # Two passes with no branch on the values (in random order, a branch on "v > best"
+    # mispredicts about ln(n) times a scan): the maximum, then the first action equal to it
+    # and the count of ties. The caller never scans a state with no valid action.
+    r0 = q0[row:row + n_actions]
+    r1 = q1[row:row + n_actions]
     best = -np.inf
-    first = -1
-    n_ties = 0
     total = 0.0
     n_valid = 0
     best0 = -np.inf
-    arg0 = -1
     best1 = -np.inf
-    arg1 = -1
     for a in range(n_actions):
         if (bits >> a) & 1:
-            x0 = q0[row + a]
+            x0 = r0[a]
+            v = x0
             if double:
-                x1 = q1[row + a]
+                x1 = r1[a]
                 v = x0 + x1
-                if x0 > best0:
-                    best0 = x0
-                    arg0 = a
-                if x1 > best1:
-                    best1 = x1
-                    arg1 = a
-            else:
-                v = x0
+                best0 = max(best0, x0)
+                best1 = max(best1, x1)
+            best = max(best, v)
             total += v
             n_valid += 1
-            if v > best:
-                best = v
-                first = a
-                n_ties = 1
-            elif v == best:
-                n_ties += 1
+    first = n_actions
+    n_ties = 0
+    arg0 = n_actions
+    arg1 = n_actions
+    for a in range(n_actions - 1, -1, -1):
+        ok = (bits >> a) & 1
+        x0 = r0[a]
+        v = x0
+        if double:
+            x1 = r1[a]
+            v = x0 + x1
+            e0 = ok & np.int64(x0 == best0)
+            arg0 = a if e0 else arg0
+            e1 = ok & np.int64(x1 == best1)
+            arg1 = a if e1 else arg1
+        eq = ok & np.int64(v == best)
+        n_ties += eq
+        first = a if eq else first
+    best = r0[first] + r1[first] if double else r0[first]  # the first maximum's own value
     return best, first, n_ties, total, n_valid, arg0, arg1
 
 
@@ -162,19 +173,14 @@ def _select(q0, q1, double, row, bits, n_actions, eps, state, best, first, n_tie
     if n_ties == 1:
         return state, first
     state, k = nb_index(state, n_ties)
+    r0 = q0[row:row + n_actions]
+    r1 = q1[row:row + n_actions]
     for a in range(first, n_actions):
-        if (bits >> a) & 1 and _value(q0, q1, double, row + a) == best:
+        if (bits >> a) & 1 and (r0[a] + r1[a] if double else r0[a]) == best:
             if k == 0:
                 return state, a
             k -= 1
     return state, first  # not reached
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _value(q0, q1, double, i):
-    if double:
-        return q0[i] + q1[i]
-    return q0[i]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -228,7 +234,7 @@ def _train_impl(tables, q0, q1, n_found, found_bits, algo, found, alpha, gamma, 
                 total += r
                 energy += cost
                 # -- the learner (TabularAgent.select, then TabularAgent.update) --
-                b2 = battery_bin(battery, bins)
+                b2 = 0 if bins == 1 else battery_bin(battery, bins)  # one bin: no division
                 row2 = (((dst * n_winds + w) * bins + b2) * n_found + f) * n_actions
                 a2 = -1
                 best2 = 0.0
