@@ -205,6 +205,28 @@ def test_scenario_draws_wind_from_its_levels():
     assert seen == {-1.0, -0.5, 0.0, 0.5, 1.0}
 
 
+@pytest.mark.parametrize("overrides", [{}, {"wind.kind": "gusts"}])
+def test_drawn_winds_are_one_integers_draw_per_reset_from_the_seeded_generator(overrides):
+    """The env draws its wind levels in blocks; the levels are those of one
+    `integers(len(levels))` per reset from a generator seeded as Gymnasium seeds it, past a
+    block and across a seeded reset (gusts: each gust seed drawn after its level)."""
+    from gymnasium.utils import seeding
+
+    from windscout.env.survey import WIND_DRAWS
+
+    env = SurveyEnv("planar-5x5", overrides)
+    levels = env.cfg.wind.levels
+    for seed, resets in ((3, WIND_DRAWS + 5), (4, 10)):
+        rng, _ = seeding.np_random(seed)
+        want, got = [], []
+        for r in range(resets):
+            want.append(levels[int(rng.integers(len(levels)))])
+            if overrides:
+                rng.integers(2**63)
+            got.append(env.reset(seed=seed if r == 0 else None)[1]["wind_level"])
+        assert got == want
+
+
 def test_goals_relocate_every_100_episodes():
     env = SurveyEnv("exploration-630")
     layouts = []

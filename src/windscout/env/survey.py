@@ -28,6 +28,8 @@ TERMINATIONS = tuple(t.name for t in Termination if t.terminal)  # what info["te
 _INFO_NAMES = (None,) + NAMES[1:]  # info["termination"] by code: None while running
 _TRUNCATED = int(Termination.truncated)
 _UNSET = object()  # an option not given
+_EPISODES_KEPT = 16  # (wind level, layout) pairs whose tables a reset keeps at hand
+WIND_DRAWS = 64  # wind levels drawn at a time (the vector env draws the same blocks)
 
 
 def _view(owner: str, name: str, doc: str) -> property:
@@ -160,6 +162,13 @@ class SurveyEnv(gym.Env):
         self._mask_of: EpisodeState | None = None
         self._episode_obs: list[np.ndarray] = []
         self._episode_info: tuple = ()
+        self._gusts = self.cfg.wind.kind == "gusts"
+        # (level, layout, live) -> tables, _episode_obs, _episode_info: what a reset looks up
+        self._episodes: dict[tuple, tuple] = {}
+        # The wind levels drawn ahead (_draw_level), from generator _draws_of.
+        self._draws: list[int] = []
+        self._draws_of: np.random.Generator | None = None
+        self._next_draw = 0
 
     # -- episode ---------------------------------------------------------------------------
 
@@ -180,21 +189,29 @@ class SurveyEnv(gym.Env):
             if level is not None:
                 level = check_wind_level(level, "options['wind']")
         if level is None:  # the config's levels are checked when it loads
-            levels = self.cfg.wind.levels
-            level = levels[int(self.np_random.integers(len(levels)))]
+            level = self.cfg.wind.levels[self._draw_level()]
         if layout is _UNSET:
             layout = self.model.layout_index(self.episode)
         elif not isinstance(layout, int | np.integer) or layout < 0:
             raise WindscoutError(f"options['layout'] must be an integer >= 0, got {layout!r}")
         live = not self.perception_cache
-        if self.cfg.wind.kind == "gusts":  # the episode's gusts come from its seed
+        if self._gusts:  # the episode's gusts come from its seed
             wind = make_wind(self.cfg.wind, level, np.random.default_rng(
                 int(self.np_random.integers(2**63))))
             self.tables = self.model.tables(level, int(layout), live=live, wind=wind)
+            self._start_episode()
         else:  # steady: the tables of each level and layout are built once
-            self.tables = self.model.tables(level, int(layout), live=live)
+            key = (level, layout, live)
+            episode = self._episodes.get(key)
+            if episode is None:
+                self.tables = self.model.tables(level, int(layout), live=live)
+                self._start_episode()
+                if len(self._episodes) >= _EPISODES_KEPT:  # drop the oldest
+                    self._episodes.pop(next(iter(self._episodes)))
+                self._episodes[key] = (self.tables, self._episode_obs, self._episode_info)
+            else:
+                self.tables, self._episode_obs, self._episode_info = episode
         self.state = initial_state(self.tables)
-        self._start_episode()
         return self._obs(), self._info(0.0, 0, False, None)
 
     def step(self, action):
@@ -202,6 +219,24 @@ class SurveyEnv(gym.Env):
         ended = t.termination
         return (self._obs(), t.reward, IS_TERMINAL[ended], ended == _TRUNCATED,
                 self._info(t.cost, t.new_detections, t.recharged, _INFO_NAMES[ended]))
+
+    def _draw_level(self) -> int:
+        """The index of this episode's wind level in `wind.levels`: `integers(len(levels))`
+        from the env's generator, taken from a block of `WIND_DRAWS` drawn at once (numpy
+        gives the same stream either way, so the episodes are those of one draw per reset;
+        one scalar draw costs more than the rest of a reset). The block is drawn again when
+        the generator changes (a seeded reset makes a new one). Gusts draw one at a time:
+        their seeds come from the same generator, in between."""
+        rng = self.np_random
+        if self._gusts:
+            return int(rng.integers(len(self.cfg.wind.levels)))
+        if rng is not self._draws_of or self._next_draw == WIND_DRAWS:
+            self._draws = rng.integers(len(self.cfg.wind.levels), size=WIND_DRAWS).tolist()
+            self._draws_of = rng
+            self._next_draw = 0
+        k = self._draws[self._next_draw]
+        self._next_draw += 1
+        return k
 
     # -- public views of the episode --------------------------------------------------------
 

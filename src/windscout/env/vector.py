@@ -41,9 +41,10 @@ without a seed: the lane's episode count and generator go on, so the wind draws 
 relocations of later episodes are those of the single env). Resets draw like
 `SurveyEnv.reset`: the wind level, when the scenario draws one, is `integers(len(levels))`
 from the lane's own `numpy.random.Generator` seeded as Gymnasium seeds a single env; the
-lane draws these in blocks of `WIND_DRAWS` (numpy gives the same stream either way; the test
-checks it), so resets inside the compiled loop need no Python. `options` (`wind`, `layout`)
-apply to that reset only, as on the single env, and `reset_mask` resets only some lanes.
+lane draws these in blocks of `WIND_DRAWS`, as the single env does (numpy gives the same
+stream either way; the test checks it), so resets inside the compiled loop need no Python.
+`options` (`wind`, `layout`) apply to that reset only, as on the single env, and
+`reset_mask` resets only some lanes.
 These draws restate `SurveyEnv.reset`'s (not a rule of the world, but its randomness): a
 change there must be made here too, and tests/test_vector_env.py, which compares every lane
 with a single env, says when they part.
@@ -79,13 +80,13 @@ from gymnasium.vector.utils import batch_space
 from numba import njit
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig, check_wind_level, load_scenario
+from windscout.env.survey import WIND_DRAWS
 from windscout.errors import ConfigError, InvalidActionError, WindscoutError
 from windscout.physics import ConstantWind
 from windscout.world.compiled import compiled_step, mask_bits
 from windscout.world.dynamics import invalid_action_message
 from windscout.world.model import SurveyModel
 
-WIND_DRAWS = 64  # wind levels a lane draws at a time from its generator
 TOUCHED = 64  # cells a lane remembers flying from; a longer episode restores all its bits
 
 
