@@ -340,7 +340,9 @@ def _random_balls(rng: np.random.Generator, size_m: tuple[float, float]):
 def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_layouts():
     """The fast table (vision.batch: pixel boxes only, compiled labelling) against the
     renderer and the detector on every distinct pose it holds, bit for bit, on random layouts;
-    the undecided poses (cv2's labelling order) are taken live and counted."""
+    the undecided poses (cv2's labelling order) are taken live and counted. Live vision
+    (cache=False: each move's frames through the batch when it is flown, a move with an
+    undecided frame rendered and read whole) reports the same."""
     from windscout.vision.batch import detect_poses
     from windscout.world.model import SurveyModel
     from windscout.world.perception import MovePerception
@@ -349,11 +351,12 @@ def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_l
         "exploration-630", {"world.size_cells": [6, 6], "world.altitudes_m": [30.0, 60.0, 90.0]}))
     grid, poses = model.grid, model.move_poses
     rng = np.random.default_rng(9)
-    decided = undecided = 0
+    decided = undecided = open_moves = 0
     for _ in range(10):
         balls = _random_balls(rng, grid.size_m)
         perception = MovePerception(grid, model.renderer, model.detector, balls,
                                     move_poses=poses)
+        flown = MovePerception(grid, model.renderer, model.detector, balls, cache=False)
         offsets, positions = perception.table()
         counts, found, open_ = detect_poses(model.renderer, model.detector, poses.unique_m,
                                             balls)
@@ -367,7 +370,9 @@ def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_l
             expected = np.concatenate(frames) if frames else np.zeros((0, 2))
             assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
             assert np.array_equal(perception.move(*divmod(move, grid.n_actions)), expected)
-    assert decided > 100 and undecided > 0  # both paths taken
+            assert np.array_equal(flown.move(*divmod(move, grid.n_actions)), expected)
+            open_moves += bool(open_[poses.frame_of[move][poses.frame_of[move] >= 0]].any())
+    assert decided > 100 and undecided > 0 and open_moves > 0  # both paths taken
 
 
 def test_a_detector_that_sees_the_background_falls_back_to_the_reference():

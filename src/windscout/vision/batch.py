@@ -54,34 +54,95 @@ def detect_poses(renderer: NumpyRenderer, detector: ColourDetector, poses_m: np.
 
     Call only where `batch_applies(renderer, detector)` and every pose is above every ball
     (Z > 2 r_max, as the renderer demands)."""
-    poses = np.ascontiguousarray(poses_m, dtype=np.float64).reshape(-1, 3)
-    cam = renderer.camera
-    cap = len(balls) + 4
-    return _detect_poses(
-        poses, balls.box_extents_m, balls.positions_m, balls.radii_m,
-        _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre, renderer._box_scale,
-        renderer._box_min, renderer._box_max, renderer._dx, renderer._dy, renderer._ray_sq,
-        float(cam.cx), float(cam.cy), float(cam.fx), float(cam.fy),
-        detector.min_area_px, detector.connectivity == 8, _detect._MAX_BANDS, cap)
+    return PoseReader(renderer, detector, balls).detect(poses_m)
+
+
+class PoseReader:
+    """`detect_poses` for one renderer, detector and ball set, its arguments gathered once
+    and its scratch buffers kept, so that many small calls (live vision: the frames of one
+    move per step) pay neither the lookups nor the allocations. Not for concurrent use."""
+
+    def __init__(self, renderer: NumpyRenderer, detector: ColourDetector, balls: Balls) -> None:
+        cam = renderer.camera
+        h, w = renderer._ray_sq.shape
+        k = len(balls)
+        self.cap = k + 4
+        self.args = (
+            balls.box_extents_m, balls.positions_m, balls.radii_m,
+            _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre,
+            renderer._box_scale, renderer._box_min, renderer._box_max, renderer._dx,
+            renderer._dy, renderer._ray_sq, float(cam.cx), float(cam.cy), float(cam.fx),
+            float(cam.fy), int(detector.min_area_px), detector.connectivity == 8,
+            int(_detect._MAX_BANDS))
+        # mask (H, W) all zero between calls (each pose clears what it set); boxes (k, 4)
+        # and which (k,) the balls in view; rows (3, H) per row count, first column, sum of
+        # columns; stack (H·W,) the flood fill's.
+        self.scratch = (np.zeros((h, w), np.uint8), np.empty((max(k, 1), 4), np.int64),
+                        np.empty(max(k, 1), np.int64), np.zeros((3, h), np.int64),
+                        np.empty(h * w, np.int64))
+
+    def detect(self, poses_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`detect_poses(renderer, detector, poses_m, balls)`."""
+        poses = np.ascontiguousarray(poses_m, dtype=np.float64).reshape(-1, 3)
+        n = len(poses)
+        counts = np.zeros(n, np.int64)
+        found = np.empty((n, self.cap, 2))
+        undecided = np.zeros(n, np.bool_)
+        _detect_into(poses, *self.args, counts, found, undecided, *self.scratch)
+        return counts, found, undecided
+
+    def move(self, start_m: np.ndarray, end_m: np.ndarray, fractions: np.ndarray
+             ) -> np.ndarray | None:
+        """(m, 2) ground positions detected in the frames taken along the move from `start_m`
+        to `end_m` (3,) metres at `fractions` (frames,) of the way, frame after frame (the
+        poses as `MovePerception.poses` computes them); None if a frame is undecided."""
+        return _read_move(start_m, end_m, fractions, *self.args, self.cap, *self.scratch)
 
 
 @njit(cache=True)
-def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centre, box_scale,
-                  box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight, max_cuts,
-                  cap):
-    n = poses.shape[0]
-    k = radii.shape[0]
-    h, w = ray_sq.shape
+def _read_move(start, end, fractions, extents, ball_xy, radii, wants_max, box_sign, box_centre,
+               box_scale, box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight,
+               max_cuts, cap, mask, boxes, which, rows, stack):
+    n = fractions.shape[0]
+    poses = np.empty((n, 3))
+    for i in range(n):  # a·(1 − t) + b·t, as MovePerception.poses (numpy) computes it
+        t = fractions[i]
+        for d in range(3):
+            poses[i, d] = start[d] * (1.0 - t) + end[d] * t
     counts = np.zeros(n, np.int64)
     found = np.empty((n, cap, 2))
     undecided = np.zeros(n, np.bool_)
-    mask = np.zeros((h, w), np.uint8)  # 1 hit, 3 counted, 2 filled; cleared after each pose
-    boxes = np.empty((k, 4), np.int64)
-    which = np.empty(k, np.int64)
-    row_n = np.zeros(h, np.int64)
-    row_lo = np.zeros(h, np.int64)
-    row_su = np.zeros(h, np.int64)
-    stack = np.empty(h * w, np.int64)
+    _detect_into(poses, extents, ball_xy, radii, wants_max, box_sign, box_centre, box_scale,
+                 box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight, max_cuts,
+                 counts, found, undecided, mask, boxes, which, rows, stack)
+    total = 0
+    for i in range(n):
+        if undecided[i]:
+            return None
+        total += counts[i]
+    out = np.empty((total, 2))
+    row = 0
+    for i in range(n):
+        for d in range(counts[i]):
+            out[row, 0] = found[i, d, 0]
+            out[row, 1] = found[i, d, 1]
+            row += 1
+    return out
+
+
+@njit(cache=True)
+def _detect_into(poses, extents, ball_xy, radii, wants_max, box_sign, box_centre, box_scale,
+                 box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight, max_cuts,
+                 counts, found, undecided, mask, boxes, which, rows, stack):
+    """`detect_poses` into `counts`, `found`, `undecided` (zeroed, of n = len(poses) rows),
+    with the scratch buffers of `PoseReader` (mask all zero, and left so)."""
+    n = poses.shape[0]
+    k = radii.shape[0]
+    cap = found.shape[1]
+    h, w = ray_sq.shape
+    row_n = rows[0]
+    row_lo = rows[1]
+    row_su = rows[2]
     for p in range(n):
         x = poses[p, 0]
         y = poses[p, 1]
@@ -191,7 +252,6 @@ def _detect_poses(poses, extents, ball_xy, radii, wants_max, box_sign, box_centr
             for vv in range(boxes[q, 2], boxes[q, 3] + 1):
                 for uu in range(boxes[q, 0], boxes[q, 1] + 1):
                     mask[vv, uu] = 0
-    return counts, found, undecided
 
 
 @njit(cache=True, inline="always")

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from windscout.vision import Balls, ColourDetector, NumpyRenderer
-from windscout.vision.batch import batch_applies, detect_poses
+from windscout.vision.batch import PoseReader, batch_applies, detect_poses
 from windscout.world.grid import Grid
 
 _EMPTY = np.zeros((0, 2))
@@ -123,6 +123,8 @@ class MovePerception:
         self._empty_view: np.ndarray | None = None
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._applies: bool | None = None
+        self._reader: PoseReader | None = None  # live moves' frames, read by the batch
+        self._next_cell: list[list[int]] = []  # grid.next_cell as lists, for live moves
         if move_poses is not None and len(move_poses.fractions) != frames_per_move:
             raise ValueError(f"move_poses has {len(move_poses.fractions)} frames per move, "
                              f"not frames_per_move = {frames_per_move}; build it with the same")
@@ -199,10 +201,19 @@ class MovePerception:
         frame the batch leaves undecided is rendered and detected whole)."""
         if not (self.batch and self._batch_applies()):
             return self._detect_move(cell, action, self.frame_detections)
-        poses = self.poses(cell, action)
-        if not len(poses):
+        if self._reader is None:
+            self._reader = PoseReader(self.renderer, self.detector, self.balls)
+            self._next_cell = self.grid.next_cell.tolist()  # lists: the hot path indexes them
+        dst = self._next_cell[cell][action]
+        if dst < 0:
             return _EMPTY
-        counts, found, undecided = detect_poses(self.renderer, self.detector, poses, self.balls)
+        centres = self.grid.centres_m
+        found = self._reader.move(centres[cell], centres[dst], self._fractions)
+        if found is not None:
+            return found
+        # A frame the batch leaves undecided: every frame again, that one whole.
+        poses = self.poses(cell, action)
+        counts, found, undecided = self._reader.detect(poses)
         frames = [self.frame_detections(pose) if undecided[i] else found[i, :counts[i]]
                   for i, pose in enumerate(poses)]
         frames = [f for f in frames if len(f)]
