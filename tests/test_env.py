@@ -392,3 +392,18 @@ def test_a_detector_that_sees_the_background_falls_back_to_the_reference():
     for move in range(model.grid.n_cells * model.grid.n_actions):
         expected = live.move(*divmod(move, model.grid.n_actions))
         assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
+
+
+def test_a_live_move_below_the_top_of_a_ball_raises_the_renderers_error():
+    from windscout.vision import Balls
+    from windscout.world.model import SurveyModel
+    from windscout.world.perception import MovePerception
+
+    model = SurveyModel(windscout.load_scenario("planar-5x5"))
+    z = float(model.grid.centres_m[0, 2])
+    balls = Balls(np.array([[30.0, 30.0]]), np.array([z / 2.0]))  # top at the camera
+    for batch in (True, False):
+        live = MovePerception(model.grid, model.renderer, model.detector, balls, cache=False)
+        live.batch = batch
+        with pytest.raises(ValueError, match="above the top of every ball"):
+            live.move(0, E)

@@ -67,6 +67,7 @@ class PoseReader:
         h, w = renderer._ray_sq.shape
         k = len(balls)
         self.cap = k + 4
+        self.floor_m = 2.0 * balls.max_radius_m  # poses must be above (the renderer's rule)
         self.args = (
             balls.box_extents_m, balls.positions_m, balls.radii_m,
             _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre,
@@ -91,24 +92,32 @@ class PoseReader:
         _detect_into(poses, *self.args, counts, found, undecided, *self.scratch)
         return counts, found, undecided
 
-    def move(self, start_m: np.ndarray, end_m: np.ndarray, fractions: np.ndarray
-             ) -> np.ndarray | None:
-        """(m, 2) ground positions detected in the frames taken along the move from `start_m`
-        to `end_m` (3,) metres at `fractions` (frames,) of the way, frame after frame (the
-        poses as `MovePerception.poses` computes them); None if a frame is undecided."""
-        return _read_move(start_m, end_m, fractions, *self.args, self.cap, *self.scratch)
+    def move(self, cell: int, action: int, next_cell: np.ndarray, centres_m: np.ndarray,
+             fractions: np.ndarray) -> np.ndarray | None:
+        """(m, 2) ground positions detected in the frames of move (cell, action) of a grid
+        (`next_cell` (n, A), −1 where the move leaves; `centres_m` (n, 3) metres), taken at
+        `fractions` (frames,) of the way, frame after frame, as `MovePerception.poses` places
+        them; empty for a move that leaves the grid; None if a frame is undecided or not above
+        every ball (Z <= 2 r_max: the renderer's error, which the caller's reference raises)."""
+        return _read_move(cell, action, next_cell, centres_m, fractions, self.floor_m,
+                          *self.args, self.cap, *self.scratch)
 
 
 @njit(cache=True)
-def _read_move(start, end, fractions, extents, ball_xy, radii, wants_max, box_sign, box_centre,
-               box_scale, box_min, box_max, dx, dy, ray_sq, cx, cy, fx, fy, min_area, eight,
-               max_cuts, cap, mask, boxes, which, rows, stack):
+def _read_move(cell, action, next_cell, centres, fractions, floor, extents, ball_xy, radii,
+               wants_max, box_sign, box_centre, box_scale, box_min, box_max, dx, dy, ray_sq, cx,
+               cy, fx, fy, min_area, eight, max_cuts, cap, mask, boxes, which, rows, stack):
+    dst = next_cell[cell, action]
+    if dst < 0:
+        return np.empty((0, 2))
     n = fractions.shape[0]
     poses = np.empty((n, 3))
     for i in range(n):  # a·(1 − t) + b·t, as MovePerception.poses (numpy) computes it
         t = fractions[i]
         for d in range(3):
-            poses[i, d] = start[d] * (1.0 - t) + end[d] * t
+            poses[i, d] = centres[cell, d] * (1.0 - t) + centres[dst, d] * t
+        if not poses[i, 2] > floor:
+            return None
     counts = np.zeros(n, np.int64)
     found = np.empty((n, cap, 2))
     undecided = np.zeros(n, np.bool_)

@@ -124,7 +124,6 @@ class MovePerception:
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._applies: bool | None = None
         self._reader: PoseReader | None = None  # live moves' frames, read by the batch
-        self._next_cell: list[list[int]] = []  # grid.next_cell as lists, for live moves
         if move_poses is not None and len(move_poses.fractions) != frames_per_move:
             raise ValueError(f"move_poses has {len(move_poses.fractions)} frames per move, "
                              f"not frames_per_move = {frames_per_move}; build it with the same")
@@ -199,20 +198,18 @@ class MovePerception:
     def _live_move(self, cell: int, action: int) -> np.ndarray:
         """`move` with every frame cast and read now: the move's frames in one batch (a
         frame the batch leaves undecided is rendered and detected whole)."""
-        if not (self.batch and self._batch_applies()):
+        if not (self.batch and self._reads_like_reference()):
             return self._detect_move(cell, action, self.frame_detections)
         if self._reader is None:
             self._reader = PoseReader(self.renderer, self.detector, self.balls)
-            self._next_cell = self.grid.next_cell.tolist()  # lists: the hot path indexes them
-        dst = self._next_cell[cell][action]
-        if dst < 0:
-            return _EMPTY
-        centres = self.grid.centres_m
-        found = self._reader.move(centres[cell], centres[dst], self._fractions)
+        grid = self.grid
+        found = self._reader.move(cell, action, grid.next_cell, grid.centres_m, self._fractions)
         if found is not None:
             return found
-        # A frame the batch leaves undecided: every frame again, that one whole.
         poses = self.poses(cell, action)
+        if not (poses[:, 2] > self._reader.floor_m).all():  # the renderer's error
+            return self._detect_move(cell, action, self.frame_detections)
+        # A frame the batch leaves undecided: every frame again, that one whole.
         counts, found, undecided = self._reader.detect(poses)
         frames = [self.frame_detections(pose) if undecided[i] else found[i, :counts[i]]
                   for i, pose in enumerate(poses)]
@@ -225,6 +222,11 @@ class MovePerception:
         reference)."""
         if self.move_poses.min_height_m <= 2.0 * self.balls.max_radius_m:
             return False
+        return self._reads_like_reference()
+
+    def _reads_like_reference(self) -> bool:
+        """`batch_applies` for this renderer and detector, checked once (a live move checks
+        the height of its own poses, `PoseReader.move`)."""
         if self._applies is None:
             self._applies = batch_applies(self.renderer, self.detector)
         return self._applies
