@@ -124,6 +124,7 @@ class MovePerception:
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._applies: bool | None = None
         self._reader: PoseReader | None = None  # live moves' frames, read by the batch
+        self._n_actions = grid.n_actions  # read by every move (a property of the grid)
         if move_poses is not None and len(move_poses.fractions) != frames_per_move:
             raise ValueError(f"move_poses has {len(move_poses.fractions)} frames per move, "
                              f"not frames_per_move = {frames_per_move}; build it with the same")
@@ -156,7 +157,7 @@ class MovePerception:
         """(m, 2) ground positions of everything detected along the move, frame by frame."""
         if not self.cache:
             return self._live_move(cell, action)
-        key = cell * self.grid.n_actions + action
+        key = cell * self._n_actions + action
         if self._table is not None:
             offsets, positions = self._table
             return positions[offsets[key]:offsets[key + 1]]
