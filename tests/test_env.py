@@ -205,6 +205,28 @@ def test_scenario_draws_wind_from_its_levels():
     assert seen == {-1.0, -0.5, 0.0, 0.5, 1.0}
 
 
+@pytest.mark.parametrize("overrides", [{}, {"wind.kind": "gusts"}])
+def test_drawn_winds_are_one_integers_draw_per_reset_from_the_seeded_generator(overrides):
+    """The env draws its wind levels in blocks; the levels are those of one
+    `integers(len(levels))` per reset from a generator seeded as Gymnasium seeds it, past a
+    block and across a seeded reset (gusts: each gust seed drawn after its level)."""
+    from gymnasium.utils import seeding
+
+    from windscout.env.survey import WIND_DRAWS
+
+    env = SurveyEnv("planar-5x5", overrides)
+    levels = env.cfg.wind.levels
+    for seed, resets in ((3, WIND_DRAWS + 5), (4, 10)):
+        rng, _ = seeding.np_random(seed)
+        want, got = [], []
+        for r in range(resets):
+            want.append(levels[int(rng.integers(len(levels)))])
+            if overrides:
+                rng.integers(2**63)
+            got.append(env.reset(seed=seed if r == 0 else None)[1]["wind_level"])
+        assert got == want
+
+
 def test_goals_relocate_every_100_episodes():
     env = SurveyEnv("exploration-630")
     layouts = []
@@ -318,7 +340,9 @@ def _random_balls(rng: np.random.Generator, size_m: tuple[float, float]):
 def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_layouts():
     """The fast table (vision.batch: pixel boxes only, compiled labelling) against the
     renderer and the detector on every distinct pose it holds, bit for bit, on random layouts;
-    the undecided poses (cv2's labelling order) are taken live and counted."""
+    the undecided poses (cv2's labelling order) are taken live and counted. Live vision
+    (cache=False: each move's frames through the batch when it is flown, a move with an
+    undecided frame rendered and read whole) reports the same."""
     from windscout.vision.batch import detect_poses
     from windscout.world.model import SurveyModel
     from windscout.world.perception import MovePerception
@@ -327,11 +351,12 @@ def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_l
         "exploration-630", {"world.size_cells": [6, 6], "world.altitudes_m": [30.0, 60.0, 90.0]}))
     grid, poses = model.grid, model.move_poses
     rng = np.random.default_rng(9)
-    decided = undecided = 0
+    decided = undecided = open_moves = 0
     for _ in range(10):
         balls = _random_balls(rng, grid.size_m)
         perception = MovePerception(grid, model.renderer, model.detector, balls,
                                     move_poses=poses)
+        flown = MovePerception(grid, model.renderer, model.detector, balls, cache=False)
         offsets, positions = perception.table()
         counts, found, open_ = detect_poses(model.renderer, model.detector, poses.unique_m,
                                             balls)
@@ -345,7 +370,9 @@ def test_the_batch_table_equals_live_render_and_detect_on_every_pose_of_random_l
             expected = np.concatenate(frames) if frames else np.zeros((0, 2))
             assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
             assert np.array_equal(perception.move(*divmod(move, grid.n_actions)), expected)
-    assert decided > 100 and undecided > 0  # both paths taken
+            assert np.array_equal(flown.move(*divmod(move, grid.n_actions)), expected)
+            open_moves += bool(open_[poses.frame_of[move][poses.frame_of[move] >= 0]].any())
+    assert decided > 100 and undecided > 0 and open_moves > 0  # both paths taken
 
 
 def test_a_detector_that_sees_the_background_falls_back_to_the_reference():
@@ -365,3 +392,18 @@ def test_a_detector_that_sees_the_background_falls_back_to_the_reference():
     for move in range(model.grid.n_cells * model.grid.n_actions):
         expected = live.move(*divmod(move, model.grid.n_actions))
         assert np.array_equal(positions[offsets[move]:offsets[move + 1]], expected)
+
+
+def test_a_live_move_below_the_top_of_a_ball_raises_the_renderers_error():
+    from windscout.vision import Balls
+    from windscout.world.model import SurveyModel
+    from windscout.world.perception import MovePerception
+
+    model = SurveyModel(windscout.load_scenario("planar-5x5"))
+    z = float(model.grid.centres_m[0, 2])
+    balls = Balls(np.array([[30.0, 30.0]]), np.array([z / 2.0]))  # top at the camera
+    for batch in (True, False):
+        live = MovePerception(model.grid, model.renderer, model.detector, balls, cache=False)
+        live.batch = batch
+        with pytest.raises(ValueError, match="above the top of every ball"):
+            live.move(0, E)

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from windscout.vision import Balls, ColourDetector, NumpyRenderer
-from windscout.vision.batch import batch_applies, detect_poses
+from windscout.vision.batch import PoseReader, batch_applies, detect_poses
 from windscout.world.grid import Grid
 
 _EMPTY = np.zeros((0, 2))
@@ -123,6 +123,8 @@ class MovePerception:
         self._empty_view: np.ndarray | None = None
         self._table: tuple[np.ndarray, np.ndarray] | None = None
         self._applies: bool | None = None
+        self._reader: PoseReader | None = None  # live moves' frames, read by the batch
+        self._n_actions = grid.n_actions  # read by every move (a property of the grid)
         if move_poses is not None and len(move_poses.fractions) != frames_per_move:
             raise ValueError(f"move_poses has {len(move_poses.fractions)} frames per move, "
                              f"not frames_per_move = {frames_per_move}; build it with the same")
@@ -155,7 +157,7 @@ class MovePerception:
         """(m, 2) ground positions of everything detected along the move, frame by frame."""
         if not self.cache:
             return self._live_move(cell, action)
-        key = cell * self.grid.n_actions + action
+        key = cell * self._n_actions + action
         if self._table is not None:
             offsets, positions = self._table
             return positions[offsets[key]:offsets[key + 1]]
@@ -197,12 +199,19 @@ class MovePerception:
     def _live_move(self, cell: int, action: int) -> np.ndarray:
         """`move` with every frame cast and read now: the move's frames in one batch (a
         frame the batch leaves undecided is rendered and detected whole)."""
-        if not (self.batch and self._batch_applies()):
+        if not (self.batch and self._reads_like_reference()):
             return self._detect_move(cell, action, self.frame_detections)
+        if self._reader is None:
+            self._reader = PoseReader(self.renderer, self.detector, self.balls)
+        grid = self.grid
+        found = self._reader.move(cell, action, grid.next_cell, grid.centres_m, self._fractions)
+        if found is not None:
+            return found
         poses = self.poses(cell, action)
-        if not len(poses):
-            return _EMPTY
-        counts, found, undecided = detect_poses(self.renderer, self.detector, poses, self.balls)
+        if not (poses[:, 2] > self._reader.floor_m).all():  # the renderer's error
+            return self._detect_move(cell, action, self.frame_detections)
+        # A frame the batch leaves undecided: every frame again, that one whole.
+        counts, found, undecided = self._reader.detect(poses)
         frames = [self.frame_detections(pose) if undecided[i] else found[i, :counts[i]]
                   for i, pose in enumerate(poses)]
         frames = [f for f in frames if len(f)]
@@ -214,6 +223,11 @@ class MovePerception:
         reference)."""
         if self.move_poses.min_height_m <= 2.0 * self.balls.max_radius_m:
             return False
+        return self._reads_like_reference()
+
+    def _reads_like_reference(self) -> bool:
+        """`batch_applies` for this renderer and detector, checked once (a live move checks
+        the height of its own poses, `PoseReader.move`)."""
         if self._applies is None:
             self._applies = batch_applies(self.renderer, self.detector)
         return self._applies
