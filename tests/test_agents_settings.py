@@ -66,7 +66,8 @@ def test_settings_are_frozen_and_dump_to_plain_data():
 
 
 def test_settings_of_older_files_still_load():
-    assert TrainSettings.from_dict(OLD_META) == TrainSettings(algo="sarsa", episodes=40, seed=5)
+    assert TrainSettings.from_dict(OLD_META) == TrainSettings(algo="sarsa", episodes=40, seed=5,
+                                                              checkpoint_every=500)
     older = {k: v for k, v in OLD_META.items() if k != "phase1_share"} | {"retired": 1}
     assert TrainSettings.from_dict(older).phase1_share == TrainSettings.default_of(
         "phase1_share")

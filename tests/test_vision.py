@@ -217,6 +217,19 @@ def test_default_colour_range_separates_the_palette():
     assert mask[0, 0] == 255 and mask.sum() == 255
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.tuples(*[st.integers(0, 255)] * 3),
+       st.tuples(*[st.integers(0, 255)] * 3))
+def test_colours_inside_is_the_mask_rule(seed, a, b):
+    # the numpy statement of the colour range (checks that must not load cv2) = cv2.inRange
+    lower = tuple(min(x, y) for x, y in zip(a, b))
+    upper = tuple(max(x, y) for x, y in zip(a, b))
+    detector = ColourDetector(CAMERA, lower, upper)
+    image = np.random.default_rng(seed).integers(0, 256, (144, 256, 3), dtype=np.uint8)
+    image[0, 0], image[0, 1] = lower, upper  # the bounds are inside
+    assert np.array_equal(detector.colours_inside(image), detector.mask(image) == 255)
+
+
 def test_min_area_and_8_connectivity():
     image = np.zeros((144, 256, 3), dtype=np.uint8)
     orange = Palette().ball_seg

@@ -84,8 +84,10 @@ class TrainSettings(BaseModel):
                           "env's own reward, nothing from the optimum)")
     engine: str = Field("compiled", description="compiled (numba over the world's tables) or "
                         "reference (drives the Gymnasium env; the same Q-table, slower)")
-    checkpoint_every: int = Field(500, description="checkpoint agent.npz every this many "
-                                  "episodes")
+    checkpoint_every: int = Field(5000, description="checkpoint agent.npz every this many "
+                                  "episodes (5000: about 0.1 s of compiled training, 15-25 s "
+                                  "of reference training on exploration-630; a checkpoint "
+                                  "costs about 70 ms)")
 
     def __init__(self, **data: Any) -> None:
         if data.get("state") == "found":

@@ -30,20 +30,17 @@ from windscout.vision.render import Balls, NumpyRenderer
 
 def batch_applies(renderer: NumpyRenderer, detector: ColourDetector) -> bool:
     """True when `detect_poses` gives what `detector.detect(renderer.segmentation(...))` gives:
-    the plain numpy renderer and colour detector on the same camera, the background detected
-    as nothing (checked once, for real) and the ball colour inside the detector's range."""
+    the plain numpy renderer and colour detector on the same camera, no pixel of the
+    background inside the detector's colour range (rendered once, for real) and the ball
+    colour inside it."""
     if type(renderer) is not NumpyRenderer or type(detector) is not ColourDetector:
         return False
     if detector.camera != renderer.camera:
         return False
-    pose = np.array([0.0, 0.0, 1.0])
-    background = renderer.segmentation(pose, Balls.empty())
-    if len(detector.detect(background, pose)):
+    background = renderer.segmentation(np.array([0.0, 0.0, 1.0]), Balls.empty())
+    if detector.colours_inside(background).any():
         return False
-    probe = background.copy()
-    probe[0, 0] = renderer.palette.ball_seg
-    mask = detector.mask(probe)
-    return bool(mask[0, 0] == 255)
+    return bool(detector.colours_inside(renderer.palette.ball_seg))
 
 
 def detect_poses(renderer: NumpyRenderer, detector: ColourDetector, poses_m: np.ndarray,

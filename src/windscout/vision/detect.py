@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-import cv2
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -113,8 +112,17 @@ class ColourDetector:
                 f"{segmentation.shape} {segmentation.dtype}; render it with the same camera"
             )
 
+    def colours_inside(self, rgb: ArrayLike) -> np.ndarray:
+        """For each RGB colour of `rgb` (..., 3) uint8, whether it lies inside the range: the
+        rule `mask` applies to every pixel (cv2.inRange, bounds included), in numpy, for
+        checks that should not load cv2."""
+        rgb = np.asarray(rgb)
+        return np.all((rgb >= self._lower) & (rgb <= self._upper), axis=-1)
+
     def mask(self, segmentation: np.ndarray) -> np.ndarray:
         """Pixels inside the colour range, (H, W) uint8 (255 inside, 0 outside): cv2.inRange."""
+        import cv2  # here, not at the top: most commands never detect (cv2 is 0.5 s, 30 MB)
+
         self._check_image(segmentation)
         return cv2.inRange(segmentation, self._lower, self._upper)
 
@@ -128,6 +136,8 @@ class ColourDetector:
         detections as `detect_reference` (which labels the whole image at once), listed band by
         band from the top.
         """
+        import cv2
+
         xyz = as_camera_xyz(camera_xyz)
         mask = self.mask(segmentation)
         points = cv2.findNonZero(mask)  # (u, v) of set pixels in raster order, None if empty
@@ -164,6 +174,8 @@ class ColourDetector:
 
     def _components(self, mask: np.ndarray, xyz: np.ndarray,
                     rotation: ArrayLike | None = None) -> Detections:
+        import cv2
+
         _n, _labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask, connectivity=self.connectivity, ltype=cv2.CV_32S
         )
@@ -173,6 +185,8 @@ class ColourDetector:
     def _detections(self, stats: np.ndarray, centroids: np.ndarray, xyz: np.ndarray,
                     rotation: ArrayLike | None = None) -> Detections:
         """Drop components under min_area_px; ground positions by the paper's formula."""
+        import cv2
+
         keep = stats[:, cv2.CC_STAT_AREA] >= self.min_area_px
         if not keep.all():
             if not keep.any():

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from windscout.vision.detect import Detections
 
-_FONT = cv2.FONT_HERSHEY_PLAIN
 _FONT_SCALE = 0.6
 
 
@@ -33,6 +31,8 @@ def draw_detections(
         raise ValueError(f"colour must be three integers in 0..255 (R, G, B), got {colour!r}")
     if isinstance(thickness, bool) or int(thickness) != thickness or thickness < 1:
         raise ValueError(f"thickness must be an integer >= 1 px, got {thickness!r}")
+    import cv2  # here, not at the top: importing windscout should not load cv2 (0.5 s)
+
     out = np.ascontiguousarray(scene).copy()
     rgb = tuple(int(c) for c in colour)  # cv2 writes the values as given: RGB stays RGB
     for i in range(len(detections)):
@@ -46,6 +46,9 @@ def draw_detections(
 
 def _put_label(image: np.ndarray, text: str, left: int, top: int, bottom: int,
                colour: tuple[int, ...]) -> None:
-    (_tw, th), _baseline = cv2.getTextSize(text, _FONT, _FONT_SCALE, 1)
+    import cv2
+
+    font = cv2.FONT_HERSHEY_PLAIN
+    (_tw, th), _baseline = cv2.getTextSize(text, font, _FONT_SCALE, 1)
     y = top - 2 if top - 2 - th >= 0 else bottom + 2 + th
-    cv2.putText(image, text, (max(left, 0), y), _FONT, _FONT_SCALE, colour, 1, cv2.LINE_8)
+    cv2.putText(image, text, (max(left, 0), y), font, _FONT_SCALE, colour, 1, cv2.LINE_8)

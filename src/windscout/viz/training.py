@@ -7,15 +7,15 @@ from pathlib import Path
 import pandas as pd
 
 from windscout.files import write_figure
-from windscout.viz._pyplot import pyplot
 
 
 def write_learning_curve(path: str | Path, records: pd.DataFrame, title: str = "") -> Path:
     """Return per episode (and its moving average), objects found and ε; the start of
     phase 2 marked. `records` are a run's episode records (`episodes.parquet`)."""
-    plt = pyplot()
-    fig, (ax_r, ax_d) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True,
-                                     constrained_layout=True)
+    from matplotlib.figure import Figure  # not pyplot: a file, never a window (0.3 s less)
+
+    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    ax_r, ax_d = fig.subplots(2, 1, sharex=True)
     n = len(records)
     if n:
         ep = records["episode"].to_numpy()
@@ -45,6 +45,4 @@ def write_learning_curve(path: str | Path, records: pd.DataFrame, title: str = "
     ax_d.set_ylabel("objects found")
     ax_d.set_xlabel("episode")
     ax_r.set_title(title or "learning curve")
-    path = write_figure(path, fig, dpi=110)
-    plt.close(fig)
-    return path
+    return write_figure(path, fig, dpi=110)
