@@ -19,6 +19,7 @@ import sys
 import time
 
 import numpy as np
+from numba import njit
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
 
@@ -74,6 +75,41 @@ def reference_rate(cfg, plan, budget_s: float) -> dict:
         episodes += 1
     dt = time.perf_counter() - t0
     return {"steps_per_s": steps / dt, "steps": steps, "episodes": episodes, "seconds": dt}
+
+
+@njit(cache=True, error_model="numpy")
+def _bare_td(q, next_cell, n_steps):
+    """The least a tabular TD step can do: the greedy action of the row (first maximum), a
+    Q-learning update toward -1 + its value, the move along `next_cell` (stay where it
+    leaves). No ε, no ties, no battery, no detections, no episode ends."""
+    n_actions = next_cell.shape[1]
+    cell = 0
+    for _ in range(n_steps):
+        row = q[cell * n_actions:(cell + 1) * n_actions]
+        best = row[0]
+        a = 0
+        for k in range(1, n_actions):
+            if row[k] > best:
+                best = row[k]
+                a = k
+        row[a] += 0.5 * (-1.0 + best - row[a])
+        dst = next_cell[cell, a]
+        cell = cell if dst < 0 else dst
+    return cell
+
+
+def floor_rate(next_cell: np.ndarray, n_steps: int = 5_000_000, repeats: int = 3) -> dict:
+    """Steps/s of `_bare_td` on this scenario's grid (a (cells x actions) table): a floor
+    for what any compiled tabular learner can reach on this machine."""
+    next_cell = np.ascontiguousarray(next_cell, np.int64)
+    _bare_td(np.zeros(next_cell.size), next_cell, 10)
+    best = 0.0
+    for _ in range(repeats):
+        q = np.zeros(next_cell.size)
+        t0 = time.perf_counter()
+        _bare_td(q, next_cell, n_steps)
+        best = max(best, n_steps / (time.perf_counter() - t0))
+    return {"steps_per_s": best}
 
 
 def frozenlake_rate(budget_s: float) -> dict:
@@ -134,6 +170,10 @@ def main() -> None:
         r = rates[algo]
         print(f"compiled {algo:>14}: {r['steps_per_s'] / 1e6:6.2f} M steps/s "
               f"({r['steps']} steps, {args.episodes} episodes in {r['seconds']:.3f} s)")
+    floor = floor_rate(model.next_cell)
+    print(f"floor: bare greedy TD step (no ε, no env): {floor['steps_per_s'] / 1e6:6.2f} M "
+          f"steps/s; compiled Q-learning is {rates['q']['steps_per_s'] / floor['steps_per_s']:.2f}x"
+          " of it")
     ref = reference_rate(cfg, plan, args.reference_seconds)
     print(f"reference            q: {ref['steps_per_s'] / 1e3:6.1f} k steps/s "
           f"({ref['steps']} steps, {ref['episodes']} episodes in {ref['seconds']:.1f} s)")
@@ -149,6 +189,7 @@ def main() -> None:
             "ratio": ratio,
             "compiled_steps_per_s_by_algo": {a: r["steps_per_s"] for a, r in rates.items()},
             "frozenlake_steps_per_s": fl["steps_per_s"],
+            "floor_steps_per_s": floor["steps_per_s"],
             "table_build_s": build_s,
             "layout_build_s": layout_s,
             "episodes": args.episodes,
