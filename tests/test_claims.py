@@ -186,3 +186,35 @@ def test_goals_visible_per_layer_follow_the_detector_area_rule():
     assert all(a >= b for a, b in zip(visible["share"], visible["share"][1:]))  # monotone
     fewer = visible_share(load_scenario("exploration-630", {"detector.min_area_px": 16}))
     assert all(f <= p for f, p in zip(fewer["share"], preset["share"]))
+
+
+def test_a_plan_that_misses_a_goal_counts_at_a_lower_bound_of_its_gap():
+    import pandas as pd
+
+    from windscout.experiments.paper import gap_bound
+
+    gaps = pd.DataFrame({"energy": [30.0, 100.0, 45.0], "opt_energy": [25.0, 25.0, 30.0],
+                         "gap_pct": [20.0, np.nan, np.nan]})  # found all / empty / stopped
+    np.testing.assert_allclose(gap_bound(gaps), [20.0, 300.0, 50.0])
+
+
+def test_the_found_state_variant_flies_the_certified_optimum():
+    """planar.yaml's variant found (the quick run's episodes): its greedy plan at w/Wmax -1
+    is within the report's tolerance of planners.optimum; the paper state's (150 episodes)
+    is not, as bench_quality measures."""
+    from windscout.experiments.cells import run_cell
+    from windscout.experiments.paper import GAP_TOLERANCE_PCT
+    from windscout.experiments.spec import cell_scenario, load_experiment
+    from windscout.planners.optimum import solve_optimum
+    from windscout.world.model import SurveyModel
+
+    exp = load_experiment("planar")
+    cells = {c.variant: c for c in exp.cells(quick=True) if c.wind == -1.0 and c.seed == 0}
+    opt = solve_optimum(SurveyModel(cell_scenario(cells["found"].as_dict())), -1.0, 0)
+    assert opt.proven
+    gap = {}
+    for variant in ("found", "episodic"):
+        (ro,) = [f for kind, f in run_cell(cells[variant].as_dict()).flights if kind == "eval"]
+        gap[variant] = (100 * (ro.energy / opt.rollout.energy - 1)
+                        if ro.termination == "all_found" else math.inf)
+    assert gap["found"] <= GAP_TOLERANCE_PCT < gap["episodic"]

@@ -103,6 +103,47 @@ def test_any_recorded_battery_is_drawn_as_recorded(moves, drops):
         plt.close(fig)
 
 
+def _there_and_back(cfg):
+    """A planar-5x5 flight east along the bottom row and back the same way."""
+    grid = Grid.from_config(cfg.world)
+    row = [grid.index((i, 0, 0)) for i in range(4)]
+    path = row + row[-2::-1]
+    return grid, Rollout(policy="rl", wind_level=0.0, layout=0, path=path,
+                         path_m=grid.centres_m[path].tolist(),
+                         battery_pct=list(np.linspace(100, 60, len(path))))
+
+
+def test_moves_over_one_segment_are_drawn_side_by_side(ax):
+    """The issue's "readable when several paths overlap": two planners flying the same
+    segment, and one planner flying it twice, draw parallel lines, not one line."""
+    from windscout.viz.maps import OFFSET_SPACING_CELLS
+
+    cfg = load_scenario("planar-5x5")
+    grid, ro = _there_and_back(cfg)
+    draw_map(ax, cfg, 0, 0.0, [("rl", ro, "-"), ("sweep", ro, "--")])
+    drawn = np.concatenate([np.asarray(lc.get_segments()) for lc in _path_lines(ax)])
+    lines = {}  # each segment's drawn copies by their sideways position (y: the row runs east)
+    for seg in drawn:
+        lines.setdefault(tuple(np.round(sorted(seg[:, 0]), 6)), []).append(seg[0, 1])
+    assert len(lines) == 3 and all(len(ys) == 4 for ys in lines.values())  # 2 paths x 2 ways
+    gap_m = OFFSET_SPACING_CELLS * min(grid.cell_m)
+    for ys in lines.values():  # four parallel lines one spacing apart, centred on the row
+        np.testing.assert_allclose(np.diff(sorted(ys)), gap_m)
+        assert np.mean(ys) == pytest.approx(grid.centres_m[0, 1])
+
+
+def test_every_move_of_a_short_path_has_a_direction_arrow(ax):
+    cfg = load_scenario("planar-5x5")
+    _, ro = _there_and_back(cfg)
+    draw_map(ax, cfg, 0, 0.0, [("rl", ro, "-")])
+    arrows = [t for t in ax.texts if getattr(t, "arrow_patch", None) is not None
+              and t.get_text() == ""]
+    heads = [np.asarray(a.xy) - np.asarray(a.xyann) for a in arrows]  # tip minus tail
+    assert len(heads) == len(ro.path) - 1
+    east = len(ro.path) // 2
+    assert all(h[0] > 0 for h in heads[:east]) and all(h[0] < 0 for h in heads[east:])
+
+
 @pytest.mark.parametrize("name", list(FLIGHTS))
 def test_balls_found_and_missed_follow_the_labels(flights, ax, name):
     cfg, ro = flights[name]

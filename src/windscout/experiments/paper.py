@@ -301,17 +301,9 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         note=CONVERGED.format(**crit) + f"; first {n_first} episodes of each arm; "
              "paired by seed: constant − episodic"))
 
-    rows = []
-    for w in sorted(winds):
-        g = gaps[np.isclose(gaps["wind_level"], w)]
-        rows.append([f"{w:+g}", estimate(per_unit(g, g["energy"])).text(1),
-                     estimate(per_unit(g, g["opt_energy"])).text(1),
-                     estimate(g["gap_pct"], cluster=g["seed"]).text(1),
-                     estimate(per_unit(g, g["steps"].astype(float))).text(1),
-                     estimate(per_unit(g, g["opt_steps"].astype(float))).text(1)])
-    sec.tables.append("Optimality gap of the learned greedy plans (energy % of a battery):\n\n"
-                      + _md_table(["w/Wmax", "RL energy", "optimum energy", "gap %", "RL moves",
-                                   "optimum moves"], rows))
+    found = table[table["variant"] == "found"]
+    _optimality_per_wind(sec, store, {"paper": gaps, "found": with_gap(
+        store, _flights(found, "eval")) if len(found) else None}, winds)
 
     cfg = _scenario(store, converged)
     panels = []
@@ -343,6 +335,63 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     sec.figures += _heatmaps(exp, converged, store, out, "planar")
     sec.figures += _camera_and_gif(exp, converged, store, out, high)
     return sec
+
+
+GAP_TOLERANCE_PCT = 5.0  # "optimal": within 5 % of the certified optimum's energy
+STATE_WORDS = {"paper": "the paper's state", "found": "found-set state, --state found"}
+
+
+def gap_bound(gaps: pd.DataFrame) -> pd.Series:
+    """Per flight of `with_gap(...)`: its gap % where it found every goal, else a lower
+    bound of it, the energy it spent above the optimum's (finishing the survey from where it
+    stopped costs at least that much; 100 % energy on an empty battery)."""
+    spent = 100.0 * (gaps["energy"] / gaps["opt_energy"] - 1.0)
+    return gaps["gap_pct"].where(gaps["gap_pct"].notna(), spent)
+
+
+def _optimality_per_wind(sec: Section, store: ResultStore, gaps: dict[str, pd.DataFrame | None],
+                         winds: list[float]) -> None:
+    """Claim rows "the RL path is optimal" per learner state and wind (the gap of each seed's
+    greedy plan to the certified optimum, 95 % CI over seeds, against GAP_TOLERANCE_PCT), and
+    the table of energies, gaps and moves beside the optimum's."""
+    header = ["w/Wmax", "optimum energy", "optimum moves"]
+    states = {k: g for k, g in gaps.items() if g is not None and len(g)}
+    for state in states:
+        header += [f"{state} state: energy", "gap %", "moves", "found all"]
+    rows = []
+    for w in sorted(winds):
+        first = next(iter(states.values()))
+        o = first[np.isclose(first["wind_level"], w)]
+        row = [f"{w:+g}", estimate(per_unit(o, o["opt_energy"])).text(1),
+               estimate(per_unit(o, o["opt_steps"].astype(float))).text(0)]
+        for state, frame in states.items():
+            g = frame[np.isclose(frame["wind_level"], w)]
+            if not len(g):
+                row += ["n/a"] * 4
+                continue
+            ok = g["gap_pct"].notna()
+            gap = estimate(per_unit(g, gap_bound(g)), bounds=(0, math.inf))
+            row += [estimate(per_unit(g, g["energy"])).text(1), gap.text(1),
+                    estimate(per_unit(g, g["steps"].astype(float))).text(1),
+                    f"{int(ok.sum())}/{len(g)}"]
+            proven = bool(g["opt_proven"].astype(bool).all())
+            sec.claims.append(Claim(
+                f"4.1-optimal-{state}-w{w:g}", "4.1", f"the RL planner's path is optimal at "
+                f"w/Wmax {w:+g} ({STATE_WORDS[state]}): its energy within "
+                f"{GAP_TOLERANCE_PCT:g} % of the optimum's", "optimal", gap, le(GAP_TOLERANCE_PCT),
+                "% above optimum",
+                detail=f"{int(ok.sum())} of {len(g)} greedy plans find every goal"
+                       + ("" if ok.all() else " (the others count at the energy they spent "
+                                              "above the optimum's: a lower bound)")
+                       + ("" if proven else "; optimum not proven"),
+                note="gap to planners.optimum (known goals) per seed; " + (
+                    "Q-table state: cell and wind" if state == "paper" else
+                    "planar.yaml's variant found: the state also holds the set of goals "
+                    "found, so a greedy plan can pass a cell twice")))
+        rows.append(row)
+    sec.tables.append("Optimality gap of the learned greedy plans (energy % of a battery; gap "
+                      "% above the certified optimum, a lower bound where a plan missed a "
+                      "goal), per learner state:\n\n" + _md_table(header, rows))
 
 
 def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
@@ -607,12 +656,43 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
         "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts); "
         "right, with goals the upper layers can see (the variant 3d-visible)."))
+    _convergence(sec, table, variants)
     if vis_rows:
         alts = visible_share(_scenario(store, table))["altitudes_m"]
         sec.tables.append("Share of goals the detector can see from each layer (ball centred "
                           "under the camera):\n\n" + _md_table(
                               ["variant", *[f"{a:g} m" for a in alts]], vis_rows))
     return sec
+
+
+ALTITUDE_CONVERGED = {"window": 50, "share": 0.5}  # item 6's criterion, as §4.2's
+
+
+def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None:
+    """Per variant of the 3-D table: how many seeds converged by `CONVERGED` (censored runs
+    as censored) within the episodes trained, a table beside the reward's rise time (the
+    convergence the §4.3 "slower" rows measure). A table, not claims: the paper claims
+    nothing about it; it says whether the runs trained long enough."""
+    rows = []
+    for variant in variants:
+        ep = _episodes(table[table["variant"] == variant])
+        if not len(ep):
+            continue
+        trained = int(ep["episode"].max()) + 1
+        conv = converged_at(ep, **ALTITUDE_CONVERGED)
+        cens = censored_summary(conv["episodes"], conv["censored"], trained)
+        share = found_all(ep).groupby(ep["seed"]).mean()
+        rise = rise_time(ep)
+        rows.append([variant, f"{trained}", f"{cens.n - cens.k} of {cens.n}", cens.text(0),
+                     estimate(share, bounds=(0, 1)).text(3),
+                     estimate(rise, bounds=(0, trained)).text(0)])
+    if rows:
+        sec.tables.append(
+            "Convergence of the 3-D table's runs (" + CONVERGED.format(**ALTITUDE_CONVERGED)
+            + "; the reward's rise: the episodes until the 10-episode mean reward first "
+            "reaches 80 % of the way to its final level):\n\n" + _md_table(
+                ["variant", "episodes trained", "seeds converged", "episodes to converge",
+                 "share of episodes finding all", "reward rise, episodes"], rows))
 
 
 def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
@@ -643,7 +723,9 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
         panels.append({"cfg": _scenario(store, f), "wind": float(r["wind"]),
                        "layout": int(r["layout"]),
                        "title": f"{variant}: {int(r['steps'])} moves, {int(r['detected'])}/"
-                                f"{int(r['goals'])} found (z1, z2: upper layers)",
+                                f"{int(r['goals'])} found"
+                                + (" (labels: the altitude where it changes)"
+                                   if variant == "3d" else ""),
                        "paths": [(f"{variant} greedy", store.flight(r), "-")]})
     sec.figures += paths_figure(panels, out / "altitude_paths",
                                "Greedy paths with and without altitude changes (altitude-3d)")
@@ -810,19 +892,22 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                  "(scale_to_sweep) is reported beside it in the variant one-battery-ours"))
         w = winds[-1]
         rl = _flights(one, "eval", wind=w, algo=algos[-1]).iloc[0]
-        paths = [("RL greedy", store.flight(rl), "-")]
+        flown = [(f"{ALGO_NAMES[algos[-1]]} greedy", rl, "-")]
         for kind, axis in sweeps[:2]:
             c = _flights(one, kind, wind=w, seed=rl["seed"]).iloc[0]
-            paths.append((f"sweep {axis}", store.flight(c), "--" if axis == "x" else ":"))
-        panel = {"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
-                 "title": f"w/Wmax {w:g}, layout {int(rl['seed'])}: {ALGO_NAMES[algos[-1]]} "
-                          f"finds {int(rl['detected_one_battery'])} in one battery",
-                 "paths": paths}
-        sec.figures += paths_figure([panel], out / "exploration_paths",
-                                   "One battery on the 630 m field")
+            flown.append((f"sweep {axis}", c, "--" if axis == "x" else ":"))
+        # one map per flight: three long flights over 441 cells on one map hide each other
+        panels = [{"cfg": cfg, "wind": w, "layout": int(r["layout"]),
+                   "title": f"{name}: {int(r['detected_one_battery'])}/{int(r['goals'])} "
+                            f"found in one battery, {int(r['steps'])} moves",
+                   "paths": [(name, store.flight(r), style)]} for name, r, style in flown]
+        sec.figures += paths_figure(panels, out / "exploration_paths",
+                                   f"One battery on the 630 m field, w/Wmax {w:g}, layout "
+                                   f"{int(rl['layout'])}")
         sec.captions["exploration_paths"] = (
-            "Ours: the RL greedy flight and the sweeps on one battery (arrows: direction of "
-            "flight). The paper shows no such figure.")
+            "Ours: the RL greedy flight and the sweeps along x and y on one battery, one map "
+            "each (arrows: direction of flight; colour: battery left). The paper shows no "
+            "such figure.")
     ours = table[table["variant"] == "one-battery-ours"]
     for algo in algos if len(ours) else ():
         for w in (0.5, 1.0):

@@ -24,4 +24,13 @@ variants:
   low-cr:
     overrides: {reward.detection: 25.0}
     options: {schedule: episodic, epsilon_init: 0.1}
+  # "the RL path is optimal" with a state that can represent an optimal plan: the set of
+  # goals found so far beside the cell (--state found, its own defaults: alpha 1, q_init 300,
+  # episodic ε from 0.5); 2 restarts, the one whose greedy flight earns most (the env's reward).
+  # Measured on planar-5x5, 5 winds x seeds 0-4: 10^5 episodes put all 25 plans within 0.1 %
+  # of the optimum (0.3 s a cell), 5x10^4 (quick) 24 of 25 within 5 % (0.1 s a cell).
+  found:
+    episodes: 100000
+    quick_episodes: 50000
+    options: {state: found, restarts: 2, coverage: false}
 quick: {seeds: 3, episodes: 100}

@@ -62,6 +62,9 @@ class Variant(_Spec):
     episodes: EpisodesOrNull = None
     options: dict[str, Any] = {}
     winds: list[float | None] | None = None  # its own wind levels (default: the experiment's)
+    # its episodes under --quick (default: the experiment's quick cap): a learner whose run
+    # is cheap but long (the found-set state: 10^5 episodes in a fraction of a second)
+    quick_episodes: EpisodesOrNull = None
 
     @field_validator("winds")
     @classmethod
@@ -169,7 +172,9 @@ class ExperimentConfig(_Spec):
         resolved: dict[tuple[str, int | None], str] = {}  # one scenario YAML per layout
         for name, v in variants.items():
             episodes = v.episodes or self.episodes
-            if quick and self.quick.episodes:
+            if quick and v.quick_episodes:
+                episodes = v.quick_episodes
+            elif quick and self.quick.episodes:
                 episodes = min(episodes, self.quick.episodes)
             options = {**self.options, **v.options}
             for algo in self.algorithms:
@@ -205,7 +210,8 @@ class ExperimentConfig(_Spec):
                 raise ConfigError(f"experiment {self.name}, variant {variant}: {exc}") from None
 
 
-TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
+TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins", "state",
+                 "restarts", "q_init")
 CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
                 "coverage_axes", "eval_winds"}
 COVERAGE_AXES = ("x", "y", "best")

@@ -3,9 +3,12 @@
 `draw_map(ax, cfg, layout, wind_level, paths)` draws on a matplotlib `ax` (metres, north up)
 the cell grid, the goal balls (filled where the paths' detector labels found them, hollow where
 they missed), the charger, the wind arrow with its speed and every path: a line coloured by the
-battery left (one 0–100 % scale for all paths; planners told apart by line style), arrows for
-the direction of flight, start and end markers and, on 3-D grids, the altitude (marker size
-and a label where the altitude changes). Every map figure is panels of it: `paths_figure` for
+battery left (one 0–100 % scale for all paths) inside an outline of the path's own colour and
+line style (planners told apart by both, named in the legend), an arrow on every move for the
+direction of flight (evenly spaced ones on long paths), start and end markers and, on 3-D grids,
+the altitude (marker size and a label where the altitude changes). Moves over the same segment
+(by several paths, or one path more than once, either way) are drawn side by side, not on top
+of each other (`segment_offsets`). Every map figure is panels of it: `paths_figure` for
 the report, `write_paths_figure` for `compare --png` and `coverage --png`.
 
 The drawer reads what a flight saved (`Rollout.path_m`, `battery_pct`, `labels_m`); it never
@@ -15,6 +18,7 @@ flies or trains.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -34,12 +38,14 @@ from windscout.world.rollout import Rollout
 
 BATTERY_CMAP = "plasma"
 PLANNER_STYLES = {"rl": "-", "coverage": "--", "lawnmower": ":"}  # line style per policy
-MAX_DIRECTION_ARROWS = 12  # per path: enough to read the direction, few enough to see the line
-PATH_OFFSET_CELLS = 0.05  # the n-th path of a panel is shifted n·this cell, so lines stay apart
+PATH_COLOURS = ("black", "tab:green", "deepskyblue", "0.55")  # outline of the n-th path
+MAX_DIRECTION_ARROWS = 40  # per path: one per move up to this, then evenly spaced
+MAX_ALTITUDE_LABELS = 8  # per path: "75 m" where the altitude changes, evenly spaced beyond
+# Moves over one segment drawn side by side: this far apart (cells), all within this band
+OFFSET_SPACING_CELLS, OFFSET_BAND_CELLS = 0.14, 0.6
 PANEL_WIDTH_IN = 5.2  # of which about 0.9 in goes to the y axis' ticks and label
 MARGIN_HEIGHT_IN = 2.1  # above and below a map: figure and panel titles, x axis, legend
 
-OUTLINE = (Stroke(linewidth=3.6, foreground="0.25"), Normal())
 LabelledPath = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
 
 
@@ -83,15 +89,23 @@ def draw_map(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
         share = None
     _draw_field(ax, cfg, grid, balls, share, wind_level)
     scale = battery_scale()
-    for n, (label, ro, style) in enumerate(paths):
-        _draw_path(ax, grid, ro, label, style, scale, PATH_OFFSET_CELLS * n * min(grid.cell_m))
+    for label, ro, _ in paths:
+        if len(np.asarray(ro.battery_pct)) != len(ro.path):
+            raise ValueError(f"path {label!r} has {len(ro.path)} cells but "
+                             f"{len(ro.battery_pct)} battery values; the rollout must record "
+                             "battery_pct at every path cell")
+    offsets = segment_offsets(grid, [ro.path for _, ro, _ in paths])
+    width = _line_width(grid)
+    for n, ((label, ro, style), shift) in enumerate(zip(paths, offsets)):
+        _draw_path(ax, grid, ro, label, style, scale, shift,
+                   PATH_COLOURS[n % len(PATH_COLOURS)], width)
     if grid.shape[2] > 1 and any(len(ro.path) for _, ro, _ in paths):
         for k, alt_m in enumerate(grid.altitudes_m):  # the marker size of each layer
-            ax.scatter([], [], s=_layer_size(k), c="0.6", edgecolors="k", linewidths=0.4,
+            ax.scatter([], [], s=_layer_size(k, grid), c="0.6", edgecolors="k", linewidths=0.4,
                        label=f"at {alt_m:.0f} m")
     if legend:
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=4,
-                  frameon=False)
+                  frameon=False, handlelength=3.2)  # long enough to show a line's style
     return scale
 
 
@@ -149,54 +163,105 @@ def _draw_wind(ax, cfg: ScenarioConfig, wind_level: float) -> None:
             fontsize=7, zorder=9, bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
 
 
-def _layer_size(k: int) -> float:
-    """Marker area of a path cell in altitude layer k: higher flies bigger."""
-    return 10.0 + 26.0 * k
+def _layer_size(k, grid: Grid):
+    """Marker area of a path cell in altitude layer k: higher flies bigger; smaller on fields
+    of many cells, so the markers of neighbouring cells do not cover each other."""
+    return (10.0 + 26.0 * np.asarray(k)) * min(1.0, 8.0 / max(grid.shape[:2]))
+
+
+def segment_offsets(grid: Grid, paths: Sequence[Sequence[int]]) -> list[np.ndarray]:
+    """Per path (cell indices), the sideways shift in metres ((n_moves, 2)) of each move, so
+    that the moves over one lateral segment — by several paths, or by one path more than
+    once, in either direction — lie side by side, OFFSET_SPACING_CELLS apart (closer where
+    many share it: all within OFFSET_BAND_CELLS), centred on the segment. A segment flown
+    once, and a climb or descent (no lateral move), is not shifted."""
+    cell_m = float(min(grid.cell_m))
+    lateral = [grid.cells[np.asarray(p, int)][:, :2] if len(p) else np.zeros((0, 2), int)
+               for p in paths]
+
+    def key(a, b) -> tuple:
+        return tuple(sorted((tuple(a), tuple(b))))
+
+    uses: Counter = Counter()
+    for ij in lateral:
+        for n in range(len(ij) - 1):
+            if (ij[n] != ij[n + 1]).any():
+                uses[key(ij[n], ij[n + 1])] += 1
+    seen: Counter = Counter()
+    out = []
+    for ij in lateral:
+        shift = np.zeros((max(len(ij) - 1, 0), 2))
+        for n in range(len(ij) - 1):
+            k = key(ij[n], ij[n + 1])
+            total = uses.get(k, 0)
+            if total < 2:
+                continue
+            a, b = (np.asarray(e, float) for e in k)  # one direction per segment, any path
+            d = (b - a) * np.asarray(grid.cell_m[:2])
+            normal = np.array([-d[1], d[0]]) / np.hypot(*d)
+            spacing = min(OFFSET_SPACING_CELLS, OFFSET_BAND_CELLS / (total - 1)) * cell_m
+            shift[n] = normal * spacing * (seen[k] - (total - 1) / 2)
+            seen[k] += 1
+        out.append(shift)
+    return out
+
+
+def _line_width(grid: Grid) -> float:
+    """Line width (points) of a path: thinner on fields of many cells, so lines side by side
+    stay apart."""
+    return float(np.clip(16.0 / max(grid.shape[:2]), 0.9, 2.5))
 
 
 def _draw_path(ax, grid: Grid, ro: Rollout, label: str, style: str, scale: ScalarMappable,
-               offset_m: float) -> None:
-    """One flight: battery-coloured segments, direction arrows, start and end, altitudes."""
+               shift_m: np.ndarray, colour, width: float) -> None:
+    """One flight: battery-coloured moves in the path's outline `colour` (each shifted by its
+    row of `shift_m`), direction arrows, start and end, altitudes."""
     cells = np.asarray(ro.path, int)
     battery = np.asarray(ro.battery_pct, float)
-    if len(battery) != len(cells):
-        raise ValueError(f"path {label!r} has {len(cells)} cells but {len(battery)} battery "
-                         "values; the rollout must record battery_pct at every path cell")
     xy = (np.asarray(ro.path_m, float).reshape(-1, 3)[:, :2] if len(ro.path_m)
-          else grid.centres_m[cells, :2]) + offset_m
-    ax.plot([], [], color="0.3", lw=2, ls=style, label=label)  # legend: the planner's style
+          else grid.centres_m[cells, :2])
+    outline = (Stroke(linewidth=width + 2.4, foreground=colour), Normal())
+    ax.plot([], [], color=colour, lw=width + 2.4, ls=style, label=label)  # the legend's key
     if not len(xy):
         return
     if len(xy) > 1:
-        lc = LineCollection(np.stack([xy[:-1], xy[1:]], axis=1), cmap=scale.get_cmap(),
-                            norm=scale.norm, lw=2.5, linestyles=style, zorder=3,
-                            path_effects=OUTLINE)  # so the pale full-battery end shows on white
+        segments = np.stack([xy[:-1], xy[1:]], axis=1) + shift_m[:, None, :]
+        lc = LineCollection(segments, cmap=scale.get_cmap(), norm=scale.norm, lw=width,
+                            linestyles=style, zorder=3, path_effects=outline)
         lc.set_array(battery[1:])  # a move is coloured by the battery left on arriving
         ax.add_collection(lc)
-        _draw_directions(ax, xy, battery[1:], scale)
+        _draw_directions(ax, segments, battery[1:], scale, colour)
     if grid.shape[2] > 1:
         layers = grid.cells[cells, 2]
-        ax.scatter(xy[:, 0], xy[:, 1], s=_layer_size(layers), c=battery, cmap=scale.get_cmap(),
-                   norm=scale.norm, edgecolors="k", linewidths=0.4, zorder=4)
+        ax.scatter(xy[:, 0], xy[:, 1], s=_layer_size(layers, grid), c=battery,
+                   cmap=scale.get_cmap(), norm=scale.norm, edgecolors=colour, linewidths=0.5,
+                   zorder=4)
         changed = np.flatnonzero(np.diff(layers, prepend=0))  # where the altitude changes
-        for n in changed:
-            ax.annotate(f"{grid.altitudes_m[layers[n]]:.0f} m", xy[n], xytext=(4, 4),
-                        textcoords="offset points", fontsize=6, zorder=8)
+        labelled: set[tuple] = set()
+        for n in changed[:: max(1, math.ceil(len(changed) / MAX_ALTITUDE_LABELS))]:
+            where = (int(cells[n]), int(layers[n]))
+            if where not in labelled:  # one label per cell and altitude
+                labelled.add(where)
+                ax.annotate(f"{grid.altitudes_m[layers[n]]:.0f} m", xy[n], xytext=(4, 4),
+                            textcoords="offset points", fontsize=6, zorder=8,
+                            bbox={"fc": "white", "ec": "none", "alpha": 0.7, "pad": 0.5})
     ax.scatter(*xy[0], marker="^", s=70, c="k", zorder=7,
                label="start" if "start" not in _legend_labels(ax) else None)
-    ax.scatter(*xy[-1], marker="X", s=80, c="w", edgecolors="k", zorder=7,
+    ax.scatter(*xy[-1], marker="X", s=80, c="w", edgecolors=colour, zorder=7,
                label="end" if "end" not in _legend_labels(ax) else None)
 
 
-def _draw_directions(ax, xy: np.ndarray, battery_pct: np.ndarray,
-                     scale: ScalarMappable) -> None:
-    """Arrow heads at the middle of evenly spaced lateral moves, coloured like the move."""
-    moves = np.flatnonzero(np.hypot(*np.diff(xy, axis=0).T) > 1e-9)  # up/down moves: none
+def _draw_directions(ax, segments: np.ndarray, battery_pct: np.ndarray,
+                     scale: ScalarMappable, colour) -> None:
+    """An arrow head at the middle of every lateral move (evenly spaced ones beyond
+    MAX_DIRECTION_ARROWS), coloured like the move, edged in the path's colour."""
+    d = segments[:, 1] - segments[:, 0]
+    moves = np.flatnonzero(np.hypot(*d.T) > 1e-9)  # up/down moves: none
     for n in moves[:: max(1, math.ceil(len(moves) / MAX_DIRECTION_ARROWS))]:
-        mid, step = 0.5 * (xy[n] + xy[n + 1]), 0.08 * (xy[n + 1] - xy[n])
+        mid, step = segments[n].mean(axis=0), 0.08 * d[n]
         ax.annotate("", xy=mid + step, xytext=mid - step, zorder=5,
                     arrowprops={"arrowstyle": "-|>", "fc": scale.to_rgba(battery_pct[n]),
-                                "ec": "k", "lw": 0.5, "mutation_scale": 16})
+                                "ec": colour, "lw": 0.6, "mutation_scale": 14})
 
 
 def _legend_labels(ax) -> list[str]:
@@ -228,8 +293,9 @@ def paths_figure(panels: Sequence[dict], path: str | Path, title: str) -> list[P
     (its suffix replaced); returns both paths."""
     fig = map_figure(panels, title)
     path = Path(path)
-    out = [write_figure(path.with_suffix(".png"), fig, dpi=110),
-           write_figure(path.with_suffix(".svg"), fig)]
+    # tight: a legend of many entries (3-D layers, several paths) may reach below the margin
+    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
+           write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
     pyplot().close(fig)
     return out
 
@@ -245,6 +311,6 @@ def write_paths_figure(path: str | Path, cfg: ScenarioConfig, rollouts: Sequence
                          f"{ro.flight_time_s:.0f} s, {ro.termination}")}
               for ro in rollouts]
     fig = map_figure(panels, title)
-    path = write_figure(path, fig, dpi=110)
+    path = write_figure(path, fig, dpi=110, bbox_inches="tight")
     pyplot().close(fig)
     return path
