@@ -199,9 +199,9 @@ def test_a_plan_that_misses_a_goal_counts_at_a_lower_bound_of_its_gap():
 
 
 def test_the_found_state_variant_flies_the_certified_optimum():
-    """planar.yaml's variant found (the quick run's episodes): its greedy plan at w/Wmax -1
-    is within the report's tolerance of planners.optimum; the paper state's (150 episodes)
-    is not, as bench_quality measures."""
+    """planar.yaml's variant found (one agent over all winds, the quick run's episodes): its
+    greedy plan at w/Wmax -1 is within the report's tolerance of planners.optimum; the
+    paper state's (the episodic arm) is not, as bench_quality measures."""
     from windscout.experiments.cells import run_cell
     from windscout.experiments.paper import GAP_TOLERANCE_PCT
     from windscout.experiments.spec import cell_scenario, load_experiment
@@ -209,12 +209,14 @@ def test_the_found_state_variant_flies_the_certified_optimum():
     from windscout.world.model import SurveyModel
 
     exp = load_experiment("planar")
-    cells = {c.variant: c for c in exp.cells(quick=True) if c.wind == -1.0 and c.seed == 0}
+    cells = {c.variant: c for c in exp.cells(quick=True)
+             if c.wind in (-1.0, None) and c.seed == 0}
     opt = solve_optimum(SurveyModel(cell_scenario(cells["found"].as_dict())), -1.0, 0)
     assert opt.proven
     gap = {}
     for variant in ("found", "episodic"):
-        (ro,) = [f for kind, f in run_cell(cells[variant].as_dict()).flights if kind == "eval"]
+        (ro,) = [f for kind, f in run_cell(cells[variant].as_dict()).flights
+                 if kind == "eval" and f.wind_level == -1.0]
         gap[variant] = (100 * (ro.energy / opt.rollout.energy - 1)
                         if ro.termination == "all_found" else math.inf)
     assert gap["found"] <= GAP_TOLERANCE_PCT < gap["episodic"]

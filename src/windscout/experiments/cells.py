@@ -5,7 +5,8 @@ coverage sweep through the real environment (live perception).
 trained agent and every flight as a full rollout record — which the runner saves beside the
 rows (`store.ResultStore`) so that analyses and figures never train or fly again.
 
-Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight) or
+Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight; with the
+option `episode_rows: false` the episode rows are left out) or
 "coverage" (the sweep along `coverage_axis`; with the option `coverage_axes` also
 "coverage:<axis>" per further axis, "x", "y" or "best"), with the same metric columns where
 they apply. Paths are JSON lists
@@ -64,6 +65,8 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
     episodes = result.records.copy()
     episodes["record"] = "episode"
     layout = int(episodes["layout"].iloc[-1]) if len(episodes) else 0
+    if not options.get("episode_rows", True):  # a long, cheap run read by its flights only
+        episodes = episodes.iloc[:0]
     levels = [spec["wind"]] if spec["wind"] is not None else list(
         options.get("eval_winds", cfg.wind.levels))
     charger = -1

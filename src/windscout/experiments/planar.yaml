@@ -25,12 +25,16 @@ variants:
     overrides: {reward.detection: 25.0}
     options: {schedule: episodic, epsilon_init: 0.1}
   # "the RL path is optimal" with a state that can represent an optimal plan: the set of
-  # goals found so far beside the cell (--state found, its own defaults: alpha 1, q_init 300,
-  # episodic ε from 0.5); 2 restarts, the one whose greedy flight earns most (the env's reward).
-  # Measured on planar-5x5, 5 winds x seeds 0-4: 10^5 episodes put all 25 plans within 0.1 %
-  # of the optimum (0.3 s a cell), 5x10^4 (quick) 24 of 25 within 5 % (0.1 s a cell).
+  # goals found so far beside the cell and wind (--state found, its own defaults: alpha 1,
+  # q_init 300, episodic ε from 0.5); one agent per seed over all five winds (one cell, not
+  # five), flown greedily at each; 2 restarts, kept: the greedy flights' higher return.
+  # Measured (planar-5x5, seeds 0-2): 2.5x10^5 episodes put 14 of 15 plans within 0.1 % of
+  # the optimum and the 15th at 4.4 %, 0.6-0.9 s a cell.
   found:
-    episodes: 100000
-    quick_episodes: 50000
-    options: {state: found, restarts: 2, coverage: false}
+    winds: [null]
+    episodes: 250000
+    quick_episodes: 250000
+    # the flights only: 10^5 episode rows a cell would be most of the results table
+    options: {state: found, restarts: 2, coverage: false, episode_rows: false,
+              eval_winds: [-1.0, -0.5, 0.0, 0.5, 1.0]}
 quick: {seeds: 3, episodes: 100}
