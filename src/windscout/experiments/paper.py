@@ -333,7 +333,17 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     sec.tables.append(_md_table(["w/Wmax", "planner", "balls found", "energy %", "moves",
                                  "flight time s"], rows))
     sec.figures += _heatmaps(exp, converged, store, out, "planar")
+    sec.captions["planar_policy"] = (
+        "The paper shows no Q-table. Ours: max Q and the greedy action per cell and wind of "
+        "the saved agents of one seed (the episodic arm), one agent per wind it trained at.")
     sec.figures += _camera_and_gif(exp, converged, store, out, high)
+    sec.captions["planar_camera"] = (
+        "Paper (Simulation): the Unreal Engine view with the detections on the image stream. "
+        "Ours: the renderer's segmentation, depth and scene streams above a ball, with the "
+        "detector's boxes.")
+    sec.captions["planar_flight"] = (
+        "Paper (Simulation, its demo video): a flight in the simulator. Ours: the greedy "
+        "flight of the first seed at the highest wind, map and camera, one frame a move.")
     return sec
 
 
@@ -578,6 +588,10 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     if panels:
         sec.figures += paths_figure(panels, out / "sparse_paths",
                                    "Greedy paths at w/Wmax = +0.5 (charger: blue square)")
+        sec.captions["sparse_paths"] = (
+            "Paper (§4.2, text): at Wmax/2 SARSA's path visits the charger, Q-learning's "
+            "reaches goal 2 without recharging. Ours: the saved greedy flight of the first seed "
+            "of each algorithm (arrows: direction of flight; colour: battery left).")
     return sec
 
 
@@ -733,6 +747,9 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
         "Paper (3Dmovement): 5 steps with altitude changes against 7 planar. Ours: the saved "
         "greedy flights of the first seed, arrows give the direction of flight.")
     sec.figures += _heatmaps(exp, table, store, out, "altitude3d")
+    sec.captions["altitude3d_policy"] = (
+        "The paper shows no Q-table. Ours: max Q and the greedy action per altitude layer "
+        "(rows) of the saved 3-D agent of one seed; ↑/↓: climb or descend.")
     return sec
 
 
