@@ -93,6 +93,14 @@ def _publish(sec: Section, fig, out: Path, name: str, caption: str) -> None:
     sec.figures += save(fig, out / name)
     sec.captions[name] = caption
 
+def _publish_paths(sec: Section, panels: list[dict], out: Path, name: str, title: str,
+                   caption: str) -> None:
+    """The map figure of `panels` (`viz.paths_figure`) saved as out/name into the section,
+    with its caption."""
+    sec.figures += paths_figure(panels, out / name, title)
+    sec.captions[name] = caption
+
+
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -315,12 +323,12 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                                 f"sweep {sw['steps']} moves, {sw['energy']:.0f} %",
                        "paths": [("RL greedy", store.flight(rl), "-"),
                                  ("coverage sweep", store.flight(sw), "--")]})
-    sec.figures += paths_figure(panels, out / "planar_paths",
-                               "The RL planner's path against the complete-coverage sweep")
-    sec.captions["planar_paths"] = (
-        "Paper (OptimumvsNaive): the RL path against the complete-coverage sweep, wind along x "
-        "(left) and none (right). Ours: the saved greedy and sweep flights of the first seed, "
-        "arrows give the direction of flight.")
+    _publish_paths(sec, panels, out, "planar_paths",
+                   "The RL planner's path against the complete-coverage sweep", (
+                       "Paper (OptimumvsNaive): the RL path against the complete-coverage "
+                       "sweep, wind along x (left) and none (right). Ours: the saved greedy "
+                       "and sweep flights of the first seed, arrows give the direction of "
+                       "flight."))
     rows = []
     for w in sorted(winds):
         for rec in ("eval", "coverage"):
@@ -586,12 +594,12 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                            "title": f"{ALGO_NAMES[algo]}, seed {int(r['seed'])}",
                            "paths": [(f"{ALGO_NAMES[algo]} greedy", store.flight(r), "-")]})
     if panels:
-        sec.figures += paths_figure(panels, out / "sparse_paths",
-                                   "Greedy paths at w/Wmax = +0.5 (charger: blue square)")
-        sec.captions["sparse_paths"] = (
-            "Paper (§4.2, text): at Wmax/2 SARSA's path visits the charger, Q-learning's "
-            "reaches goal 2 without recharging. Ours: the saved greedy flight of the first seed "
-            "of each algorithm (arrows: direction of flight; colour: battery left).")
+        _publish_paths(sec, panels, out, "sparse_paths",
+                       "Greedy paths at w/Wmax = +0.5 (charger: blue square)", (
+                           "Paper (§4.2, text): at Wmax/2 SARSA's path visits the charger, "
+                           "Q-learning's reaches goal 2 without recharging. Ours: the saved "
+                           "greedy flight of the first seed of each algorithm (arrows: "
+                           "direction of flight; colour: battery left)."))
     return sec
 
 
@@ -741,11 +749,11 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
                                 + (" (labels: the altitude where it changes)"
                                    if variant == "3d" else ""),
                        "paths": [(f"{variant} greedy", store.flight(r), "-")]})
-    sec.figures += paths_figure(panels, out / "altitude_paths",
-                               "Greedy paths with and without altitude changes (altitude-3d)")
-    sec.captions["altitude_paths"] = (
-        "Paper (3Dmovement): 5 steps with altitude changes against 7 planar. Ours: the saved "
-        "greedy flights of the first seed, arrows give the direction of flight.")
+    _publish_paths(sec, panels, out, "altitude_paths",
+                   "Greedy paths with and without altitude changes (altitude-3d)", (
+                       "Paper (3Dmovement): 5 steps with altitude changes against 7 planar. "
+                       "Ours: the saved greedy flights of the first seed, arrows give the "
+                       "direction of flight."))
     sec.figures += _heatmaps(exp, table, store, out, "altitude3d")
     sec.captions["altitude3d_policy"] = (
         "The paper shows no Q-table. Ours: max Q and the greedy action per altitude layer "
@@ -918,13 +926,12 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                    "title": f"{name}: {int(r['detected_one_battery'])}/{int(r['goals'])} "
                             f"found in one battery, {int(r['steps'])} moves",
                    "paths": [(name, store.flight(r), style)]} for name, r, style in flown]
-        sec.figures += paths_figure(panels, out / "exploration_paths",
-                                   f"One battery on the 630 m field, w/Wmax {w:g}, layout "
-                                   f"{int(rl['layout'])}")
-        sec.captions["exploration_paths"] = (
-            "Ours: the RL greedy flight and the sweeps along x and y on one battery, one map "
-            "each (arrows: direction of flight; colour: battery left). The paper shows no "
-            "such figure.")
+        _publish_paths(sec, panels, out, "exploration_paths",
+                       f"One battery on the 630 m field, w/Wmax {w:g}, layout "
+                       f"{int(rl['layout'])}", (
+                           "Ours: the RL greedy flight and the sweeps along x and y on one "
+                           "battery, one map each (arrows: direction of flight; colour: battery "
+                           "left). The paper shows no such figure."))
     ours = table[table["variant"] == "one-battery-ours"]
     for algo in algos if len(ours) else ():
         for w in (0.5, 1.0):
