@@ -7,12 +7,6 @@
 # "visible" goals (radii 0.5-1.2 m: 100/100/96/77/58 %), so that climbing trades a wider view
 # for fewer detections, the trade-off the paper describes.
 # Design: 10 seeds x 1 layout each, paired across 3-D and planar.
-# Episodes: by the convergence criterion of §4.2 (half of 50 consecutive training episodes
-# find every goal; the report's convergence table) none of these runs converges, and more
-# episodes do not help: measured on seed 0 (3d, 3d-visible, planar), 1000, 5000 and 20000
-# episodes, no training episode finds all 10 goals; goals move every 100 episodes and the
-# table's state holds no goal, so it cannot learn where they are. 20000 episodes cost 6-7 s
-# a 3-D cell against 1.1 s planar; not worth it for a criterion no run reaches.
 name: altitude
 title: "§4.3 3-D against planar exploration on the 630 m field"
 claim: "Operating in 3-D gives higher rewards (more objects per battery) but converges slower."
@@ -21,6 +15,12 @@ scenario: exploration-630
 algorithms: [q]
 winds: [null]
 seeds: 10
+# Episodes: by the convergence criterion of §4.2 (half of 50 consecutive training episodes
+# find every goal; the report's convergence table) none of these runs converges, and more
+# episodes do not help: measured on seed 0 (3d, 3d-visible, planar), 1000, 5000 and 20000
+# episodes, no training episode finds all 10 goals; goals move every 100 episodes and the
+# table's state holds no goal, so it cannot learn where they are. 20000 episodes cost 6-7 s
+# a 3-D cell against 1.1 s planar; not worth it for a criterion no run reaches.
 episodes: 1000
 options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, layout_seed_from_seed: true}
 variants:
