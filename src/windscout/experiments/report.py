@@ -33,8 +33,9 @@ class Claim:
 
     `detail` adds context to our number (the two means of a ratio, the ceiling); `note` says
     why a verdict may differ from the paper's; `censored` (a `stats.Censored`) replaces the
-    interval for durations some runs never reached: such a row is inconclusive unless every
-    run is censored beyond the claim's whole range (then contradicted)."""
+    interval for durations some runs never reached: such a row is inconclusive (a mean with
+    censored runs in it has no upper bound, and the row's test is often of another quantity
+    built from the durations: a ratio, a difference)."""
 
     id: str
     section: str
