@@ -220,3 +220,19 @@ def test_the_found_state_variant_flies_the_certified_optimum():
         gap[variant] = (100 * (ro.energy / opt.rollout.energy - 1)
                         if ro.termination == "all_found" else math.inf)
     assert gap["found"] <= GAP_TOLERANCE_PCT < gap["episodic"]
+
+
+def test_settled_at_known_curves():
+    # A reward that rises for three 100-episode windows and then stays flat settles after
+    # 300 episodes; one still rising at the end is censored at its length.
+    import pandas as pd
+
+    from windscout.experiments.paper import settled_at
+
+    flat_after = np.repeat([0.0, 50.0, 80.0] + [100.0] * 7, 100)
+    rising = np.repeat(np.linspace(0.0, 100.0, 10), 100)
+    rows = pd.DataFrame({"seed": np.repeat([0, 1], 1000), "episode": np.tile(np.arange(1000), 2),
+                         "return": np.concatenate([flat_after, rising])})
+    out = settled_at(rows, window=100, tolerance=0.1).set_index("seed")
+    assert out.loc[0, "episodes"] == 300 and not out.loc[0, "censored"]
+    assert out.loc[1, "censored"] and out.loc[1, "episodes"] == 1000

@@ -141,6 +141,32 @@ def converged_at(episodes: pd.DataFrame, window: int = 50, share: float = 0.5,
     return pd.DataFrame(out, columns=["algo", "seed", "censored", "episodes"])
 
 
+SETTLED = ("settled: the first episode from which every {window}-episode mean reward stays "
+           "within {tolerance:.0%} of the curve's range (largest minus smallest "
+           "{window}-episode mean) of the last one; a run that settles only in its last two "
+           "windows is censored at its length (it may still be changing)")
+
+
+def settled_at(episodes: pd.DataFrame, window: int = 100, tolerance: float = 0.1
+               ) -> pd.DataFrame:
+    """Per seed: the episodes until the reward settles by `SETTLED` (a convergence criterion
+    that needs no goal to be found, for runs whose goals relocate), and whether the run is
+    censored."""
+    out = []
+    for seed, g in episodes.groupby("seed"):
+        r = g.sort_values("episode")["return"].to_numpy()
+        n = len(r) // window
+        j = n  # the first window of the settled tail
+        if n >= 3:
+            means = r[len(r) - n * window:].reshape(n, window).mean(axis=1)
+            off = np.flatnonzero(np.abs(means - means[-1])
+                                 > tolerance * (means.max() - means.min()))
+            j = int(off[-1]) + 1 if len(off) else 0
+        out.append({"seed": seed, "censored": j >= n - 2,
+                    "episodes": float(len(r) if j >= n - 2 else len(r) - (n - j) * window)})
+    return pd.DataFrame(out, columns=["seed", "censored", "episodes"])
+
+
 def rise_time(episodes: pd.DataFrame, window: int = 10, fraction: float = 0.8) -> pd.Series:
     """Per seed: the first episode whose `window`-episode mean reward has risen `fraction` of
     the way from the first window to the final level (mean of the last 10 % of windows)."""
@@ -688,6 +714,7 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
 
 
 ALTITUDE_CONVERGED = {"window": 50, "share": 0.5}  # item 6's criterion, as §4.2's
+ALTITUDE_SETTLED = {"window": 100, "tolerance": 0.1}  # one block of relocated goals a window
 
 
 def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None:
@@ -705,16 +732,25 @@ def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None
         cens = censored_summary(conv["episodes"], conv["censored"], trained)
         share = found_all(ep).groupby(ep["seed"]).mean()
         rise = rise_time(ep)
+        st = settled_at(ep, **ALTITUDE_SETTLED)
+        settled = censored_summary(st["episodes"], st["censored"], trained)
         rows.append([variant, f"{trained}", f"{cens.n - cens.k} of {cens.n}", cens.text(0),
                      estimate(share, bounds=(0, 1)).text(3),
+                     f"{settled.n - settled.k} of {settled.n}", settled.text(0),
                      estimate(rise, bounds=(0, trained)).text(0)])
     if rows:
         sec.tables.append(
             "Convergence of the 3-D table's runs (" + CONVERGED.format(**ALTITUDE_CONVERGED)
-            + "; the reward's rise: the episodes until the 10-episode mean reward first "
-            "reaches 80 % of the way to its final level):\n\n" + _md_table(
+            + "; " + SETTLED.format(**ALTITUDE_SETTLED) + "; the reward's rise: the episodes "
+            "until the 10-episode mean reward first reaches 80 % of the way to its final "
+            "level). The goals relocate every 100 episodes and the paper's state holds none "
+            "of them, so each 100-episode block is a new problem: a run that neither "
+            "converges nor settles is the design's, not a matter of training longer (measured: "
+            "5000 episodes of 3d on seeds 0 and 1 neither converge nor settle, and no "
+            "episode of 20000 on seed 0 finds every goal).\n\n" + _md_table(
                 ["variant", "episodes trained", "seeds converged", "episodes to converge",
-                 "share of episodes finding all", "reward rise, episodes"], rows))
+                 "share of episodes finding all", "seeds settled", "episodes to settle",
+                 "reward rise, episodes"], rows))
 
 
 def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
