@@ -59,24 +59,49 @@ def run_bench(name: str, extra: list[str], quiet: bool) -> dict:
     return json.loads(lines[-1])
 
 
+def _pss_private_mb(pid: int) -> tuple[float, float] | None:
+    """(PSS, private) MB of a running process, from /proc/PID/smaps_rollup (None if gone)."""
+    try:
+        text = Path(f"/proc/{pid}/smaps_rollup").read_text()
+    except OSError:
+        return None
+    kb = {k: int(v.split()[0]) for k, v in (ln.split(":", 1) for ln in text.splitlines()[1:])}
+    return kb["Pss"] / 1024, (kb["Private_Clean"] + kb["Private_Dirty"]) / 1024
+
+
 def time_train(runs: int = 3) -> dict:
-    """Wall seconds and peak RSS (MB) of the train command, run `runs` times in a row."""
+    """Wall seconds and peak RSS (MB) of the train command, run `runs` times in a row; and
+    the peak PSS and private memory, sampled every 20 ms while it runs (RSS counts every
+    page of the shared libraries it maps, numba's LLVM alone about 120 MB, which other
+    processes share; PSS divides those pages among their users, private counts none)."""
     exe = Path(sys.executable).with_name("windscout")
-    walls, peaks = [], []
+    walls, peaks, pss, private = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(runs):
             start = time.perf_counter()
             proc = subprocess.Popen([str(exe), *TRAIN_ARGS, "--out", f"{tmp}/run{k}"],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-            _, status, usage = os.wait4(proc.pid, 0)
+            top = (0.0, 0.0)
+            while True:  # sampling costs the child nothing measurable
+                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+                if pid:
+                    break
+                now = _pss_private_mb(proc.pid)
+                if now is not None:
+                    top = (max(top[0], now[0]), max(top[1], now[1]))
+                time.sleep(0.02)
             walls.append(time.perf_counter() - start)
             peaks.append(usage.ru_maxrss / 1024)  # kB on Linux
+            pss.append(top[0])
+            private.append(top[1])
             if os.waitstatus_to_exitcode(status) != 0:
                 raise SystemExit(f"windscout {' '.join(TRAIN_ARGS)} failed: "
                                  f"{proc.stderr.read().decode()[-500:]}")
     warm = min(range(1, runs), key=walls.__getitem__)
     return {"first_s": walls[0], "first_mb": peaks[0], "warm_s": walls[warm],
-            "warm_mb": peaks[warm], "walls_s": walls, "peaks_mb": peaks}
+            "warm_mb": peaks[warm], "warm_pss_mb": pss[warm],
+            "warm_private_mb": private[warm], "walls_s": walls, "peaks_mb": peaks,
+            "pss_mb": pss, "private_mb": private}
 
 
 def row(figure: str, value: float, unit: str, reference: str = "", ref_value: float | None = None,
@@ -100,11 +125,20 @@ def summary_rows(runs: dict) -> list[dict]:
             rows.append(row(f"compiled learner {algo}", rate / 1e6, "M steps/s",
                             "reference engine", t["reference_steps_per_s"] / 1e6,
                             ">= 30 M steps/s", rate >= 30e6))
+        if "floor_steps_per_s" in t:
+            rows.append(row("  floor: bare greedy TD step, same grid", t["floor_steps_per_s"]
+                            / 1e6, "M steps/s", "compiled Q-learning",
+                            t["compiled_steps_per_s"] / 1e6, "reported"))
     if tr := runs.get("train_cli"):
         rows.append(row("train exploration-630 10k episodes, warm", tr["warm_s"], "s",
                         "", None, "<= 5 s", tr["warm_s"] <= 5))
-        rows.append(row("  peak memory, warm", tr["warm_mb"], "MB", "", None, "<= 300 MB",
-                        tr["warm_mb"] <= 300))
+        rows.append(row("  peak memory (RSS), warm", tr["warm_mb"], "MB", "", None,
+                        "<= 300 MB", tr["warm_mb"] <= 300))
+        if "warm_pss_mb" in tr:
+            rows.append(row("  peak PSS (shared library pages divided)", tr["warm_pss_mb"],
+                            "MB", "", None, "reported"))
+            rows.append(row("  peak private memory", tr["warm_private_mb"], "MB", "", None,
+                            "reported"))
         rows.append(row("  first run (cold if the numba cache was empty)", tr["first_s"], "s",
                         "", None, "reported"))
     if e := runs.get("bench_env"):
