@@ -254,7 +254,7 @@ def _forbid_training_and_flying(monkeypatch) -> None:
 
     for module, name in ((training, "train"), (evaluate, "evaluate"), (evaluate, "rollout"),
                          (coverage, "fly_coverage"), (cells, "train"), (cells, "evaluate"),
-                         (cells, "fly_coverage")):
+                         (cells, "fly")):
         monkeypatch.setattr(module, name, forbidden)
     monkeypatch.setattr(SurveyEnv, "step", forbidden)
 
@@ -341,3 +341,65 @@ def test_reading_a_damaged_artefact_names_the_file_and_what_to_do(two_cells, whi
 
 def test_every_analysis_of_the_shipped_experiments_is_registered():
     assert set(ANALYSES) >= {load_experiment(n).analysis for n in shipped_experiments()}
+
+
+def test_a_sweep_is_flown_once_per_layout_and_equals_fly_coverage(tmp_path, monkeypatch):
+    """The cells' sweeps (`cells.sweep_flights`) are `fly_coverage`'s flights; "best" is the
+    x or the y sweep, and another cell on the same layout reads them without flying."""
+    from windscout.config import load_scenario
+    from windscout.experiments import cells
+    from windscout.planners.coverage import fly_coverage
+
+    cfg = load_scenario("planar-5x5")
+    first = cells.sweep_flights(cfg, 1.0, 0, ["x", "y", "best"], str(tmp_path))
+    for axis in ("x", "y", "best"):
+        assert first[axis].as_dict() == fly_coverage(cfg, 1.0, 0, axis=axis).as_dict()
+    assert first["best"] is first["x"] or first["best"] is first["y"]
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("a sweep shared by the cells of a layout was flown again")
+
+    monkeypatch.setattr(cells, "fly", forbidden)
+    again = cells.sweep_flights(cfg, 1.0, 0, ["x", "y", "best"], str(tmp_path))
+    assert {a: r.as_dict() for a, r in again.items()} == {
+        a: r.as_dict() for a, r in first.items()}
+    with pytest.raises(AssertionError, match="flown again"):  # another wind: not shared
+        cells.sweep_flights(cfg, -1.0, 0, ["x"], str(tmp_path))
+
+
+def test_the_stores_flight_text_is_json_safe_text():
+    """`store.json_text` writes what `json.dumps(json_safe(doc))` writes: NaN and infinity
+    as null, numpy numbers as numbers."""
+    import numpy as np
+
+    from windscout.agents.evaluate import json_safe
+    from windscout.experiments.store import json_text
+
+    clean = {"a": [1, 2.5, [3.0, 4]], "b": np.float64(0.1), "c": np.int64(7), "d": None}
+    dirty = clean | {"e": [1.0, float("nan")], "f": np.float32("inf")}
+    for doc in (clean, dirty):
+        assert json_text(doc) == json.dumps(json_safe(doc))
+    assert json.loads(json_text(dirty))["e"] == [1.0, None]
+
+
+def test_the_optimum_of_each_seeds_own_layout(tmp_path):
+    """With `layout_seed_from_seed` every seed flies its own goals (layout index 0 for all):
+    the optimality gap compares each flight with the optimum of its own layout."""
+    from windscout.experiments.paper import with_gap
+    from windscout.experiments.shared import optimum
+
+    path = tmp_path / "own.yaml"
+    path.write_text(SMALL.replace("algorithms: [q, sarsa]", "algorithms: [q]").replace(
+        "{schedule: constant, epsilon: 0.1}",
+        "{schedule: constant, epsilon: 0.1, layout_seed_from_seed: true}\n"
+        "overrides: {goals.layout: random, goals.count: 3, goals.cells: null}"))
+    exp = load_experiment(path)
+    table, _ = run_experiment(exp, tmp_path / "out", workers=1)
+    store = ResultStore.of(exp, tmp_path / "out")
+    ev = table[table["record"] == "eval"]
+    gaps = with_gap(store, ev)
+    assert len(gaps) == len(ev) == 3 and set(ev["layout"]) == {0}
+    for _, row in gaps.iterrows():
+        own = optimum(store, store.agent(row["cell_id"]).cfg, 1.0, 0)
+        assert row["opt_energy"] == own["opt_energy"]
+    assert gaps["opt_energy"].nunique() > 1  # three layouts, not the first one thrice

@@ -46,8 +46,10 @@ class SavedAgent:
 
 
 def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
-               settings: dict[str, Any], episodes_done: int, rng_state: int) -> Path:
-    """Write the agent file atomically."""
+               settings: dict[str, Any], episodes_done: int, rng_state: int, *,
+               config_yaml: str | None = None) -> Path:
+    """Write the agent file atomically. `config_yaml`: `scenario_to_yaml(cfg)` where the
+    caller has it already (an experiment cell), which spares dumping it again."""
     found = agent.state_kind == "found"
     meta = {"version": VERSION if found else 1, "algo": agent.algo, "state": agent.state_kind,
             "alpha": agent.alpha, "gamma": agent.gamma, "episodes_done": int(episodes_done),
@@ -55,7 +57,7 @@ def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
     arrays = {
         "format": np.array(FORMAT),
         "meta": np.array(json.dumps(meta, sort_keys=True)),
-        "config_yaml": np.array(scenario_to_yaml(cfg)),
+        "config_yaml": np.array(scenario_to_yaml(cfg) if config_yaml is None else config_yaml),
         "tables": np.ascontiguousarray(agent.tables, dtype=np.float64),
         "rng_state": np.array([rng_state], dtype=np.uint64),
     }

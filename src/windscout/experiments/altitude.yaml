@@ -6,7 +6,11 @@
 # upper layers almost blind, 100/80/54/28/2 % of goals visible at 30/45/60/75/90 m), and
 # "visible" goals (radii 0.5-1.2 m: 100/100/96/77/58 %), so that climbing trades a wider view
 # for fewer detections, the trade-off the paper describes.
-# Design: 10 seeds x 1 layout each, paired across 3-D and planar.
+# Design: 10 seeds x 10 layouts each (the goals move every 100 of the 1000 episodes; 30
+# layouts in the 3000 episodes of the visible pair; seed n draws layouts (n, 0), (n, 1), ...),
+# so the learning curves average 100 layouts (300 visible) and the late-reward and objects
+# claims (last 20 % of episodes) 20 (60), paired across 3-D and planar (same seed, same
+# layouts and winds); the bootstrap resamples seeds. --quick: 3 seeds x 3 layouts (indicative).
 name: altitude
 title: "§4.3 3-D against planar exploration on the 630 m field"
 claim: "Operating in 3-D gives higher rewards (more objects per battery) but converges slower."

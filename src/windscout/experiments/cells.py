@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,8 +27,9 @@ from windscout.agents.tabular import TabularAgent
 from windscout.agents.training import TrainSettings, train
 from windscout.config import ScenarioConfig
 from windscout.experiments.spec import cell_scenario, train_settings
-from windscout.planners.coverage import fly_coverage
-from windscout.world.rollout import Rollout
+from windscout.planners.coverage import coverage_plan
+from windscout.world.model import SurveyModel
+from windscout.world.rollout import Rollout, fly
 
 FLIGHT_COLUMNS = ("return", "energy", "steps", "flight_time_s", "detected", "goals",
                   "detected_one_battery", "energy_one_battery", "recharges", "battery_end",
@@ -54,6 +56,37 @@ def _flight_row(kind: str, flight: Rollout, charger: int, episodes: int) -> dict
     return row
 
 
+SHARED_KEY = "shared_folder"  # in the dict a runner hands a cell, beside `Cell.as_dict()`
+
+
+def sweep_flights(cfg: ScenarioConfig, level: float, layout: int, axes: list[str],
+                  shared: str | None = None) -> dict[str, Rollout]:
+    """The coverage sweep along each axis of `axes` ("x", "y", "best"), flown with live
+    perception as `planners.coverage.fly_coverage` flies it. A sweep depends on the
+    scenario, wind and layout only, not on the learner, so each distinct sweep is flown
+    once: "best" is the x or the y sweep, and with `shared` (a folder every cell of the run
+    can read: `shared.SHARED`) the cells of other algorithms on the same layout reuse it
+    (the Q-learning and SARSA cells of an experiment fly the same sweeps)."""
+    from windscout.experiments.shared import cached
+
+    tables = SurveyModel(cfg).tables(level, layout, live=True)
+    flown: dict[str, Rollout] = {}
+    out = {}
+    for axis in axes:
+        plan = coverage_plan(tables, axis)
+        if plan.axis not in flown:  # "best" resolves to x or y
+
+            def compute(plan=plan) -> dict[str, Any]:
+                return fly(tables, plan.actions, plan.policy).as_dict()
+
+            record = compute() if shared is None else cached(
+                Path(shared), "sweep-flight", cfg, compute, wind=level, layout=layout,
+                axis=plan.axis)
+            flown[plan.axis] = Rollout.from_dict(record)
+        out[axis] = flown[plan.axis]
+    return out
+
+
 def run_cell(spec: dict[str, Any]) -> CellResult:
     """Run the cell described by `Cell.as_dict()`; see the module docstring."""
     cfg = cell_scenario(spec)
@@ -72,15 +105,16 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
 
         charger = Grid.from_config(cfg.world).index(cfg.world.charger)
     flights = []
+    shared = spec.get(SHARED_KEY)
     for level in levels:
         flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True)))
         if options.get("coverage", True):
             axis = options.get("coverage_axis", "x")
-            flights.append(("coverage", fly_coverage(cfg, float(level), layout, axis=axis)))
-            for extra in options.get("coverage_axes", ()):  # more sweeps: "coverage:<axis>"
-                if extra != axis:
-                    flights.append((f"coverage:{extra}",
-                                    fly_coverage(cfg, float(level), layout, axis=extra)))
+            kinds = [("coverage", axis)] + [  # more sweeps: "coverage:<axis>"
+                (f"coverage:{extra}", extra) for extra in options.get("coverage_axes", ())
+                if extra != axis]
+            sweeps = sweep_flights(cfg, float(level), layout, [a for _, a in kinds], shared)
+            flights += [(kind, sweeps[a]) for kind, a in kinds]
     rows = pd.DataFrame([_flight_row(kind, f, charger, settings.episodes) for kind, f in flights])
     table = pd.concat([episodes, rows], ignore_index=True)
     table["termination"] = table["termination"].astype(str)

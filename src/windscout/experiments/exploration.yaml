@@ -1,5 +1,5 @@
 # Paper §4.4, energy-aware exploration (its figure "traversed_time"): 10 objects on the 630 m
-# field, 5 layouts (seed n uses layout seed n), normalised wind 0, 0.5 and 1.
+# field, one layout per seed (seed n flies goal layout seed n), normalised wind 0, 0.5 and 1.
 # (A) flight time to detect all objects with unlimited battery, RL after 10 learning episodes
 #     (the paper's protocol) and after 1000, against the coverage sweep;
 # (B) objects detected within one battery life.
@@ -11,8 +11,12 @@ analysis: exploration
 scenario: exploration-630
 algorithms: [q, sarsa]
 winds: [0.0, 0.5, 1.0]
-# Design: 10 seeds x 1 layout each (seed n flies layout n), paired across planners.
-seeds: 10
+# Design: 20 seeds x 1 layout each = 20 layouts (seed n trains on and flies goal layout n;
+# the goals never move, so an agent learns the layout it is scored on, as in the paper's
+# protocol), paired across planners (RL and the sweeps fly the same layouts). The §4.4 claims
+# are averages over layouts (objects per battery, time to find all, the optimality gap), so
+# the layout is the unit the bootstrap resamples; --quick: 3 seeds (indicative only).
+seeds: 20
 episodes: 2000
 # the sweep along x (lines along the wind), and also across it (y) and the axis of lower
 # planned energy (best): the §4.4 verdicts depend on which one the paper flew

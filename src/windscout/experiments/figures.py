@@ -16,7 +16,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
 from windscout.experiments.stats import MIN_UNITS  # noqa: E402
@@ -79,8 +78,10 @@ def mean_band(values: np.ndarray, bounds: tuple[float, float] | None = None
     n = np.sum(np.isfinite(values), axis=0)
     if values.shape[0] < MIN_UNITS:
         return mean, mean, mean
+    from scipy.special import stdtrit  # the t quantile (scipy.stats.t.ppf), lighter import
+
     sem = np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
-    half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sem
+    half = stdtrit(np.maximum(n - 1, 1), 0.975) * sem
     low, high = mean - half, mean + half
     if bounds is not None:
         low, high = np.clip(low, *bounds), np.clip(high, *bounds)

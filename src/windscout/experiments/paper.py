@@ -53,10 +53,11 @@ def _episodes(table: pd.DataFrame, **where) -> pd.DataFrame:
 
 def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
     """The rows of one record kind ("episode", "eval", "coverage") matching `where`."""
-    rows = table[table["record"] == record]
-    for k, v in where.items():
-        rows = rows[np.isclose(rows[k], v)] if isinstance(v, float) else rows[rows[k] == v]
-    return rows
+    mask = (table["record"] == record).to_numpy()
+    for k, v in where.items():  # one selection at the end: each one copies every column
+        mask = mask & (np.isclose(table[k].to_numpy(float), v) if isinstance(v, float)
+                       else (table[k] == v).to_numpy())
+    return table[mask]
 
 
 def estimate(values, bounds: tuple[float, float] | None = None,
@@ -160,21 +161,41 @@ def _optimum_rows(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
     """The clairvoyant optimum (known goals, `planners.optimum`) of each (wind, layout) of
     `flights`, from the store's per-layout cache (`shared.optimum`): energy, moves, objects
     found on one battery, proven; NaN where there is none (with the reason)."""
-    from windscout.experiments.shared import optimum
+    return _optima_per_layout(store, flights)
 
-    out = []
-    for (w, layout), g in flights.groupby(["wind_level", "layout"]):
-        cfg = store.agent(str(g["cell_id"].iloc[0])).cfg
-        out.append({"wind_level": float(w), "layout": int(layout),
-                    **optimum(store, cfg, float(w), int(layout))})
-    return pd.DataFrame(out)
+
+LAYOUT = ["wind_level", "goals_seed", "layout"]  # a goal layout: goals.seed and its index
+
+
+def _goals_seed(store: ResultStore, flights: pd.DataFrame) -> pd.Series:
+    """The `goals.seed` of each row's cell: with `layout_seed_from_seed` every seed has its
+    own layouts, so the layout index alone (0 when the goals never move) names none."""
+    seeds = {cid: store.agent(str(cid)).cfg.goals.seed for cid in flights["cell_id"].unique()}
+    return flights["cell_id"].map(seeds)
+
+
+def _optima_per_layout(store: ResultStore, flights: pd.DataFrame,
+                       unlimited: bool = False) -> pd.DataFrame:
+    """`shared.optima` of each (wind, goal layout) of `flights` (columns `LAYOUT` and the
+    optimum's), the cells' scenario as their saved agents hold it."""
+    from windscout.experiments.shared import optima
+
+    groups = list(flights.assign(goals_seed=_goals_seed(store, flights)).groupby(LAYOUT))
+    jobs = [(store.agent(str(g["cell_id"].iloc[0])).cfg, float(w), int(n))
+            for (w, _, n), g in groups]
+    found = optima(store, jobs, unlimited=unlimited)
+    return pd.DataFrame([{"wind_level": float(w), "goals_seed": gs, "layout": int(n), **opt}
+                         for ((w, gs, n), _), opt in zip(groups, found)],
+                        columns=[*LAYOUT, "opt_energy", "opt_steps", "opt_one_battery",
+                                 "opt_proven", "opt_why"])
 
 
 def with_gap(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
     """`flights` with the optimum's energy and the optimality gap (% more energy than the
     optimum, `planners.instance.gap_pct`'s rule: only flights that found every goal)."""
     opt = _optimum_rows(store, flights)
-    merged = flights.merge(opt, on=["wind_level", "layout"], how="left")
+    merged = flights.assign(goals_seed=_goals_seed(store, flights)).merge(
+        opt, on=LAYOUT, how="left").drop(columns="goals_seed")
     ok = (merged["termination"] == Termination.all_found.name) & (merged["opt_energy"] > 0)
     merged["gap_pct"] = np.where(ok, 100.0 * (merged["energy"] / merged["opt_energy"] - 1.0),
                                  np.nan)
@@ -859,7 +880,9 @@ def _optimum_layouts(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
     of a large field (over 1000 cells) the first layout only (each optimum costs seconds)."""
     cfg = store.agent(str(flights["cell_id"].iloc[0])).cfg
     if _is_quick(store) and np.prod(cfg.world.shape) > 1000:
-        return flights[flights["layout"] == flights["layout"].min()]
+        seeds = _goals_seed(store, flights)
+        first = seeds == seeds.min()
+        return flights[first & (flights["layout"] == flights.loc[first, "layout"].min())]
     return flights
 
 
@@ -867,15 +890,8 @@ def _ceiling(store: ResultStore, one: pd.DataFrame) -> pd.DataFrame:
     """The clairvoyant ceiling of a one-battery flight per (wind, layout): objects the
     optimum with known goals (unlimited battery, the least energy to find all) finds within
     one battery."""
-    from windscout.experiments.shared import optimum
-
     ev = _optimum_layouts(store, _flights(one, "eval"))
-    out = []
-    for (w, layout), g in ev[ev["wind_level"] > 0].groupby(["wind_level", "layout"]):
-        cfg = store.agent(str(g["cell_id"].iloc[0])).cfg
-        out.append({"wind_level": float(w), "layout": int(layout),
-                    **optimum(store, cfg, float(w), int(layout), unlimited=True)})
-    return pd.DataFrame(out)
+    return _optima_per_layout(store, ev[ev["wind_level"] > 0], unlimited=True)
 
 
 def drag_section(out: Path) -> Section:

@@ -21,11 +21,14 @@ from windscout.experiments.runner import (
     RunReport,
     default_workers,
     new_pool,
-    run_experiment,
+    plan_experiment,
+    run_planned,
+    run_submitted,
     start_ray,
+    submit,
 )
+from windscout.experiments.shared import POOL
 from windscout.experiments.spec import load_experiment
-from windscout.experiments.store import ResultStore
 from windscout.files import write_text
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
@@ -47,29 +50,41 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     out = Path(out)
     specs = [load_experiment(name) for name in experiments]  # all validated before any work
     start = time.perf_counter()
-    sections: list[Section] = [drag_section(out / "figures")]
+    cells = {e.name: e.cells(quick) for e in specs}  # resolved once (scenario YAML per layout)
     reports: dict[str, RunReport] = {}
     workers = workers or default_workers()
     started_ray = backend == "ray" and start_ray(workers, address)  # one session for all
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
     stamp_file = out / "figures" / ".stamp"
-    stamp = figures_stamp([c.id for e in specs for c in e.cells(quick)])
+    stamp = figures_stamp([c.id for e in specs for c in cells[e.name]])
+    results = out / "results"
+    sections: list[Section] = []
     try:
-        for exp in specs:
-            table, report = run_experiment(exp, out / "results", quick=quick, backend=backend,
-                                           workers=workers, address=address,
-                                           progress=progress, pool=pool)
+        planned = [plan_experiment(e, results, quick=quick, cells=cells[e.name],
+                                   address=address) for e in specs]
+        # a figure drawn from these very cells by this very code is not drawn again
+        REUSE["on"] = (not any(p.todo for p in planned) and stamp_file.is_file()
+                       and stamp_file.read_text() == stamp)
+        # every cell queued at once: the pool trains the next experiments' cells while this
+        # process saves and analyses the finished ones
+        queued = [submit(p, pool) for p in planned] if pool is not None else None
+        POOL["pool"] = pool  # the analyses solve a large field's optima there
+        for n, (exp, p) in enumerate(zip(specs, planned)):
+            if queued is not None:
+                table, report = run_submitted(p, queued[n], workers, progress)
+            else:
+                table, report = run_planned(p, backend=backend, workers=workers,
+                                            address=address, progress=progress)
             reports[exp.name] = report
-            # a figure drawn from these very cells by this very code is not drawn again
-            REUSE["on"] = (not any(r.ran for r in reports.values()) and stamp_file.is_file()
-                           and stamp_file.read_text() == stamp)
-            section = analyse(exp, table, ResultStore.of(exp, out / "results"), out / "figures")
+            section = analyse(exp, table, p.store, out / "figures")
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
             sections.append(section)
+        sections.insert(0, drag_section(out / "figures"))
     finally:
         REUSE["on"] = False
+        POOL["pool"] = None
         if pool is not None:
             pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
         if started_ray:
@@ -88,7 +103,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         write_text(stamp_file, stamp)
     claims = [c for s in sections for c in s.claims]
     meta = {"quick": quick, "wall_s": round(wall, 1), "experiments": list(experiments),
-            "design": {e.name: design(e, quick) for e in specs}}
+            "design": {e.name: design(e, quick, cells[e.name]) for e in specs}}
     if json_path is not None:
         write_claims_json(json_path, claims, meta)
     if readme_block is not None:
@@ -120,9 +135,10 @@ def write_readme_block(path: Path, block: str) -> Path:
     return write_text(path, block + "\n")
 
 
-DESIGN_TEXT = ("Design: each seed of an experiment is its own goal layout where the experiment "
-               "says `layout_seed_from_seed`; planners that share seeds share their layouts "
-               "and are compared paired.")
+DESIGN_TEXT = ("Design: each seed of an experiment draws its own goal layouts where the "
+               "experiment says `layout_seed_from_seed` (one per seed in §4.4; in §4.3 the "
+               "goals move every 100 training episodes, so each seed trains over several); "
+               "planners that share seeds share their layouts and are compared paired.")
 STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (= layouts), paired where two "
               "planners share them, fixed bootstrap seed, clipped to the possible range, none "
               "shown below 3 seeds; verdicts from the interval alone (`experiments/stats.py`): "
@@ -131,11 +147,32 @@ STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (= layouts), pair
               "row states otherwise.")
 
 
-def design(exp, quick: bool) -> str:
-    """The seeds × layouts × winds design of an experiment, in words."""
+def design(exp, quick: bool, cells: list | None = None) -> str:
+    """The seeds × layouts × winds design of an experiment, in words (`cells`: its
+    `exp.cells(quick)`, if the caller has them). Layouts per seed: the goal layouts a cell
+    trains on (a new one every `goals.relocate_every` episodes, else one); they differ
+    between seeds where the experiment says `layout_seed_from_seed`."""
+    import yaml
+
+    cells = exp.cells(quick) if cells is None else cells
     seeds = len(exp.seed_list(quick))
-    layouts = seeds if exp.options.get("layout_seed_from_seed") else 1
+    counts = set()
+    for c in {c.variant: c for c in cells}.values():  # one cell per variant
+        goals = yaml.load(c.scenario_yaml, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+                          ).get("goals", {})
+        every = goals.get("relocate_every")
+        moved = every and goals.get("layout", "random") != "fixed"
+        counts.add(-(-int(c.episodes) // int(every)) if moved else 1)
+    own = exp.options.get("layout_seed_from_seed")
+    lo, hi = min(counts, default=1), max(counts, default=1)
+
+    def span(a: int, b: int) -> str:
+        return f"{a}" if a == b else f"{a}–{b}"
+
+    layouts = (f"{span(lo, hi)} layout{'s' if hi != 1 else ''} "
+               f"{'each' if own else 'shared by all seeds'}")
+    if own or hi > 1:
+        total = span(seeds * lo, seeds * hi) if own else span(lo, hi)
+        layouts += f" ({total} in all{', moved during training' if hi > 1 else ''})"
     winds = ", ".join("all" if w is None else f"{w:+g}" for w in exp.winds)
-    return (f"{seeds} seeds × {layouts} layout{'s' if layouts != 1 else ''} "
-            f"({'one per seed' if layouts > 1 else 'fixed'}), winds {winds}, "
-            f"{len(exp.cells(quick))} cells")
+    return f"{seeds} seeds × {layouts}, winds {winds}, {len(cells)} cells"

@@ -26,7 +26,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -36,7 +36,8 @@ from typing import Any
 import pandas as pd
 
 from windscout.errors import WindscoutError
-from windscout.experiments.cells import CellResult, run_cell
+from windscout.experiments.cells import SHARED_KEY, CellResult, run_cell
+from windscout.experiments.shared import shared_folder
 from windscout.experiments.spec import Cell, ExperimentConfig
 from windscout.experiments.store import ResultStore
 from windscout.files import write_text
@@ -54,26 +55,25 @@ class RunReport:
     rerun: dict[str, str] = field(default_factory=dict)  # damaged cells run again: why
 
 
-def run_experiment(
-    exp: ExperimentConfig,
-    out: str | Path,
-    *,
-    quick: bool = False,
-    backend: str = "local",
-    workers: int | None = None,
-    address: str | None = None,
-    progress: Callable[[str, int, int], None] | None = None,
-    cell: CellFunction = run_cell,
-    pool: ProcessPoolExecutor | None = None,
-) -> tuple[pd.DataFrame, RunReport]:
-    """Run the cells not yet in the store; return the results table and what happened.
+@dataclass
+class Planned:
+    """An experiment's cells checked against its store: what is still to run."""
 
-    `pool` lends an open process pool to the local backend (so several experiments share
-    its warm workers); retries always get a fresh one."""
-    if backend not in ("local", "ray"):
-        raise WindscoutError(f"--backend {backend!r}: allowed are 'local' and 'ray'")
+    exp: ExperimentConfig
+    store: ResultStore
+    cells: list[Cell]
+    todo: list[Cell]
+    report: RunReport
+    extra: dict[str, Any]  # added to each cell's dict: where the cells share what they fly
+
+
+def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = False,
+                    cells: list[Cell] | None = None, address: str | None = None) -> Planned:
+    """Which of the experiment's cells (`cells`, default `exp.cells(quick)`) the store holds
+    finished, which are to run (and why a damaged one runs again); writes the store's
+    experiment.json."""
     store = ResultStore.of(exp, out)
-    cells = exp.cells(quick)
+    cells = exp.cells(quick) if cells is None else cells
     report = RunReport()
     todo = []
     for c in cells:
@@ -87,14 +87,75 @@ def run_experiment(
     write_text(store.folder / "experiment.json", json.dumps(
         {"name": exp.name, "quick": quick, "cells": [c.as_dict() | {"id": c.id} for c in cells]},
         indent=1, default=str))
-    done = len(report.skipped)
-    if progress:
-        progress(exp.name, done, len(cells))
+    # what the cells share (sweeps flown once per layout), where every worker sees this disk
+    extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
+    return Planned(exp, store, cells, todo, report, extra)
+
+
+def run_experiment(
+    exp: ExperimentConfig,
+    out: str | Path,
+    *,
+    quick: bool = False,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+    cell: CellFunction = run_cell,
+    pool: ProcessPoolExecutor | None = None,
+    cells: list[Cell] | None = None,
+) -> tuple[pd.DataFrame, RunReport]:
+    """Run the cells not yet in the store; return the results table and what happened.
+
+    `pool` lends an open process pool to the local backend (so several experiments share
+    its warm workers); retries always get a fresh one. `cells`: `exp.cells(quick)`, if the
+    caller has them."""
+    if backend not in ("local", "ray"):
+        raise WindscoutError(f"--backend {backend!r}: allowed are 'local' and 'ray'")
+    planned = plan_experiment(exp, out, quick=quick, cells=cells, address=address)
+    return run_planned(planned, backend=backend, workers=workers, address=address,
+                       progress=progress, cell=cell, pool=pool)
+
+
+def run_planned(planned: Planned, *, backend: str = "local", workers: int | None = None,
+                address: str | None = None,
+                progress: Callable[[str, int, int], None] | None = None,
+                cell: CellFunction = run_cell, pool: ProcessPoolExecutor | None = None,
+                ) -> tuple[pd.DataFrame, RunReport]:
+    """`run_experiment` for cells `plan_experiment` checked."""
     workers = workers or default_workers()
     if backend == "ray":
-        finished = _run_ray(todo, workers, address, cell)
+        finished = _run_ray(planned.todo, workers, address, cell, planned.extra)
     else:
-        finished = _run_local(todo, workers, cell, pool)
+        finished = _run_local(planned.todo, workers, cell, pool, planned.extra)
+    return collect(planned, finished, progress)
+
+
+def submit(planned: Planned, pool: ProcessPoolExecutor,
+           cell: CellFunction = run_cell) -> dict[Future, Cell]:
+    """Queue the planned cells in `pool` now (the first attempt; `run_submitted` collects
+    them), so that the pool works on them while the caller does something else."""
+    return {pool.submit(cell, c.as_dict() | planned.extra): c for c in planned.todo}
+
+
+def run_submitted(planned: Planned, futures: dict[Future, Cell], workers: int,
+                  progress: Callable[[str, int, int], None] | None = None,
+                  cell: CellFunction = run_cell) -> tuple[pd.DataFrame, RunReport]:
+    """`run_experiment` for cells `submit` queued: wait for them (a failed cell is retried
+    once in a fresh pool) and save them; the results table and what happened."""
+    finished = _run_local(planned.todo, workers, cell, None, planned.extra, futures)
+    return collect(planned, finished, progress)
+
+
+def collect(planned: Planned, finished: Finished,
+            progress: Callable[[str, int, int], None] | None = None
+            ) -> tuple[pd.DataFrame, RunReport]:
+    """Save the cells as they finish (the parent is the one writer: module docstring);
+    the results table of all finished cells and what happened."""
+    store, report, name = planned.store, planned.report, planned.exp.name
+    done = len(report.skipped)
+    if progress:
+        progress(name, done, len(planned.cells))
     for c, result, error in finished:
         if error is not None:
             report.failed[c.label] = error
@@ -103,8 +164,8 @@ def run_experiment(
             report.ran.append(c.label)
         done += 1
         if progress:
-            progress(exp.name, done, len(cells))
-    return store.table(cells), report
+            progress(name, done, len(planned.cells))
+    return store.table(planned.cells), report
 
 
 def default_workers() -> int:
@@ -117,14 +178,19 @@ def new_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def _run_local(cells: list[Cell], workers: int, cell: CellFunction,
-               lent: ProcessPoolExecutor | None = None) -> Finished:
-    """Yield (cell, result, error) as cells finish: every cell (in the lent pool, if any),
-    then the ones that failed (a crashed worker fails the cells it held) in a fresh pool."""
+               lent: ProcessPoolExecutor | None = None,
+               extra: dict[str, Any] | None = None,
+               submitted: dict[Future, Cell] | None = None) -> Finished:
+    """Yield (cell, result, error) as cells finish: every cell (in the lent pool, if any;
+    or the first attempts already `submitted`), then the ones that failed (a crashed
+    worker fails the cells it held) in a fresh pool."""
     todo = list(cells)
     for attempt in range(ATTEMPTS):
         failed: list[tuple[Cell, str]] = []
         pool = lent if attempt == 0 else None
-        for c, result, error in _round(todo, workers, cell, pool):
+        rounds = (_drain(submitted) if attempt == 0 and submitted is not None else
+                  _round(todo, workers, cell, pool, extra or {}))
+        for c, result, error in rounds:
             if error is None:
                 yield c, result, None
             else:
@@ -136,30 +202,36 @@ def _run_local(cells: list[Cell], workers: int, cell: CellFunction,
 
 
 def _round(cells: list[Cell], workers: int, cell: CellFunction,
-           lent: ProcessPoolExecutor | None) -> Finished:
-    """One attempt at every cell: in this process (one worker, no pool lent), else in the
-    lent pool or a fresh one."""
+           lent: ProcessPoolExecutor | None, extra: dict[str, Any]) -> Finished:
+    """One attempt at every cell (`extra` added to each cell's dict): in this process (one
+    worker, no pool lent), else in the lent pool or a fresh one."""
     if not cells:
         return
     if workers <= 1 and lent is None:
         for c in cells:
-            yield _outcome(c, lambda: cell(c.as_dict()))  # noqa: B023 (called at once)
+            yield _outcome(c, lambda: cell(c.as_dict() | extra))  # noqa: B023 (called at once)
         return
     pool = lent if lent is not None else new_pool(workers)
     try:
         try:
-            futures = {pool.submit(cell, c.as_dict()): c for c in cells}
+            futures = {pool.submit(cell, c.as_dict() | extra): c for c in cells}
         except BrokenProcessPool as exc:
             futures = {}
             for c in cells:
                 yield c, None, f"BrokenProcessPool: {exc}"
-        while futures:
-            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                yield _outcome(futures.pop(fut), fut.result)
+        yield from _drain(futures)
     finally:
         if pool is not lent:
             pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
+
+
+def _drain(futures: dict[Future, Cell]) -> Finished:
+    """(cell, result, error) of each future as it finishes."""
+    futures = dict(futures)
+    while futures:
+        finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+        for fut in finished:
+            yield _outcome(futures.pop(fut), fut.result)
 
 
 def _outcome(c: Cell, get: Callable[[], CellResult]) -> tuple[Cell, CellResult | None,
@@ -187,7 +259,7 @@ def start_ray(workers: int, address: str | None) -> bool:
 
 
 def _run_ray(cells: list[Cell], workers: int, address: str | None,
-             cell: CellFunction) -> Finished:
+             cell: CellFunction, extra: dict[str, Any] | None = None) -> Finished:
     """Yield (cell, result, error) as Ray tasks finish; Ray retries a failing task once."""
     if not cells:
         return
@@ -196,7 +268,7 @@ def _run_ray(cells: list[Cell], workers: int, address: str | None,
 
     try:
         remote = ray.remote(max_retries=ATTEMPTS - 1, retry_exceptions=True)(cell)
-        pending = {remote.remote(c.as_dict()): c for c in cells}
+        pending = {remote.remote(c.as_dict() | (extra or {})): c for c in cells}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             yield _outcome(pending.pop(ready[0]), lambda: ray.get(ready[0]))  # noqa: B023

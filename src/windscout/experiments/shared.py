@@ -37,20 +37,40 @@ def _key(kind: str, cfg: ScenarioConfig, **extra: Any) -> str:
 def cached(folder: Path, kind: str, cfg: ScenarioConfig, compute: Callable[[], dict],
            **extra: Any) -> dict:
     """`compute()` (a JSON-able dict), read from the cache `folder` if computed before."""
-    path = Path(folder) / f"{kind}-{_key(kind, cfg, **extra)}.json"
-    if path.is_file():
-        try:
-            return json.loads(path.read_text())
-        except (OSError, ValueError):
-            pass  # damaged: compute again
+    path = _entry(folder, kind, cfg, **extra)
+    value = _read(path)
+    if value is not None:
+        return value
     value = compute()
     write_text(path, json.dumps(value, allow_nan=True))
     return value
 
 
+def _entry(folder: Path | str, kind: str, cfg: ScenarioConfig, **extra: Any) -> Path:
+    """The cache file of (kind, cfg, extra)."""
+    return Path(folder) / f"{kind}-{_key(kind, cfg, **extra)}.json"
+
+
+def _read(path: Path) -> dict | None:
+    """A cache entry, or None if there is none (or it is damaged: computed again)."""
+    if path.is_file():
+        try:
+            return json.loads(path.read_text())
+        except (OSError, ValueError):
+            pass
+    return None
+
+
 def shared_folder(store) -> Path:
     """The cache folder of the results folder that holds `store` (a `ResultStore`)."""
     return Path(store.folder).parent / SHARED
+
+
+# A process pool `reproduce` lends while it runs (its cells' pool, idle by the time the last
+# analyses ask for optima): `optima` solves the missing optima of a large field there, two at
+# a time, instead of one after the other in the analysing process.
+POOL: dict[str, Any] = {"pool": None}
+LARGE_FIELD = 1000  # cells: an optimum on a larger field costs about a second or more
 
 
 def optimum(store, cfg: ScenarioConfig, wind_level: float, layout: int, *,
@@ -59,12 +79,48 @@ def optimum(store, cfg: ScenarioConfig, wind_level: float, layout: int, *,
     unlimited battery (its objects found within one battery are the clairvoyant ceiling of a
     one-battery flight) — as {opt_energy, opt_steps, opt_one_battery, opt_proven, opt_why};
     NaN values and the reason where there is none."""
+    return optimum_in(str(shared_folder(store)), cfg, wind_level, layout, unlimited=unlimited,
+                      time_limit_s=time_limit_s)
+
+
+def optima(store, jobs: list[tuple[ScenarioConfig, float, int]], *, unlimited: bool = False,
+           time_limit_s: float = 20.0) -> list[dict]:
+    """`optimum` of each (cfg, wind, layout) of `jobs`, in order; on a large field the ones
+    not cached yet are solved in the lent pool (`POOL`), if any."""
+    folder = str(shared_folder(store))
+    pool = POOL["pool"]
+    if pool is None or not jobs or np.prod(jobs[0][0].world.shape) <= LARGE_FIELD:
+        return [optimum_in(folder, cfg, float(w), int(n), unlimited=unlimited,
+                           time_limit_s=time_limit_s) for cfg, w, n in jobs]
+    found = [_read(_entry(folder, "optimum", _battery(cfg, unlimited),
+                          **_extra(w, n, time_limit_s)))
+             for cfg, w, n in jobs]  # the cached ones: no worker started for them
+    futures = {i: pool.submit(optimum_in, folder, cfg, float(w), int(n), unlimited=unlimited,
+                              time_limit_s=time_limit_s)
+               for i, (cfg, w, n) in enumerate(jobs) if found[i] is None}
+    return [futures[i].result() if i in futures else v for i, v in enumerate(found)]
+
+
+def _battery(cfg: ScenarioConfig, unlimited: bool) -> ScenarioConfig:
+    """`cfg`, with an unlimited battery if `unlimited`."""
+    if not unlimited:
+        return cfg
+    return cfg.model_copy(update={"battery": cfg.battery.model_copy(
+        update={"unlimited": True})})
+
+
+def _extra(wind_level: float, layout: int, time_limit_s: float) -> dict[str, Any]:
+    """The key fields of an optimum besides its scenario."""
+    return {"wind": float(wind_level), "layout": int(layout), "limit": time_limit_s}
+
+
+def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int, *,
+               unlimited: bool = False, time_limit_s: float = 20.0) -> dict:
+    """`optimum`, cached in `folder` (a module-level function: it runs in pool workers)."""
     from windscout.planners.optimum import optimum_or_reason
     from windscout.world.model import SurveyModel
 
-    if unlimited:
-        cfg = cfg.model_copy(update={"battery": cfg.battery.model_copy(
-            update={"unlimited": True})})
+    cfg = _battery(cfg, unlimited)
 
     def compute() -> dict:
         opt, why = optimum_or_reason(SurveyModel(cfg), wind_level, layout,
@@ -77,8 +133,8 @@ def optimum(store, cfg: ScenarioConfig, wind_level: float, layout: int, *,
                 "opt_one_battery": int(r.detected_one_battery), "opt_proven": bool(opt.proven),
                 "opt_why": opt.note}
 
-    return cached(shared_folder(store), "optimum", cfg, compute, wind=float(wind_level),
-                  layout=int(layout), limit=time_limit_s)
+    return cached(Path(folder), "optimum", cfg, compute,
+                  **_extra(wind_level, layout, time_limit_s))
 
 
 def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:

@@ -45,6 +45,22 @@ RECOMPUTE = ("run the experiment again with the same --out (`windscout experimen
              "`windscout reproduce`) to recompute that cell")
 
 
+def json_text(doc: Any) -> str:
+    """`json.dumps(json_safe(doc))`, the same text, without walking every number in Python
+    when there is no NaN or infinity to replace (the usual case: a flight of thousands of
+    moves took json_safe tens of milliseconds)."""
+    try:
+        return json.dumps(doc, allow_nan=False, default=_numpy_item)
+    except ValueError:  # a NaN or infinity somewhere: null, as json_safe writes it
+        return json.dumps(json_safe(doc))
+
+
+def _numpy_item(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
 class ResultStore:
     """Finished cells of one experiment, on disk (see the module docstring)."""
 
@@ -76,11 +92,13 @@ class ResultStore:
         """Save the cell's agent and flights, then its rows (the commit point)."""
         for cache in (self._rows, self._agents, self._flights):
             cache.pop(cell.id, None)
+        # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
         save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
-                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state)
+                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state,
+                   config_yaml=cell.scenario_yaml)
         doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
                                 records=[kind for kind, _ in result.flights])
-        write_text(self.flights_path(cell.id), json.dumps(json_safe(doc)))
+        write_text(self.flights_path(cell.id), json_text(doc))
         frame = result.rows.copy()
         for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
                            ("variant", cell.variant), ("algo", cell.algo),

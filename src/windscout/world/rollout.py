@@ -17,7 +17,7 @@ battery at the end); `detections` the new labels credited to each move (one entr
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -53,8 +53,10 @@ class Rollout:
     labels_m: list[list[float]] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
-        """The record as JSON-ready data (`return_` is written as "return")."""
-        d = asdict(self)
+        """The record as JSON-ready data (`return_` is written as "return"), its lists
+        copied. Not `dataclasses.asdict`: its deep copy of every number cost an experiment's
+        store about 50 µs per move (tens of seconds over a reproduction)."""
+        d = {f.name: _copied(getattr(self, f.name)) for f in fields(self)}
         d["return"] = d.pop("return_")
         return d
 
@@ -69,6 +71,13 @@ class Rollout:
         if unknown:
             raise ValueError(f"rollout record has unknown keys {unknown}")
         return cls(**d)
+
+
+def _copied(value: Any) -> Any:
+    """A copy of a record field: lists (and lists of lists, as `path_m`) are new lists."""
+    if isinstance(value, list):
+        return [list(v) if isinstance(v, list) else v for v in value]
+    return value
 
 
 def rollouts_document(rollouts: list[Rollout], **meta: Any) -> dict[str, Any]:
