@@ -5,13 +5,15 @@
 Each run starts from an empty results folder (nothing to resume), so the figure is the whole
 pipeline: every cell trained and evaluated, every figure drawn, the report written. It then
 runs again over the finished folder ("rerun"): no cell trained or flown, the report drawn
-from what the cells saved.
+from what the cells saved. Beside each time: the 1-minute load average at its end (the
+machine is shared; a time measured at load 4 on 2 cores is not the quiet figure).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -20,8 +22,8 @@ from pathlib import Path
 from windscout.experiments.reproduce import reproduce
 
 
-def _time(quick: bool, backend: str) -> list[tuple[float, str]]:
-    """(wall s, note) of a fresh run and of a rerun over its results."""
+def _time(quick: bool, backend: str) -> list[tuple[float, str, float]]:
+    """(wall s, note, load average) of a fresh run and of a rerun over its results."""
     folder = Path(tempfile.mkdtemp(prefix="windscout-bench-"))
     out = []
     try:
@@ -32,7 +34,9 @@ def _time(quick: bool, backend: str) -> list[tuple[float, str]]:
             failed = sum(len(r.failed) for r in reports.values())
             ran = sum(len(r.ran) for r in reports.values())
             claims = [ln for ln in md.read_text().splitlines() if ln.startswith("| 4.")]
-            out.append((wall, f"{len(claims)} claims, {ran} cells run, {failed} failed"))
+            load = os.getloadavg()[0]
+            out.append((wall, f"{len(claims)} claims, {ran} cells run, {failed} failed, "
+                              f"load average {load:.1f}", load))
         return out
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -47,8 +51,9 @@ def main() -> None:
     results = {}
     for backend in args.backends.split(","):
         for quick in (True,) if args.quick_only else (True, False):
-            for run, (wall, note) in zip(("", "_rerun"), _time(quick, backend)):
+            for run, (wall, note, load) in zip(("", "_rerun"), _time(quick, backend)):
                 results[f"{'quick' if quick else 'full'}_{backend}{run}_s"] = wall
+                results[f"{'quick' if quick else 'full'}_{backend}{run}_load"] = load
                 print(f"reproduce {'--quick' if quick else '(full)':8} backend {backend:5}"
                       f"{' rerun' if run else '      '}: {wall:7.1f} s  ({note})")
     if args.json:

@@ -63,8 +63,13 @@ def save(fig, path: Path) -> list[Path]:
     if reusable(*files):
         plt.close(fig)
         return files
-    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
-           write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
+    # the layout and the tight box computed once for both files: `bbox_inches="tight"` lays
+    # the figure out and draws it twice per file (a quarter of the saving time)
+    fig.draw_without_rendering()
+    box = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
+    fig.set_layout_engine("none")
+    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches=box),
+           write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
     plt.close(fig)
     return out
 
@@ -110,6 +115,9 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
 
     q_grid is [x, y, z, wind, action] (battery bins folded by max); `wind_levels` names its
     wind columns (w/Wmax)."""
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):  # not even laid out: hundreds of arrows
+        return files
     nx, ny, nz = cfg.world.shape
     n_w = q_grid.shape[3]
     fig, axes = plt.subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),

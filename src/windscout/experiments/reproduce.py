@@ -139,7 +139,8 @@ DESIGN_TEXT = ("Design: each seed of an experiment draws its own goal layouts wh
                "experiment says `layout_seed_from_seed` (one per seed in §4.4; in §4.3 the "
                "goals move every 100 training episodes, so each seed trains over several); "
                "planners that share seeds share their layouts and are compared paired.")
-STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (= layouts), paired where two "
+STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (each with its own layouts), "
+              "paired where two "
               "planners share them, fixed bootstrap seed, clipped to the possible range, none "
               "shown below 3 seeds; verdicts from the interval alone (`experiments/stats.py`): "
               "holds = the whole interval on the claim's side, contradicted = the whole "

@@ -65,6 +65,7 @@ class Planned:
     todo: list[Cell]
     report: RunReport
     extra: dict[str, Any]  # added to each cell's dict: where the cells share what they fly
+    same_cells: bool = False  # the store's last run had these very cells
 
 
 def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = False,
@@ -84,12 +85,19 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
         if store.path(c).exists():
             report.rerun[c.label] = problem
         todo.append(c)
-    write_text(store.folder / "experiment.json", json.dumps(
+    listing = json.dumps(
         {"name": exp.name, "quick": quick, "cells": [c.as_dict() | {"id": c.id} for c in cells]},
-        indent=1, default=str))
+        indent=1, default=str)
+    listed = store.folder / "experiment.json"
+    try:
+        same = listed.read_text() == listing
+    except OSError:
+        same = False
+    if not same:
+        write_text(listed, listing)
     # what the cells share (sweeps flown once per layout), where every worker sees this disk
     extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
-    return Planned(exp, store, cells, todo, report, extra)
+    return Planned(exp, store, cells, todo, report, extra, same)
 
 
 def run_experiment(
@@ -165,7 +173,10 @@ def collect(planned: Planned, finished: Finished,
         done += 1
         if progress:
             progress(name, done, len(planned.cells))
-    return store.table(planned.cells), report
+    ids = {c.label: c.id for c in planned.cells}
+    finished = {ids[label] for label in report.skipped + report.ran}
+    return store.table(planned.cells, finished,
+                       unchanged=planned.same_cells and not planned.todo), report
 
 
 def default_workers() -> int:

@@ -140,13 +140,18 @@ class ResultStore:
                                     f"{RECOMPUTE}") from None
         return self._rows[cell.id]
 
-    def table(self, cells: list[Cell]) -> pd.DataFrame:
-        """The tidy table of the finished cells, in cell order (so it is reproducible)."""
-        frames = [self.read(c) for c in cells if self.done(c)]
+    def table(self, cells: list[Cell], finished: set[str] | None = None,
+              unchanged: bool = False) -> pd.DataFrame:
+        """The tidy table of the finished cells, in cell order (so it is reproducible),
+        also written to results.parquet. `finished`: the ids of the cells the caller has
+        just checked (`problem`) or written, which are not checked again; `unchanged`: the
+        file holds this very table already (same cells, none run again), not rewritten."""
+        frames = [self.read(c) for c in cells
+                  if (c.id in finished if finished is not None else self.done(c))]
         table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-        if frames:
-            atomic_write(self.folder / "results.parquet",
-                         lambda tmp: table.to_parquet(tmp, index=False))
+        path = self.folder / "results.parquet"
+        if frames and not (unchanged and path.is_file()):
+            atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
         return table
 
     def agent(self, cell_id: str) -> SavedAgent:
