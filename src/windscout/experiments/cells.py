@@ -10,6 +10,10 @@ Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL
 "coverage:<axis>" per further axis, "x", "y" or "best"), with the same metric columns where
 they apply. Paths are JSON lists
 of cell indices. `CellResult.flights` lists the flights in the order of their rows.
+
+A sweep does not depend on the learner: the cells of one layout share it (`sweep_flights`,
+through the results folder's `_shared` cache the runner names in the cell's dict), so the
+Q-learning and SARSA cells of an experiment fly each sweep once between them.
 """
 
 from __future__ import annotations
