@@ -382,21 +382,28 @@ def test_the_stores_flight_text_is_json_safe_text():
     assert json.loads(json_text(dirty))["e"] == [1.0, None]
 
 
-def test_the_optimum_of_each_seeds_own_layout(tmp_path):
+def test_the_optimum_of_each_seeds_own_layout(tmp_path, monkeypatch):
     """With `layout_seed_from_seed` every seed flies its own goals (layout index 0 for all):
-    the optimality gap compares each flight with the optimum of its own layout."""
+    the optimality gap compares each flight with the optimum of its own layout, which the
+    cells solved (option `optimum`) so that the analysis only reads it."""
     from windscout.experiments.paper import with_gap
     from windscout.experiments.shared import optimum
+    from windscout.planners import optimum as optimum_module
 
     path = tmp_path / "own.yaml"
     path.write_text(SMALL.replace("algorithms: [q, sarsa]", "algorithms: [q]").replace(
         "{schedule: constant, epsilon: 0.1}",
-        "{schedule: constant, epsilon: 0.1, layout_seed_from_seed: true}\n"
+        "{schedule: constant, epsilon: 0.1, layout_seed_from_seed: true, optimum: true}\n"
         "overrides: {goals.layout: random, goals.count: 3, goals.cells: null}"))
     exp = load_experiment(path)
     table, _ = run_experiment(exp, tmp_path / "out", workers=1)
     store = ResultStore.of(exp, tmp_path / "out")
     ev = table[table["record"] == "eval"]
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the analysis solved an optimum the cells had solved")
+
+    monkeypatch.setattr(optimum_module, "optimum_or_reason", forbidden)
     gaps = with_gap(store, ev)
     assert len(gaps) == len(ev) == 3 and set(ev["layout"]) == {0}
     for _, row in gaps.iterrows():

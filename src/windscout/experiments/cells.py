@@ -119,6 +119,13 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
                 if extra != axis]
             sweeps = sweep_flights(cfg, float(level), layout, [a for _, a in kinds], shared)
             flights += [(kind, sweeps[a]) for kind, a in kinds]
+    if options.get("optimum") and shared is not None:
+        # the clairvoyant optimum of this layout at each level, solved now by the cell (in
+        # parallel with the other cells) into the cache the analyses read (`shared.optimum`)
+        from windscout.experiments.shared import optimum_in
+
+        for level in levels:
+            optimum_in(shared, cfg, float(level), layout)
     rows = pd.DataFrame([_flight_row(kind, f, charger, settings.episodes) for kind, f in flights])
     table = pd.concat([episodes, rows], ignore_index=True)
     table["termination"] = table["termination"].astype(str)

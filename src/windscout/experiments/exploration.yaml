@@ -35,7 +35,8 @@ variants:
     overrides: {battery.unlimited: true}
     episodes: 10
     winds: [0.0]
-  unlimited-1000:
+  unlimited-1000:  # its cells also solve their layout's optimum (the gap and the ceiling)
     overrides: {battery.unlimited: true}
     episodes: 1000
+    options: {optimum: true}
 quick: {seeds: 3, episodes: 300, variants: [one-battery, unlimited, unlimited-1000]}

@@ -865,24 +865,9 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     return sec
 
 
-def _is_quick(store: ResultStore) -> bool:
-    """Whether the store's last run was `--quick` (its experiment.json says so)."""
-    import json
-
-    try:
-        return bool(json.loads((store.folder / "experiment.json").read_text()).get("quick"))
-    except (OSError, ValueError):
-        return False
-
-
 def _optimum_layouts(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
-    """`flights` restricted to the layouts whose optimum is computed: all, or in a quick run
-    of a large field (over 1000 cells) the first layout only (each optimum costs seconds)."""
-    cfg = store.agent(str(flights["cell_id"].iloc[0])).cfg
-    if _is_quick(store) and np.prod(cfg.world.shape) > 1000:
-        seeds = _goals_seed(store, flights)
-        first = seeds == seeds.min()
-        return flights[first & (flights["layout"] == flights.loc[first, "layout"].min())]
+    """`flights` whose layouts' optima the analysis reads: all of them (the cells of the
+    variant solve them as they run, option `optimum`, so in a quick run too)."""
     return flights
 
 

@@ -206,7 +206,7 @@ class ExperimentConfig(_Spec):
 
 
 TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins")
-CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "coverage_axis",
+CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "optimum", "coverage_axis",
                 "coverage_axes", "eval_winds"}
 COVERAGE_AXES = ("x", "y", "best")
 
@@ -214,7 +214,7 @@ COVERAGE_AXES = ("x", "y", "best")
 def check_cell_options(options: dict[str, Any]) -> None:
     """The values of the cell options that are not training settings (those are checked
     by `TrainSettings`): one-line `ConfigError` naming the option and what is allowed."""
-    for key in ("layout_seed_from_seed", "coverage"):
+    for key in ("layout_seed_from_seed", "coverage", "optimum"):
         if key in options and not isinstance(options[key], bool):
             raise ConfigError(f"options.{key} {options[key]!r}: give true or false")
     axis = options.get("coverage_axis", "x")
