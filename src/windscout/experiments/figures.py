@@ -16,7 +16,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
 from windscout.experiments.stats import MIN_UNITS  # noqa: E402
@@ -64,8 +63,13 @@ def save(fig, path: Path) -> list[Path]:
     if reusable(*files):
         plt.close(fig)
         return files
-    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
-           write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
+    # the layout and the tight box computed once for both files: `bbox_inches="tight"` lays
+    # the figure out and draws it twice per file (a quarter of the saving time)
+    fig.draw_without_rendering()
+    box = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
+    fig.set_layout_engine("none")
+    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches=box),
+           write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
     plt.close(fig)
     return out
 
@@ -79,8 +83,10 @@ def mean_band(values: np.ndarray, bounds: tuple[float, float] | None = None
     n = np.sum(np.isfinite(values), axis=0)
     if values.shape[0] < MIN_UNITS:
         return mean, mean, mean
+    from scipy.special import stdtrit  # the t quantile (scipy.stats.t.ppf), lighter import
+
     sem = np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
-    half = stats.t.ppf(0.975, np.maximum(n - 1, 1)) * sem
+    half = stdtrit(np.maximum(n - 1, 1), 0.975) * sem
     low, high = mean - half, mean + half
     if bounds is not None:
         low, high = np.clip(low, *bounds), np.clip(high, *bounds)
@@ -109,6 +115,9 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
 
     q_grid is [x, y, z, wind, action] (battery bins folded by max); `wind_levels` names its
     wind columns (w/Wmax)."""
+    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    if reusable(*files):  # not even laid out: hundreds of arrows
+        return files
     nx, ny, nz = cfg.world.shape
     n_w = q_grid.shape[3]
     fig, axes = plt.subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),

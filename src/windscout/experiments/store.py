@@ -45,6 +45,22 @@ RECOMPUTE = ("run the experiment again with the same --out (`windscout experimen
              "`windscout reproduce`) to recompute that cell")
 
 
+def json_text(doc: Any) -> str:
+    """`json.dumps(json_safe(doc))`, the same text, without walking every number in Python
+    when there is no NaN or infinity to replace (the usual case: a flight of thousands of
+    moves took json_safe tens of milliseconds)."""
+    try:
+        return json.dumps(doc, allow_nan=False, default=_numpy_item)
+    except ValueError:  # a NaN or infinity somewhere: null, as json_safe writes it
+        return json.dumps(json_safe(doc))
+
+
+def _numpy_item(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
 class ResultStore:
     """Finished cells of one experiment, on disk (see the module docstring)."""
 
@@ -76,11 +92,13 @@ class ResultStore:
         """Save the cell's agent and flights, then its rows (the commit point)."""
         for cache in (self._rows, self._agents, self._flights):
             cache.pop(cell.id, None)
+        # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
         save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
-                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state)
+                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state,
+                   config_yaml=cell.scenario_yaml)
         doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
                                 records=[kind for kind, _ in result.flights])
-        write_text(self.flights_path(cell.id), json.dumps(json_safe(doc)))
+        write_text(self.flights_path(cell.id), json_text(doc))
         frame = result.rows.copy()
         for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
                            ("variant", cell.variant), ("algo", cell.algo),
@@ -122,13 +140,18 @@ class ResultStore:
                                     f"{RECOMPUTE}") from None
         return self._rows[cell.id]
 
-    def table(self, cells: list[Cell]) -> pd.DataFrame:
-        """The tidy table of the finished cells, in cell order (so it is reproducible)."""
-        frames = [self.read(c) for c in cells if self.done(c)]
+    def table(self, cells: list[Cell], finished: set[str] | None = None,
+              unchanged: bool = False) -> pd.DataFrame:
+        """The tidy table of the finished cells, in cell order (so it is reproducible),
+        also written to results.parquet. `finished`: the ids of the cells the caller has
+        just checked (`problem`) or written, which are not checked again; `unchanged`: the
+        file holds this very table already (same cells, none run again), not rewritten."""
+        frames = [self.read(c) for c in cells
+                  if (c.id in finished if finished is not None else self.done(c))]
         table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-        if frames:
-            atomic_write(self.folder / "results.parquet",
-                         lambda tmp: table.to_parquet(tmp, index=False))
+        path = self.folder / "results.parquet"
+        if frames and not (unchanged and path.is_file()):
+            atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
         return table
 
     def agent(self, cell_id: str) -> SavedAgent:
