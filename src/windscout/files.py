@@ -78,6 +78,21 @@ def write_figure(path: str | Path, fig, **savefig_kwargs) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, **savefig_kwargs))
 
 
+def write_png_and_svg(path: str | Path, fig, dpi: float = 110) -> list[Path]:
+    """Save a matplotlib figure as PNG (at `dpi`) and SVG beside it (`path`'s suffix
+    replaced), trimmed to what is drawn, atomically; returns both paths. The layout and the
+    tight box are computed once for both files (`bbox_inches="tight"` lays the figure out
+    and draws it twice per file)."""
+    import matplotlib
+
+    path = Path(path)
+    fig.draw_without_rendering()
+    box = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
+    fig.set_layout_engine("none")
+    return [write_figure(path.with_suffix(".png"), fig, dpi=dpi, bbox_inches=box),
+            write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
+
+
 def write_gif(path: str | Path, frames: list[np.ndarray], fps: float = 4.0) -> Path:
     """Save RGB frames as an animated GIF."""
     import imageio.v3 as iio

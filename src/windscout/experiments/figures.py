@@ -19,7 +19,7 @@ import pandas as pd  # noqa: E402
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
 from windscout.experiments.stats import MIN_UNITS  # noqa: E402
-from windscout.files import write_figure  # noqa: E402
+from windscout.files import write_png_and_svg  # noqa: E402
 from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 
 # Reuse of figures already drawn: `reproduce` turns it on when the figures folder was drawn
@@ -63,13 +63,7 @@ def save(fig, path: Path) -> list[Path]:
     if reusable(*files):
         plt.close(fig)
         return files
-    # the layout and the tight box computed once for both files: `bbox_inches="tight"` lays
-    # the figure out and draws it twice per file (a quarter of the saving time)
-    fig.draw_without_rendering()
-    box = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
-    fig.set_layout_engine("none")
-    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches=box),
-           write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
+    out = write_png_and_svg(path, fig)
     plt.close(fig)
     return out
 

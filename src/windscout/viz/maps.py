@@ -29,7 +29,7 @@ from matplotlib.colors import Normalize
 from matplotlib.patheffects import Normal, Stroke
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
-from windscout.files import write_figure
+from windscout.files import write_figure, write_png_and_svg
 from windscout.vision import Balls
 from windscout.viz._pyplot import pyplot
 from windscout.world.goals import goal_layout
@@ -292,10 +292,8 @@ def paths_figure(panels: Sequence[dict], path: str | Path, title: str) -> list[P
     """The report's path figure: `map_figure(panels, title)` saved as PNG and SVG at `path`
     (its suffix replaced); returns both paths."""
     fig = map_figure(panels, title)
-    path = Path(path)
-    # tight: a legend of many entries (3-D layers, several paths) may reach below the margin
-    out = [write_figure(path.with_suffix(".png"), fig, dpi=110, bbox_inches="tight"),
-           write_figure(path.with_suffix(".svg"), fig, bbox_inches="tight")]
+    # trimmed: a legend of many entries (3-D layers, several paths) may reach below the margin
+    out = write_png_and_svg(path, fig)
     pyplot().close(fig)
     return out
 
