@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import socket
 import tempfile
 import time
@@ -32,22 +33,38 @@ TMP_MARK = ".partial-"  # in every temporary name: ".<name>.partial-XXXX<suffix>
 LOCK_FILE = ".windscout-lock"  # JSON: the run that holds (or last held) the folder
 
 
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (delivered on leaving): the CLI turns them into
+    exceptions, which must not land between creating a temporary file and knowing its name,
+    nor in the middle of removing it."""
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
-    """Call `write(tmp_path)` and move the result to `path` atomically."""
+    """Call `write(tmp_path)` and move the result to `path` atomically. A signal or an
+    error at any point leaves `path` as it was and no temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}{TMP_MARK}", suffix=path.suffix,
-                               dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        with _signals_held():
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}{TMP_MARK}", suffix=path.suffix,
+                                       dir=path.parent)
+            os.close(fd)
         write(Path(tmp))
         with open(tmp, "rb+") as fh:  # on disk before it takes the final name
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
         os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        with _signals_held():
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
     return path
 
 

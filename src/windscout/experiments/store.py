@@ -8,11 +8,16 @@
         cells/<id>/flights.json  every greedy and coverage flight the cell flew, as rollout
                                  records: {"rollouts": [...], "cell_id": id,
                                  "records": ["eval", "coverage", ...]} (`rollouts_document`)
+        cells/<id>/seal.json     the size and SHA-256 of the three files above, once they
+                                 have been checked (written after the Parquet file)
 
 Every file is written atomically, the Parquet file last: it is the commit point, so a cell
 killed half-way leaves no Parquet file and counts as not done. A cell counts as finished only
 when all three files exist and load, and its flights are the flights its rows describe (same
-kinds, same paths); a damaged cell is run again, never silently used. Analyses read agents and
+kinds, same paths); a damaged cell is run again, never silently used. That check parses every
+file (about 20 ms a cell, 15 s over the 820 cells of a full reproduction), so a checked cell
+is sealed: a re-run that finds the three files byte for byte as sealed (sizes and SHA-256)
+knows the check's answer without parsing them. Analyses read agents and
 flights through `agent()` and `flight()`, which raise a one-line `DataFileError` naming the
 file and what to do.
 
@@ -22,6 +27,7 @@ This module knows cells only by their id and their rows (`cell_id`, `record`, `w
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -41,6 +47,7 @@ if TYPE_CHECKING:
 
 AGENT_FILE = "agent.npz"
 FLIGHTS_FILE = "flights.json"
+SEAL_FILE = "seal.json"
 RECOMPUTE = ("run the experiment again with the same --out (`windscout experiment` or "
              "`windscout reproduce`) to recompute that cell")
 
@@ -86,6 +93,37 @@ class ResultStore:
     def flights_path(self, cell_id: str) -> Path:
         return self.cells_dir / cell_id / FLIGHTS_FILE
 
+    def _sealed_files(self, cell: Cell) -> list[Path]:
+        return [self.path(cell), self.agent_path(cell.id), self.flights_path(cell.id)]
+
+    def _seal_path(self, cell: Cell) -> Path:
+        return self.cells_dir / cell.id / SEAL_FILE
+
+    def _fingerprints(self, cell: Cell) -> dict[str, list] | None:
+        """{file name: [size, sha256]} of the cell's three files (None if one is missing)."""
+        out = {}
+        for path in self._sealed_files(cell):
+            try:
+                data = path.read_bytes()
+            except OSError:
+                return None
+            out[path.name] = [len(data), hashlib.sha256(data).hexdigest()]
+        return out
+
+    def _seal(self, cell: Cell) -> None:
+        """Record the fingerprints of a cell just checked (or written) as finished."""
+        prints = self._fingerprints(cell)
+        if prints is not None:
+            write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True))
+
+    def _sealed(self, cell: Cell) -> bool:
+        """Whether the cell's files are byte for byte those of its seal."""
+        try:
+            seal = json.loads(self._seal_path(cell).read_text())["files"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return False
+        return seal == self._fingerprints(cell)
+
     # -- writing ------------------------------------------------------------------------------
 
     def write(self, cell: Cell, result: CellResult) -> None:
@@ -106,6 +144,7 @@ class ResultStore:
                            ("seed", cell.seed)):
             frame[key] = value
         atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False))
+        self._seal(cell)
 
     # -- reading ------------------------------------------------------------------------------
 
@@ -113,6 +152,8 @@ class ResultStore:
         """Why `cell` is not a finished cell of this store (None if it is)."""
         if not self.path(cell).is_file():
             return "not run yet"
+        if self._sealed(cell):
+            return None
         try:
             rows = self.read(cell)
             self.agent(cell.id)
@@ -124,6 +165,7 @@ class ResultStore:
         if saved != [(k, json.loads(p)) for k, p in zip(described["record"], described["path"])]:
             return (f"{self.flights_path(cell.id)} does not hold the flights of "
                     f"{self.path(cell).name}; {RECOMPUTE}")
+        self._seal(cell)  # checked: the next run need not parse it again
         return None
 
     def done(self, cell: Cell) -> bool:
