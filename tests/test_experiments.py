@@ -314,13 +314,39 @@ def test_a_damaged_cell_is_run_again_not_used(two_cells, which, how):
     pd.testing.assert_frame_equal(first, again)
 
 
+def test_a_sealed_cell_is_known_finished_without_parsing_and_one_byte_breaks_the_seal(
+        two_cells, monkeypatch):
+    exp, first, out = two_cells
+    store = ResultStore.of(exp, out)
+    a, b = exp.cells()
+    assert (store.cells_dir / a.id / "seal.json").is_file()  # written with the cell
+
+    def no_parsing(*_):
+        raise AssertionError("a sealed cell was parsed")
+
+    monkeypatch.setattr(ResultStore, "read", no_parsing)
+    assert store.problem(a) is None and store.problem(b) is None
+    monkeypatch.undo()
+    # a flipped byte keeps the size; the seal no longer matches, the full check runs and fails
+    path = store.agent_path(a.id)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    assert ResultStore.of(exp, out).problem(a) is not None
+    again, report = run_experiment(exp, out, workers=1)
+    assert report.ran == [a.label] and report.skipped == [b.label]
+    pd.testing.assert_frame_equal(first, again)
+
+
 def test_flights_of_another_cell_are_not_used(two_cells):
     exp, _, out = two_cells
     store = ResultStore.of(exp, out)
     a, b = exp.cells()
     doc = json.loads(store.flights_path(b.id).read_text()) | {"cell_id": a.id}
     store.flights_path(a.id).write_text(json.dumps(doc))
-    assert "does not hold the flights" in store.problem(a)
+    assert "no longer matches" in store.problem(a)  # the seal sees the file changed
+    (store.cells_dir / a.id / "seal.json").unlink()  # as a store written before seals:
+    assert "does not hold the flights" in store.problem(a)  # the full check sees it too
     _, report = run_experiment(exp, out, workers=1)
     assert report.ran == [a.label]
 

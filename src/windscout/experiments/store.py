@@ -17,7 +17,8 @@ when all three files exist and load, and its flights are the flights its rows de
 kinds, same paths); a damaged cell is run again, never silently used. That check parses every
 file (about 20 ms a cell, 15 s over the 820 cells of a full reproduction), so a checked cell
 is sealed: a re-run that finds the three files byte for byte as sealed (sizes and SHA-256)
-knows the check's answer without parsing them. Analyses read agents and
+knows the check's answer without parsing them, and one that finds them changed runs the cell
+again (a flipped byte inside a compressed array can load without an error). Analyses read agents and
 flights through `agent()` and `flight()`, which raise a one-line `DataFileError` naming the
 file and what to do.
 
@@ -48,6 +49,7 @@ if TYPE_CHECKING:
 AGENT_FILE = "agent.npz"
 FLIGHTS_FILE = "flights.json"
 SEAL_FILE = "seal.json"
+NO_SEAL = "no seal"  # _seal_problem: the cell has no seal, check its files in full
 RECOMPUTE = ("run the experiment again with the same --out (`windscout experiment` or "
              "`windscout reproduce`) to recompute that cell")
 
@@ -116,13 +118,21 @@ class ResultStore:
         if prints is not None:
             write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True))
 
-    def _sealed(self, cell: Cell) -> bool:
-        """Whether the cell's files are byte for byte those of its seal."""
+    def _seal_problem(self, cell: Cell) -> str | None:
+        """Why the cell's files are not byte for byte those of its seal (None if they are);
+        NO_SEAL if it has none (a cell written before seals, or one whose seal was lost)."""
         try:
             seal = json.loads(self._seal_path(cell).read_text())["files"]
         except (OSError, ValueError, KeyError, TypeError):
-            return False
-        return seal == self._fingerprints(cell)
+            return NO_SEAL
+        for path in self._sealed_files(cell):
+            if not path.is_file():
+                return f"{path} is missing; {RECOMPUTE}"
+            data = path.read_bytes()
+            if seal.get(path.name) != [len(data), hashlib.sha256(data).hexdigest()]:
+                return (f"{path} changed since the cell was written (it no longer matches "
+                        f"{self._seal_path(cell)}); {RECOMPUTE}")
+        return None
 
     # -- writing ------------------------------------------------------------------------------
 
@@ -152,8 +162,9 @@ class ResultStore:
         """Why `cell` is not a finished cell of this store (None if it is)."""
         if not self.path(cell).is_file():
             return "not run yet"
-        if self._sealed(cell):
-            return None
+        sealed = self._seal_problem(cell)
+        if sealed is not NO_SEAL:
+            return sealed  # None: the files are as written and checked
         try:
             rows = self.read(cell)
             self.agent(cell.id)
