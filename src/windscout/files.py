@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
-import signal
 import socket
 import tempfile
 import time
@@ -33,38 +33,32 @@ TMP_MARK = ".partial-"  # in every temporary name: ".<name>.partial-XXXX<suffix>
 LOCK_FILE = ".windscout-lock"  # JSON: the run that holds (or last held) the folder
 
 
-@contextmanager
-def _signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM held back (delivered on leaving): the CLI turns them into
-    exceptions, which must not land between creating a temporary file and knowing its name,
-    nor in the middle of removing it."""
-    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, held)
-
-
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call `write(tmp_path)` and move the result to `path` atomically. A signal or an
-    error at any point leaves `path` as it was and no temporary file."""
+    error at any point leaves `path` as it was and no temporary file.
+
+    The temporary name is chosen before the file is created (not by `mkstemp`): the CLI
+    turns SIGINT/SIGTERM into exceptions, which may land between any two bytecodes, also
+    between creating a file and learning its name."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = None
     try:
-        with _signals_held():
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}{TMP_MARK}", suffix=path.suffix,
-                                       dir=path.parent)
-            os.close(fd)
-        write(Path(tmp))
+        while True:
+            tmp = path.parent / f".{path.name}{TMP_MARK}{secrets.token_hex(8)}{path.suffix}"
+            try:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+                break
+            except FileExistsError:  # another writer's name (2^-64): not ours to remove
+                tmp = None
+        write(tmp)
         with open(tmp, "rb+") as fh:  # on disk before it takes the final name
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
+        os.chmod(tmp, 0o666 & ~_umask())  # created 0600; give the usual mode
         os.replace(tmp, path)
     finally:
-        with _signals_held():
-            if tmp is not None and os.path.exists(tmp):
-                os.unlink(tmp)
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
     return path
 
 
