@@ -33,32 +33,43 @@ TMP_MARK = ".partial-"  # in every temporary name: ".<name>.partial-XXXX<suffix>
 LOCK_FILE = ".windscout-lock"  # JSON: the run that holds (or last held) the folder
 
 
+def _new_temp(path: Path, make: Callable[[Path], None], named: list[Path],
+              tag: str = "") -> Path:
+    """Create a temporary file or folder beside `path` with `make` (`os.mkdir`, or an
+    O_EXCL open) and return it. Its name is put in `named` before it exists: the CLI turns
+    SIGINT/SIGTERM into exceptions, which may land between any two bytecodes, also between
+    creating a file and learning its name (`mkstemp` and `mkdtemp` have that window), and
+    the caller's cleanup must know the name."""
+    while True:
+        named[:] = [path.parent / f".{path.name}{tag}{TMP_MARK}{secrets.token_hex(8)}"
+                                  f"{path.suffix}"]
+        try:
+            make(named[0])
+            return named[0]
+        except FileExistsError:  # another writer's name (2^-64): not ours to remove
+            named.clear()
+
+
+def _new_file(tmp: Path) -> None:
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+
+
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call `write(tmp_path)` and move the result to `path` atomically. A signal or an
-    error at any point leaves `path` as it was and no temporary file.
-
-    The temporary name is chosen before the file is created (not by `mkstemp`): the CLI
-    turns SIGINT/SIGTERM into exceptions, which may land between any two bytecodes, also
-    between creating a file and learning its name."""
+    error at any point leaves `path` as it was and no temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = None
+    named: list[Path] = []
     try:
-        while True:
-            tmp = path.parent / f".{path.name}{TMP_MARK}{secrets.token_hex(8)}{path.suffix}"
-            try:
-                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
-                break
-            except FileExistsError:  # another writer's name (2^-64): not ours to remove
-                tmp = None
+        tmp = _new_temp(path, _new_file, named)
         write(tmp)
         with open(tmp, "rb+") as fh:  # on disk before it takes the final name
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # created 0600; give the usual mode
         os.replace(tmp, path)
     finally:
-        if tmp is not None and os.path.exists(tmp):
-            os.unlink(tmp)
+        if named and os.path.exists(named[0]):
+            os.unlink(named[0])
     return path
 
 
@@ -122,19 +133,20 @@ def folder_writer(path: str | Path) -> Iterator[Path]:
     if path.exists() and not path.is_dir():  # never replace a user's file with a folder
         raise ConfigError(f"{path} is a file, not a folder; give a folder name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}{TMP_MARK}", dir=path.parent))
+    named: list[Path] = []
     try:
+        tmp = _new_temp(path, os.mkdir, named)
         yield tmp
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if named:
+            shutil.rmtree(named[0], ignore_errors=True)
         raise
-    old = None
+    old: list[Path] = []
     if path.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old{TMP_MARK}", dir=path.parent))
-        os.replace(path, old / path.name)
+        os.replace(path, _new_temp(path, os.mkdir, old, ".old") / path.name)
     os.replace(tmp, path)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    if old:
+        shutil.rmtree(old[0], ignore_errors=True)
 
 
 def remove_partial(folder: str | Path) -> list[Path]:
