@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -183,9 +184,18 @@ def default_workers() -> int:
     return min(2, os.cpu_count() or 1)
 
 
+def _ignore_ctrl_c() -> None:
+    """Pool workers ignore SIGINT. Ctrl-C at a terminal reaches the whole process group, and
+    a worker interrupted while it reads the pool's call queue dies holding the queue's lock,
+    so the other workers and the parent's shutdown wait for ever (seen under load). The
+    parent alone stops the run: it cancels the queued cells and waits for the running ones."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def new_pool(workers: int) -> ProcessPoolExecutor:
     """A process pool of fresh interpreters (spawn: no state inherited from the parent)."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                               initializer=_ignore_ctrl_c)
 
 
 def _run_local(cells: list[Cell], workers: int, cell: CellFunction,
