@@ -70,6 +70,15 @@ def _numpy_item(value: Any) -> Any:
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
+def _fingerprint(path: Path) -> list | None:
+    """[size, SHA-256] of a file's bytes, as a seal holds them (None if it cannot be read)."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    return [len(data), hashlib.sha256(data).hexdigest()]
+
+
 class ResultStore:
     """Finished cells of one experiment, on disk (see the module docstring)."""
 
@@ -101,21 +110,10 @@ class ResultStore:
     def _seal_path(self, cell: Cell) -> Path:
         return self.cells_dir / cell.id / SEAL_FILE
 
-    def _fingerprints(self, cell: Cell) -> dict[str, list] | None:
-        """{file name: [size, sha256]} of the cell's three files (None if one is missing)."""
-        out = {}
-        for path in self._sealed_files(cell):
-            try:
-                data = path.read_bytes()
-            except OSError:
-                return None
-            out[path.name] = [len(data), hashlib.sha256(data).hexdigest()]
-        return out
-
     def _seal(self, cell: Cell) -> None:
         """Record the fingerprints of a cell just checked (or written) as finished."""
-        prints = self._fingerprints(cell)
-        if prints is not None:
+        prints = {path.name: _fingerprint(path) for path in self._sealed_files(cell)}
+        if None not in prints.values():
             write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True))
 
     def _seal_problem(self, cell: Cell) -> str | None:
@@ -126,10 +124,10 @@ class ResultStore:
         except (OSError, ValueError, KeyError, TypeError):
             return NO_SEAL
         for path in self._sealed_files(cell):
-            if not path.is_file():
+            now = _fingerprint(path)
+            if now is None:
                 return f"{path} is missing; {RECOMPUTE}"
-            data = path.read_bytes()
-            if seal.get(path.name) != [len(data), hashlib.sha256(data).hexdigest()]:
+            if seal.get(path.name) != now:
                 return (f"{path} changed since the cell was written (it no longer matches "
                         f"{self._seal_path(cell)}); {RECOMPUTE}")
         return None
