@@ -72,6 +72,10 @@ def _why_inexact(positions: np.ndarray, ball: np.ndarray, matched: np.ndarray,
         x, y = positions[np.flatnonzero(~matched)[0]]
         return (f"{int((~matched).sum())} detections match no ball (a false detection at "
                 f"({x:.1f}, {y:.1f}) m still counts as a label)")
+    # many frames place a ball at the same point: the tests below need each point once (its
+    # ball is a function of the point)
+    positions, first = np.unique(positions, axis=0, return_index=True)
+    ball = ball[first]
     for g in np.unique(ball):
         mine = positions[ball == g]
         others = positions[ball != g]

@@ -16,8 +16,8 @@ The method, in three named steps (as in OR-Tools' examples):
    missing goal's cheapest sighting); a label is dropped when a popped label of its state
    has at most its energy and at least its battery (Pareto). The first popped label with
    every goal found is optimal. Without a charger the battery only falls, one label per
-   state suffices, and a numba Dijkstra does the same search for large grids
-   (`_dijkstra_compiled`, tested equal to the reference on random grids).
+   state suffices, and a numba A* does the same search for large grids, with the same
+   bound (`_astar_compiled`, tested equal to the reference on random grids).
 2. The pruning rule (rule 1–2: no (cell, action) twice in a flight) is not part of those
    states. Where the optimum reuses a pair (its replay would be refused), the search runs
    again with each label's used pairs as a third resource (a label also dominates only where
@@ -103,7 +103,7 @@ def solve_optimum(model: SurveyModel, wind_level: float, layout: int = 0, *,
         return cpsat_optimum(tables, gs, t0=t0, time_limit_s=time_limit_s)
     h = sighting_bounds(tables, gs)
     if tables.charger < 0 and n_states > COMPILED_STATES:
-        found, solver = _search_compiled(tables, gs), "dijkstra (numba)"
+        found, solver = _search_compiled(tables, gs, h), "A* (numba)"
     else:
         found, solver = label_setting(tables, gs, h, deadline=deadline), "label setting"
     if found.actions is None:
@@ -223,12 +223,17 @@ def _reuses_a_pair(tables: WorldTables, actions: list[int]) -> bool:
 
 # -- the compiled fast path (no charger) -------------------------------------------------------
 
-def _search_compiled(tables: WorldTables, gs: GoalSets) -> _Search:
+def _search_compiled(tables: WorldTables, gs: GoalSets, h: np.ndarray | None = None
+                     ) -> _Search:
+    """The search of `label_setting` without a charger, compiled (one label per state);
+    `h` as there (`sighting_bounds`; None: computed here)."""
     valid = (tables.base_mask.astype(bool) & (tables.next_cell >= 0))
     nxt = np.where(valid, tables.next_cell, -1).astype(np.int64)
-    energy, end, parent, action = _dijkstra_compiled(
+    h = sighting_bounds(tables, gs) if h is None else h
+    energy, end, parent, action = _astar_compiled(
         nxt, np.ascontiguousarray(tables.costs, np.float64), gs.found, tables.start,
-        gs.n_goals, tables.full_battery_pct, tables.unlimited)
+        gs.n_goals, tables.full_battery_pct, tables.unlimited,
+        np.ascontiguousarray(np.asarray(h, np.float64).T))
     if end < 0:
         return _Search(None, math.inf, math.inf, True)
     out = []
@@ -240,10 +245,23 @@ def _search_compiled(tables: WorldTables, gs: GoalSets) -> _Search:
 
 
 @njit(cache=True)
-def _dijkstra_compiled(nxt, costs, found, start, n_goals, full_battery, unlimited):
-    """Dijkstra over states cell·2^G + set (lazy binary heap): the label setting without a
-    charger, where one label per state suffices. Returns (energy, end state or −1,
-    parent state (−1 at the start), action into each state)."""
+def _bound(hcol, cell, have, n_goals):
+    """The energy still needed from `cell` with goal set `have`: the farthest missing goal's
+    cheapest sighting (`label_setting`'s bound)."""
+    b = 0.0
+    for g in range(n_goals):
+        if not (have >> g) & 1 and hcol[cell, g] > b:
+            b = hcol[cell, g]
+    return b
+
+
+@njit(cache=True)
+def _astar_compiled(nxt, costs, found, start, n_goals, full_battery, unlimited, hcol):
+    """A* over states cell·2^G + set (lazy binary heap keyed by energy + `_bound`; `hcol`
+    (n_cells, n_goals) the sighting bounds): the label setting without a charger, where one
+    label per state suffices. The bound is consistent, so a state's first pop is final.
+    Returns (energy, end state or −1, parent state (−1 at the start), action into each
+    state)."""
     n, n_actions = nxt.shape
     n_sets = 1 << n_goals
     full = n_sets - 1
@@ -253,34 +271,35 @@ def _dijkstra_compiled(nxt, costs, found, start, n_goals, full_battery, unlimite
     parent = np.full(n_states, -1, np.int32)
     action = np.full(n_states, -1, np.int8)
     done = np.zeros(n_states, np.bool_)
-    cap = max(1024, n_states)
-    heap_e = np.empty(cap)
+    cap = 1024
+    heap_f = np.empty(cap)
     heap_s = np.empty(cap, np.int64)
     size = 0
     s0 = start * n_sets
     dist[s0] = 0.0
     battery[s0] = full_battery
-    heap_e[0], heap_s[0], size = 0.0, s0, 1
+    heap_f[0], heap_s[0], size = _bound(hcol, start, 0, n_goals), s0, 1
     while size > 0:
-        e, s = heap_e[0], heap_s[0]
+        s = heap_s[0]
         size -= 1  # pop: move the last entry to the root and sift it down
-        le, ls = heap_e[size], heap_s[size]
+        lf, ls = heap_f[size], heap_s[size]
         i = 0
         while True:
             c = 2 * i + 1
             if c >= size:
                 break
-            if c + 1 < size and heap_e[c + 1] < heap_e[c]:
+            if c + 1 < size and heap_f[c + 1] < heap_f[c]:
                 c += 1
-            if heap_e[c] >= le:
+            if heap_f[c] >= lf:
                 break
-            heap_e[i], heap_s[i] = heap_e[c], heap_s[c]
+            heap_f[i], heap_s[i] = heap_f[c], heap_s[c]
             i = c
         if size > 0:
-            heap_e[i], heap_s[i] = le, ls
-        if done[s] or e > dist[s]:
-            continue
+            heap_f[i], heap_s[i] = lf, ls
+        if done[s]:
+            continue  # an older entry of a state popped before
         done[s] = True
+        e = dist[s]
         have = s % n_sets
         if have == full:
             return e, s, parent, action
@@ -293,25 +312,27 @@ def _dijkstra_compiled(nxt, costs, found, start, n_goals, full_battery, unlimite
             b2 = battery[s] - costs[cell, a]
             if b2 <= 0.0 and not unlimited:
                 continue
-            s2 = dst * n_sets + (have | found[cell, a])
+            have2 = have | found[cell, a]
+            s2 = dst * n_sets + have2
             if done[s2] or e2 >= dist[s2]:
                 continue
             dist[s2], battery[s2] = e2, b2
             parent[s2], action[s2] = s, a
+            f2 = e2 + _bound(hcol, dst, have2, n_goals)
             if size == cap:  # grow the heap
                 cap *= 2
-                grown_e, grown_s = np.empty(cap), np.empty(cap, np.int64)
-                grown_e[:size], grown_s[:size] = heap_e[:size], heap_s[:size]
-                heap_e, heap_s = grown_e, grown_s
+                grown_f, grown_s = np.empty(cap), np.empty(cap, np.int64)
+                grown_f[:size], grown_s[:size] = heap_f[:size], heap_s[:size]
+                heap_f, heap_s = grown_f, grown_s
             i = size  # push: sift up
             size += 1
             while i > 0:
                 p = (i - 1) // 2
-                if heap_e[p] <= e2:
+                if heap_f[p] <= f2:
                     break
-                heap_e[i], heap_s[i] = heap_e[p], heap_s[p]
+                heap_f[i], heap_s[i] = heap_f[p], heap_s[p]
                 i = p
-            heap_e[i], heap_s[i] = e2, s2
+            heap_f[i], heap_s[i] = f2, s2
     return np.inf, -1, parent, action
 
 
