@@ -195,7 +195,8 @@ def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
     assert sections and all("indicative only" in s for s in sections)
     assert html.read_text().count("data:image/png;base64,") >= 5
     figures = list((tmp_path / "figures").glob("*.png"))
-    assert len(figures) >= 8 and all(p.with_suffix(".svg").exists() for p in figures)
+    # a quick report draws PNGs only (`figures.SVG`); the full one adds an SVG of each
+    assert len(figures) >= 8 and not list((tmp_path / "figures").glob("*.svg"))
     assert (tmp_path / "figures" / "drag_theta.png").exists()
 
 

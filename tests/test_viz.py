@@ -242,6 +242,45 @@ def test_figures_write_png_files(flights, tmp_path):
     assert write_learning_curve(tmp_path / "curve.png", records, "q").read_bytes()[:8] == PNG
 
 
+@pytest.mark.parametrize("legend_below", [False, True])
+def test_one_rendering_gives_the_png_savefig_trims_to(tmp_path, legend_below):
+    """`write_png_and_svg` cuts its one rendering to the tight box; savefig with
+    bbox_inches="tight" renders again: the same size to the pixel, the same ink at the same
+    place (savefig renders at a sub-pixel shift, so anti-aliased edges differ). A legend
+    placed below the canvas is only in savefig's own trimming, which is then used."""
+    from PIL import Image
+
+    from windscout.files import write_png_and_svg
+
+    def figure():
+        fig, ax = plt.subplots(figsize=(4, 3), constrained_layout=True)
+        ax.plot([0, 1, 2], [1, 0, 2], label="a path")
+        ax.set_title("a title")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.4 if legend_below else 1.0))
+        return fig
+
+    fig = figure()
+    png, svg = write_png_and_svg(tmp_path / "one", fig)
+    assert svg.suffix == ".svg" and svg.read_text().lstrip().startswith("<?xml")
+    reference = figure()
+    reference.savefig(tmp_path / "ref.png", dpi=110, bbox_inches="tight")
+    ours = np.asarray(Image.open(png).convert("RGB"), float)
+    ref = np.asarray(Image.open(tmp_path / "ref.png").convert("RGB"), float)
+    assert ours.shape == ref.shape
+
+    def ink(image):  # where something is drawn, and its bounding box
+        dark = image.mean(axis=2) < 128
+        rows, cols = np.flatnonzero(dark.any(axis=1)), np.flatnonzero(dark.any(axis=0))
+        return dark.mean(), np.array([rows[0], rows[-1], cols[0], cols[-1]])
+
+    (share, box), (ref_share, ref_box) = ink(ours), ink(ref)
+    assert abs(share - ref_share) < 0.1 * ref_share
+    assert np.abs(box - ref_box).max() <= 1
+    assert write_png_and_svg(tmp_path / "png-only", figure(), svg=False) == [
+        tmp_path / "png-only.png"]
+    assert not (tmp_path / "png-only.svg").exists()
+
+
 def _overlap(a, b) -> bool:
     return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
 

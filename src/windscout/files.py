@@ -100,19 +100,44 @@ def write_figure(path: str | Path, fig, **savefig_kwargs) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, **savefig_kwargs))
 
 
-def write_png_and_svg(path: str | Path, fig, dpi: float = 110) -> list[Path]:
-    """Save a matplotlib figure as PNG (at `dpi`) and SVG beside it (`path`'s suffix
-    replaced), trimmed to what is drawn, atomically; returns both paths. The layout and the
-    tight box are computed once for both files (`bbox_inches="tight"` lays the figure out
-    and draws it twice per file)."""
+def write_png_and_svg(path: str | Path, fig, dpi: float = 110, svg: bool = True
+                      ) -> list[Path]:
+    """Save a matplotlib figure as PNG (at `dpi`) and, with `svg`, as SVG beside it
+    (`path`'s suffix replaced), trimmed to what is drawn plus savefig's pad, atomically;
+    returns the paths written. The figure is laid out and rendered once: the PNG is the
+    rendered canvas cut to the tight box (`bbox_inches="tight"` would lay the figure out
+    and render it twice per file), unless something is drawn outside the canvas, which
+    only savefig's own trimming can show."""
     import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
 
     path = Path(path)
-    fig.draw_without_rendering()
-    box = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
-    fig.set_layout_engine("none")
-    return [write_figure(path.with_suffix(".png"), fig, dpi=dpi, bbox_inches=box),
-            write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    box = fig.get_tightbbox(canvas.get_renderer()).padded(
+        matplotlib.rcParams["savefig.pad_inches"])
+    fig.set_layout_engine("none")  # laid out once, for both files
+    x0, y0, x1, y1 = np.round(np.array(box.extents) * dpi).astype(int)
+    pixels = np.asarray(canvas.buffer_rgba())
+    height, width = pixels.shape[:2]
+    pad = int(np.ceil(matplotlib.rcParams["savefig.pad_inches"] * dpi)) + 1
+    png = path.with_suffix(".png")
+    if x0 >= -pad and y0 >= -pad and x1 <= width + pad and y1 <= height + pad:
+        # the canvas holds everything: cut it to the box, the pad in the figure's colour
+        out = np.empty((y1 - y0, x1 - x0, 4), np.uint8)
+        out[:] = np.round(np.array(matplotlib.colors.to_rgba(fig.get_facecolor())) * 255)
+        top, left = height - y1, x0  # image rows run down from the top
+        src = pixels[max(top, 0):min(height - y0, height), max(left, 0):min(x1, width)]
+        out[max(-top, 0):max(-top, 0) + src.shape[0],
+            max(-left, 0):max(-left, 0) + src.shape[1]] = src
+        atomic_write(png, lambda tmp: Image.fromarray(out).save(tmp, format="png"))
+    else:
+        write_figure(png, fig, dpi=dpi, bbox_inches=box)
+    if not svg:
+        return [png]
+    return [png, write_figure(path.with_suffix(".svg"), fig, bbox_inches=box)]
 
 
 def write_gif(path: str | Path, frames: list[np.ndarray], fps: float = 4.0) -> Path:

@@ -7,6 +7,7 @@ agents — never by flying or training again."""
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -26,6 +27,15 @@ from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 # from exactly these cells by exactly this code (its stamp, `figures_stamp`), so a re-run
 # over finished cells does not spend its time drawing the same pixels again.
 REUSE = {"on": False}
+# The report's figure files: a PNG each and an SVG beside it (for print and zooming);
+# `reproduce --quick` turns the SVGs off (a quick run is indicative; its time goes to the
+# claims, and an SVG costs a second rendering of the figure).
+SVG = {"on": True}
+
+
+def figure_files(path: Path) -> list[Path]:
+    """The files `save` writes for the figure `path` (suffix replaced): see `SVG`."""
+    return [path.with_suffix(".png")] + ([path.with_suffix(".svg")] if SVG["on"] else [])
 
 
 def reusable(*paths: Path) -> bool:
@@ -51,19 +61,20 @@ def paths(panels, path: Path, title: str) -> list[Path]:
     """`viz.paths_figure`, reusing the files where allowed (`REUSE`)."""
     from windscout.viz import paths_figure
 
-    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    files = figure_files(path)
     if reusable(*files):
         return files
-    return paths_figure(panels, path, title)
+    return paths_figure(panels, path, title, svg=SVG["on"])
 
 
 def save(fig, path: Path) -> list[Path]:
-    """Save as PNG and SVG; return both paths (reused where allowed, `REUSE`)."""
-    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    """Save as PNG and SVG (`figure_files`); return the paths (reused where allowed,
+    `REUSE`)."""
+    files = figure_files(path)
     if reusable(*files):
         plt.close(fig)
         return files
-    out = write_png_and_svg(path, fig)
+    out = write_png_and_svg(path, fig, svg=SVG["on"])
     plt.close(fig)
     return out
 
@@ -109,7 +120,7 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
 
     q_grid is [x, y, z, wind, action] (battery bins folded by max); `wind_levels` names its
     wind columns (w/Wmax)."""
-    files = [path.with_suffix(".png"), path.with_suffix(".svg")]
+    files = figure_files(path)
     if reusable(*files):  # not even laid out: hundreds of arrows
         return files
     nx, ny, nz = cfg.world.shape
@@ -142,5 +153,7 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
             if w == 0:
                 ax.set_ylabel(f"{cfg.world.altitudes_m[k]:.0f} m", fontsize=8)
     fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.6, label="max_a Q")
-    fig.suptitle(title, fontsize=10)
+    # wrapped to the figure's width (about 12 characters an inch at 10 pt): a title wider
+    # than a one-column figure would be cut
+    fig.suptitle(textwrap.fill(title, int(12 * fig.get_size_inches()[0])), fontsize=10)
     return save(fig, path)

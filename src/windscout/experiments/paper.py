@@ -20,7 +20,13 @@ import numpy as np
 import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
-from windscout.experiments.figures import curve, policy_heatmaps, reusable, save
+from windscout.experiments.figures import (
+    curve,
+    figure_files,
+    policy_heatmaps,
+    reusable,
+    save,
+)
 from windscout.experiments.figures import paths as paths_figure
 from windscout.experiments.report import Claim, Section
 from windscout.experiments.stats import (
@@ -467,7 +473,7 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultSto
     from windscout.env import SurveyEnv
     from windscout.viz import camera_figure
 
-    files = [out / "planar_camera.png", out / "planar_camera.svg", out / "planar_flight.gif"]
+    files = [*figure_files(out / "planar_camera"), out / "planar_flight.gif"]
     if reusable(*files):
         return files
     rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])

@@ -45,6 +45,7 @@ MAX_ALTITUDE_LABELS = 8  # per path: "75 m" where the altitude changes, evenly s
 OFFSET_SPACING_CELLS, OFFSET_BAND_CELLS = 0.14, 0.6
 PANEL_WIDTH_IN = 5.2  # of which about 0.9 in goes to the y axis' ticks and label
 MARGIN_HEIGHT_IN = 2.1  # above and below a map: figure and panel titles, x axis, legend
+LEGEND_ROW_IN = 0.2  # below a map, per legend row beyond the first (4 entries a row)
 
 LabelledPath = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
 
@@ -282,18 +283,23 @@ def map_figure(panels: Sequence[dict], title: str = ""):
     for ax, panel in zip(axes[0], panels):
         draw_map(ax, panel["cfg"], panel["layout"], panel["wind"], panel.get("paths", ()))
         ax.set_title(panel.get("title", ""), fontsize=9)
+    # room for the longest legend below its map, so the figure holds all it draws
+    rows = max((math.ceil(len(_legend_labels(ax)) / 4) for ax in axes[0]), default=1)
+    fig.set_size_inches(fig.get_size_inches()[0],
+                        fig.get_size_inches()[1] + LEGEND_ROW_IN * max(rows - 1, 0))
     fig.colorbar(scale, ax=axes[0].tolist(), shrink=0.7, label="battery left (%)")
     if title:
         fig.suptitle(title, fontsize=11)
     return fig
 
 
-def paths_figure(panels: Sequence[dict], path: str | Path, title: str) -> list[Path]:
-    """The report's path figure: `map_figure(panels, title)` saved as PNG and SVG at `path`
-    (its suffix replaced); returns both paths."""
+def paths_figure(panels: Sequence[dict], path: str | Path, title: str, svg: bool = True
+                 ) -> list[Path]:
+    """The report's path figure: `map_figure(panels, title)` saved as PNG and (with `svg`)
+    SVG at `path` (its suffix replaced); returns the paths."""
     fig = map_figure(panels, title)
     # trimmed: a legend of many entries (3-D layers, several paths) may reach below the margin
-    out = write_png_and_svg(path, fig)
+    out = write_png_and_svg(path, fig, svg=svg)
     pyplot().close(fig)
     return out
 
