@@ -195,8 +195,10 @@ def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
     assert sections and all("indicative only" in s for s in sections)
     assert html.read_text().count("data:image/png;base64,") >= 5
     figures = list((tmp_path / "figures").glob("*.png"))
-    # a quick report draws PNGs only (`figures.SVG`); the full one adds an SVG of each
-    assert len(figures) >= 8 and not list((tmp_path / "figures").glob("*.svg"))
+    # a quick report draws PNGs only (`figures.EXTRAS`); the full one adds an SVG of each
+    # and the flight GIF
+    assert len(figures) >= 8
+    assert not [*(tmp_path / "figures").glob("*.svg"), *(tmp_path / "figures").glob("*.gif")]
     assert (tmp_path / "figures" / "drag_theta.png").exists()
 
 

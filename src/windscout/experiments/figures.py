@@ -27,15 +27,16 @@ from windscout.world.grid import ACTION_DELTAS  # noqa: E402
 # from exactly these cells by exactly this code (its stamp, `figures_stamp`), so a re-run
 # over finished cells does not spend its time drawing the same pixels again.
 REUSE = {"on": False}
-# The report's figure files: a PNG each and an SVG beside it (for print and zooming);
-# `reproduce --quick` turns the SVGs off (a quick run is indicative; its time goes to the
-# claims, and an SVG costs a second rendering of the figure).
-SVG = {"on": True}
+# The full report's figure files: a PNG each, an SVG beside it (for print and zooming) and
+# the flight GIF; `reproduce --quick` draws the PNGs only (a quick run is indicative; its
+# time goes to the claims: an SVG costs a second rendering of its figure, the GIF one
+# rendering per move).
+EXTRAS = {"on": True}
 
 
 def figure_files(path: Path) -> list[Path]:
-    """The files `save` writes for the figure `path` (suffix replaced): see `SVG`."""
-    return [path.with_suffix(".png")] + ([path.with_suffix(".svg")] if SVG["on"] else [])
+    """The files `save` writes for the figure `path` (suffix replaced): see `EXTRAS`."""
+    return [path.with_suffix(".png")] + ([path.with_suffix(".svg")] if EXTRAS["on"] else [])
 
 
 def reusable(*paths: Path) -> bool:
@@ -64,7 +65,7 @@ def paths(panels, path: Path, title: str) -> list[Path]:
     files = figure_files(path)
     if reusable(*files):
         return files
-    return paths_figure(panels, path, title, svg=SVG["on"])
+    return paths_figure(panels, path, title, svg=EXTRAS["on"])
 
 
 def save(fig, path: Path) -> list[Path]:
@@ -74,7 +75,7 @@ def save(fig, path: Path) -> list[Path]:
     if reusable(*files):
         plt.close(fig)
         return files
-    out = write_png_and_svg(path, fig, svg=SVG["on"])
+    out = write_png_and_svg(path, fig, svg=EXTRAS["on"])
     plt.close(fig)
     return out
 

@@ -21,6 +21,7 @@ import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.experiments.figures import (
+    EXTRAS,
     curve,
     figure_files,
     policy_heatmaps,
@@ -467,13 +468,14 @@ def _optimality_per_wind(sec: Section, store: ResultStore, gaps: dict[str, pd.Da
 
 def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                     out: Path, wind: float) -> list[Path]:
-    """The camera's three streams with the detector's boxes above a ball, and a GIF of the
-    greedy flight (map + camera inset) of the first seed's cell at `wind`, as in the paper's
-    simulation figure and demo."""
+    """The camera's three streams with the detector's boxes above a ball, and (`EXTRAS`) a
+    GIF of the greedy flight (map + camera inset) of the first seed's cell at `wind`, as in
+    the paper's simulation figure and demo."""
     from windscout.env import SurveyEnv
     from windscout.viz import camera_figure
 
-    files = [*figure_files(out / "planar_camera"), out / "planar_flight.gif"]
+    gif = [out / "planar_flight.gif"] if EXTRAS["on"] else []
+    files = [*figure_files(out / "planar_camera"), *gif]
     if reusable(*files):
         return files
     rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])
@@ -484,7 +486,8 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultSto
     x, y = env.perception.balls.positions_m[0]
     cell = (int(x // cfg.world.cell_m[0]), int(y // cfg.world.cell_m[1]), 0)
     figures = save(camera_figure(env, cell), out / "planar_camera")
-    figures.append(flight_gif(cfg, store.flight(row), out / "planar_flight.gif"))
+    if gif:
+        figures.append(flight_gif(cfg, store.flight(row), gif[0]))
     return figures
 
 

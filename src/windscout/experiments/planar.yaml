@@ -35,6 +35,7 @@ variants:
     episodes: 250000
     quick_episodes: 250000
     # the flights only: 10^5 episode rows a cell would be most of the results table
-    options: {state: found, restarts: 2, coverage: false, episode_rows: false,
+    # optimum: its cells solve the optimum at each wind (in the pool, cached for the analysis)
+    options: {state: found, restarts: 2, coverage: false, episode_rows: false, optimum: true,
               eval_winds: [-1.0, -0.5, 0.0, 0.5, 1.0]}
 quick: {seeds: 3, episodes: 100}

@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from windscout.experiments.figures import REUSE, SVG, figures_stamp
+from windscout.experiments.figures import EXTRAS, REUSE, figures_stamp
 from windscout.experiments.paper import analyse, drag_section
 from windscout.experiments.report import (
     QUICK_WARNING,
@@ -57,7 +57,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
     stamp_file = out / "figures" / ".stamp"
     stamp = figures_stamp([c.id for e in specs for c in cells[e.name]])
-    SVG["on"] = not quick  # a quick report's figures: PNG only (`figures.SVG`)
+    EXTRAS["on"] = not quick  # a quick report's figures: PNGs only (`figures.EXTRAS`)
     results = out / "results"
     sections: list[Section] = []
     try:
@@ -85,7 +85,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         sections.insert(0, drag_section(out / "figures"))
     finally:
         REUSE["on"] = False
-        SVG["on"] = True
+        EXTRAS["on"] = True
         POOL["pool"] = None
         if pool is not None:
             pool.shutdown(cancel_futures=True)  # on Ctrl-C: the queued cells never start
