@@ -205,3 +205,28 @@ def test_a_plan_flown_on_the_tables_is_the_plan_flown_through_the_env(scenario, 
     assert direct.as_dict() == through_env.as_dict()
     assert fly_coverage(cfg, level, 0, live=False).as_dict() == direct.as_dict()
     assert direct.energy <= FULL_BATTERY_PCT * (direct.recharges + 1)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.sampled_from([("planar-5x5", None), ("sparse-charging", None), ("altitude-3d", None),
+                        ("planar-5x5", 16)]),
+       st.sampled_from([-1.0, 0.0, 0.5]), st.integers(0, 2**16), st.sampled_from(["q", "double-q"]),
+       st.booleans())
+def test_evaluate_on_the_tables_is_the_greedy_flight_through_the_env(case, level, seed, algo,
+                                                                     live):
+    """`evaluate` flies a steady wind on the world model's tables; the greedy policy through
+    the Gymnasium env (the reference, and the path gusts take) flies the same record, for
+    random Q-tables of the paper's state and of the found-set state (16 sets: 4 goals)."""
+    from windscout.agents.evaluate import evaluate, greedy_policy, rollout
+    from windscout.agents.tabular import TabularAgent
+    from windscout.env.survey import SurveyEnv
+
+    scenario, found_sets = case
+    cfg = load_scenario(scenario)
+    model = SurveyModel(cfg)
+    agent = TabularAgent.create(model.grid.next_cell, algo, alpha=0.1, gamma=0.9,
+                                battery_bins=3, leaving_q_init=-1e3, found_sets=found_sets)
+    agent.tables[:] = np.random.default_rng(seed).normal(size=agent.tables.shape)
+    env = SurveyEnv(config=cfg, perception_cache=not live)
+    reference = rollout(env, greedy_policy(agent, env), level, 0, policy="rl")
+    assert evaluate(agent, cfg, level, 0, live=live).as_dict() == reference.as_dict()

@@ -24,8 +24,9 @@ from windscout.agents.tabular import TabularAgent
 from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
-from windscout.world.dynamics import Termination
-from windscout.world.rollout import FlightLog, Rollout
+from windscout.world.dynamics import EpisodeState, Termination, WorldTables
+from windscout.world.model import SurveyModel
+from windscout.world.rollout import FlightLog, Rollout, fly
 
 
 def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wind_level: float,
@@ -72,13 +73,43 @@ def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, 
     return choose
 
 
+def greedy_choice(agent: TabularAgent, tables: WorldTables
+                  ) -> Callable[[EpisodeState], int | None]:
+    """`greedy_policy` read from the episode state instead of the env's observation, for
+    `world.rollout.fly` on `tables` (None where no action is valid). The found-set state
+    keeps the goals found by the moves this policy chose since the flight began."""
+    found_bits = tables.found_bits if agent.n_found > 1 else None
+    wind = tables.wind_index
+    n_actions = tables.next_cell.shape[1]
+    flown = [0, -1, -1]  # found set, last cell, last action
+
+    def choose(state: EpisodeState) -> int | None:
+        cell = state.cell
+        # the valid actions as a list, from the mask's bytes (`EpisodeState.flat_mask`)
+        mask = state.flat_mask[cell * n_actions:(cell + 1) * n_actions].tolist()
+        if not any(mask):
+            return None
+        if found_bits is not None and flown[1] >= 0:
+            flown[0] |= int(found_bits[flown[1], flown[2]])
+        a = agent.greedy_action(agent.state(cell, wind, state.battery, flown[0]), mask)
+        flown[1:] = [cell, a]
+        return a
+
+    return choose
+
+
 def evaluate(agent: TabularAgent, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
              live: bool = True) -> Rollout:
     """Greedy rollout of `agent` at `wind_level` on goal layout `layout`; `live` renders and
-    detects every frame (no perception cache)."""
+    detects every frame (no perception cache). A steady wind is flown on the world model's
+    tables (`world.rollout.fly`, the env's own step without the Gymnasium wrapping: the same
+    flight, tested); gusts through the env, which draws the episode's gust field."""
     check_agent_fits(agent, cfg)
-    env = SurveyEnv(config=cfg, perception_cache=not live)
-    return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
+    if cfg.wind.kind == "gusts":
+        env = SurveyEnv(config=cfg, perception_cache=not live)
+        return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
+    tables = SurveyModel(cfg).tables(float(wind_level), int(layout), live=live)
+    return fly(tables, greedy_choice(agent, tables), policy="rl")
 
 
 Policy = Callable[[np.ndarray, dict], int | None]
