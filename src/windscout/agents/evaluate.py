@@ -99,16 +99,18 @@ def greedy_choice(agent: TabularAgent, tables: WorldTables
 
 
 def evaluate(agent: TabularAgent, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
-             live: bool = True) -> Rollout:
+             live: bool = True, model: SurveyModel | None = None) -> Rollout:
     """Greedy rollout of `agent` at `wind_level` on goal layout `layout`; `live` renders and
     detects every frame (no perception cache). A steady wind is flown on the world model's
     tables (`world.rollout.fly`, the env's own step without the Gymnasium wrapping: the same
-    flight, tested); gusts through the env, which draws the episode's gust field."""
+    flight, tested); gusts through the env, which draws the episode's gust field. `model`
+    may share a `SurveyModel` of `cfg` (and its memoised tables) with other flights."""
     check_agent_fits(agent, cfg)
     if cfg.wind.kind == "gusts":
         env = SurveyEnv(config=cfg, perception_cache=not live)
         return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
-    tables = SurveyModel(cfg).tables(float(wind_level), int(layout), live=live)
+    model = SurveyModel(cfg) if model is None else model
+    tables = model.tables(float(wind_level), int(layout), live=live)
     return fly(tables, greedy_choice(agent, tables), policy="rl")
 
 

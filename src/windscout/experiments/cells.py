@@ -65,16 +65,19 @@ SHARED_KEY = "shared_folder"  # in the dict a runner hands a cell, beside `Cell.
 
 
 def sweep_flights(cfg: ScenarioConfig, level: float, layout: int, axes: list[str],
-                  shared: str | None = None) -> dict[str, Rollout]:
+                  shared: str | None = None, model: SurveyModel | None = None
+                  ) -> dict[str, Rollout]:
     """The coverage sweep along each axis of `axes` ("x", "y", "best"), flown with live
     perception as `planners.coverage.fly_coverage` flies it. A sweep depends on the
     scenario, wind and layout only, not on the learner, so each distinct sweep is flown
     once: "best" is the x or the y sweep, and with `shared` (a folder every cell of the run
     can read: `shared.SHARED`) the cells of other algorithms on the same layout reuse it
-    (the Q-learning and SARSA cells of an experiment fly the same sweeps)."""
+    (the Q-learning and SARSA cells of an experiment fly the same sweeps). `model`: a
+    `SurveyModel` of `cfg` to share (its memoised tables)."""
     from windscout.experiments.shared import cached
 
-    tables = SurveyModel(cfg).tables(level, layout, live=True)
+    model = SurveyModel(cfg) if model is None else model
+    tables = model.tables(level, layout, live=True)
     flown: dict[str, Rollout] = {}
     out = {}
     for axis in axes:
@@ -98,7 +101,8 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
     options = spec["options"]
     kwargs = train_settings(options, spec["algo"], spec["episodes"], spec["wind"], spec["seed"])
     settings = TrainSettings(**kwargs)
-    result = train(cfg, settings)
+    model = SurveyModel(cfg)  # one world model for the training, the greedy flights, sweeps
+    result = train(cfg, settings, model=model)
     episodes = result.records.copy()
     episodes["record"] = "episode"
     layout = int(episodes["layout"].iloc[-1]) if len(episodes) else 0
@@ -114,13 +118,15 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
     flights = []
     shared = spec.get(SHARED_KEY)
     for level in levels:
-        flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True)))
+        flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True,
+                                         model=model)))
         if options.get("coverage", True):
             axis = options.get("coverage_axis", "x")
             kinds = [("coverage", axis)] + [  # more sweeps: "coverage:<axis>"
                 (f"coverage:{extra}", extra) for extra in options.get("coverage_axes", ())
                 if extra != axis]
-            sweeps = sweep_flights(cfg, float(level), layout, [a for _, a in kinds], shared)
+            sweeps = sweep_flights(cfg, float(level), layout, [a for _, a in kinds], shared,
+                                   model)
             flights += [(kind, sweeps[a]) for kind, a in kinds]
     if options.get("optimum") and shared is not None:
         # the clairvoyant optimum of this layout at each level, solved now by the cell (in
