@@ -63,8 +63,12 @@ def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
     }
 
     def write(tmp: Path) -> None:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
+        # np.savez_compressed's archive (an .npy per array, deflated) at zlib level 1: 2x
+        # faster than its level 6 for 10 % more bytes (a Q-table is mostly its initial value)
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+            for name, array in arrays.items():
+                with archive.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, array, allow_pickle=False)
 
     return atomic_write(path, write)
 
