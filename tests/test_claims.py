@@ -236,3 +236,92 @@ def test_settled_at_known_curves():
     out = settled_at(rows, window=100, tolerance=0.1).set_index("seed")
     assert out.loc[0, "episodes"] == 300 and not out.loc[0, "censored"]
     assert out.loc[1, "censored"] and out.loc[1, "episodes"] == 1000
+
+
+def _fixed_pair_rows(first_all: dict[str, list[int | None]], episodes: int = 400):
+    """Training rows of altitude.yaml's fixed pair: per variant, one run per seed that finds
+    every goal from episode `first_all[variant][seed]` (0-based) on (None: never); by the
+    criterion (half of the next 50 episodes) it converges at episode first_all - 24."""
+    import pandas as pd
+
+    frames = []
+    for variant, starts in first_all.items():
+        for seed, start in enumerate(starts):
+            e = np.arange(episodes)
+            found = np.where(e >= (episodes if start is None else start), 10, 3)
+            frames.append(pd.DataFrame({
+                "record": "episode", "variant": variant, "algo": "q", "seed": seed,
+                "episode": e, "detected": found, "goals": 10, "wind": 0.0,
+                "return": found * 50.0, "cell_id": f"{variant}-{seed}"}))
+    return pd.concat(frames, ignore_index=True)
+
+
+class _Store:
+    """The one thing `paper._slower_fixed` reads from a result store: the saved agent's
+    scenario and settings."""
+
+    def agent(self, cell_id):
+        from types import SimpleNamespace
+
+        from windscout.config import load_scenario
+
+        return SimpleNamespace(cfg=load_scenario("exploration-630",
+                                                 {"goals.relocate_every": None}),
+                               settings={"schedule": "two-phase", "gamma": 0.95})
+
+
+def test_fixed_layout_convergence_row_pairs_seeds_and_reports_censoring():
+    from windscout.experiments.paper import _slower_fixed
+
+    # every run converges, 3-D 100 episodes later on each seed: a paired difference of 100
+    done = _fixed_pair_rows({"3d-fixed": [150, 250, 300], "planar-fixed": [50, 150, 200]})
+    claim = _slower_fixed(done, _Store(), "3d-fixed", "planar-fixed")
+    assert claim.censored is None and claim.estimate.value == pytest.approx(100.0)
+    assert claim.verdict == HOLDS
+    assert "goals never relocate" in claim.note and "γ = 0.95" in claim.note
+    # a planar run that never converges: the row is censored, never a difference
+    one = _fixed_pair_rows({"3d-fixed": [150, 250, 300], "planar-fixed": [50, None, 200]})
+    claim = _slower_fixed(one, _Store(), "3d-fixed", "planar-fixed")
+    assert claim.verdict == INCONCLUSIVE
+    assert claim.ours.startswith("≥ 201 (mean), 1 of 3 never converged; in planar; 3-D 209 [")
+    # censored 3-D runs: the 3-D arm's own bound (mean of 126, 400, 400)
+    three = _fixed_pair_rows({"3d-fixed": [150, None, None], "planar-fixed": [50, 150, 200]})
+    claim = _slower_fixed(three, _Store(), "3d-fixed", "planar-fixed")
+    assert claim.verdict == INCONCLUSIVE
+    assert claim.ours.startswith("≥ 309 (mean), 2 of 3 never converged; in 3-D; planar 109 [")
+
+
+def test_the_convergence_table_lists_the_fixed_pair():
+    from windscout.experiments.paper import _convergence
+    from windscout.experiments.report import Section
+
+    rows = _fixed_pair_rows({"3d-fixed": [150, None, 300], "planar-fixed": [50, 150, 200]})
+    sec = Section("t", "c")
+    _convergence(sec, rows, ["3d-fixed", "planar-fixed"])
+    (table,) = sec.tables
+    lines = {line.split(" | ")[0].strip("| "): line for line in table.splitlines()}
+    assert "| 2 of 3 | ≥ 267 (mean), 1 of 3 never converged |" in lines["3d-fixed"]
+    assert "| 3 of 3 | 109 [" in lines["planar-fixed"]
+    assert "measured on fixed layouts" in table
+
+
+def test_the_fixed_variants_fly_one_layout_per_seed_shared_by_the_pair():
+    from windscout.agents.training import TrainSettings, training_plan
+    from windscout.experiments.spec import cell_scenario, load_experiment
+    from windscout.world.goals import goal_layout
+
+    exp = load_experiment("altitude")
+    cells = {(c.variant, c.seed): c for c in exp.cells()}
+    for v3, vp in (("3d-fixed", "planar-fixed"), ("3d-visible-fixed", "planar-visible-fixed")):
+        for seed in (0, 1):
+            cfg3, cfgp = (cell_scenario(cells[v, seed].as_dict()) for v in (v3, vp))
+            plan = training_plan(cfg3, TrainSettings(episodes=cells[v3, seed].episodes))
+            assert set(plan.layout) == {0}  # the same layout in every episode
+            a, b = goal_layout(cfg3, 0), goal_layout(cfgp, 0)  # paired: the same goals
+            np.testing.assert_array_equal(a.positions_m, b.positions_m)
+            assert cfgp.world.shape[2] == 1 < cfg3.world.shape[2]
+        layouts = [goal_layout(cell_scenario(cells[v3, s].as_dict()), 0).positions_m
+                   for s in (0, 1)]
+        assert not np.array_equal(*layouts)  # each seed its own layout
+    moving = cell_scenario(cells["3d", 0].as_dict())  # the paper's design relocates
+    assert len(set(training_plan(moving, TrainSettings(episodes=1000)).layout)) == 10

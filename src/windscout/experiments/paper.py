@@ -661,6 +661,10 @@ def _err(iv: Interval) -> tuple[float, float]:
 
 
 ALTITUDE_PAIRS = (("3d", "planar"), ("3d-visible", "planar-visible"))
+# The same pairs on fixed layouts (altitude.yaml's decision): goals that never relocate, where
+# "converged" by `CONVERGED` is defined; their rows measure "3-D converges slower" by it.
+ALTITUDE_FIXED_PAIRS = (("3d-fixed", "planar-fixed"),
+                        ("3d-visible-fixed", "planar-visible-fixed"))
 
 
 def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
@@ -725,9 +729,13 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         "Paper (3DnPlanar): collected reward per 10 episodes, 3-D above planar but slower to "
         "converge, over 5 object distributions. Ours: the same, mean over seeds (= layouts); "
         "right, with goals the upper layers can see (the variant 3d-visible)."))
+    for v3, vp in ALTITUDE_FIXED_PAIRS:
+        if v3 in variants and vp in variants:
+            sec.claims.append(_slower_fixed(table, store, v3, vp))
     _convergence(sec, table, variants)
     if vis_rows:
-        alts = visible_share(_scenario(store, table))["altitudes_m"]
+        alts = visible_share(_scenario(store, table[table["variant"] == vis_rows[0][0]])
+                             )["altitudes_m"]
         sec.tables.append("Share of goals the detector can see from each layer (ball centred "
                           "under the camera):\n\n" + _md_table(
                               ["variant", *[f"{a:g} m" for a in alts]], vis_rows))
@@ -738,11 +746,47 @@ ALTITUDE_CONVERGED = {"window": 50, "share": 0.5}  # item 6's criterion, as §4.
 ALTITUDE_SETTLED = {"window": 100, "tolerance": 0.1}  # one block of relocated goals a window
 
 
+def _slower_fixed(table: pd.DataFrame, store: ResultStore, v3: str, vp: str) -> Claim:
+    """The claim row "3-D converges slower" of a fixed-layout pair: episodes to converge by
+    `CONVERGED` (`ALTITUDE_CONVERGED`), 3-D − planar paired by seed. A seed where either run
+    is censored makes the row inconclusive and is reported as censored, never turned into a
+    difference (issue 10, item 6)."""
+    rows = {v: table[table["variant"] == v] for v in (v3, vp)}
+    conv = {v: converged_at(_episodes(r), **ALTITUDE_CONVERGED) for v, r in rows.items()}
+    both = conv[v3].merge(conv[vp], on=["algo", "seed"], suffixes=("_3", "_p"))
+    trained = float(_episodes(rows[v3])["episode"].max() + 1)
+    arms = {v: censored_summary(both[f"episodes{x}"], both[f"censored{x}"], trained)
+            for v, x in ((v3, "_3"), (vp, "_p"))}
+    # a censored arm is the row's number (its own runs' bound: a seed censored in the other
+    # arm only would give no valid bound on this one's mean); the other arm in the detail
+    shown = next((v for v in (v3, vp) if arms[v].k), None)
+    name = {v3: "3-D", vp: "planar"}
+    detail = (f"in {name[shown]}; " if shown else "") + ", ".join(
+        f"{name[v]} {arms[v].text(0)}" for v in (v3, vp) if v != shown) + " episodes"
+    saved = store.agent(str(rows[v3]["cell_id"].iloc[0]))  # the pair's design, as trained
+    every = saved.cfg.goals.relocate_every
+    winds = sorted({float(w) for w in rows[v3]["wind"].dropna()})
+    label = "" if v3 == "3d-fixed" else f" ({v3})"
+    return Claim(
+        f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower: episodes to converge on a "
+        f"fixed layout{label}", "3-D slower",
+        paired_difference(both["episodes_3"], both["episodes_p"]), gt(0),
+        "episodes (3-D − planar)",
+        digits=0, censored=arms[shown] if shown else None, detail=detail,
+        note=CONVERGED.format(**ALTITUDE_CONVERGED) + f"; of {trained:.0f} episodes; "
+             + ("goals never relocate (seed n: layout n)" if every is None
+                else f"goals relocate every {every} episodes")
+             + f", w/Wmax {', '.join(f'{w:+g}' for w in winds) or 'all'}, "
+             f"{saved.settings['schedule']} ε, γ = {saved.settings['gamma']:g}; paired by "
+             "seed; a seed censored in either arm makes the row inconclusive")
+
+
 def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None:
     """Per variant of the 3-D table: how many seeds converged by `CONVERGED` (censored runs
     as censored) within the episodes trained, a table beside the reward's rise time (the
-    convergence the §4.3 "slower" rows measure). A table, not claims: the paper claims
-    nothing about it; it says whether the runs trained long enough."""
+    convergence the paper-design "slower" rows measure). It says whether the runs trained
+    long enough; the fixed-layout pairs' claim rows (`_slower_fixed`) read the same
+    criterion."""
     rows = []
     for variant in variants:
         ep = _episodes(table[table["variant"] == variant])
@@ -764,11 +808,20 @@ def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None
             "Convergence of the 3-D table's runs (" + CONVERGED.format(**ALTITUDE_CONVERGED)
             + "; " + SETTLED.format(**ALTITUDE_SETTLED) + "; the reward's rise: the episodes "
             "until the 10-episode mean reward first reaches 80 % of the way to its final "
-            "level). The goals relocate every 100 episodes and the paper's state holds none "
-            "of them, so each 100-episode block is a new problem: a run that neither "
-            "converges nor settles is the design's, not a matter of training longer (measured: "
-            "5000 episodes of 3d on seeds 0 and 1 neither converge nor settle, and no "
-            "episode of 20000 on seed 0 finds every goal).\n\n" + _md_table(
+            "level). In the paper's design (3d, planar and their visible pair) the goals "
+            "relocate every 100 episodes and the paper's state holds none of them, so each "
+            "100-episode block is a new problem and \"converged\" is undefined: a run that "
+            "neither converges nor settles is the design's, not a matter of training longer "
+            "(measured: 5000 episodes of 3d on seeds 0 and 1 neither converge nor settle, and "
+            "no episode of 20000 on seed 0 finds every goal). Convergence is therefore "
+            "measured on fixed layouts, the *-fixed pairs (the \"converges slower: episodes to "
+            "converge on a fixed layout\" rows): the goals never move (seed n flies layout n), "
+            "calm air, the paper's two-phase ε, discount γ = 0.95 instead of the paper's 1 "
+            "(with γ = 1 a greedy path of the paper's state, which holds no found goal, loops "
+            "until the battery is empty: measured, most 3-D runs never converge within 20000 "
+            "to 50000 episodes; altitude.yaml gives the figures). Under the paper's ε, which "
+            "decays over the run's length, the episode of convergence scales with the run, "
+            "so it compares 3-D with planar under the same plan.\n\n" + _md_table(
                 ["variant", "episodes trained", "seeds converged", "episodes to converge",
                  "share of episodes finding all", "seeds settled", "episodes to settle",
                  "reward rise, episodes"], rows))
