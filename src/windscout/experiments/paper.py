@@ -818,8 +818,8 @@ def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None
             "converge on a fixed layout\" rows): the goals never move (seed n flies layout n), "
             "calm air, the paper's two-phase ε, discount γ = 0.95 instead of the paper's 1 "
             "(with γ = 1 a greedy path of the paper's state, which holds no found goal, loops "
-            "until the battery is empty: measured, most 3-D runs never converge within 20000 "
-            "to 50000 episodes; altitude.yaml gives the figures). Under the paper's ε, which "
+            "until the battery is empty: measured, none of 3 3-D or 3 planar runs converges in "
+            "20000 episodes; altitude.yaml gives the figures). Under the paper's ε, which "
             "decays over the run's length, the episode of convergence scales with the run, "
             "so it compares 3-D with planar under the same plan.\n\n" + _md_table(
                 ["variant", "episodes trained", "seeds converged", "episodes to converge",
