@@ -221,8 +221,8 @@ def _check_claims_json(path: Path, md: Path) -> None:
     # the §4.4 rows show the three sweep axes
     ids = {r["id"] for r in rows}
     assert {"4.4-objects-q-w1-x", "4.4-objects-q-w1-y", "4.4-objects-q-w1-best"} <= ids
-    # §4.3 "converges slower" where convergence is defined: the fixed-layout pairs
-    assert {"4.3-slower-3d-fixed", "4.3-slower-3d-visible-fixed"} <= ids
+    # §4.3 "converges slower" where convergence is defined: the fixed-layout pair
+    assert "4.3-slower-3d-fixed" in ids
     # "the RL path is optimal" at all five winds, for the paper's state and --state found
     assert {f"4.1-optimal-{state}-w{w:g}" for state in ("paper", "found")
             for w in (-1, -0.5, 0, 0.5, 1)} <= ids

@@ -60,8 +60,9 @@ variants:
   # Under the paper's ε, which decays over the run's length, the episode of convergence scales
   # with the run (3-D seed 0: 4386 of 5000, 8455 of 10000, 16958 of 20000): the rows compare
   # 3-D and planar under the same plan. A 20000-episode cell costs ~0.3 s CPU (3-D), 0.2 s
-  # planar. --quick: 4000 episodes (seeds 0-2: all 12 runs converge at 4000; at 3000 one 3-D
-  # run of the preset pair and two of the visible pair are censored); indicative only.
+  # planar. --quick: the preset pair only, 4000 episodes (seeds 0-2: all 12 runs of both pairs
+  # converge at 4000; at 3000 one 3-D run of the preset pair and two of the visible pair are
+  # censored); both pairs cost ~2.5 s CPU in a quick run, one ~1 s; indicative only.
   3d-fixed:
     overrides: {goals.relocate_every: null}
     episodes: 20000
@@ -77,14 +78,13 @@ variants:
   3d-visible-fixed:
     overrides: {goals.radius_m: [0.5, 1.2], goals.relocate_every: null}
     episodes: 20000
-    quick_episodes: 4000
     winds: [0.0]
     options: {gamma: 0.95, coverage: false}
   planar-visible-fixed:
     overrides: {world.altitudes_m: [30.0], goals.radius_m: [0.5, 1.2],
                 goals.relocate_every: null}
     episodes: 20000
-    quick_episodes: 4000
     winds: [0.0]
     options: {gamma: 0.95, coverage: false}
-quick: {seeds: 3, episodes: 300}
+quick: {seeds: 3, episodes: 300,
+        variants: [3d, planar, 3d-visible, planar-visible, 3d-fixed, planar-fixed]}
