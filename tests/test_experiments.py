@@ -444,3 +444,14 @@ def test_the_optimum_of_each_seeds_own_layout(tmp_path, monkeypatch):
         own = optimum(store, store.agent(row["cell_id"]).cfg, 1.0, 0)
         assert row["opt_energy"] == own["opt_energy"]
     assert gaps["opt_energy"].nunique() > 1  # three layouts, not the first one thrice
+
+
+def test_the_design_line_names_the_winds_the_cells_fly():
+    """A variant with its own winds (altitude's fixed pairs: calm air) shows in the report's
+    design line beside the experiment's winds (drawn per episode)."""
+    from windscout.experiments.reproduce import design
+
+    text = design(load_experiment("altitude"), False)
+    assert "winds all (drawn per episode), +0," in text
+    assert "winds +1, +0.5, +0, -0.5, -1, all (drawn per episode)," in design(
+        load_experiment("planar"), True)

@@ -29,7 +29,10 @@ seeds: 10
 # is undefined for them. Their "slower" rows compare the reward's rise instead; convergence by
 # the criterion is measured on the fixed-layout variants (*-fixed, below).
 episodes: 1000
-options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, layout_seed_from_seed: true}
+# The analysis reads the training episodes only: no sweeps, and each cell's greedy flight in
+# calm air alone (not at all five winds; it stays in the store for whoever opens it).
+options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, layout_seed_from_seed: true,
+          coverage: false, eval_winds: [0.0]}
 variants:
   3d: {}
   planar:

@@ -177,5 +177,9 @@ def design(exp, quick: bool, cells: list | None = None) -> str:
     if own or hi > 1:
         total = span(seeds * lo, seeds * hi) if own else span(lo, hi)
         layouts += f" ({total} in all{', moved during training' if hi > 1 else ''})"
-    winds = ", ".join("all" if w is None else f"{w:+g}" for w in exp.winds)
+    # the cells' winds (a variant may fly its own), in the experiment's order first
+    order = list(dict.fromkeys([*exp.winds, *(c.wind for c in cells)]))
+    flown = {c.wind for c in cells}
+    winds = ", ".join("all (drawn per episode)" if w is None else f"{w:+g}" for w in order
+                      if w in flown)
     return f"{seeds} seeds × {layouts}, winds {winds}, {len(cells)} cells"
