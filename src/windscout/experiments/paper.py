@@ -51,6 +51,17 @@ def _episodes(table: pd.DataFrame, **where) -> pd.DataFrame:
     return _flights(table, "episode", **where)
 
 
+def _values(table: pd.DataFrame, column: str) -> set:
+    """The distinct values of a column (`set(table[column])`, without walking a million
+    Arrow-backed strings one Python object at a time)."""
+    return set(table[column].unique())
+
+
+def _winds(table: pd.DataFrame) -> list[float]:
+    """The cells' training winds (w/Wmax; cells trained on all winds have none), ascending."""
+    return sorted({float(w) for w in table["wind"].dropna().unique()})
+
+
 def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
     """The rows of one record kind ("episode", "eval", "coverage") matching `where`."""
     mask = (table["record"] == record).to_numpy()
@@ -83,8 +94,8 @@ def paired(a_rows: pd.DataFrame, a: pd.Series, b_rows: pd.DataFrame, b: pd.Serie
 
 
 def _scenario(store: ResultStore, rows: pd.DataFrame) -> ScenarioConfig:
-    """The resolved scenario of the first cell among `rows`, as its saved agent holds it."""
-    return store.agent(str(rows["cell_id"].iloc[0])).cfg
+    """The resolved scenario of the first cell among `rows` (`ResultStore.scenario`)."""
+    return store.scenario(str(rows["cell_id"].iloc[0]))
 
 
 
@@ -204,19 +215,18 @@ LAYOUT = ["wind_level", "goals_seed", "layout"]  # a goal layout: goals.seed and
 def _goals_seed(store: ResultStore, flights: pd.DataFrame) -> pd.Series:
     """The `goals.seed` of each row's cell: with `layout_seed_from_seed` every seed has its
     own layouts, so the layout index alone (0 when the goals never move) names none."""
-    seeds = {cid: store.agent(str(cid)).cfg.goals.seed for cid in flights["cell_id"].unique()}
+    seeds = {cid: store.scenario(str(cid)).goals.seed for cid in flights["cell_id"].unique()}
     return flights["cell_id"].map(seeds)
 
 
 def _optima_per_layout(store: ResultStore, flights: pd.DataFrame,
                        unlimited: bool = False) -> pd.DataFrame:
     """`shared.optima` of each (wind, goal layout) of `flights` (columns `LAYOUT` and the
-    optimum's), the cells' scenario as their saved agents hold it."""
+    optimum's), on the scenario of each group's first cell (`_scenario`)."""
     from windscout.experiments.shared import optima
 
     groups = list(flights.assign(goals_seed=_goals_seed(store, flights)).groupby(LAYOUT))
-    jobs = [(store.agent(str(g["cell_id"].iloc[0])).cfg, float(w), int(n))
-            for (w, _, n), g in groups]
+    jobs = [(_scenario(store, g), float(w), int(n)) for (w, _, n), g in groups]
     found = optima(store, jobs, unlimited=unlimited)
     return pd.DataFrame([{"wind_level": float(w), "goals_seed": gs, "layout": int(n), **opt}
                          for ((w, gs, n), _), opt in zip(groups, found)],
@@ -251,7 +261,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
 
     sec = Section(exp.title, exp.claim)
     learning, converged = _variant(table, "constant"), _variant(table, "episodic")
-    winds = sorted({float(w) for w in table["wind"].dropna()}, reverse=True)
+    winds = _winds(table)[::-1]
     high = max(winds)
     shown = [w for w in winds if w in (high, 0.0)] or winds[:1]
     fig, axes = plt.subplots(1, len(shown), figsize=(6 * len(shown), 3.6),
@@ -333,7 +343,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         base = _flights(converged, "eval", wind=0.0)
         low = _flights(low_cr, "eval", wind=0.0)
         a, b = paired(base, base["steps"].astype(float), low, low["steps"].astype(float))
-        c_r = store.agent(str(low["cell_id"].iloc[0])).cfg.reward.detection
+        c_r = _scenario(store, low).reward.detection
         sec.claims.append(Claim(
             "4.1-lower-cr", "4.1", f"reducing C_r (here {rewards.detection:g} → {c_r:g}) "
             "makes the calm-air path shorter", "fewer steps", paired_difference(a, b), gt(0),
@@ -472,7 +482,7 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultSto
         return files
     rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])
     row = rows.sort_values("seed", kind="stable").iloc[0]
-    cfg = store.agent(str(row["cell_id"])).cfg
+    cfg = store.scenario(str(row["cell_id"]))
     env = SurveyEnv(config=cfg)
     env.reset(seed=0, options={"wind": wind})
     x, y = env.perception.balls.positions_m[0]
@@ -516,8 +526,8 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
            out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     default = table[table["variant"] == "default"]
-    winds = sorted({float(w) for w in default["wind"].dropna()})
-    algos = [a for a in exp.algorithms if a in set(default["algo"])]
+    winds = _winds(default)
+    algos = [a for a in exp.algorithms if a in _values(default, "algo")]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
     width = 0.8 / max(1, len(algos))
     rows = []
@@ -828,15 +838,18 @@ def _sweeps(table: pd.DataFrame) -> list[tuple[str, str]]:
     """(record kind, axis) of the sweeps the cells flew: "coverage" is the sweep along x
     (lines along the wind), "coverage:y" across it, "coverage:best" the axis of lower
     planned energy."""
-    kinds = set(table["record"])
+    kinds = _values(table, "record")
     return [(k, a) for k, a in AXIS_NAMES.items() if k in kinds]
 
 
 def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
-    winds = sorted({float(w) for w in table["wind"].dropna()})
-    algos = [a for a in exp.algorithms if a in set(table["algo"])]
+    # §4.4 compares flights only: the training episodes' rows (nearly all of the table) are
+    # left out once, not copied by every selection below
+    table = table[(table["record"] != "episode").to_numpy()]
+    winds = _winds(table)
+    algos = [a for a in exp.algorithms if a in _values(table, "algo")]
     sweeps = _sweeps(table)
     planners = [("eval", a, ALGO_NAMES[a]) for a in algos] + [
         (k, algos[0], f"sweep {axis}") for k, axis in sweeps]
@@ -844,7 +857,7 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                "10 learning episodes (s)"),
               ("unlimited-1000", "time_all", "A') the same after 1000 learning episodes (s)"),
               ("one-battery", "detected_one_battery", "B) objects detected in one battery"))
-    panels = [p for p in panels if p[0] in set(table["variant"])]
+    panels = [p for p in panels if p[0] in _values(table, "variant")]
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 3.8),
                              constrained_layout=True, squeeze=False)
     rows = []

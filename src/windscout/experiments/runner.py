@@ -66,7 +66,6 @@ class Planned:
     todo: list[Cell]
     report: RunReport
     extra: dict[str, Any]  # added to each cell's dict: where the cells share what they fly
-    same_cells: bool = False  # the store's last run had these very cells
 
 
 def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = False,
@@ -98,7 +97,7 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
         write_text(listed, listing)
     # what the cells share (sweeps flown once per layout), where every worker sees this disk
     extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
-    return Planned(exp, store, cells, todo, report, extra, same)
+    return Planned(exp, store, cells, todo, report, extra)
 
 
 def run_experiment(
@@ -176,8 +175,7 @@ def collect(planned: Planned, finished: Finished,
             progress(name, done, len(planned.cells))
     ids = {c.label: c.id for c in planned.cells}
     finished = {ids[label] for label in report.skipped + report.ran}
-    return store.table(planned.cells, finished,
-                       unchanged=planned.same_cells and not planned.todo), report
+    return store.table(planned.cells, finished), report
 
 
 def default_workers() -> int:

@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -29,9 +30,17 @@ SHARED = "_shared"
 def _key(kind: str, cfg: ScenarioConfig, **extra: Any) -> str:
     from windscout import __version__
 
-    text = json.dumps({"kind": kind, "scenario": scenario_to_yaml(cfg), **extra,
+    text = json.dumps({"kind": kind, "scenario": _scenario_text(cfg), **extra,
                        "version": __version__}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=1024)
+def _scenario_text(cfg: ScenarioConfig) -> str:
+    """`scenario_to_yaml(cfg)`, once per scenario: an analysis looks up hundreds of optima
+    of a few scenarios, and each YAML dump costs milliseconds (the models are frozen, so
+    equal configs hash alike)."""
+    return scenario_to_yaml(cfg)
 
 
 def cached(folder: Path, kind: str, cfg: ScenarioConfig, compute: Callable[[], dict],

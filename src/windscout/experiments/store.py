@@ -10,6 +10,8 @@
                                  "records": ["eval", "coverage", ...]} (`rollouts_document`)
         cells/<id>/seal.json     the size and SHA-256 of the three files above, once they
                                  have been checked (written after the Parquet file)
+        results.seal.json        what results.parquet holds: the ids of its cells, in order,
+                                 with the fingerprint of each one's Parquet file, and its own
 
 Every file is written atomically, the Parquet file last: it is the commit point, so a cell
 killed half-way leaves no Parquet file and counts as not done. A cell counts as finished only
@@ -20,7 +22,13 @@ is sealed: a re-run that finds the three files byte for byte as sealed (sizes an
 knows the check's answer without parsing them, and one that finds them changed runs the cell
 again (a flipped byte inside a compressed array can load without an error). Analyses read agents and
 flights through `agent()` and `flight()`, which raise a one-line `DataFileError` naming the
-file and what to do.
+file and what to do, and a cell's resolved scenario through `scenario()` (from the cell's
+spec when the store was handed the cell, without loading its agent).
+
+results.parquet is sealed the same way: a re-run whose finished cells are the ones it was
+built from (same ids in the same order, each cell's sealed Parquet file unchanged) and that
+finds it byte for byte as sealed reads that one file instead of every cell's (820 files,
+seconds); any other run builds it again from the cells and seals it.
 
 This module knows cells only by their id and their rows (`cell_id`, `record`, `wind_level`,
 `path`), so the analyses can read it without importing the experiment specs.
@@ -30,6 +38,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +47,7 @@ import pandas as pd
 
 from windscout.agents.evaluate import json_safe
 from windscout.agents.io import SavedAgent, load_agent, save_agent
+from windscout.config import ScenarioConfig, parse_yaml, validate_scenario
 from windscout.errors import DataFileError, WindscoutError
 from windscout.files import atomic_write, write_text
 from windscout.world.rollout import Rollout, rollouts_document
@@ -49,6 +59,8 @@ if TYPE_CHECKING:
 AGENT_FILE = "agent.npz"
 FLIGHTS_FILE = "flights.json"
 SEAL_FILE = "seal.json"
+RESULTS_FILE = "results.parquet"
+RESULTS_SEAL = "results.seal.json"
 NO_SEAL = "no seal"  # _seal_problem: the cell has no seal, check its files in full
 RECOMPUTE = ("run the experiment again with the same --out (`windscout experiment` or "
              "`windscout reproduce`) to recompute that cell")
@@ -79,6 +91,37 @@ def _fingerprint(path: Path) -> list | None:
     return [len(data), hashlib.sha256(data).hexdigest()]
 
 
+def read_parquet(path: Path) -> pd.DataFrame:
+    """`pd.read_parquet(path)`, the same frame, read faster: the string columns (a cell's id,
+    variant, record kind... repeated on every one of a million episode rows) are read
+    dictionary-encoded, each distinct string decoded once, and cast back to the file's type."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(path)
+    strings = [f.name for f in schema
+               if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)]
+    if not strings:
+        return pd.read_parquet(path)
+    return pq.read_table(path, read_dictionary=strings).cast(schema).to_pandas()
+
+
+@lru_cache(maxsize=256)
+def _scenario_of(text: str) -> ScenarioConfig:
+    """The scenario of a cell's resolved scenario YAML (`Cell.scenario_yaml`), parsed as its
+    saved agent's (`agents.io.load_agent`); one object per text, shared by the cells of a
+    layout (the models are frozen)."""
+    return validate_scenario(parse_yaml(text, "a cell's scenario"), "a cell's scenario")
+
+
+def _read_json(path: Path) -> Any:
+    """The JSON value of a file, or None if it is missing or damaged."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
 class ResultStore:
     """Finished cells of one experiment, on disk (see the module docstring)."""
 
@@ -89,6 +132,8 @@ class ResultStore:
         self._rows: dict[str, pd.DataFrame] = {}
         self._agents: dict[str, SavedAgent] = {}
         self._flights: dict[str, list[tuple[str, Rollout]]] = {}
+        self._cells: dict[str, Cell] = {}  # the cells handed to `problem` or `write`, by id
+        self._seals: dict[str, dict] = {}  # the seals found matching their cell's files
 
     @classmethod
     def of(cls, exp: ExperimentConfig, out: str | Path) -> ResultStore:
@@ -115,6 +160,7 @@ class ResultStore:
         prints = {path.name: _fingerprint(path) for path in self._sealed_files(cell)}
         if None not in prints.values():
             write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True))
+            self._seals[cell.id] = prints
 
     def _seal_problem(self, cell: Cell) -> str | None:
         """Why the cell's files are not byte for byte those of its seal (None if they are);
@@ -130,14 +176,16 @@ class ResultStore:
             if seal.get(path.name) != now:
                 return (f"{path} changed since the cell was written (it no longer matches "
                         f"{self._seal_path(cell)}); {RECOMPUTE}")
+        self._seals[cell.id] = seal
         return None
 
     # -- writing ------------------------------------------------------------------------------
 
     def write(self, cell: Cell, result: CellResult) -> None:
         """Save the cell's agent and flights, then its rows (the commit point)."""
-        for cache in (self._rows, self._agents, self._flights):
+        for cache in (self._rows, self._agents, self._flights, self._seals):
             cache.pop(cell.id, None)
+        self._cells[cell.id] = cell
         # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
         save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
                    len(result.rows[result.rows["record"] == "episode"]), result.rng_state,
@@ -158,6 +206,8 @@ class ResultStore:
 
     def problem(self, cell: Cell) -> str | None:
         """Why `cell` is not a finished cell of this store (None if it is)."""
+        self._cells[cell.id] = cell
+        self._seals.pop(cell.id, None)
         if not self.path(cell).is_file():
             return "not run yet"
         sealed = self._seal_problem(cell)
@@ -185,25 +235,45 @@ class ResultStore:
         if cell.id not in self._rows:
             path = self.path(cell)
             try:
-                self._rows[cell.id] = pd.read_parquet(path)
+                self._rows[cell.id] = read_parquet(path)
             except Exception as exc:  # pyarrow raises many types for a damaged file
                 raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
                                     f"{RECOMPUTE}") from None
         return self._rows[cell.id]
 
-    def table(self, cells: list[Cell], finished: set[str] | None = None,
-              unchanged: bool = False) -> pd.DataFrame:
+    def table(self, cells: list[Cell], finished: set[str] | None = None) -> pd.DataFrame:
         """The tidy table of the finished cells, in cell order (so it is reproducible),
         also written to results.parquet. `finished`: the ids of the cells the caller has
-        just checked (`problem`) or written, which are not checked again; `unchanged`: the
-        file holds this very table already (same cells, none run again), not rewritten."""
-        frames = [self.read(c) for c in cells
-                  if (c.id in finished if finished is not None else self.done(c))]
-        table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-        path = self.folder / "results.parquet"
-        if frames and not (unchanged and path.is_file()):
-            atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
+        just checked (`problem`) or written, which are not checked again. Read from
+        results.parquet alone where its seal says it holds these very cells (module
+        docstring)."""
+        done = [c for c in cells if (c.id in finished if finished is not None else self.done(c))]
+        if not done:
+            return pd.DataFrame()
+        path, seal_path = self.folder / RESULTS_FILE, self.folder / RESULTS_SEAL
+        # what it must hold: each cell's rows, by the fingerprint its seal was just found with
+        holds = [[c.id, self._seals.get(c.id, {}).get(self.path(c).name)] for c in done]
+        sealed = all(p is not None for _, p in holds)
+        if sealed and _read_json(seal_path) == {"cells": holds, "file": _fingerprint(path)}:
+            try:
+                return read_parquet(path)
+            except Exception:  # changed since the check (pyarrow raises many types): rebuilt
+                pass
+        table = pd.concat([self.read(c) for c in done], ignore_index=True)
+        seal_path.unlink(missing_ok=True)  # first: a crash before the new seal leaves none
+        atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
+        if sealed:
+            write_text(seal_path, json.dumps({"cells": holds, "file": _fingerprint(path)}))
         return table
+
+    def scenario(self, cell_id: str) -> ScenarioConfig:
+        """The resolved scenario cell `cell_id` trained on: parsed from its spec's scenario
+        YAML (the one saved in its agent, `write`) if the store was handed the cell, else
+        from its saved agent."""
+        cell = self._cells.get(cell_id)
+        if cell is None:
+            return self.agent(cell_id).cfg
+        return _scenario_of(cell.scenario_yaml)
 
     def agent(self, cell_id: str) -> SavedAgent:
         """The agent cell `cell_id` trained (with the resolved scenario it trained on)."""
