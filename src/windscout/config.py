@@ -723,7 +723,10 @@ def scenario_to_yaml(cfg: ScenarioConfig) -> str:
     data = cfg.model_dump()
     if cfg.goals.layout == "fixed":
         del data["goals"]["count"]  # the others a fixed layout does not read are null
-    return yaml.safe_dump(_plain(data), sort_keys=False)
+    # libyaml's emitter where there is one: the same text (the cell ids hash it, and a test
+    # holds them equal) in a quarter of the time; a run resolves a hundred scenarios
+    return yaml.dump(_plain(data), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
+                     sort_keys=False)
 
 
 def _plain(value: Any) -> Any:

@@ -47,28 +47,72 @@ ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected S
               "double-q": "Double Q-learning"}
 
 
-def _episodes(table: pd.DataFrame, **where) -> pd.DataFrame:
+def _episodes(table: pd.DataFrame | Rows, **where) -> pd.DataFrame:
     return _flights(table, "episode", **where)
 
 
-def _values(table: pd.DataFrame, column: str) -> set:
+def _flights(table: pd.DataFrame | Rows, record: str, **where) -> pd.DataFrame:
+    """The rows of one record kind ("episode", "eval", "coverage") matching `where`."""
+    rows = table if isinstance(table, Rows) else Rows(table)
+    return rows.where(record=record, **where).frame()
+
+
+def _values(table: pd.DataFrame | Rows, column: str) -> set:
     """The distinct values of a column (`set(table[column])`, without walking a million
     Arrow-backed strings one Python object at a time)."""
     return set(table[column].unique())
 
 
-def _winds(table: pd.DataFrame) -> list[float]:
+def _winds(table: pd.DataFrame | Rows) -> list[float]:
     """The cells' training winds (w/Wmax; cells trained on all winds have none), ascending."""
     return sorted({float(w) for w in table["wind"].dropna().unique()})
 
 
-def _flights(table: pd.DataFrame, record: str, **where) -> pd.DataFrame:
-    """The rows of one record kind ("episode", "eval", "coverage") matching `where`."""
-    mask = (table["record"] == record).to_numpy()
-    for k, v in where.items():  # one selection at the end: each one copies every column
-        mask = mask & (np.isclose(table[k].to_numpy(float), v) if isinstance(v, float)
-                       else (table[k] == v).to_numpy())
-    return table[mask]
+def _trained(table: pd.DataFrame | Rows, **where) -> int:
+    """Training episodes of the longest run among the rows matching `where` (its last
+    episode's number + 1), without copying its rows."""
+    rows = table if isinstance(table, Rows) else Rows(table)
+    return int(rows.where(record="episode", **where)["episode"].max()) + 1
+
+
+def _mask(table: pd.DataFrame, column: str, value) -> np.ndarray:
+    """Which rows of `table` have `column` equal to `value` (a float: within np.isclose)."""
+    return (np.isclose(table[column].to_numpy(float), value) if isinstance(value, float)
+            else (table[column] == value).to_numpy())
+
+
+class Rows:
+    """Rows of a results table chosen by column tests, not copied. An analysis selects from
+    a table of millions of episode rows dozens of times; copying every column of a large
+    selection (`table[table["variant"] == v]`) and testing the copy again cost seconds.
+    Here each test (`_mask`) runs once over the whole table and is shared by the selections
+    made from it (`where`); `_flights` and `_episodes` copy only the rows they return.
+    `rows[column]`, `len(rows)` as a DataFrame's."""
+
+    def __init__(self, table: pd.DataFrame, chosen: np.ndarray | None = None,
+                 masks: dict | None = None) -> None:
+        self.table = table
+        self.chosen = np.ones(len(table), bool) if chosen is None else chosen
+        self._masks = {} if masks is None else masks
+
+    def where(self, **where) -> Rows:
+        """These rows, those matching every (column, value) of `where`."""
+        chosen = self.chosen
+        for column, value in where.items():  # the type too: 1 and 1.0 test differently
+            key = (column, type(value), value)
+            if key not in self._masks:
+                self._masks[key] = _mask(self.table, column, value)
+            chosen = chosen & self._masks[key]
+        return Rows(self.table, chosen, self._masks)
+
+    def frame(self) -> pd.DataFrame:
+        return self.table[self.chosen]
+
+    def __getitem__(self, column: str) -> pd.Series:
+        return self.table[column][self.chosen]
+
+    def __len__(self) -> int:
+        return int(self.chosen.sum())
 
 
 def estimate(values, bounds: tuple[float, float] | None = None,
@@ -525,7 +569,8 @@ def _heatmaps(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore, ou
 def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
            out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
-    default = table[table["variant"] == "default"]
+    view = Rows(table)  # millions of episode rows (the moved charger trains long): not copied
+    default, moved = view.where(variant="default"), view.where(variant="charger-moved")
     winds = _winds(default)
     algos = [a for a in exp.algorithms if a in _values(default, "algo")]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
@@ -606,17 +651,16 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             "left) than Q-learning's", "SARSA more conservative",
             paired_difference(a, b), gt(0), "% battery left (SARSA − Q)",
             note="paired by seed and wind over all winds; units resampled: (seed, wind)"))
-    moved = table[table["variant"] == "charger-moved"]
     crit = {"window": 50, "share": 0.5}
     for algo in algos if len(moved) else ():
         base = converged_at(_episodes(default, wind=wmax, algo=algo), **crit)
         far = converged_at(_episodes(moved, wind=wmax, algo=algo), **crit)
-        limit = float(_episodes(moved, algo=algo)["episode"].max() + 1)
+        limit = float(_trained(moved, algo=algo))
         both = base.merge(far, on=["algo", "seed"], suffixes=("_b", "_m"))
         cens = censored_summary(both["episodes_m"], both["censored_m"] | both["censored_b"],
                                 limit)
         base_c = censored_summary(base["episodes"], base["censored"],
-                                  float(_episodes(default, algo=algo)["episode"].max() + 1))
+                                  float(_trained(default, algo=algo)))
         ratio = ratio_of_means(both["episodes_m"], both["episodes_b"])
         sec.claims.append(Claim(
             f"4.2-charger-moved-{algo}", "4.2", f"{ALGO_NAMES[algo]}: moving the charger "

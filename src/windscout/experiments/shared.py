@@ -126,12 +126,12 @@ def _extra(wind_level: float, layout: int, time_limit_s: float) -> dict[str, Any
 def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int, *,
                unlimited: bool = False, time_limit_s: float = 20.0) -> dict:
     """`optimum`, cached in `folder` (a module-level function: it runs in pool workers)."""
-    from windscout.planners.optimum import optimum_or_reason
-    from windscout.world.model import SurveyModel
-
     cfg = _battery(cfg, unlimited)
 
-    def compute() -> dict:
+    def compute() -> dict:  # its imports here: a cached optimum needs no solver (0.2 s)
+        from windscout.planners.optimum import optimum_or_reason
+        from windscout.world.model import SurveyModel
+
         opt, why = optimum_or_reason(SurveyModel(cfg), wind_level, layout,
                                      time_limit_s=time_limit_s)
         if opt is None:
@@ -148,10 +148,11 @@ def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int,
 
 def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
     """The planned full sweep of the lowest layer (calm air, layout 0): its moves and cells."""
-    from windscout.planners.coverage import coverage_plan
-    from windscout.world.model import SurveyModel
 
     def compute() -> dict:
+        from windscout.planners.coverage import coverage_plan
+        from windscout.world.model import SurveyModel
+
         tables = SurveyModel(cfg).tables(0.0, 0, live=False)
         plan = coverage_plan(tables, axis)
         return {"moves": len(plan.actions), "cells": int(np.prod(cfg.world.shape[:2]))}

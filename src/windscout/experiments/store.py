@@ -92,18 +92,27 @@ def _fingerprint(path: Path) -> list | None:
 
 
 def read_parquet(path: Path) -> pd.DataFrame:
-    """`pd.read_parquet(path)`, the same frame, read faster: the string columns (a cell's id,
-    variant, record kind... repeated on every one of a million episode rows) are read
-    dictionary-encoded, each distinct string decoded once, and cast back to the file's type."""
+    """`pd.read_parquet(path)`, the same frame, read faster and faster to select from: the
+    string columns (a cell's id, variant, record kind... repeated on each of a million
+    episode rows) are read dictionary-encoded, each distinct string decoded once, and cast
+    back to the file's type in one chunk (pandas takes rows from a column of many chunks
+    about ten times slower: an analysis selects rows dozens of times)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     schema = pq.read_schema(path)
-    strings = [f.name for f in schema
-               if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)]
+    strings = {f.name for f in schema
+               if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)}
     if not strings:
         return pd.read_parquet(path)
-    return pq.read_table(path, read_dictionary=strings).cast(schema).to_pandas()
+    table = pq.read_table(path, read_dictionary=list(strings))
+    columns = [pa.chunked_array([col.unify_dictionaries().combine_chunks().cast(f.type)])
+               if f.name in strings else col for f, col in zip(schema, table.columns)]
+    del table
+    # a block per column, each Arrow buffer freed once converted: not every number copied
+    # twice into one block (the §4.2 table is 2.6 million rows, most of a gigabyte)
+    return pa.Table.from_arrays(columns, schema=schema).to_pandas(split_blocks=True,
+                                                                  self_destruct=True)
 
 
 @lru_cache(maxsize=256)
