@@ -439,3 +439,127 @@ def test_the_optimum_of_each_seeds_own_layout(tmp_path, monkeypatch):
         own = optimum(store, store.agent(row["cell_id"]).cfg, 1.0, 0)
         assert row["opt_energy"] == own["opt_energy"]
     assert gaps["opt_energy"].nunique() > 1  # three layouts, not the first one thrice
+
+
+def _flip_a_byte(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def test_a_rerun_reads_the_sealed_results_table_and_a_changed_one_is_built_again(
+        two_cells, monkeypatch):
+    """results.parquet is sealed with the cells it holds: a re-run over the same finished
+    cells reads it alone (no cell's rows parsed) and gets the same table; a changed byte, a
+    lost or stale seal make it build the table from the cells again (and seal it again)."""
+    exp, first, out = two_cells
+    folder = out / exp.name
+    assert (folder / "results.seal.json").is_file()
+
+    def no_cell_rows(*_):
+        raise AssertionError("a cell's rows were parsed although results.parquet is sealed")
+
+    monkeypatch.setattr(ResultStore, "read", no_cell_rows)
+    again, report = run_experiment(exp, out, workers=1)
+    assert report.ran == [] and len(report.skipped) == 2
+    pd.testing.assert_frame_equal(first, again)
+    monkeypatch.undo()
+
+    reads = []
+    original = ResultStore.read
+    monkeypatch.setattr(ResultStore, "read", lambda self, c: reads.append(c.id) or original(
+        self, c))
+    for damage in (lambda: _flip_a_byte(folder / "results.parquet"),
+                   lambda: (folder / "results.seal.json").unlink(),
+                   lambda: (folder / "results.seal.json").write_text(json.dumps(
+                       {"cells": [], "file": None}))):
+        damage()
+        reads.clear()
+        rebuilt, _ = run_experiment(exp, out, workers=1)
+        assert len(reads) == 2  # built from the cells
+        pd.testing.assert_frame_equal(first, rebuilt)
+        pd.testing.assert_frame_equal(first, pd.read_parquet(folder / "results.parquet"))
+        reads.clear()
+        run_experiment(exp, out, workers=1)
+        assert reads == []  # and sealed again
+
+
+def test_a_rerun_with_other_cells_does_not_take_the_sealed_table(two_cells):
+    """The seal names the cells: the table of a subset of them is built from their rows."""
+    exp, first, out = two_cells
+    a, _ = exp.cells()
+    only_a, report = run_experiment(exp, out, workers=1, cells=[a])
+    assert report.skipped == [a.label]
+    pd.testing.assert_frame_equal(
+        only_a, first[first["cell_id"] == a.id].reset_index(drop=True))
+
+
+def test_the_fast_parquet_reader_gives_pandas_frame(two_cells, tmp_path):
+    """`store.read_parquet` (string columns read dictionary-encoded) returns the frame
+    `pd.read_parquet` returns, from a file or its bytes: values, dtypes, nulls, no rows."""
+    from windscout.experiments.store import read_parquet
+
+    _, table, out = two_cells
+    files = [*sorted((out / "small" / "cells").glob("*.parquet")),
+             out / "small" / "results.parquet"]
+    odd = tmp_path / "odd.parquet"
+    pd.DataFrame({"s": ["x", None, "y"], "none": [None] * 3, "f": [1.0, None, 2.0],
+                  "i": [1, 2, 3]}).to_parquet(odd, index=False)
+    empty = tmp_path / "empty.parquet"
+    table.iloc[:0].to_parquet(empty, index=False)
+    for path in [*files, odd, empty]:
+        expected = pd.read_parquet(path)
+        for source in (path, path.read_bytes()):
+            got = read_parquet(source)
+            pd.testing.assert_frame_equal(got, expected, check_exact=True)
+            assert list(got.dtypes) == list(expected.dtypes)
+
+
+def test_a_cells_scenario_from_its_spec_is_the_one_its_agent_saved(two_cells):
+    """`ResultStore.scenario` parses a known cell's scenario YAML instead of loading its
+    agent: the same resolved scenario; a cell the store was not handed: from its agent."""
+    exp, _, out = two_cells
+    store = ResultStore.of(exp, out)
+    for cell in exp.cells():
+        assert ResultStore.of(exp, out).scenario(cell.id) == store.agent(cell.id).cfg
+        assert store.problem(cell) is None
+        assert store.scenario(cell.id) == store.agent(cell.id).cfg
+
+
+def test_rows_select_what_a_copy_of_the_table_selects(two_cells):
+    """`paper.Rows` (masks over the table, no copies) selects the rows that copying the
+    table variant by variant and selecting again selects: same rows, index and columns."""
+    from windscout.experiments.paper import Rows, _episodes, _flights, _trained
+
+    _, table, _ = two_cells
+    view = Rows(table)
+    for algo in ("q", "sarsa"):
+        sub = table[table["algo"] == algo]
+        rows = view.where(algo=algo)
+        assert len(rows) == len(sub) and rows["seed"].equals(sub["seed"])
+        pd.testing.assert_frame_equal(_episodes(rows, wind=1.0), _episodes(sub, wind=1.0))
+        pd.testing.assert_frame_equal(_flights(rows, "eval", seed=0),
+                                      _flights(sub, "eval", seed=0))
+        assert _trained(rows) == int(_episodes(sub)["episode"].max()) + 1
+    assert _flights(view, "eval", wind=0.5).empty
+
+
+def test_scenario_yaml_is_the_pure_python_emitters_text():
+    """Cell ids hash the scenario YAML, so the emitter `config.scenario_to_yaml` uses
+    (libyaml's, where installed) must write the pure-Python emitter's text: else every
+    finished cell of a results folder would count as another cell and run again."""
+    import yaml
+
+    from windscout.config import _plain, load_scenario, preset_names, scenario_to_yaml
+    from windscout.experiments.spec import cell_scenario
+
+    cfgs = [load_scenario(p) for p in preset_names()]
+    for name in shipped_experiments():
+        exp = load_experiment(name)
+        cfgs += [cell_scenario(c.as_dict()) for c in exp.cells()[:: max(1, len(exp.cells()) // 20)]]
+    for cfg in cfgs:
+        data = cfg.model_dump()
+        if cfg.goals.layout == "fixed":
+            del data["goals"]["count"]
+        assert scenario_to_yaml(cfg) == yaml.dump(_plain(data), Dumper=yaml.SafeDumper,
+                                                  sort_keys=False)

@@ -95,6 +95,8 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
         same = False
     if not same:
         write_text(listed, listing)
+    if not todo:  # a re-run: its table is read while the caller does other work
+        store.prefetch(cells)
     # what the cells share (sweeps flown once per layout), where every worker sees this disk
     extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
     return Planned(exp, store, cells, todo, report, extra)

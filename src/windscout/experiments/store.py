@@ -37,7 +37,9 @@ This module knows cells only by their id and their rows (`cell_id`, `record`, `w
 from __future__ import annotations
 
 import hashlib
+import io
 import json
+from concurrent.futures import Future, ThreadPoolExecutor
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -88,24 +90,28 @@ def _fingerprint(path: Path) -> list | None:
         data = path.read_bytes()
     except OSError:
         return None
-    return [len(data), hashlib.sha256(data).hexdigest()]
+    return _fingerprint_of(data)
 
 
-def read_parquet(path: Path) -> pd.DataFrame:
-    """`pd.read_parquet(path)`, the same frame, read faster and faster to select from: the
-    string columns (a cell's id, variant, record kind... repeated on each of a million
-    episode rows) are read dictionary-encoded, each distinct string decoded once, and cast
-    back to the file's type in one chunk (pandas takes rows from a column of many chunks
-    about ten times slower: an analysis selects rows dozens of times)."""
+def read_parquet(source: Path | bytes) -> pd.DataFrame:
+    """`pd.read_parquet(source)` (a file, or its bytes), the same frame, read faster and
+    faster to select from: the string columns (a cell's id, variant, record kind... repeated
+    on each of a million episode rows) are read dictionary-encoded, each distinct string
+    decoded once, and cast back to the file's type in one chunk (pandas takes rows from a
+    column of many chunks about ten times slower: an analysis selects rows dozens of
+    times)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    schema = pq.read_schema(path)
+    def opened():
+        return pa.BufferReader(source) if isinstance(source, bytes) else source
+
+    schema = pq.read_schema(opened())
     strings = {f.name for f in schema
                if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)}
     if not strings:
-        return pd.read_parquet(path)
-    table = pq.read_table(path, read_dictionary=list(strings))
+        return pd.read_parquet(io.BytesIO(source) if isinstance(source, bytes) else source)
+    table = pq.read_table(opened(), read_dictionary=list(strings))
     columns = [pa.chunked_array([col.unify_dictionaries().combine_chunks().cast(f.type)])
                if f.name in strings else col for f, col in zip(schema, table.columns)]
     del table
@@ -113,6 +119,39 @@ def read_parquet(path: Path) -> pd.DataFrame:
     # twice into one block (the §4.2 table is 2.6 million rows, most of a gigabyte)
     return pa.Table.from_arrays(columns, schema=schema).to_pandas(split_blocks=True,
                                                                   self_destruct=True)
+
+
+def _fingerprint_of(data: bytes) -> list:
+    return [len(data), hashlib.sha256(data).hexdigest()]
+
+
+def _read_sealed(path: Path, seal_path: Path, holds: list) -> pd.DataFrame | None:
+    """The table in `path` if its seal (`seal_path`) says it holds `holds` (the cells' ids
+    and their Parquet fingerprints, in order) and the file is byte for byte as sealed;
+    None otherwise (no seal, a stale one, a changed or damaged file). The bytes checked
+    are the bytes parsed."""
+    seal = _read_json(seal_path)
+    if not isinstance(seal, dict) or seal.get("cells") != holds:
+        return None
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    if seal.get("file") != _fingerprint_of(data):
+        return None
+    try:
+        return read_parquet(data)
+    except Exception:  # pyarrow raises many types for a damaged file: built again
+        return None
+
+
+_READER: list[ThreadPoolExecutor] = []  # one background thread reads the sealed tables
+
+
+def _reader() -> ThreadPoolExecutor:
+    if not _READER:
+        _READER.append(ThreadPoolExecutor(1, thread_name_prefix="windscout-results"))
+    return _READER[0]
 
 
 @lru_cache(maxsize=256)
@@ -143,6 +182,7 @@ class ResultStore:
         self._flights: dict[str, list[tuple[str, Rollout]]] = {}
         self._cells: dict[str, Cell] = {}  # the cells handed to `problem` or `write`, by id
         self._seals: dict[str, dict] = {}  # the seals found matching their cell's files
+        self._pending: tuple[list, Future] | None = None  # `prefetch`: (holds, its read)
 
     @classmethod
     def of(cls, exp: ExperimentConfig, out: str | Path) -> ResultStore:
@@ -250,28 +290,46 @@ class ResultStore:
                                     f"{RECOMPUTE}") from None
         return self._rows[cell.id]
 
+    def _holds(self, cells: list[Cell]) -> list | None:
+        """What results.parquet must hold to be the table of `cells` (finished, checked by
+        `problem` or written): each one's id and the fingerprint its Parquet file's seal was
+        just found with, in order; None if one has no seal."""
+        holds = [[c.id, self._seals.get(c.id, {}).get(self.path(c).name)] for c in cells]
+        return holds if all(p is not None for _, p in holds) else None
+
+    def prefetch(self, cells: list[Cell]) -> None:
+        """Start reading results.parquet in a background thread, for `table(cells)` to take
+        when its seal holds these very cells (all finished: a re-run); Parquet decoding
+        releases the GIL, so the table loads while earlier experiments are analysed."""
+        holds = self._holds(cells) if cells else None
+        if holds is not None:
+            self._pending = (holds, _reader().submit(
+                _read_sealed, self.folder / RESULTS_FILE, self.folder / RESULTS_SEAL, holds))
+
     def table(self, cells: list[Cell], finished: set[str] | None = None) -> pd.DataFrame:
         """The tidy table of the finished cells, in cell order (so it is reproducible),
         also written to results.parquet. `finished`: the ids of the cells the caller has
         just checked (`problem`) or written, which are not checked again. Read from
         results.parquet alone where its seal says it holds these very cells (module
-        docstring)."""
+        docstring; `prefetch` may have read it already)."""
         done = [c for c in cells if (c.id in finished if finished is not None else self.done(c))]
         if not done:
             return pd.DataFrame()
         path, seal_path = self.folder / RESULTS_FILE, self.folder / RESULTS_SEAL
-        # what it must hold: each cell's rows, by the fingerprint its seal was just found with
-        holds = [[c.id, self._seals.get(c.id, {}).get(self.path(c).name)] for c in done]
-        sealed = all(p is not None for _, p in holds)
-        if sealed and _read_json(seal_path) == {"cells": holds, "file": _fingerprint(path)}:
+        holds = self._holds(done)
+        pending, self._pending = self._pending, None
+        if holds is not None:
             try:
-                return read_parquet(path)
-            except Exception:  # changed since the check (pyarrow raises many types): rebuilt
-                pass
+                table = (pending[1].result() if pending is not None and pending[0] == holds
+                         else _read_sealed(path, seal_path, holds))
+            except Exception:  # the background read failed (memory?): built again below
+                table = None
+            if table is not None:
+                return table
         table = pd.concat([self.read(c) for c in done], ignore_index=True)
         seal_path.unlink(missing_ok=True)  # first: a crash before the new seal leaves none
         atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
-        if sealed:
+        if holds is not None:
             write_text(seal_path, json.dumps({"cells": holds, "file": _fingerprint(path)}))
         return table
 
