@@ -77,6 +77,7 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
     cells = exp.cells(quick) if cells is None else cells
     report = RunReport()
     todo = []
+    store.check_seals(cells)
     for c in cells:
         problem = store.problem(c)
         if problem is None:

@@ -64,6 +64,7 @@ SEAL_FILE = "seal.json"
 RESULTS_FILE = "results.parquet"
 RESULTS_SEAL = "results.seal.json"
 NO_SEAL = "no seal"  # _seal_problem: the cell has no seal, check its files in full
+NOT_CHECKED = object()  # problem: no answer of `check_seals` for the cell
 RECOMPUTE = ("run the experiment again with the same --out (`windscout experiment` or "
              "`windscout reproduce`) to recompute that cell")
 
@@ -183,6 +184,7 @@ class ResultStore:
         self._cells: dict[str, Cell] = {}  # the cells handed to `problem` or `write`, by id
         self._seals: dict[str, dict] = {}  # the seals found matching their cell's files
         self._pending: tuple[list, Future] | None = None  # `prefetch`: (holds, its read)
+        self._checked: dict[str, str | None] = {}  # `check_seals`' answers, until `problem`
 
     @classmethod
     def of(cls, exp: ExperimentConfig, out: str | Path) -> ResultStore:
@@ -214,6 +216,7 @@ class ResultStore:
     def _seal_problem(self, cell: Cell) -> str | None:
         """Why the cell's files are not byte for byte those of its seal (None if they are);
         NO_SEAL if it has none (a cell written before seals, or one whose seal was lost)."""
+        self._seals.pop(cell.id, None)
         try:
             seal = json.loads(self._seal_path(cell).read_text())["files"]
         except (OSError, ValueError, KeyError, TypeError):
@@ -232,7 +235,7 @@ class ResultStore:
 
     def write(self, cell: Cell, result: CellResult) -> None:
         """Save the cell's agent and flights, then its rows (the commit point)."""
-        for cache in (self._rows, self._agents, self._flights, self._seals):
+        for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
         # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
@@ -253,13 +256,21 @@ class ResultStore:
 
     # -- reading ------------------------------------------------------------------------------
 
+    def check_seals(self, cells: list[Cell]) -> None:
+        """Compare the files of `cells` with their seals now, two cells at a time (reading
+        and hashing release the GIL; a full reproduction hashes 230 MB), for `problem` to
+        take each answer instead of hashing the cell's files itself."""
+        with ThreadPoolExecutor(2, thread_name_prefix="windscout-seals") as pool:
+            self._checked.update(zip((c.id for c in cells), pool.map(self._seal_problem, cells)))
+
     def problem(self, cell: Cell) -> str | None:
         """Why `cell` is not a finished cell of this store (None if it is)."""
         self._cells[cell.id] = cell
-        self._seals.pop(cell.id, None)
+        checked = self._checked.pop(cell.id, NOT_CHECKED)
         if not self.path(cell).is_file():
+            self._seals.pop(cell.id, None)
             return "not run yet"
-        sealed = self._seal_problem(cell)
+        sealed = self._seal_problem(cell) if checked is NOT_CHECKED else checked
         if sealed is not NO_SEAL:
             return sealed  # None: the files are as written and checked
         try:
