@@ -30,7 +30,11 @@ SHARED = "_shared"
 def _key(kind: str, cfg: ScenarioConfig, **extra: Any) -> str:
     from windscout import __version__
 
-    text = json.dumps({"kind": kind, "scenario": _scenario_text(cfg), **extra,
+    try:
+        scenario = _scenario_text(cfg)
+    except TypeError:  # a config that does not hash (a list field): dumped each time
+        scenario = scenario_to_yaml(cfg)
+    text = json.dumps({"kind": kind, "scenario": scenario, **extra,
                        "version": __version__}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
