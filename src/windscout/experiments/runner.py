@@ -66,7 +66,6 @@ class Planned:
     todo: list[Cell]
     report: RunReport
     extra: dict[str, Any]  # added to each cell's dict: where the cells share what they fly
-    same_cells: bool = False  # the store's last run had these very cells
 
 
 def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = False,
@@ -78,6 +77,7 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
     cells = exp.cells(quick) if cells is None else cells
     report = RunReport()
     todo = []
+    store.check_seals(cells)
     for c in cells:
         problem = store.problem(c)
         if problem is None:
@@ -96,9 +96,11 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
         same = False
     if not same:
         write_text(listed, listing)
+    if not todo:  # a re-run: its table is read while the caller does other work
+        store.prefetch(cells)
     # what the cells share (sweeps flown once per layout), where every worker sees this disk
     extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
-    return Planned(exp, store, cells, todo, report, extra, same)
+    return Planned(exp, store, cells, todo, report, extra)
 
 
 def run_experiment(
@@ -176,8 +178,7 @@ def collect(planned: Planned, finished: Finished,
             progress(name, done, len(planned.cells))
     ids = {c.label: c.id for c in planned.cells}
     finished = {ids[label] for label in report.skipped + report.ran}
-    return store.table(planned.cells, finished,
-                       unchanged=planned.same_cells and not planned.todo), report
+    return store.table(planned.cells, finished), report
 
 
 def default_workers() -> int:

@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -29,9 +30,21 @@ SHARED = "_shared"
 def _key(kind: str, cfg: ScenarioConfig, **extra: Any) -> str:
     from windscout import __version__
 
-    text = json.dumps({"kind": kind, "scenario": scenario_to_yaml(cfg), **extra,
+    try:
+        scenario = _scenario_text(cfg)
+    except TypeError:  # a config that does not hash (a list field): dumped each time
+        scenario = scenario_to_yaml(cfg)
+    text = json.dumps({"kind": kind, "scenario": scenario, **extra,
                        "version": __version__}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=1024)
+def _scenario_text(cfg: ScenarioConfig) -> str:
+    """`scenario_to_yaml(cfg)`, once per scenario: an analysis looks up hundreds of optima
+    of a few scenarios, and each YAML dump costs milliseconds (the models are frozen, so
+    equal configs hash alike)."""
+    return scenario_to_yaml(cfg)
 
 
 def cached(folder: Path, kind: str, cfg: ScenarioConfig, compute: Callable[[], dict],
@@ -117,12 +130,12 @@ def _extra(wind_level: float, layout: int, time_limit_s: float) -> dict[str, Any
 def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int, *,
                unlimited: bool = False, time_limit_s: float = 20.0) -> dict:
     """`optimum`, cached in `folder` (a module-level function: it runs in pool workers)."""
-    from windscout.planners.optimum import optimum_or_reason
-    from windscout.world.model import SurveyModel
-
     cfg = _battery(cfg, unlimited)
 
-    def compute() -> dict:
+    def compute() -> dict:  # its imports here: a cached optimum needs no solver (0.2 s)
+        from windscout.planners.optimum import optimum_or_reason
+        from windscout.world.model import SurveyModel
+
         opt, why = optimum_or_reason(SurveyModel(cfg), wind_level, layout,
                                      time_limit_s=time_limit_s)
         if opt is None:
@@ -139,10 +152,11 @@ def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int,
 
 def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
     """The planned full sweep of the lowest layer (calm air, layout 0): its moves and cells."""
-    from windscout.planners.coverage import coverage_plan
-    from windscout.world.model import SurveyModel
 
     def compute() -> dict:
+        from windscout.planners.coverage import coverage_plan
+        from windscout.world.model import SurveyModel
+
         tables = SurveyModel(cfg).tables(0.0, 0, live=False)
         plan = coverage_plan(tables, axis)
         return {"moves": len(plan.actions), "cells": int(np.prod(cfg.world.shape[:2]))}
