@@ -54,17 +54,22 @@ def _new_file(tmp: Path) -> None:
     os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
 
 
-def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
+def atomic_write(path: str | Path, write: Callable[[Path], None], durable: bool = True
+                 ) -> Path:
     """Call `write(tmp_path)` and move the result to `path` atomically. A signal or an
-    error at any point leaves `path` as it was and no temporary file."""
+    error at any point leaves `path` as it was and no temporary file. `durable`: the bytes
+    reach the disk (fsync) before the file takes its name, so a power loss leaves the old
+    file or the new one; without it only a crash of the process is covered (for files whose
+    reader checks them anyway: a results store's sealed cells, `experiments.store`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     named: list[Path] = []
     try:
         tmp = _new_temp(path, _new_file, named)
         write(tmp)
-        with open(tmp, "rb+") as fh:  # on disk before it takes the final name
-            os.fsync(fh.fileno())
+        if durable:
+            with open(tmp, "rb+") as fh:  # on disk before it takes the final name
+                os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # created 0600; give the usual mode
         os.replace(tmp, path)
     finally:
@@ -79,8 +84,8 @@ def _umask() -> int:
     return mask
 
 
-def write_text(path: str | Path, text: str) -> Path:
-    return atomic_write(path, lambda tmp: tmp.write_text(text))
+def write_text(path: str | Path, text: str, durable: bool = True) -> Path:
+    return atomic_write(path, lambda tmp: tmp.write_text(text), durable)
 
 
 def write_png(path: str | Path, rgb: np.ndarray) -> Path:
@@ -132,7 +137,9 @@ def write_png_and_svg(path: str | Path, fig, dpi: float = 110, svg: bool = True
         src = pixels[max(top, 0):min(height - y0, height), max(left, 0):min(x1, width)]
         out[max(-top, 0):max(-top, 0) + src.shape[0],
             max(-left, 0):max(-left, 0) + src.shape[1]] = src
-        atomic_write(png, lambda tmp: Image.fromarray(out).save(tmp, format="png"))
+        # zlib level 1: half the encoding time of the default 6 for ~8 % more bytes
+        atomic_write(png, lambda tmp: Image.fromarray(out).save(tmp, format="png",
+                                                               compress_level=1))
     else:
         write_figure(png, fig, dpi=dpi, bbox_inches=box)
     if not svg:

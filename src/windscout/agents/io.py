@@ -47,9 +47,10 @@ class SavedAgent:
 
 def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
                settings: dict[str, Any], episodes_done: int, rng_state: int, *,
-               config_yaml: str | None = None) -> Path:
-    """Write the agent file atomically. `config_yaml`: `scenario_to_yaml(cfg)` where the
-    caller has it already (an experiment cell), which spares dumping it again."""
+               config_yaml: str | None = None, durable: bool = True) -> Path:
+    """Write the agent file atomically (`durable`: as `files.atomic_write`). `config_yaml`:
+    `scenario_to_yaml(cfg)` where the caller has it already (an experiment cell), which
+    spares dumping it again."""
     found = agent.state_kind == "found"
     meta = {"version": VERSION if found else 1, "algo": agent.algo, "state": agent.state_kind,
             "alpha": agent.alpha, "gamma": agent.gamma, "episodes_done": int(episodes_done),
@@ -70,7 +71,7 @@ def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
                 with archive.open(f"{name}.npy", "w", force_zip64=True) as fh:
                     np.lib.format.write_array(fh, array, allow_pickle=False)
 
-    return atomic_write(path, write)
+    return atomic_write(path, write, durable)
 
 
 def _bad(path: Path, why: str) -> DataFileError:

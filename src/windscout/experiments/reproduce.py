@@ -32,6 +32,11 @@ from windscout.experiments.spec import load_experiment
 from windscout.files import write_text
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
+# Queued (and analysed) after the others: experiments whose analysis is short, so that the
+# parent analyses the long ones while the pool trains these last cells instead of alone at
+# the end (the report keeps the order asked for). altitude's analysis reads episode rows
+# only (~0.7 s), exploration's draws three maps (~3 s).
+RUN_LAST = ("altitude",)
 
 
 def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
@@ -61,8 +66,10 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     results = out / "results"
     sections: list[Section] = []
     try:
+        order = sorted(range(len(specs)), key=lambda i: specs[i].name in RUN_LAST)  # stable
+        run = [specs[i] for i in order]
         planned = [plan_experiment(e, results, quick=quick, cells=cells[e.name],
-                                   address=address) for e in specs]
+                                   address=address) for e in run]
         # a figure drawn from these very cells by this very code is not drawn again
         REUSE["on"] = (not any(p.todo for p in planned) and stamp_file.is_file()
                        and stamp_file.read_text() == stamp)
@@ -70,7 +77,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         # process saves and analyses the finished ones
         queued = [submit(p, pool) for p in planned] if pool is not None else None
         POOL["pool"] = pool  # the analyses solve a large field's optima there
-        for n, (exp, p) in enumerate(zip(specs, planned)):
+        for n, (exp, p) in enumerate(zip(run, planned)):
             if queued is not None:
                 table, report = run_submitted(p, queued[n], workers, progress)
             else:
@@ -82,6 +89,9 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
             sections.append(section)
+        # the report and what ran: in the order asked for
+        sections = [sections[order.index(i)] for i in range(len(specs))]
+        reports = {e.name: reports[e.name] for e in specs}
         sections.insert(0, drag_section(out / "figures"))
     finally:
         REUSE["on"] = False

@@ -210,7 +210,8 @@ class ResultStore:
         """Record the fingerprints of a cell just checked (or written) as finished."""
         prints = {path.name: _fingerprint(path) for path in self._sealed_files(cell)}
         if None not in prints.values():
-            write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True))
+            write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True),
+                       durable=False)  # checked on reading, as the files are (`write`)
             self._seals[cell.id] = prints
 
     def _seal_problem(self, cell: Cell) -> str | None:
@@ -234,24 +235,29 @@ class ResultStore:
     # -- writing ------------------------------------------------------------------------------
 
     def write(self, cell: Cell, result: CellResult) -> None:
-        """Save the cell's agent and flights, then its rows (the commit point)."""
+        """Save the cell's agent and flights, then its rows (the commit point), then its
+        seal. Atomic, not synced (`files.atomic_write`'s `durable`): a killed run leaves no
+        partial file, and a file a power loss damaged fails its seal (size and SHA-256)
+        or the full check, and the cell runs again. (fsync was a third of the time a
+        quick reproduction spent saving its 168 cells, 4 files each.)"""
         for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
         # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
         save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
                    len(result.rows[result.rows["record"] == "episode"]), result.rng_state,
-                   config_yaml=cell.scenario_yaml)
+                   config_yaml=cell.scenario_yaml, durable=False)
         doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
                                 records=[kind for kind, _ in result.flights])
-        write_text(self.flights_path(cell.id), json_text(doc))
+        write_text(self.flights_path(cell.id), json_text(doc), durable=False)
         frame = result.rows.copy()
         for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
                            ("variant", cell.variant), ("algo", cell.algo),
                            ("wind", float("nan") if cell.wind is None else cell.wind),
                            ("seed", cell.seed)):
             frame[key] = value
-        atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False))
+        atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False),
+                     durable=False)
         self._seal(cell)
 
     # -- reading ------------------------------------------------------------------------------

@@ -115,10 +115,12 @@ def _draw_field(ax, cfg: ScenarioConfig, grid: Grid, balls: Balls, share: np.nda
     """Grid lines, balls (`share`: the fraction of paths that found each; None: not known),
     charger, wind arrow and the axes in metres."""
     width_m, height_m = grid.size_m
-    for i in range(grid.shape[0] + 1):
-        ax.axvline(i * grid.cell_m[0], color="0.85", lw=0.6, zorder=0)
-    for j in range(grid.shape[1] + 1):
-        ax.axhline(j * grid.cell_m[1], color="0.85", lw=0.6, zorder=0)
+    xs = np.arange(grid.shape[0] + 1) * grid.cell_m[0]
+    ys = np.arange(grid.shape[1] + 1) * grid.cell_m[1]
+    # one line, NaN between the grid lines: one artist instead of one per grid line
+    gx = [v for x in xs for v in (x, x, np.nan)] + [v for _ in ys for v in (0.0, width_m, np.nan)]
+    gy = [v for _ in xs for v in (0.0, height_m, np.nan)] + [v for y in ys for v in (y, y, np.nan)]
+    ax.plot(gx, gy, color="0.85", lw=0.6, zorder=0)
     size = 30 + 60 * balls.radii_m  # marker area grows with the ball's radius
     # balls and charger above the paths and their start and end markers: they are what a
     # reader looks for
