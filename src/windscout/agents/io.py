@@ -10,6 +10,7 @@ at any moment leaves the previous file or the new one, never half of one.
 
 from __future__ import annotations
 
+import io
 import json
 import zipfile
 import zlib
@@ -51,6 +52,15 @@ def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
     """Write the agent file atomically (`durable`: as `files.atomic_write`). `config_yaml`:
     `scenario_to_yaml(cfg)` where the caller has it already (an experiment cell), which
     spares dumping it again."""
+    data = agent_bytes(agent, cfg, settings, episodes_done, rng_state, config_yaml=config_yaml)
+    return atomic_write(path, lambda tmp: tmp.write_bytes(data), durable)
+
+
+def agent_bytes(agent: TabularAgent, cfg: ScenarioConfig, settings: dict[str, Any],
+                episodes_done: int, rng_state: int, *, config_yaml: str | None = None
+                ) -> bytes:
+    """The bytes of the agent file `save_agent` writes (a process that trains an agent can
+    encode it, another write it: `experiments.store.encode`)."""
     found = agent.state_kind == "found"
     meta = {"version": VERSION if found else 1, "algo": agent.algo, "state": agent.state_kind,
             "alpha": agent.alpha, "gamma": agent.gamma, "episodes_done": int(episodes_done),
@@ -62,16 +72,14 @@ def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
         "tables": np.ascontiguousarray(agent.tables, dtype=np.float64),
         "rng_state": np.array([rng_state], dtype=np.uint64),
     }
-
-    def write(tmp: Path) -> None:
-        # np.savez_compressed's archive (an .npy per array, deflated) at zlib level 1: 2x
-        # faster than its level 6 for 10 % more bytes (a Q-table is mostly its initial value)
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
-            for name, array in arrays.items():
-                with archive.open(f"{name}.npy", "w", force_zip64=True) as fh:
-                    np.lib.format.write_array(fh, array, allow_pickle=False)
-
-    return atomic_write(path, write, durable)
+    buffer = io.BytesIO()
+    # np.savez_compressed's archive (an .npy per array, deflated) at zlib level 1: 2x faster
+    # than its level 6 for 10 % more bytes (a Q-table is mostly its initial value)
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+        for name, array in arrays.items():
+            with archive.open(f"{name}.npy", "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, array, allow_pickle=False)
+    return buffer.getvalue()
 
 
 def _bad(path: Path, why: str) -> DataFileError:

@@ -7,8 +7,9 @@ cell order. Rerunning an experiment skips the cells already there, so an interru
 resumes and finishes with the same table; a cell whose files are missing or damaged is run
 again; a failing cell is reported and retried once and never loses the others.
 
-Who writes the store: the parent. A worker (pool process or Ray task) returns its
-`CellResult` — rows, agent, flights; at most about a megabyte — and the parent saves it.
+Who writes the store: the parent. A worker (pool process or Ray task) runs the cell and
+encodes its files (`run_encoded`, `store.encode`: the agent file, the flights document, the
+Parquet rows — a few hundred kilobytes of bytes) and the parent writes them.
 Ray workers on a cluster (`--address`) need not see the driver's disk, so a worker cannot
 be trusted to write into the store; with one writer the order that makes a cell count as
 done (agent and flights first, the Parquet rows last) is kept in one place, and a worker
@@ -29,7 +30,7 @@ import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -44,7 +45,8 @@ from windscout.experiments.store import ResultStore
 from windscout.files import write_text
 
 CellFunction = Callable[[dict[str, Any]], CellResult]
-Finished = Iterator[tuple[Cell, CellResult | None, str | None]]  # (cell, result, error)
+CellFiles = dict[str, bytes]  # a cell's files as `store.encode` makes them
+Finished = Iterator[tuple[Cell, CellFiles | None, str | None]]  # (cell, files, error)
 ATTEMPTS = 2  # a failing cell is tried twice, then reported
 
 
@@ -146,7 +148,8 @@ def submit(planned: Planned, pool: ProcessPoolExecutor,
            cell: CellFunction = run_cell) -> dict[Future, Cell]:
     """Queue the planned cells in `pool` now (the first attempt; `run_submitted` collects
     them), so that the pool works on them while the caller does something else."""
-    return {pool.submit(cell, c.as_dict() | planned.extra): c for c in planned.todo}
+    return {pool.submit(run_encoded, cell, c.as_dict() | planned.extra): c
+            for c in planned.todo}
 
 
 def run_submitted(planned: Planned, futures: dict[Future, Cell], workers: int,
@@ -179,6 +182,17 @@ def collect(planned: Planned, finished: Finished,
     ids = {c.label: c.id for c in planned.cells}
     finished = {ids[label] for label in report.skipped + report.ran}
     return store.table(planned.cells, finished), report
+
+
+def run_encoded(cell: CellFunction, spec: dict[str, Any]) -> CellFiles:
+    """Run the cell `spec` (`Cell.as_dict()` and the runner's extra keys) with `cell` and
+    encode its files where it ran (`store.encode`): the worker, not the parent, spends the
+    time compressing the agent and writing the Parquet bytes, and hands back a few hundred
+    kilobytes of bytes instead of a pickled table, agent and flights."""
+    from windscout.experiments.store import encode
+
+    own = Cell(**{f.name: spec[f.name] for f in fields(Cell)})
+    return encode(own, cell(spec))
 
 
 def default_workers() -> int:
@@ -231,12 +245,12 @@ def _round(cells: list[Cell], workers: int, cell: CellFunction,
         return
     if workers <= 1 and lent is None:
         for c in cells:
-            yield _outcome(c, lambda: cell(c.as_dict() | extra))  # noqa: B023 (called at once)
+            yield _outcome(c, lambda: run_encoded(cell, c.as_dict() | extra))  # noqa: B023
         return
     pool = lent if lent is not None else new_pool(workers)
     try:
         try:
-            futures = {pool.submit(cell, c.as_dict() | extra): c for c in cells}
+            futures = {pool.submit(run_encoded, cell, c.as_dict() | extra): c for c in cells}
         except BrokenProcessPool as exc:
             futures = {}
             for c in cells:
@@ -256,9 +270,9 @@ def _drain(futures: dict[Future, Cell]) -> Finished:
             yield _outcome(futures.pop(fut), fut.result)
 
 
-def _outcome(c: Cell, get: Callable[[], CellResult]) -> tuple[Cell, CellResult | None,
-                                                                 str | None]:
-    """(cell, result, None), or (cell, None, error) if `get()` raises."""
+def _outcome(c: Cell, get: Callable[[], CellFiles]) -> tuple[Cell, CellFiles | None,
+                                                               str | None]:
+    """(cell, files, None), or (cell, None, error) if `get()` raises."""
     try:
         return c, get(), None
     except Exception as exc:  # a cell's failure must not lose the others
@@ -289,8 +303,8 @@ def _run_ray(cells: list[Cell], workers: int, address: str | None,
     import ray
 
     try:
-        remote = ray.remote(max_retries=ATTEMPTS - 1, retry_exceptions=True)(cell)
-        pending = {remote.remote(c.as_dict() | (extra or {})): c for c in cells}
+        remote = ray.remote(max_retries=ATTEMPTS - 1, retry_exceptions=True)(run_encoded)
+        pending = {remote.remote(cell, c.as_dict() | (extra or {})): c for c in cells}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             yield _outcome(pending.pop(ready[0]), lambda: ray.get(ready[0]))  # noqa: B023

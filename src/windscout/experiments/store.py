@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from windscout.agents.evaluate import json_safe
-from windscout.agents.io import SavedAgent, load_agent, save_agent
+from windscout.agents.io import SavedAgent, agent_bytes, load_agent
 from windscout.config import ScenarioConfig, parse_yaml, validate_scenario
 from windscout.errors import DataFileError, WindscoutError
 from windscout.files import atomic_write, write_text
@@ -171,6 +171,27 @@ def _read_json(path: Path) -> Any:
         return None
 
 
+CELL_FILES = ("agent", "flights", "rows")  # a cell's files, in the order written
+
+
+def encode(cell: Cell, result: CellResult) -> dict[str, bytes]:
+    """A cell's three files as bytes (`CELL_FILES`: the agent file, the flights document,
+    the Parquet rows with the cell's columns), for `ResultStore.write`. A pure function of
+    the cell and its result: the runner calls it where the cell ran (`runner.run_encoded`),
+    so the process that writes the store only writes bytes."""
+    episodes = int((result.rows["record"] == "episode").sum())
+    agent = agent_bytes(result.agent, result.cfg, result.settings, episodes, result.rng_state,
+                        config_yaml=cell.scenario_yaml)
+    doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
+                            records=[kind for kind, _ in result.flights])
+    frame = result.rows.assign(
+        cell_id=cell.id, experiment=cell.experiment, variant=cell.variant, algo=cell.algo,
+        wind=float("nan") if cell.wind is None else cell.wind, seed=cell.seed)
+    rows = io.BytesIO()
+    frame.to_parquet(rows, index=False)
+    return {"agent": agent, "flights": json_text(doc).encode(), "rows": rows.getvalue()}
+
+
 class ResultStore:
     """Finished cells of one experiment, on disk (see the module docstring)."""
 
@@ -207,12 +228,15 @@ class ResultStore:
         return self.cells_dir / cell.id / SEAL_FILE
 
     def _seal(self, cell: Cell) -> None:
-        """Record the fingerprints of a cell just checked (or written) as finished."""
+        """Record the fingerprints of a cell just checked as finished."""
         prints = {path.name: _fingerprint(path) for path in self._sealed_files(cell)}
         if None not in prints.values():
-            write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True),
-                       durable=False)  # checked on reading, as the files are (`write`)
-            self._seals[cell.id] = prints
+            self._write_seal(cell, prints)
+
+    def _write_seal(self, cell: Cell, prints: dict[str, list]) -> None:
+        write_text(self._seal_path(cell), json.dumps({"files": prints}, sort_keys=True),
+                   durable=False)  # checked on reading, as the files are (`write`)
+        self._seals[cell.id] = prints
 
     def _seal_problem(self, cell: Cell) -> str | None:
         """Why the cell's files are not byte for byte those of its seal (None if they are);
@@ -234,31 +258,26 @@ class ResultStore:
 
     # -- writing ------------------------------------------------------------------------------
 
-    def write(self, cell: Cell, result: CellResult) -> None:
+    def write(self, cell: Cell, result: CellResult | dict[str, bytes]) -> None:
         """Save the cell's agent and flights, then its rows (the commit point), then its
-        seal. Atomic, not synced (`files.atomic_write`'s `durable`): a killed run leaves no
-        partial file, and a file a power loss damaged fails its seal (size and SHA-256)
-        or the full check, and the cell runs again. (fsync was a third of the time a
-        quick reproduction spent saving its 168 cells, 4 files each.)"""
+        seal; `result` a `CellResult` or its files as `encode` made them (where the cell
+        ran: this process then only writes bytes). Atomic, not synced
+        (`files.atomic_write`'s `durable`): a killed run leaves no partial file, and a file
+        a power loss damaged fails its seal (size and SHA-256) or the full check, and the
+        cell runs again. (fsync was a third of the time a quick reproduction spent saving
+        its 168 cells, 4 files each.)"""
+        files = result if isinstance(result, dict) else encode(cell, result)
         for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
-        # the cell's scenario YAML is the YAML of the scenario it trained on (`cell_scenario`)
-        save_agent(self.agent_path(cell.id), result.agent, result.cfg, result.settings,
-                   len(result.rows[result.rows["record"] == "episode"]), result.rng_state,
-                   config_yaml=cell.scenario_yaml, durable=False)
-        doc = rollouts_document([r for _, r in result.flights], cell_id=cell.id,
-                                records=[kind for kind, _ in result.flights])
-        write_text(self.flights_path(cell.id), json_text(doc), durable=False)
-        frame = result.rows.copy()
-        for key, value in (("cell_id", cell.id), ("experiment", cell.experiment),
-                           ("variant", cell.variant), ("algo", cell.algo),
-                           ("wind", float("nan") if cell.wind is None else cell.wind),
-                           ("seed", cell.seed)):
-            frame[key] = value
-        atomic_write(self.path(cell), lambda tmp: frame.to_parquet(tmp, index=False),
-                     durable=False)
-        self._seal(cell)
+        paths = {"agent": self.agent_path(cell.id), "flights": self.flights_path(cell.id),
+                 "rows": self.path(cell)}
+        for kind in CELL_FILES:  # in this order: the Parquet rows last
+            data = files[kind]
+            atomic_write(paths[kind], lambda tmp, data=data: tmp.write_bytes(data),
+                         durable=False)
+        prints = {paths[kind].name: _fingerprint_of(files[kind]) for kind in CELL_FILES}
+        self._write_seal(cell, prints)
 
     # -- reading ------------------------------------------------------------------------------
 
