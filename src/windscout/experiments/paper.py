@@ -735,7 +735,8 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     from windscout.experiments.shared import visible_share
 
     sec = Section(exp.title, exp.claim)
-    variants = [v for v in exp.resolved_variants() if v in set(table["variant"])]
+    present = _values(table, "variant")
+    variants = [v for v in exp.resolved_variants() if v in present]
     fig, axes = plt.subplots(1, 2 if any(p[0] in variants for p in ALTITUDE_PAIRS[1:]) else 1,
                              figsize=(13, 3.8), constrained_layout=True, squeeze=False)
     vis_rows = []
