@@ -579,3 +579,40 @@ def test_scenario_yaml_is_the_pure_python_emitters_text():
             del data["goals"]["count"]
         assert scenario_to_yaml(cfg) == yaml.dump(_plain(data), Dumper=yaml.SafeDumper,
                                                   sort_keys=False)
+
+
+def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_path):
+    """The report's sections are kept beside the figures' stamp: a re-run over the same
+    finished cells with the same code writes the same report and claims without analysing
+    (nor reading the results tables); a damaged sections file, or other cells, analyse
+    again, to the same report."""
+    import windscout.experiments.reproduce as rp
+
+    out = tmp_path / "out"
+    claims = tmp_path / "claims.json"
+    md, _, _, _ = rp.reproduce(out, experiments=(str(small),), workers=1, json_path=claims)
+
+    def body(path):  # the report without its header line (it names the wall time)
+        return [line for line in path.read_text().splitlines()
+                if "reproduction of Niaraki" not in line]
+
+    first, first_claims = body(md), json.loads(claims.read_text())["claims"]
+    calls = []
+    real = rp.analyse
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(ResultStore, "table", lambda *a, **k: pytest.fail("a table was read"))
+        md, _, reports, _ = rp.reproduce(out, experiments=(str(small),), workers=1,
+                                         json_path=claims)
+        assert not calls and all(r.skipped and not r.ran for r in reports.values())
+        assert body(md) == first and json.loads(claims.read_text())["claims"] == first_claims
+    (out / "figures" / rp.SECTIONS_FILE).write_bytes(b"not a pickle")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        md, _, _, _ = rp.reproduce(out, experiments=(str(small),), workers=1)
+    assert len(calls) == 1 and body(md) == first
+    small.write_text(SMALL.replace("seeds: 3", "seeds: 2"))  # other cells: analysed again
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        rp.reproduce(out, experiments=(str(small),), workers=1)
+    assert len(calls) == 2

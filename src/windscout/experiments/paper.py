@@ -735,6 +735,7 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     from windscout.experiments.shared import visible_share
 
     sec = Section(exp.title, exp.claim)
+    table = Rows(table)  # selections by variant copy only what they return
     present = _values(table, "variant")
     variants = [v for v in exp.resolved_variants() if v in present]
     fig, axes = plt.subplots(1, 2 if any(p[0] in variants for p in ALTITUDE_PAIRS[1:]) else 1,
@@ -746,10 +747,10 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         ax = axes[0][min(n, axes.shape[1] - 1)]
         late = {}
         for variant in (v3, vp):
-            ep = _episodes(table[table["variant"] == variant])
+            ep = _episodes(table, variant=variant)
             curve(ax, ep, "return", variant, window=10)
             late[variant] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
-        cfg = _scenario(store, table[table["variant"] == v3])
+        cfg = _scenario(store, table.where(variant=v3))
         vis = visible_share(cfg)
         vis_rows.append([v3, *[f"{x:.0%}" for x in vis["share"]]])
         ax.set_xlabel("episode")
@@ -771,8 +772,8 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             f"planar{suffix}", "3-D > planar", paired_difference(a, b), gt(0),
             "objects (3-D − planar)",
             detail=f"3-D {np.mean(a):.2f}, planar {np.mean(b):.2f}" if len(a) else ""))
-        r3 = rise_time(_episodes(table[table["variant"] == v3]))
-        rp = rise_time(_episodes(table[table["variant"] == vp]))
+        r3 = rise_time(_episodes(table, variant=v3))
+        rp = rise_time(_episodes(table, variant=vp))
         common = r3.index.intersection(rp.index)
         sec.claims.append(Claim(
             f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower{suffix}", "3-D slower",
@@ -798,7 +799,7 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             sec.claims.append(_slower_fixed(table, store, v3, vp))
     _convergence(sec, table, variants)
     if vis_rows:
-        alts = visible_share(_scenario(store, table[table["variant"] == vis_rows[0][0]])
+        alts = visible_share(_scenario(store, table.where(variant=vis_rows[0][0]))
                              )["altitudes_m"]
         sec.tables.append("Share of goals the detector can see from each layer (ball centred "
                           "under the camera):\n\n" + _md_table(
@@ -810,15 +811,16 @@ ALTITUDE_CONVERGED = {"window": 50, "share": 0.5}  # item 6's criterion, as §4.
 ALTITUDE_SETTLED = {"window": 100, "tolerance": 0.1}  # one block of relocated goals a window
 
 
-def _slower_fixed(table: pd.DataFrame, store: ResultStore, v3: str, vp: str) -> Claim:
+def _slower_fixed(table: pd.DataFrame | Rows, store: ResultStore, v3: str, vp: str
+                  ) -> Claim:
     """The claim row "3-D converges slower" of a fixed-layout pair: episodes to converge by
     `CONVERGED` (`ALTITUDE_CONVERGED`), 3-D − planar paired by seed. A seed where either run
     is censored makes the row inconclusive and is reported as censored, never turned into a
     difference (issue 10, item 6)."""
-    rows = {v: table[table["variant"] == v] for v in (v3, vp)}
-    conv = {v: converged_at(_episodes(r), **ALTITUDE_CONVERGED) for v, r in rows.items()}
+    rows = {v: _episodes(table, variant=v) for v in (v3, vp)}
+    conv = {v: converged_at(r, **ALTITUDE_CONVERGED) for v, r in rows.items()}
     both = conv[v3].merge(conv[vp], on=["algo", "seed"], suffixes=("_3", "_p"))
-    trained = float(_episodes(rows[v3])["episode"].max() + 1)
+    trained = float(rows[v3]["episode"].max() + 1)
     arms = {v: censored_summary(both[f"episodes{x}"], both[f"censored{x}"], trained)
             for v, x in ((v3, "_3"), (vp, "_p"))}
     # a censored arm is the row's number (its own runs' bound: a seed censored in the other
@@ -845,7 +847,7 @@ def _slower_fixed(table: pd.DataFrame, store: ResultStore, v3: str, vp: str) -> 
              "seed; a seed censored in either arm makes the row inconclusive")
 
 
-def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None:
+def _convergence(sec: Section, table: pd.DataFrame | Rows, variants: list[str]) -> None:
     """Per variant of the 3-D table: how many seeds converged by `CONVERGED` (censored runs
     as censored) within the episodes trained, a table beside the reward's rise time (the
     convergence the paper-design "slower" rows measure). It says whether the runs trained
@@ -853,7 +855,7 @@ def _convergence(sec: Section, table: pd.DataFrame, variants: list[str]) -> None
     criterion."""
     rows = []
     for variant in variants:
-        ep = _episodes(table[table["variant"] == variant])
+        ep = _episodes(table, variant=variant)
         if not len(ep):
             continue
         trained = int(ep["episode"].max()) + 1

@@ -29,7 +29,7 @@ from windscout.experiments.runner import (
 )
 from windscout.experiments.shared import POOL
 from windscout.experiments.spec import load_experiment
-from windscout.files import write_text
+from windscout.files import atomic_write, write_text
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
 # Queued (and analysed) after the others: experiments whose analysis is short, so that the
@@ -68,11 +68,16 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     try:
         order = sorted(range(len(specs)), key=lambda i: specs[i].name in RUN_LAST)  # stable
         run = [specs[i] for i in order]
+        known = _known_sections(out, stamp)  # the analyses of these cells by this code
         planned = [plan_experiment(e, results, quick=quick, cells=cells[e.name],
-                                   address=address) for e in run]
+                                   address=address, prefetch=known is None) for e in run]
         # a figure drawn from these very cells by this very code is not drawn again
         REUSE["on"] = (not any(p.todo for p in planned) and stamp_file.is_file()
                        and stamp_file.read_text() == stamp)
+        if REUSE["on"] and known is not None:  # nor analysed again: the same sections
+            return _finish(out, known, {e.name: p.report for e, p in zip(run, planned)},
+                           specs, cells, quick, backend, start, stamp, json_path,
+                           readme_block, experiments, from_cache=True)
         # every cell queued at once: the pool trains the next experiments' cells while this
         # process saves and analyses the finished ones
         queued = [submit(p, pool) for p in planned] if pool is not None else None
@@ -103,6 +108,49 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
             import ray
 
             ray.shutdown()
+    return _finish(out, sections, reports, specs, cells, quick, backend, start, stamp,
+                   json_path, readme_block, experiments)
+
+
+SECTIONS_FILE = ".sections.pickle"  # in figures/, beside the stamp: the analyses' sections
+
+
+def _known_sections(out: Path, stamp: str) -> list[Section] | None:
+    """The report's sections as the last run that drew `out`'s figures analysed them, if it
+    analysed exactly these cells with exactly this code (`stamp`, `figures.figures_stamp`):
+    analyses are deterministic functions of the cells' files and the code, so a re-run over
+    them needs none of their seconds. None when there is no such file or it does not load.
+    Figure paths are kept relative to `out` (a moved folder still finds them)."""
+    import pickle
+
+    try:
+        saved = pickle.loads((out / "figures" / SECTIONS_FILE).read_bytes())
+        if saved["stamp"] != stamp:
+            return None
+        sections = saved["sections"]
+        for s in sections:
+            s.figures = [out / f for f in s.figures]
+        return sections
+    except Exception:  # missing, damaged or from another version: analysed again
+        return None
+
+
+def _remember_sections(out: Path, sections: list[Section], stamp: str) -> None:
+    import copy
+    import pickle
+
+    kept = copy.deepcopy(sections)
+    for s in kept:
+        s.figures = [Path(f).relative_to(out) for f in s.figures]
+    atomic_write(out / "figures" / SECTIONS_FILE,
+                 lambda tmp: tmp.write_bytes(pickle.dumps({"stamp": stamp, "sections": kept})))
+
+
+def _finish(out: Path, sections: list[Section], reports: dict[str, RunReport], specs, cells,
+            quick: bool, backend: str, start: float, stamp: str, json_path, readme_block,
+            experiments, from_cache: bool = False):
+    """Write the report (and the claims JSON, the README block) from the sections."""
+    stamp_file = out / "figures" / ".stamp"
     wall = time.perf_counter() - start
     header = (f"{'Quick' if quick else 'Full'} reproduction of Niaraki, Roghair & Jannesari, "
               f"*Visual Exploration and Energy-aware Path Planning via Reinforcement Learning*, "
@@ -111,8 +159,9 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
               f"are in each experiment file (`src/windscout/experiments/*.yaml`); "
               + DESIGN_TEXT + " " + STATS_TEXT)
     md, html = write_report(out, sections, header, quick=quick)
-    if not any(r.failed for r in reports.values()):
+    if not any(r.failed for r in reports.values()) and not from_cache:
         write_text(stamp_file, stamp)
+        _remember_sections(out, sections, stamp)
     claims = [c for s in sections for c in s.claims]
     meta = {"quick": quick, "wall_s": round(wall, 1), "experiments": list(experiments),
             "design": {e.name: design(e, quick, cells[e.name]) for e in specs}}

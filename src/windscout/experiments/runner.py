@@ -71,10 +71,12 @@ class Planned:
 
 
 def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = False,
-                    cells: list[Cell] | None = None, address: str | None = None) -> Planned:
+                    cells: list[Cell] | None = None, address: str | None = None,
+                    prefetch: bool = True) -> Planned:
     """Which of the experiment's cells (`cells`, default `exp.cells(quick)`) the store holds
     finished, which are to run (and why a damaged one runs again); writes the store's
-    experiment.json."""
+    experiment.json. With `prefetch`, a finished experiment's table is read in the
+    background from now (the caller that will not read it says so)."""
     store = ResultStore.of(exp, out)
     cells = exp.cells(quick) if cells is None else cells
     report = RunReport()
@@ -98,7 +100,7 @@ def plan_experiment(exp: ExperimentConfig, out: str | Path, *, quick: bool = Fal
         same = False
     if not same:
         write_text(listed, listing)
-    if not todo:  # a re-run: its table is read while the caller does other work
+    if not todo and prefetch:  # a re-run: its table is read while the caller does other work
         store.prefetch(cells)
     # what the cells share (sweeps flown once per layout), where every worker sees this disk
     extra = {} if address else {SHARED_KEY: str(shared_folder(store))}
