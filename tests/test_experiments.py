@@ -586,6 +586,7 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
     finished cells with the same code writes the same report and claims without analysing
     (nor reading the results tables); a damaged sections file, or other cells, analyse
     again, to the same report."""
+    import windscout.experiments.paper as paper
     import windscout.experiments.reproduce as rp
 
     out = tmp_path / "out"
@@ -598,9 +599,9 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
 
     first, first_claims = body(md), json.loads(claims.read_text())["claims"]
     calls = []
-    real = rp.analyse
+    real = paper.analyse
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
         patch.setattr(ResultStore, "table", lambda *a, **k: pytest.fail("a table was read"))
         md, _, reports, _ = rp.reproduce(out, experiments=(str(small),), workers=1,
                                          json_path=claims)
@@ -608,11 +609,11 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
         assert body(md) == first and json.loads(claims.read_text())["claims"] == first_claims
     (out / "figures" / rp.SECTIONS_FILE).write_bytes(b"not a pickle")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
         md, _, _, _ = rp.reproduce(out, experiments=(str(small),), workers=1)
     assert len(calls) == 1 and body(md) == first
     small.write_text(SMALL.replace("seeds: 3", "seeds: 2"))  # other cells: analysed again
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(rp, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
         rp.reproduce(out, experiments=(str(small),), workers=1)
     assert len(calls) == 2

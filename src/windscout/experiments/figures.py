@@ -11,17 +11,21 @@ import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.experiments.stats import MIN_UNITS
+from windscout.files import write_png_and_svg
+from windscout.world.grid import ACTION_DELTAS
 
-from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig  # noqa: E402
-from windscout.experiments.stats import MIN_UNITS  # noqa: E402
-from windscout.files import write_png_and_svg  # noqa: E402
-from windscout.world.grid import ACTION_DELTAS  # noqa: E402
+
+def pyplot():
+    """`viz`'s pyplot (Agg), imported when a figure is drawn: `reproduce` reads `REUSE`,
+    `EXTRAS` and the stamp here, and queues its cells, before matplotlib loads."""
+    from windscout.viz._pyplot import pyplot as agg_pyplot
+
+    return agg_pyplot()
 
 # Reuse of figures already drawn: `reproduce` turns it on when the figures folder was drawn
 # from exactly these cells by exactly this code (its stamp, `figures_stamp`), so a re-run
@@ -73,10 +77,10 @@ def save(fig, path: Path) -> list[Path]:
     `REUSE`)."""
     files = figure_files(path)
     if reusable(*files):
-        plt.close(fig)
+        pyplot().close(fig)
         return files
     out = write_png_and_svg(path, fig, svg=EXTRAS["on"])
-    plt.close(fig)
+    pyplot().close(fig)
     return out
 
 
@@ -126,7 +130,7 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
         return files
     nx, ny, nz = cfg.world.shape
     n_w = q_grid.shape[3]
-    fig, axes = plt.subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),
+    fig, axes = pyplot().subplots(nz, n_w, figsize=(2.3 * n_w + 1, 2.3 * nz + 0.6),
                              constrained_layout=True, squeeze=False)
     value = q_grid.max(axis=4)
     vmin, vmax = np.percentile(value, 2), np.percentile(value, 98)

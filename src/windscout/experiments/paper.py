@@ -15,7 +15,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -45,10 +44,13 @@ from windscout.experiments.stats import (
 )
 from windscout.experiments.store import ResultStore
 from windscout.viz import flight_gif
+from windscout.viz._pyplot import pyplot
 from windscout.world.dynamics import Termination
 
 if TYPE_CHECKING:
     from windscout.experiments.spec import ExperimentConfig
+
+plt = pyplot()  # matplotlib's pyplot on Agg
 
 ALGO_NAMES = {"q": "Q-learning", "sarsa": "SARSA", "expected-sarsa": "Expected SARSA",
               "double-q": "Double Q-learning"}

@@ -8,7 +8,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from windscout.experiments.figures import EXTRAS, REUSE, figures_stamp
-from windscout.experiments.paper import analyse, drag_section
 from windscout.experiments.report import (
     QUICK_WARNING,
     Section,
@@ -82,6 +81,8 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         # process saves and analyses the finished ones
         queued = [submit(p, pool) for p in planned] if pool is not None else None
         POOL["pool"] = pool  # the analyses solve a large field's optima there
+        # the analyses (and matplotlib) load now, while the pool starts on the first cells
+        from windscout.experiments.paper import analyse, drag_section
         for n, (exp, p) in enumerate(zip(run, planned)):
             if queued is not None:
                 table, report = run_submitted(p, queued[n], workers, progress)
