@@ -141,16 +141,16 @@ def policy_heatmaps(q_grid: np.ndarray, cfg: ScenarioConfig, path: Path, title: 
             im = ax.imshow(value[:, :, k, w].T, origin="lower", cmap="magma", vmin=vmin,
                            vmax=vmax)
             best = q_grid[:, :, k, w].argmax(axis=2)
-            for i in range(nx):
-                for j in range(ny):
-                    a = int(best[i, j])
-                    dx, dy, dz = ACTION_DELTAS[a]
-                    if dz:
-                        ax.text(i, j, "↑" if dz > 0 else "↓", ha="center", va="center",
-                                color="c", fontsize=7)
-                    else:
-                        ax.arrow(i - 0.25 * dx, j - 0.25 * dy, 0.4 * dx, 0.4 * dy,
-                                 head_width=0.18, color="c", length_includes_head=True)
+            d = np.asarray(ACTION_DELTAS)[best]  # (nx, ny, 3): the greedy move per cell
+            i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+            lateral = d[..., 2] == 0
+            # one arrow artist for every lateral move (0.4 cell long, centred on the cell)
+            ax.quiver(i[lateral], j[lateral], d[..., 0][lateral], d[..., 1][lateral],
+                      color="c", angles="xy", scale_units="xy", scale=2.5, pivot="middle",
+                      width=0.012, headwidth=4, headlength=4, headaxislength=3.5)
+            for x, y, dz in zip(i[~lateral], j[~lateral], d[..., 2][~lateral]):
+                ax.text(x, y, "↑" if dz > 0 else "↓", ha="center", va="center", color="c",
+                        fontsize=7)
             ax.set_xticks([])
             ax.set_yticks([])
             if k == nz - 1:
