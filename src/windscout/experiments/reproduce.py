@@ -28,7 +28,7 @@ from windscout.experiments.runner import (
 )
 from windscout.experiments.shared import POOL
 from windscout.experiments.spec import load_experiment
-from windscout.files import atomic_write, write_text
+from windscout.files import write_text
 
 PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "exploration")
 # Queued (and analysed) after the others: experiments whose analysis is short, so that the
@@ -113,7 +113,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                    json_path, readme_block, experiments)
 
 
-SECTIONS_FILE = ".sections.pickle"  # in figures/, beside the stamp: the analyses' sections
+SECTIONS_FILE = ".sections.json"  # in figures/, beside the stamp: the analyses' sections
 
 
 def _known_sections(out: Path, stamp: str) -> list[Section] | None:
@@ -121,30 +121,42 @@ def _known_sections(out: Path, stamp: str) -> list[Section] | None:
     analysed exactly these cells with exactly this code (`stamp`, `figures.figures_stamp`):
     analyses are deterministic functions of the cells' files and the code, so a re-run over
     them needs none of their seconds. None when there is no such file or it does not load.
-    Figure paths are kept relative to `out` (a moved folder still finds them)."""
-    import pickle
+    Plain JSON (no pickle: a results folder may come from someone else); figure paths
+    relative to `out` (a moved folder still finds them)."""
+    import json
 
     try:
-        saved = pickle.loads((out / "figures" / SECTIONS_FILE).read_bytes())
+        saved = json.loads((out / "figures" / SECTIONS_FILE).read_text())
         if saved["stamp"] != stamp:
             return None
-        sections = saved["sections"]
-        for s in sections:
-            s.figures = [out / f for f in s.figures]
-        return sections
+        return [_section_from(doc, out) for doc in saved["sections"]]
     except Exception:  # missing, damaged or from another version: analysed again
         return None
 
 
 def _remember_sections(out: Path, sections: list[Section], stamp: str) -> None:
-    import copy
-    import pickle
+    import json
+    from dataclasses import asdict
 
-    kept = copy.deepcopy(sections)
-    for s in kept:
-        s.figures = [Path(f).relative_to(out) for f in s.figures]
-    atomic_write(out / "figures" / SECTIONS_FILE,
-                 lambda tmp: tmp.write_bytes(pickle.dumps({"stamp": stamp, "sections": kept})))
+    docs = [asdict(s) | {"figures": [Path(f).relative_to(out).as_posix() for f in s.figures]}
+            for s in sections]
+    write_text(out / "figures" / SECTIONS_FILE, json.dumps({"stamp": stamp, "sections": docs}))
+
+
+def _section_from(doc: dict, out: Path) -> Section:
+    """A `Section` from its `dataclasses.asdict` document (`_remember_sections`)."""
+    from windscout.experiments.report import Claim
+    from windscout.experiments.stats import Censored, Interval, Test
+
+    def claim(c: dict) -> Claim:
+        return Claim(**c | {
+            "estimate": None if c["estimate"] is None else Interval(**c["estimate"]),
+            "test": Test(**c["test"]),
+            "censored": None if c["censored"] is None else Censored(
+                **c["censored"] | {"values": tuple(c["censored"]["values"])})})
+
+    return Section(**doc | {"figures": [out / f for f in doc["figures"]],
+                            "claims": [claim(c) for c in doc["claims"]]})
 
 
 def _finish(out: Path, sections: list[Section], reports: dict[str, RunReport], specs, cells,
