@@ -47,20 +47,18 @@ class SavedAgent:
 
 
 def save_agent(path: str | Path, agent: TabularAgent, cfg: ScenarioConfig,
-               settings: dict[str, Any], episodes_done: int, rng_state: int, *,
-               config_yaml: str | None = None, durable: bool = True) -> Path:
-    """Write the agent file atomically (`durable`: as `files.atomic_write`). `config_yaml`:
-    `scenario_to_yaml(cfg)` where the caller has it already (an experiment cell), which
-    spares dumping it again."""
-    data = agent_bytes(agent, cfg, settings, episodes_done, rng_state, config_yaml=config_yaml)
-    return atomic_write(path, lambda tmp: tmp.write_bytes(data), durable)
+               settings: dict[str, Any], episodes_done: int, rng_state: int) -> Path:
+    """Write the agent file atomically."""
+    data = agent_bytes(agent, cfg, settings, episodes_done, rng_state)
+    return atomic_write(path, lambda tmp: tmp.write_bytes(data))
 
 
 def agent_bytes(agent: TabularAgent, cfg: ScenarioConfig, settings: dict[str, Any],
                 episodes_done: int, rng_state: int, *, config_yaml: str | None = None
                 ) -> bytes:
     """The bytes of the agent file `save_agent` writes (a process that trains an agent can
-    encode it, another write it: `experiments.store.encode`)."""
+    encode it, another write it: `experiments.store.encode`). `config_yaml`:
+    `scenario_to_yaml(cfg)` where the caller has it already (an experiment cell)."""
     found = agent.state_kind == "found"
     meta = {"version": VERSION if found else 1, "algo": agent.algo, "state": agent.state_kind,
             "alpha": agent.alpha, "gamma": agent.gamma, "episodes_done": int(episodes_done),

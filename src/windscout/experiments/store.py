@@ -258,15 +258,14 @@ class ResultStore:
 
     # -- writing ------------------------------------------------------------------------------
 
-    def write(self, cell: Cell, result: CellResult | dict[str, bytes]) -> None:
+    def write(self, cell: Cell, files: dict[str, bytes]) -> None:
         """Save the cell's agent and flights, then its rows (the commit point), then its
-        seal; `result` a `CellResult` or its files as `encode` made them (where the cell
-        ran: this process then only writes bytes). Atomic, not synced
+        seal; `files` as `encode` made them (where the cell ran: this process only writes
+        bytes). Atomic, not synced
         (`files.atomic_write`'s `durable`): a killed run leaves no partial file, and a file
         a power loss damaged fails its seal (size and SHA-256) or the full check, and the
         cell runs again. (fsync was a third of the time a quick reproduction spent saving
         its 168 cells, 4 files each.)"""
-        files = result if isinstance(result, dict) else encode(cell, result)
         for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
@@ -364,9 +363,12 @@ class ResultStore:
                 return table
         table = pd.concat([self.read(c) for c in done], ignore_index=True)
         seal_path.unlink(missing_ok=True)  # first: a crash before the new seal leaves none
-        atomic_write(path, lambda tmp: table.to_parquet(tmp, index=False))
-        if holds is not None:
-            write_text(seal_path, json.dumps({"cells": holds, "file": _fingerprint(path)}))
+        buffer = io.BytesIO()
+        table.to_parquet(buffer, index=False)
+        data = buffer.getvalue()
+        atomic_write(path, lambda tmp: tmp.write_bytes(data))
+        if holds is not None:  # sealed from the bytes written, not read back
+            write_text(seal_path, json.dumps({"cells": holds, "file": _fingerprint_of(data)}))
         return table
 
     def scenario(self, cell_id: str) -> ScenarioConfig:
