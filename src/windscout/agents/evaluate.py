@@ -49,35 +49,26 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
 
 
 def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:
-    """The agent's greedy choice among the valid actions (ties to the lowest index). The
-    found-set state keeps the goals found by the moves this policy chose since the env's
-    last reset (`WorldTables.found_bits`)."""
-    grid = env.model.grid
-    found_state = agent.n_found > 1
-    flown = [0, 0, -1, -1]  # steps seen, found set, last cell, last action
+    """The agent's greedy choice among the valid actions (ties to the lowest index), as a
+    policy of the env's observation: `greedy_choice` read from the env's episode state, a
+    new one each episode (a reset makes a new state), so the found-set state keeps the
+    goals found by the moves this policy chose since the env's last reset."""
+    current: list = [None, None]  # the episode's state, its greedy choice
 
     def choose(obs: np.ndarray, info: dict) -> int | None:
-        mask = info["action_mask"]
-        if not mask.any():
-            return None
-        cell = grid.index((int(obs[0]), int(obs[1]), int(obs[2])))
-        if env.state.steps == 0:  # a new episode
-            flown[1] = 0
-        elif found_state and env.state.steps == flown[0] + 1 and flown[2] >= 0:
-            flown[1] |= int(env.tables.found_bits[flown[2], flown[3]])
-        a = agent.greedy_action(agent.state(cell, int(obs[4]), info["battery"], flown[1]),
-                                mask)
-        flown[:] = [env.state.steps, flown[1], cell, a]
-        return a
+        if current[0] is not env.state:
+            current[:] = [env.state, greedy_choice(agent, env.tables)]
+        return current[1](env.state)
 
     return choose
 
 
 def greedy_choice(agent: TabularAgent, tables: WorldTables
                   ) -> Callable[[EpisodeState], int | None]:
-    """`greedy_policy` read from the episode state instead of the env's observation, for
-    `world.rollout.fly` on `tables` (None where no action is valid). The found-set state
-    keeps the goals found by the moves this policy chose since the flight began."""
+    """The agent's greedy choice among the valid actions of the episode state (ties to the
+    lowest index; None where no action is valid), for `world.rollout.fly` on `tables`, one
+    flight from its start. The found-set state keeps the goals found by the moves this
+    policy chose since the flight began (`WorldTables.found_bits`)."""
     found_bits = tables.found_bits if agent.n_found > 1 else None
     wind = tables.wind_index
     n_actions = tables.next_cell.shape[1]
