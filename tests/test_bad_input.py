@@ -675,6 +675,26 @@ def test_kill_9_leaves_a_folder_the_next_run_resumes(capsys, tmp_path):
     _nothing_partial(out)
 
 
+def test_a_pool_worker_cannot_be_interrupted_while_it_starts():
+    """Ctrl-C reaching a worker during its start-up (imports, before the pool's initializer
+    runs) must not print a KeyboardInterrupt traceback: the worker is born with SIGINT
+    blocked. A SIGINT sent the instant it is forked, and again while it runs, changes
+    nothing: it sleeps and exits 0 (unblocked, it would die of the first one)."""
+    from windscout.experiments.runner import _QuietSpawn, new_pool
+
+    worker = _QuietSpawn().Process(target=time.sleep, args=(0.5,))
+    worker.start()
+    os.kill(worker.pid, signal.SIGINT)
+    time.sleep(0.2)
+    os.kill(worker.pid, signal.SIGINT)
+    worker.join(30)
+    assert worker.exitcode == 0
+    with new_pool(1) as pool:  # in the pool: ignored, and no longer blocked
+        assert pool.submit(signal.getsignal, signal.SIGINT).result() == signal.SIG_IGN
+        mask = pool.submit(signal.pthread_sigmask, signal.SIG_BLOCK, []).result()
+        assert signal.SIGINT not in mask
+
+
 def test_ctrl_c_during_an_experiment_keeps_the_finished_cells(tmp_path):
     """Ctrl-C at a terminal reaches the whole process group, pool workers included: one
     line, exit 130 within seconds (the queued cells never start), finished cells kept."""

@@ -31,7 +31,8 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, fields
-from multiprocessing import get_context
+from multiprocessing import resource_tracker
+from multiprocessing.context import SpawnContext, SpawnProcess
 from pathlib import Path
 from typing import Any
 
@@ -205,13 +206,39 @@ def _ignore_ctrl_c() -> None:
     """Pool workers ignore SIGINT. Ctrl-C at a terminal reaches the whole process group, and
     a worker interrupted while it reads the pool's call queue dies holding the queue's lock,
     so the other workers and the parent's shutdown wait for ever (seen under load). The
-    parent alone stops the run: it cancels the queued cells and waits for the running ones."""
+    parent alone stops the run: it cancels the queued cells and waits for the running ones.
+    A worker starts with SIGINT blocked (`_QuietProcess`); ignoring it here discards one
+    that arrived while the worker was importing, then the block is lifted."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+class _QuietProcess(SpawnProcess):
+    """A spawned worker that cannot be interrupted before `_ignore_ctrl_c` runs: the
+    thread that starts it blocks SIGINT for the fork, and the mask is inherited through
+    exec and the interpreter's start-up, so a Ctrl-C during the worker's imports (which
+    printed a KeyboardInterrupt traceback beside the one-line error) waits and is dropped.
+    The parent's own Ctrl-C waits only for the fork and is delivered to it afterwards.
+    multiprocessing's resource tracker is started first: starting it lifts a SIGINT block
+    in the thread that starts it."""
+
+    def start(self) -> None:
+        resource_tracker.ensure_running()
+        before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            super().start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
+class _QuietSpawn(SpawnContext):
+    Process = _QuietProcess
 
 
 def new_pool(workers: int) -> ProcessPoolExecutor:
-    """A process pool of fresh interpreters (spawn: no state inherited from the parent)."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+    """A process pool of fresh interpreters (spawn: no state inherited from the parent)
+    that never see Ctrl-C (`_ignore_ctrl_c`)."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_QuietSpawn(),
                                initializer=_ignore_ctrl_c)
 
 
