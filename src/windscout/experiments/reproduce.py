@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import platform
 import time
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 
 from windscout.experiments.figures import EXTRAS, REUSE, figures_stamp
@@ -36,6 +38,8 @@ PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "explorat
 # the end (the report keeps the order asked for). altitude's analysis reads episode rows
 # only (~0.7 s), exploration's draws three maps (~3 s).
 RUN_LAST = ("altitude",)
+STAMP_FILE = ".stamp"  # in figures/: the cells and code the figures were drawn from
+SECTIONS_FILE = ".sections.json"  # in figures/, beside the stamp: the analyses' sections
 
 
 def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
@@ -59,7 +63,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
     workers = workers or default_workers()
     started_ray = backend == "ray" and start_ray(workers, address)  # one session for all
     pool = new_pool(workers) if backend == "local" and workers > 1 else None  # shared, warm
-    stamp_file = out / "figures" / ".stamp"
+    stamp_file = out / "figures" / STAMP_FILE
     stamp = figures_stamp([c.id for e in specs for c in cells[e.name]])
     EXTRAS["on"] = not quick  # a quick report's figures: PNGs only (`figures.EXTRAS`)
     results = out / "results"
@@ -113,9 +117,6 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                    json_path, readme_block, experiments)
 
 
-SECTIONS_FILE = ".sections.json"  # in figures/, beside the stamp: the analyses' sections
-
-
 def _known_sections(out: Path, stamp: str) -> list[Section] | None:
     """The report's sections as the last run that drew `out`'s figures analysed them, if it
     analysed exactly these cells with exactly this code (`stamp`, `figures.figures_stamp`):
@@ -123,8 +124,6 @@ def _known_sections(out: Path, stamp: str) -> list[Section] | None:
     them needs none of their seconds. None when there is no such file or it does not load.
     Plain JSON (no pickle: a results folder may come from someone else); figure paths
     relative to `out` (a moved folder still finds them)."""
-    import json
-
     try:
         saved = json.loads((out / "figures" / SECTIONS_FILE).read_text())
         if saved["stamp"] != stamp:
@@ -135,9 +134,6 @@ def _known_sections(out: Path, stamp: str) -> list[Section] | None:
 
 
 def _remember_sections(out: Path, sections: list[Section], stamp: str) -> None:
-    import json
-    from dataclasses import asdict
-
     docs = [asdict(s) | {"figures": [Path(f).relative_to(out).as_posix() for f in s.figures]}
             for s in sections]
     write_text(out / "figures" / SECTIONS_FILE, json.dumps({"stamp": stamp, "sections": docs}))
@@ -163,7 +159,7 @@ def _finish(out: Path, sections: list[Section], reports: dict[str, RunReport], s
             quick: bool, backend: str, start: float, stamp: str, json_path, readme_block,
             experiments, from_cache: bool = False):
     """Write the report (and the claims JSON, the README block) from the sections."""
-    stamp_file = out / "figures" / ".stamp"
+    stamp_file = out / "figures" / STAMP_FILE
     wall = time.perf_counter() - start
     header = (f"{'Quick' if quick else 'Full'} reproduction of Niaraki, Roghair & Jannesari, "
               f"*Visual Exploration and Energy-aware Path Planning via Reinforcement Learning*, "

@@ -94,6 +94,10 @@ def _fingerprint(path: Path) -> list | None:
     return _fingerprint_of(data)
 
 
+def _fingerprint_of(data: bytes) -> list:
+    return [len(data), hashlib.sha256(data).hexdigest()]
+
+
 def read_parquet(source: Path | bytes) -> pd.DataFrame:
     """`pd.read_parquet(source)` (a file, or its bytes), the same frame, read faster and
     faster to select from: the string columns (a cell's id, variant, record kind... repeated
@@ -120,10 +124,6 @@ def read_parquet(source: Path | bytes) -> pd.DataFrame:
     # twice into one block (the §4.2 table is 2.6 million rows, most of a gigabyte)
     return pa.Table.from_arrays(columns, schema=schema).to_pandas(split_blocks=True,
                                                                   self_destruct=True)
-
-
-def _fingerprint_of(data: bytes) -> list:
-    return [len(data), hashlib.sha256(data).hexdigest()]
 
 
 def _read_sealed(path: Path, seal_path: Path, holds: list) -> pd.DataFrame | None:
@@ -221,15 +221,17 @@ class ResultStore:
     def flights_path(self, cell_id: str) -> Path:
         return self.cells_dir / cell_id / FLIGHTS_FILE
 
-    def _sealed_files(self, cell: Cell) -> list[Path]:
-        return [self.path(cell), self.agent_path(cell.id), self.flights_path(cell.id)]
+    def _files(self, cell: Cell) -> dict[str, Path]:
+        """A cell's files by kind (`CELL_FILES`), in the order written; its seal holds them."""
+        return {"agent": self.agent_path(cell.id), "flights": self.flights_path(cell.id),
+                "rows": self.path(cell)}
 
     def _seal_path(self, cell: Cell) -> Path:
         return self.cells_dir / cell.id / SEAL_FILE
 
     def _seal(self, cell: Cell) -> None:
         """Record the fingerprints of a cell just checked as finished."""
-        prints = {path.name: _fingerprint(path) for path in self._sealed_files(cell)}
+        prints = {path.name: _fingerprint(path) for path in self._files(cell).values()}
         if None not in prints.values():
             self._write_seal(cell, prints)
 
@@ -246,7 +248,7 @@ class ResultStore:
             seal = json.loads(self._seal_path(cell).read_text())["files"]
         except (OSError, ValueError, KeyError, TypeError):
             return NO_SEAL
-        for path in self._sealed_files(cell):
+        for path in self._files(cell).values():
             now = _fingerprint(path)
             if now is None:
                 return f"{path} is missing; {RECOMPUTE}"
@@ -261,16 +263,14 @@ class ResultStore:
     def write(self, cell: Cell, files: dict[str, bytes]) -> None:
         """Save the cell's agent and flights, then its rows (the commit point), then its
         seal; `files` as `encode` made them (where the cell ran: this process only writes
-        bytes). Atomic, not synced
-        (`files.atomic_write`'s `durable`): a killed run leaves no partial file, and a file
-        a power loss damaged fails its seal (size and SHA-256) or the full check, and the
-        cell runs again. (fsync was a third of the time a quick reproduction spent saving
-        its 168 cells, 4 files each.)"""
+        bytes). Atomic, not synced (`files.atomic_write`'s `durable`): a killed run leaves
+        no partial file, and a file a power loss damaged fails its seal (size and SHA-256)
+        or the full check, and the cell runs again. (fsync was a third of the time a quick
+        reproduction spent saving its 168 cells, 4 files each.)"""
         for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
-        paths = {"agent": self.agent_path(cell.id), "flights": self.flights_path(cell.id),
-                 "rows": self.path(cell)}
+        paths = self._files(cell)
         for kind in CELL_FILES:  # in this order: the Parquet rows last
             data = files[kind]
             atomic_write(paths[kind], lambda tmp, data=data: tmp.write_bytes(data),

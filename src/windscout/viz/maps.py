@@ -45,7 +45,8 @@ MAX_ALTITUDE_LABELS = 8  # per path: "75 m" where the altitude changes, evenly s
 OFFSET_SPACING_CELLS, OFFSET_BAND_CELLS = 0.14, 0.6
 PANEL_WIDTH_IN = 5.2  # of which about 0.9 in goes to the y axis' ticks and label
 MARGIN_HEIGHT_IN = 2.1  # above and below a map: figure and panel titles, x axis, legend
-LEGEND_ROW_IN = 0.2  # below a map, per legend row beyond the first (4 entries a row)
+LEGEND_COLUMNS = 4  # entries per row of the legend below a map
+LEGEND_ROW_IN = 0.2  # below a map, per legend row beyond the first
 
 LabelledPath = tuple[str, Rollout, str]  # (legend label, flight, matplotlib line style)
 
@@ -105,7 +106,7 @@ def draw_map(ax, cfg: ScenarioConfig, layout: int, wind_level: float,
             ax.scatter([], [], s=_layer_size(k, grid), c="0.6", edgecolors="k", linewidths=0.4,
                        label=f"at {alt_m:.0f} m")
     if legend:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=4,
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=LEGEND_COLUMNS,
                   frameon=False, handlelength=3.2)  # long enough to show a line's style
     return scale
 
@@ -286,7 +287,7 @@ def map_figure(panels: Sequence[dict], title: str = ""):
         draw_map(ax, panel["cfg"], panel["layout"], panel["wind"], panel.get("paths", ()))
         ax.set_title(panel.get("title", ""), fontsize=9)
     # room for the longest legend below its map, so the figure holds all it draws
-    rows = max((math.ceil(len(_legend_labels(ax)) / 4) for ax in axes[0]), default=1)
+    rows = max((math.ceil(len(_legend_labels(ax)) / LEGEND_COLUMNS) for ax in axes[0]), default=1)
     fig.set_size_inches(fig.get_size_inches()[0],
                         fig.get_size_inches()[1] + LEGEND_ROW_IN * max(rows - 1, 0))
     fig.colorbar(scale, ax=axes[0].tolist(), shrink=0.7, label="battery left (%)")
