@@ -47,7 +47,7 @@ variants:
   # layouts. The *-fixed pairs: the goals never relocate (seed n flies its own layout n in
   # every episode), 3-D against planar paired by seed, in calm air (one wind per cell, as
   # §4.4's cells), the paper's two-phase ε at that wind, and the discount gamma 0.95 instead
-  # of the paper's 1 (§4: gamma = 1, alpha = 0.5); no sweep flights (nothing reads them).
+  # of the paper's 1 (§4: gamma = 1, alpha = 0.5).
   # Measured on exploration-630 (episodes to converge by the criterion above):
   # - every goal is findable on one battery: the clairvoyant optimum (planners.optimum) finds
   #   all 10 with 10-24 % of it, seeds 0-2, every wind;
@@ -71,23 +71,23 @@ variants:
     episodes: 20000
     quick_episodes: 4000
     winds: [0.0]
-    options: {gamma: 0.95, coverage: false}
+    options: {gamma: 0.95}
   planar-fixed:
     overrides: {world.altitudes_m: [30.0], goals.relocate_every: null}
     episodes: 20000
     quick_episodes: 4000
     winds: [0.0]
-    options: {gamma: 0.95, coverage: false}
+    options: {gamma: 0.95}
   3d-visible-fixed:
     overrides: {goals.radius_m: [0.5, 1.2], goals.relocate_every: null}
     episodes: 20000
     winds: [0.0]
-    options: {gamma: 0.95, coverage: false}
+    options: {gamma: 0.95}
   planar-visible-fixed:
     overrides: {world.altitudes_m: [30.0], goals.radius_m: [0.5, 1.2],
                 goals.relocate_every: null}
     episodes: 20000
     winds: [0.0]
-    options: {gamma: 0.95, coverage: false}
+    options: {gamma: 0.95}
 quick: {seeds: 3, episodes: 300,
         variants: [3d, planar, 3d-visible, planar-visible, 3d-fixed, planar-fixed]}

@@ -833,7 +833,7 @@ def _slower_fixed(table: pd.DataFrame | Rows, store: ResultStore, v3: str, vp: s
         f"{name[v]} {arms[v].text(0)}" for v in (v3, vp) if v != shown) + " episodes"
     saved = store.agent(str(rows[v3]["cell_id"].iloc[0]))  # the pair's design, as trained
     every = saved.cfg.goals.relocate_every
-    winds = sorted({float(w) for w in rows[v3]["wind"].dropna()})
+    winds = _winds(rows[v3])
     label = "" if v3 == "3d-fixed" else f" ({v3})"
     return Claim(
         f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower: episodes to converge on a "
