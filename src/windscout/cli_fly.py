@@ -89,7 +89,8 @@ def fly_cmd(
         "flies on rotorpy.")] = "grid",
     wind: Annotated[str | None, typer.Option(
         help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1); with --mission the "
-             "forecast SPEED@FROM (m/s, degrees it blows from; e.g. 6@250).")] = None,
+             "forecast SPEED@FROM (m/s, at most 40; degrees it blows from; e.g. 6@250).")
+    ] = None,
     mission: Annotated[Path | None, typer.Option(
         help="Fly an exported mission instead of an agent: a mission-sortie-N.plan, "
              "mission.plan (split into sorties as `windscout score` splits it) or the --out "

@@ -22,6 +22,7 @@ import typer
 from rich.table import Table
 
 from windscout import cli_options as opts
+from windscout.mission.wind import MAX_WIND_MPS
 
 FieldArg = Annotated[Path, typer.Argument(
     help="The field as GeoJSON: Polygon/MultiPolygon features (\"no_fly\": true for areas "
@@ -29,7 +30,8 @@ FieldArg = Annotated[Path, typer.Argument(
 WindOpt = Annotated[str, typer.Option(
     "--wind", help="Forecast wind SPEED@FROM: m/s and the direction it blows from (degrees "
                    "clockwise from north), e.g. 6@250; add /HEIGHT if measured at another "
-                   "height than the survey's (6@250/10 scales it with a 1/7 power law).")]
+                   "height than the survey's (6@250/10 scales it with a 1/7 power law). "
+                   f"At most {MAX_WIND_MPS:g} m/s, with --wind-margin's EXTRA added.")]
 MISSION_HELP = {
     "vehicle": "A vehicle profile: shipped (dji-m100, the default: fitted on real flights; "
                "rotorpy-paper-quad; zeng-rotary; paper-drone, the paper's drag table, not "
@@ -37,7 +39,7 @@ MISSION_HELP = {
                "logs).",
     "margin": "EXTRA@DEGREES: keep every sortie feasible if the wind is up to EXTRA m/s "
               "stronger and DEGREES either side of the forecast (any direction when the "
-              "forecast is calm).",
+              f"forecast is calm); SPEED + EXTRA at most {MAX_WIND_MPS:g} m/s.",
     "payload": "Payload carried (g): every rotor power scales with the mass^1.5 (the "
                "vehicle's mass and the profile's payload rule).",
     "speed": "Survey ground speed (m/s); default the vehicle's cruise speed. A leg whose wind "
@@ -143,7 +145,8 @@ def score_cmd(
     from windscout.physics.vehicle import load_vehicle
 
     margin_text, margin_source = _margin_of(mission, wind_margin)
-    winds = WindCase(parse_wind(wind), parse_margin(margin_text))
+    winds = WindCase(parse_wind(wind), parse_margin(margin_text, (
+        "--wind-margin" if margin_source == "--wind-margin" else f"{margin_source} wind_margin")))
     profile = load_vehicle(vehicle)
     area = load_field(field, home=_home_of(mission))
     doc = score_mission(mission, area, profile, winds, split, speed, payload_g / 1000.0)

@@ -73,7 +73,7 @@ class Wind:
 
 
 def parse_wind(text: str, option: str = "--wind") -> Wind:
-    """'S@D' or 'S@D/H' (m/s, degrees from, measured at H m) -> Wind."""
+    """'S@D' or 'S@D/H' (m/s, degrees from, measured at H m) -> Wind; S at most MAX_WIND_MPS."""
     speed, direction, height = parse_speed_at(text, option)
     if not 0.0 <= speed <= MAX_WIND_MPS:
         raise WindscoutError(f"{option} '{text}': speed {speed:g} m/s outside 0..{MAX_WIND_MPS:g}")
@@ -82,7 +82,7 @@ def parse_wind(text: str, option: str = "--wind") -> Wind:
                              "the wind blows from, clockwise from north)")
     if height is not None and not height > 0:
         raise WindscoutError(f"{option} '{text}': measurement height {height:g} m must be > 0")
-    return Wind(speed, direction % 360.0, height)
+    return Wind(speed + 0.0, direction % 360.0, height)  # + 0.0: -0 is calm, 0
 
 
 @dataclass(frozen=True)
@@ -101,21 +101,20 @@ class WindMargin:
         return format_speed_at(self.extra_mps, self.off_deg)
 
 
-def parse_margin(text: str | None) -> WindMargin:
-    """'E@D' (m/s stronger, degrees off) -> WindMargin; None -> no margin."""
+def parse_margin(text: str | None, option: str = "--wind-margin") -> WindMargin:
+    """'E@D' (m/s stronger, degrees off) -> WindMargin; None -> no margin. `option` names
+    where the text came from in an error (the option, or the summary.json it was read from)."""
     if text is None:
         return WindMargin()
-    try:
-        extra, off, _ = parse_speed_at(text, "--wind-margin", third=False)
-    except WindscoutError:
-        raise WindscoutError(f"--wind-margin '{text}': expected EXTRA@DEGREES, e.g. 2@20 (up "
-                             "to 2 m/s stronger and 20° off the forecast)") from None
+    extra, off, _ = parse_speed_at(text, option, third=False,
+                                   form="EXTRA@DEGREES, e.g. 2@20 (up to 2 m/s stronger and "
+                                        "20° off the forecast)")
     if not 0.0 <= extra <= MAX_WIND_MPS:
-        raise WindscoutError(f"--wind-margin '{text}': extra speed {extra:g} outside "
+        raise WindscoutError(f"{option} '{text}': extra speed {extra:g} outside "
                              f"0..{MAX_WIND_MPS:g} m/s")
     if not 0.0 <= off <= 180.0:
-        raise WindscoutError(f"--wind-margin '{text}': {off:g} degrees off outside 0..180")
-    return WindMargin(extra, off)
+        raise WindscoutError(f"{option} '{text}': {off:g} degrees off outside 0..180")
+    return WindMargin(extra + 0.0, off + 0.0)
 
 
 @dataclass(frozen=True)
@@ -130,7 +129,8 @@ class WorstWind:
 
 @dataclass(frozen=True)
 class WindCase:
-    """The forecast and the winds of its margin, as one set a plan must stay feasible in."""
+    """The forecast and the winds of its margin, as one set a plan must stay feasible in:
+    its strongest wind, forecast speed plus the margin's extra, at most MAX_WIND_MPS."""
 
     wind: Wind
     margin: WindMargin = WindMargin()

@@ -80,20 +80,23 @@ def unit_from_compass(heading_deg: float) -> np.ndarray:
     return np.array([math.sin(t), math.cos(t)])
 
 
-def parse_speed_at(text: str, option: str, third: bool = True
+def parse_speed_at(text: str, option: str, third: bool = True, form: str | None = None
                    ) -> tuple[float, float, float | None]:
     """'S@D' or, with `third`, 'S@D/H' -> (S, D, H or None), numbers checked finite.
 
-    Raises WindscoutError naming `option` when the text is not of that form."""
+    Numbers are as Python's `float` reads them (decimal digits of any script, an exponent),
+    spaces around them allowed. Raises WindscoutError naming `option` when the text is not of
+    that form (`form` describes the form expected, default SPEED@FROM's)."""
     match = _SPEED_AT.match(str(text))
     if not match or (match[3] is not None and not third):
-        form = "SPEED@FROM, e.g. 6@250" + (", optionally /HEIGHT (6@250/10)" if third else "")
+        form = form or "SPEED@FROM, e.g. 6@250" + (
+            ", optionally /HEIGHT (6@250/10)" if third else "")
         raise WindscoutError(f"{option} '{text}': expected {form}")
-    values = [float(match[1]), float(match[2])]
-    values.append(None if match[3] is None else float(match[3]))
-    for v in values:
+    values = [None if part is None else float(part) for part in match.groups()]
+    for part, v in zip(match.groups(), values):
         if v is not None and not math.isfinite(v):
-            raise WindscoutError(f"{option} '{text}': {v} is not a finite number")
+            raise WindscoutError(f"{option} '{text}': {part} is too large (not a finite "
+                                 "number)")
     return values[0], values[1], values[2]
 
 
