@@ -31,6 +31,7 @@ import typer
 from windscout.cli_options import JsonOption, SetOption, console
 from windscout.config import check_layout
 from windscout.errors import ConfigError
+from windscout.mission.wind import MAX_WIND_MPS
 
 LOG_FILE = "flight.parquet"
 SUMMARY_FILE = "fly.json"
@@ -89,7 +90,8 @@ def fly_cmd(
         "flies on rotorpy.")] = "grid",
     wind: Annotated[str | None, typer.Option(
         help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1); with --mission the "
-             "forecast SPEED@FROM (m/s, at most 40; degrees it blows from; e.g. 6@250).")
+             f"forecast SPEED@FROM (m/s, at most {MAX_WIND_MPS:g}; degrees it blows from; "
+             "e.g. 6@250).")
     ] = None,
     mission: Annotated[Path | None, typer.Option(
         help="Fly an exported mission instead of an agent: a mission-sortie-N.plan, "
