@@ -3,12 +3,19 @@
 The file holds `Polygon`/`MultiPolygon` features (or bare geometries): those with the property
 `"no_fly": true` are no-fly areas, the others the field; a polygon's holes are no-fly areas too.
 A `Point` feature with `"home": true` is the launch point (or `--home LAT,LON`); other points
-are points of interest (drawn, not planned). Longitudes and latitudes in degrees (WGS 84).
+are points of interest (drawn, not planned). `no_fly` and `home` are JSON booleans (a string
+such as "false" is refused, not read as true). Longitudes and latitudes in degrees (WGS 84),
+numbers (not booleans); a ring has at least 3 distinct positions and does not cross itself.
+At most MAX_FIELD_VERTICES positions in the whole file, and the file within
+`mission.inputs`' bounds (bytes, nesting), both checked before any geometry is built.
 
 The frame is an azimuthal equidistant projection centred on the field: x east, y north,
 metres. It keeps north up (UTM rotates its grid off north away from the central meridian)
 and distances from the centre exact; over `MAX_FIELD_SPAN_M` its scale error stays below
-1e-6, so areas and leg lengths are the geodesic ones for planning.
+1e-6, so areas and leg lengths are the geodesic ones for planning. A field across the
+antimeridian (±180° longitude) is whole in it: longitudes are read relative to the file's
+first position (179.9 and -179.9 are 0.2° apart), and every longitude written back is in
+[-180, 180].
 """
 
 from __future__ import annotations
@@ -27,11 +34,15 @@ from shapely.ops import unary_union
 from shapely.validation import explain_validity
 
 from windscout.errors import WindscoutError
+from windscout.mission.inputs import parse_json, read_input
 
 # Largest east-west or north-south extent of a field (and its home) windscout plans, metres.
 MAX_FIELD_SPAN_M = 10_000.0
 # Legs keep this far from every no-fly area (m); lanes stop this short of it.
 NO_FLY_CLEARANCE_M = 5.0
+# Positions (ring vertices and points) of a field file: a field drawn in a GIS has tens to
+# hundreds; planning with this many takes seconds.
+MAX_FIELD_VERTICES = 10_000
 
 
 class FieldError(WindscoutError):
@@ -116,7 +127,7 @@ def _polygons(geom) -> list[Polygon]:
 
 
 def parse_home(text: str) -> tuple[float, float]:
-    """'LAT,LON' in degrees -> (lon, lat)."""
+    """'LAT,LON' in degrees -> (lon, lat), longitude in -180..180."""
     parts = text.split(",")
     try:
         lat, lon = (float(p) for p in parts)
@@ -128,10 +139,10 @@ def parse_home(text: str) -> tuple[float, float]:
 
 
 def _check_lonlat(lon, lat, where: str) -> None:
-    if not (isinstance(lon, int | float) and isinstance(lat, int | float)) or isinstance(
-            lon, bool) or not (math.isfinite(lon) and math.isfinite(lat)):
-        raise FieldError(f"{where}: coordinates must be two numbers [lon, lat], got "
-                         f"{[lon, lat]}")
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lon, lat))
+    if not numbers or not (math.isfinite(lon) and math.isfinite(lat)):
+        raise FieldError(f"{where}: coordinates must be two finite numbers [lon, lat] "
+                         f"(not true/false, NaN or infinity), got {[lon, lat]}")
     if not -180.0 <= lon <= 180.0:
         raise FieldError(f"{where}: longitude {lon} outside -180..180 (GeoJSON positions are "
                          "[lon, lat])")
@@ -140,19 +151,62 @@ def _check_lonlat(lon, lat, where: str) -> None:
                          "[lon, lat])")
 
 
-def _ring(coords, where: str) -> list[tuple[float, float]]:
-    if not isinstance(coords, list) or len(coords) < 4:
+def _unwrap(lon: float, lon_ref: float) -> float:
+    """`lon` as the longitude within 180° of `lon_ref` (so a field across ±180° is whole)."""
+    return lon_ref + (lon - lon_ref + 180.0) % 360.0 - 180.0
+
+
+def _ring(coords, where: str, lon_ref: float) -> list[tuple[float, float]]:
+    if not isinstance(coords, list):
+        raise FieldError(f"{where}: a ring is an array of [lon, lat] positions, got {coords!r}")
+    if len(coords) < 4:
         raise FieldError(f"{where}: a ring needs at least 4 positions (closed), got "
-                         f"{len(coords) if isinstance(coords, list) else coords!r}")
+                         f"{len(coords)}")
     out = []
     for k, pos in enumerate(coords):
         if not isinstance(pos, list) or len(pos) < 2:
             raise FieldError(f"{where} position {k}: expected [lon, lat], got {pos!r}")
         _check_lonlat(pos[0], pos[1], f"{where} position {k}")
-        out.append((float(pos[0]), float(pos[1])))
+        out.append((_unwrap(float(pos[0]), lon_ref), float(pos[1])))
     if out[0] != out[-1]:
         raise FieldError(f"{where}: the ring is not closed (first and last positions differ)")
+    distinct = len(set(out[:-1]))
+    if distinct < 3:
+        raise FieldError(f"{where}: a ring needs at least 3 distinct positions, got {distinct}")
     return out
+
+
+def _flag(props: dict, key: str, where: str) -> bool:
+    """A boolean property (`no_fly`, `home`): true, false, or absent (null) for false."""
+    value = props.get(key)
+    if value is None or isinstance(value, bool):
+        return bool(value)
+    raise FieldError(f"{where}: \"{key}\" must be true or false (JSON booleans), got "
+                     f"{json.dumps(value)}" + (" (a string)" if isinstance(value, str) else ""))
+
+
+def _positions(coords) -> int:
+    """How many positions a Polygon's or MultiPolygon's coordinates hold (arrays of arrays
+    of positions, counted without reading them)."""
+    if not isinstance(coords, list):
+        return 0
+    if coords and isinstance(coords[0], list) and coords[0] and isinstance(coords[0][0], list):
+        return sum(_positions(c) for c in coords)
+    return len(coords)
+
+
+def _first_lon(features: list) -> float:
+    """The longitude positions are unwrapped around: the file's first valid one (0 when
+    there is none; the reading then refuses the file)."""
+    for geom, _, _ in features:
+        coords = geom.get("coordinates")
+        while isinstance(coords, list) and coords and isinstance(coords[0], list):
+            coords = coords[0]
+        if (isinstance(coords, list) and coords and isinstance(coords[0], int | float)
+                and not isinstance(coords[0], bool) and math.isfinite(coords[0])
+                and -180 <= coords[0] <= 180):
+            return float(coords[0])
+    return 0.0
 
 
 def _geometries(doc, where: str):
@@ -183,31 +237,30 @@ def load_field(path: str | Path, home: str | None = None) -> Field:
     """
     path = Path(path)
     where = f"field {path.name}"
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise FieldError(f"{where}: no such file {path}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FieldError(f"{where}: invalid JSON at line {exc.lineno} column {exc.colno}: "
-                         f"{exc.msg}") from None
+    doc = parse_json(read_input(path, where, FieldError), where, FieldError)
+    features = list(_geometries(doc, where))
+    count = sum(1 if geom.get("type") == "Point" else _positions(geom.get("coordinates"))
+                for geom, _, _ in features)
+    if count > MAX_FIELD_VERTICES:
+        raise FieldError(f"{where}: {count:,} positions, more than the {MAX_FIELD_VERTICES:,} "
+                         "windscout plans with; simplify the outline in a GIS (e.g. to 1 m)")
+    lon_ref = _first_lon(features)
     fields_ll: list[tuple[Polygon, str]] = []
     no_fly_ll: list[tuple[Polygon, str]] = []
     homes: list[tuple[float, float]] = []
     pois: list[tuple[str, tuple[float, float]]] = []
-    for geom, props, label in _geometries(doc, where):
+    for geom, props, label in features:
         kind = geom.get("type")
         coords = geom.get("coordinates")
         if kind == "Point":
             if not isinstance(coords, list) or len(coords) < 2:
                 raise FieldError(f"{label}: a Point needs [lon, lat], got {coords!r}")
             _check_lonlat(coords[0], coords[1], label)
-            if props.get("home"):
-                homes.append((float(coords[0]), float(coords[1])))
+            lonlat = (_unwrap(float(coords[0]), lon_ref), float(coords[1]))
+            if _flag(props, "home", label):
+                homes.append(lonlat)
             else:
-                pois.append((str(props.get("name", f"point {len(pois)}")),
-                             (float(coords[0]), float(coords[1]))))
+                pois.append((str(props.get("name", f"point {len(pois)}")), lonlat))
             continue
         if kind == "Polygon":
             polys = [coords]
@@ -222,16 +275,17 @@ def load_field(path: str | Path, home: str | None = None) -> Field:
             here = label if kind == "Polygon" else f"{label} polygon {p}"
             if not isinstance(rings, list) or not rings:
                 raise FieldError(f"{here}: a polygon needs at least its outer ring")
-            shells = [_ring(r, f"{here} ring {k}") for k, r in enumerate(rings)]
+            shells = [_ring(r, f"{here} ring {k}", lon_ref) for k, r in enumerate(rings)]
             poly = Polygon(shells[0], shells[1:])
             if not poly.is_valid:
                 raise FieldError(f"{here}: {_validity(poly)}; fix the ring in a GIS")
-            (no_fly_ll if props.get("no_fly") else fields_ll).append((poly, here))
+            (no_fly_ll if _flag(props, "no_fly", label) else fields_ll).append((poly, here))
     if not fields_ll:
         raise FieldError(f"{where}: no field polygon (a Polygon or MultiPolygon feature "
                          "without \"no_fly\": true)")
     if home is not None:
-        homes = [parse_home(home)]
+        lon, lat = parse_home(home)
+        homes = [(_unwrap(lon, lon_ref), lat)]
     if not homes:
         raise FieldError(f"{where}: no home point; add a Point feature with \"home\": true "
                          "or pass --home LAT,LON")
@@ -239,7 +293,7 @@ def load_field(path: str | Path, home: str | None = None) -> Field:
         raise FieldError(f"{where}: {len(homes)} Point features have \"home\": true; keep one")
     all_ll = unary_union([p for p, _ in fields_ll])
     b = all_ll.bounds
-    lon0, lat0 = (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
+    lon0, lat0 = _unwrap((b[0] + b[2]) / 2, 0.0), (b[1] + b[3]) / 2
     frame = Field(name=path.stem, area=Polygon(), no_fly=(), home_xy=np.zeros(2),
                   centre_lonlat=(lon0, lat0))
 
@@ -268,7 +322,7 @@ def load_field(path: str | Path, home: str | None = None) -> Field:
                          "smaller fields")
     for k, nf in enumerate(no_fly):
         if nf.buffer(NO_FLY_CLEARANCE_M / 2).contains(Point(home_xy)):
-            lon, lat = homes[0]
+            lon, lat = _unwrap(homes[0][0], 0.0), homes[0][1]
             raise FieldError(f"{where}: home (lat {lat:.6f}, lon {lon:.6f}) lies in no-fly area "
                              f"{k} (or within {NO_FLY_CLEARANCE_M / 2:g} m of it); move home")
     poi_xy = tuple((name, frame.to_xy([lon], [lat])[0]) for name, (lon, lat) in pois)
@@ -283,7 +337,7 @@ def _validity(poly: Polygon) -> str:
         head, loc = reason[:-1].split("[", 1)
         try:
             lon, lat = (float(v) for v in loc.split()[:2])
-            return f"{head.strip().lower()} at lat {lat:.6f}, lon {lon:.6f}"
+            return f"{head.strip().lower()} at lat {lat:.6f}, lon {_unwrap(lon, 0.0):.6f}"
         except ValueError:
             pass
     return reason.lower()

@@ -5,14 +5,20 @@ any other planner.
 The items become sorties, each a path from home on the ground to where it ends (RTL: home,
 then down; LAND: down where it is; a take-off after either begins the next): take-off
 climbs, position items (16 waypoint, 17-19 loiters, 82 spline) are points, 206 sets the
-camera trigger distance (on when > 0). Altitudes are above home (frame 3 and terrain frames
-as given, frame 0 AMSL minus home's altitude). Without any 206 item the camera is taken to
-trigger on every leg between two waypoints.
+camera trigger distance (on when > 0). Altitudes are above home (frames 3 and 6 relative to
+home and the terrain frames 10 and 11 as given, frames 0 and 5 AMSL minus home's altitude);
+a take-off or position item in another frame, or at or below the ground (0 m above home or
+less: windscout's ground is flat at home's height), is refused. Without any 206 item the
+camera is taken to trigger on every leg between two waypoints.
+
+What a file may hold, checked before any item is used: at most MAX_INPUT_BYTES
+(`mission.inputs`), at most MAX_MISSION_ITEMS items (those inside ComplexItems counted),
+JSON nested at most MAX_JSON_DEPTH deep; every item a command and a frame, whole numbers
+(MAVLink's uint16 and uint8), and 7 params, numbers or null (.waypoints: 12 columns).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,10 +33,17 @@ from windscout.mission.export import (
     CMD_TAKEOFF,
     CMD_TRIGGER_DISTANCE,
 )
+from windscout.mission.inputs import parse_json, read_input
 
 POSITION_COMMANDS = (16, 17, 18, 19, 82)
 TAKEOFF_COMMANDS = (CMD_TAKEOFF, 84)
 WPL_HEADERS = ("QGC WPL 110", "QGC WPL 120")
+# MAV_FRAME of an item's altitude: above mean sea level, above home, above the terrain.
+AMSL_FRAMES, RELATIVE_FRAMES, TERRAIN_FRAMES = (0, 5), (3, 6), (10, 11)
+# Items of one mission file (inside ComplexItems counted): about twice windscout's largest
+# survey (2000 lanes of 4 items, `sweep.MAX_LANES`), scored in seconds; far above what an
+# autopilot stores (PX4 keeps 2000 by default).
+MAX_MISSION_ITEMS = 20_000
 
 
 class MissionFileError(WindscoutError):
@@ -77,53 +90,93 @@ class Mission:
 
 
 def read_mission(path: str | Path) -> Mission:
-    """A .plan or .waypoints file (by its content: JSON or a WPL header)."""
+    """A .plan or .waypoints file (by its content: JSON or a WPL header); see the module
+    docstring for what is refused."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise MissionFileError(f"mission {path}: no such file") from None
+    where = f"mission {path.name}"
+    text = read_input(path, where, MissionFileError)
     first = text.lstrip()[:1]
-    if first == "{":
+    if first in ("{", "["):
         return _read_plan(path, text)
     head = text.splitlines()[0].strip() if text.strip() else ""
     if head in WPL_HEADERS:
         return _read_wpl(path, text)
-    raise MissionFileError(f"mission {path.name}: neither a QGroundControl .plan (JSON) nor a "
+    raise MissionFileError(f"{where}: neither a QGroundControl .plan (JSON) nor a "
                            f"waypoint file with a header {' or '.join(WPL_HEADERS)}; got "
                            f"{head[:40]!r}")
 
 
 def _number(v, where: str) -> float:
+    """A JSON param: a number, NaN for null (QGroundControl writes NaN as null)."""
     if v is None:
         return math.nan
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise MissionFileError(f"{where}: expected a number, got {v!r}")
+    if math.isinf(v):
+        raise MissionFileError(f"{where}: {v} is not a finite number")
     return float(v)
 
 
-def _check_position(item: MissionItem, where: str) -> None:
-    if item.command in POSITION_COMMANDS + TAKEOFF_COMMANDS + (CMD_LAND,):
-        lat, lon, alt = item.lat, item.lon, item.alt
-        if item.command in POSITION_COMMANDS and not (math.isfinite(lat) and math.isfinite(lon)):
-            raise MissionFileError(f"{where}: waypoint without a latitude and longitude")
-        if math.isfinite(lat) and not -90 <= lat <= 90:
-            raise MissionFileError(f"{where}: latitude {lat} outside -90..90")
-        if math.isfinite(lon) and not -180 <= lon <= 180:
-            raise MissionFileError(f"{where}: longitude {lon} outside -180..180")
-        if item.command != CMD_LAND and not math.isfinite(alt):
-            raise MissionFileError(f"{where}: no altitude")
+def _whole(v, name: str, top: int, where: str) -> int:
+    """An item's command (top 65535) or frame (top 255): a whole number in 0..top."""
+    if v is None:
+        raise MissionFileError(f"{where}: no {name}; every mission item has a {name} (a "
+                               "MAVLink number)")
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise MissionFileError(f"{where}: {name} {v!r} is not a number")
+    if not (math.isfinite(v) and v == int(v) and 0 <= v <= top):
+        raise MissionFileError(f"{where}: {name} {v!r} is not a whole number in 0..{top}")
+    return int(v)
+
+
+def _item(command, frame, params: tuple[float, ...], home_alt: float, where: str
+          ) -> MissionItem:
+    """One item, checked: its command and frame, and a take-off or position item's
+    coordinates, frame and height above the ground."""
+    item = MissionItem(_whole(command, "command", 65535, where),
+                       _whole(frame, "frame", 255, where), params)
+    if item.command not in POSITION_COMMANDS + TAKEOFF_COMMANDS + (CMD_LAND,):
+        return item
+    lat, lon, alt = item.lat, item.lon, item.alt
+    if item.command in POSITION_COMMANDS and not (math.isfinite(lat) and math.isfinite(lon)):
+        raise MissionFileError(f"{where}: waypoint without a latitude and longitude")
+    if math.isfinite(lat) and not -90 <= lat <= 90:
+        raise MissionFileError(f"{where}: latitude {lat} outside -90..90")
+    if math.isfinite(lon) and not -180 <= lon <= 180:
+        raise MissionFileError(f"{where}: longitude {lon} outside -180..180")
+    if item.command == CMD_LAND:
+        return item
+    if not math.isfinite(alt):
+        raise MissionFileError(f"{where}: no altitude")
+    frames = AMSL_FRAMES + RELATIVE_FRAMES + TERRAIN_FRAMES
+    if item.frame not in frames:
+        raise MissionFileError(f"{where}: frame {item.frame} is not a global frame; windscout "
+                               f"reads altitudes in frames {', '.join(map(str, frames))}")
+    height = _height(item, home_alt)
+    if not height > 0:
+        stated = (f"{alt:g} m AMSL, {height:g} m above home ({home_alt:g} m AMSL)"
+                  if item.frame in AMSL_FRAMES else
+                  f"{alt:g} m above {'home' if item.frame in RELATIVE_FRAMES else 'the terrain'}")
+        raise MissionFileError(f"{where}: altitude {stated} is at or below the ground; a "
+                               "mission flies above it (give altitudes > 0 m above home)")
+    return item
+
+
+def _height(item: MissionItem, home_alt: float) -> float:
+    """An item's altitude above home (m): AMSL frames less home's altitude, others as given."""
+    return item.alt - home_alt if item.frame in AMSL_FRAMES else item.alt
 
 
 def _read_plan(path: Path, text: str) -> Mission:
     where = f"mission {path.name}"
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise MissionFileError(f"{where}: invalid JSON at line {exc.lineno} column "
-                               f"{exc.colno}: {exc.msg}") from None
-    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
-        raise MissionFileError(f"{where}: not a QGroundControl plan (fileType must be 'Plan')")
+    doc = parse_json(text, where, MissionFileError)
+    if not isinstance(doc, dict):
+        kind = "an array" if isinstance(doc, list) else f"a {type(doc).__name__}"
+        raise MissionFileError(f"{where}: the JSON is {kind}, not a QGroundControl plan (an "
+                               "object with fileType 'Plan')")
+    if doc.get("fileType") != "Plan":
+        raise MissionFileError(f"{where}: not a QGroundControl plan (fileType must be 'Plan', "
+                               f"got {doc.get('fileType')!r})")
     mission = doc.get("mission")
     if not isinstance(mission, dict) or not isinstance(mission.get("items"), list):
         raise MissionFileError(f"{where}: no mission.items list")
@@ -134,22 +187,26 @@ def _read_plan(path: Path, text: str) -> Mission:
     alt = _number(home[2], f"{where} home") if len(home) > 2 else 0.0
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         raise MissionFileError(f"{where}: plannedHomePosition {home[:2]} out of range")
+    home_alt = 0.0 if math.isnan(alt) else alt
+    raw_items = list(_simple_items(mission["items"], where))
+    if len(raw_items) > MAX_MISSION_ITEMS:
+        raise MissionFileError(f"{where}: {len(raw_items):,} items, more than the "
+                               f"{MAX_MISSION_ITEMS:,} windscout reads from a mission; split it")
     items = []
-    for k, raw in enumerate(_simple_items(mission["items"], where)):
+    for k, raw in enumerate(raw_items):
         label = f"{where} item {k}"
         params = raw.get("params")
         if not isinstance(params, list) or len(params) != 7:
             raise MissionFileError(f"{label}: needs exactly 7 params")
-        item = MissionItem(int(_number(raw.get("command"), label)),
-                           int(_number(raw.get("frame", 3), label)),
-                           tuple(_number(p, label) for p in params))
-        _check_position(item, label)
-        items.append(item)
+        items.append(_item(raw.get("command"), raw.get("frame"),
+                           tuple(_number(p, label) for p in params), home_alt, label))
     cruise = mission.get("cruiseSpeed")
-    cruise = (float(cruise) if isinstance(cruise, int | float) and not isinstance(cruise, bool)
-              and math.isfinite(cruise) and cruise > 0 else None)
-    return Mission(path.name, (lon, lat, 0.0 if math.isnan(alt) else alt), tuple(items),
-                   cruise)
+    if cruise is not None and (isinstance(cruise, bool) or not isinstance(cruise, int | float)
+                               or not math.isfinite(cruise) or cruise < 0):
+        raise MissionFileError(f"{where}: mission.cruiseSpeed {cruise!r} is not a speed (m/s "
+                               ">= 0)")
+    return Mission(path.name, (lon, lat, home_alt), tuple(items),
+                   float(cruise) if cruise else None)
 
 
 def _simple_items(items: list, where: str):
@@ -157,7 +214,8 @@ def _simple_items(items: list, where: str):
         if not isinstance(it, dict):
             raise MissionFileError(f"{where} item {k}: not an object")
         if it.get("type") == "ComplexItem":
-            inner = (it.get("TransectStyleComplexItem") or {}).get("Items")
+            inner = it.get("TransectStyleComplexItem")
+            inner = inner.get("Items") if isinstance(inner, dict) else None
             if not isinstance(inner, list):
                 raise MissionFileError(f"{where} item {k}: a ComplexItem "
                                        f"({it.get('complexItemType')}) without its Items; "
@@ -169,8 +227,12 @@ def _simple_items(items: list, where: str):
 
 def _read_wpl(path: Path, text: str) -> Mission:
     where = f"mission {path.name}"
+    lines = text.splitlines()
+    if len(lines) > MAX_MISSION_ITEMS + 2:  # with the header and home
+        raise MissionFileError(f"{where}: {len(lines) - 2:,} lines of items, more than the "
+                               f"{MAX_MISSION_ITEMS:,} windscout reads from a mission; split it")
     rows = []
-    for n, line in enumerate(text.splitlines()[1:], start=2):
+    for n, line in enumerate(lines[1:], start=2):
         if not line.strip() or line.startswith("#"):
             continue
         cols = line.split()
@@ -181,18 +243,19 @@ def _read_wpl(path: Path, text: str) -> Mission:
             vals = [float(c) for c in cols]
         except ValueError:
             raise MissionFileError(f"{where} line {n}: not all numbers") from None
+        bad = [c for c, v in zip(cols[4:11], vals[4:11]) if math.isinf(v)]
+        if bad:
+            raise MissionFileError(f"{where} line {n}: {bad[0]} is not a finite number")
         rows.append((n, vals))
     if not rows:
         raise MissionFileError(f"{where}: no waypoints")
     _, home = rows[0]
     if not (-90 <= home[8] <= 90 and -180 <= home[9] <= 180):
         raise MissionFileError(f"{where}: home {home[8]}, {home[9]} out of range")
-    items = []
-    for n, v in rows[1:]:
-        item = MissionItem(int(v[3]), int(v[2]), tuple(v[4:11]))
-        _check_position(item, f"{where} line {n}")
-        items.append(item)
-    return Mission(path.name, (home[9], home[8], home[10]), tuple(items))
+    home_alt = home[10] if math.isfinite(home[10]) else 0.0
+    items = [_item(v[3], v[2], tuple(v[4:11]), home_alt, f"{where} line {n}")
+             for n, v in rows[1:]]
+    return Mission(path.name, (home[9], home[8], home_alt), tuple(items))
 
 
 def mission_sorties(mission: Mission, to_xy
@@ -233,7 +296,7 @@ def _one_sortie(mission: Mission, items: list[MissionItem], home: np.ndarray, ho
     prev_waypoint = False
 
     def z_of(item: MissionItem) -> float:
-        return item.alt - home_alt if item.frame in (0, 5) else item.alt
+        return _height(item, home_alt)
 
     def xy_of(item: MissionItem, cur: np.ndarray) -> np.ndarray:
         if (math.isfinite(item.lat) and math.isfinite(item.lon)

@@ -116,8 +116,10 @@ def min_width_angles_deg(field: Field) -> list[float]:
     length = np.hypot(d[:, 0], d[:, 1])
     d, length = d[length > 1e-9], length[length > 1e-9]
     normal = np.column_stack([-d[:, 1], d[:, 0]]) / length[:, None]
-    across = xy[:-1] @ normal.T  # (vertices, edges)
-    width = across.max(axis=0) - across.min(axis=0)
+    # the width across each edge's normal, a block of edges at a time: (vertices, edges)
+    # whole would be 800 MB for a hull of 10 000 vertices
+    width = np.concatenate([np.ptp(xy[:-1] @ normal[i:i + 256].T, axis=0)
+                            for i in range(0, len(normal), 256)])
     best = np.flatnonzero(width <= width.min() + 1e-3)
     return sorted({float(np.degrees(np.arctan2(d[k, 1], d[k, 0])) % 180.0) for k in best})
 
