@@ -35,8 +35,10 @@ def _numbers(text: str, option: str) -> tuple[float, ...]:
                           ) from None
     if not values:
         raise ConfigError(f"{option} is empty; give comma-separated numbers")
-    if len(set(values)) != len(values):
-        raise ConfigError(f"{option} {text!r}: a value given twice flies the same legs twice")
+    twice = next((v for k, v in enumerate(values) if v in values[:k]), None)
+    if twice is not None:
+        raise ConfigError(f"{option} {text!r}: {twice:g} is given twice (a value given twice "
+                          "flies the same legs twice); give distinct values")
     return values
 
 
@@ -53,18 +55,21 @@ def calibrate_cmd(
                                          help="The flight backend that flies the legs.")] = (
         "rotorpy"),
     speeds: Annotated[str, typer.Option(
-        help="Ground speeds of the legs (m/s), comma-separated; up to 8.")] = "10,16,22",
+        help="Ground speeds of the legs (m/s), comma-separated and distinct; up to 8.")
+    ] = "10,16,22",
     headings: Annotated[int, typer.Option(
         help="Directions of the legs, evenly over 180° (each flown out and back); 1-36.")] = 4,
-    levels: Annotated[str, typer.Option(help="Wind levels w/Wmax, comma-separated: a flight "
-                                        "each; up to 8.")] = "0,0.5,1",
+    levels: Annotated[str, typer.Option(help="Wind levels w/Wmax, comma-separated and "
+                                        "distinct: a flight each; up to 8.")] = "0,0.5,1",
     altitude: Annotated[float, typer.Option(help="Altitude of the legs (m).")] = 30.0,
     climb_speed: Annotated[float, typer.Option(
         "--climb-speed", help="Vertical speed of the climb (m/s).")] = 5.0,
     descent_speed: Annotated[float, typer.Option(
         "--descent-speed", help="Vertical speed of the descent (m/s).")] = 3.0,
     cruise_s: Annotated[float, typer.Option(
-        "--cruise-s", help="Seconds at full speed in each leg (up to 120).")] = 5.0,
+        "--cruise-s", help="Seconds at full speed in each leg (up to 120; over all legs, up "
+                           "to 3600). A calibration flies at most 600 legs (LEVELS x (2 x "
+                           "SPEEDS x HEADINGS + 4)).")] = 5.0,
     seed: Annotated[int, typer.Option(help="Seed of gusts (gusty scenarios).")] = 0,
     name: Annotated[str | None, typer.Option(help="Profile name (default rotorpy-paper-quad).")
                     ] = None,

@@ -189,20 +189,20 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     from windscout.agents.schedules import training_levels
     from windscout.cli_learn import _agent_file, _check_wind, _rollout_table, _scenario
     from windscout.files import write_text
+    from windscout.flight.backend import check_backend
     from windscout.flight.log import FlightRecorder
     from windscout.flight.pipeline import (
         EXIT_INTERRUPTED,
         EXIT_TERMINATED,
         FlightFault,
         FlightPipeline,
-        check_backend_name,
     )
     from windscout.flight.planner import fly_agent
     from windscout.world.rollout import rollouts_document
 
     _check_wind(wind)
-    check_backend_name(backend)
     options = _backend_options(option)
+    check_backend(backend, options)
     cfg = _scenario(scenario, set_)
     check_layout(cfg, layout)
     path = _agent_file(agent)
@@ -316,6 +316,10 @@ def _recover(out: Path) -> None:
     journal.unlink()
     console.print(f"recovered {len(recorder.rows)} steps ({finished} finished flight(s)) from "
                   f"{journal} into {out / LOG_FILE} and {out / SUMMARY_FILE}")
+    if recorder.cut_short:
+        console.print(f"its last line was cut short ({recorder.cut_short} bytes without their "
+                      "newline: the run was killed while writing it) and is left out; every "
+                      "whole line is in the log")
 
 
 def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: str,
@@ -341,8 +345,8 @@ def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: s
         raise ConfigError("--mission needs --field FIELD.geojson and --wind SPEED@FROM "
                           "(e.g. 6@250)")
     winds = WindCase(parse_wind(wind))
-    check_mission_backend(backend)
     options = _backend_options(option)
+    check_mission_backend(backend, options)
     profile = load_vehicle(vehicle if vehicle is not None else
                            ("rotorpy-paper-quad" if backend == "rotorpy" else None))
     files = mission_files(mission)

@@ -86,7 +86,14 @@ import numpy as np
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
+from windscout.flight.backend import (
+    BACKEND_OPTIONS,
+    STREAMS,
+    BackendTimeout,
+    Capture,
+    Telemetry,
+    check_options,
+)
 from windscout.world.model import SurveyModel
 
 try:  # the `fly` extra
@@ -175,14 +182,9 @@ class AirSimBackend:
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
                  ball_mesh: str | None = None, ball_segmentation_id: int = 1,
                  fake: bool = False, fake_response_s: float = 0.0) -> None:
-        if not (float(timeout_s) == int(timeout_s) and timeout_s >= 2):
-            raise ConfigError(f"airsim timeout_s must be a whole number of seconds >= 2 (the "
-                              f"RPC client's timer ticks once a second), got {timeout_s}")
-        for key, value in (("step_s", step_s), ("climb_speed_mps", climb_speed_mps)):
-            if not value > 0:
-                raise ConfigError(f"airsim {key} must be > 0, got {value}")
-        if not isinstance(port, int) or not 0 < port < 65536:
-            raise ConfigError(f"airsim port must be an integer in 1..65535, got {port!r}")
+        options = dict(locals())  # the keyword options, before anything else is bound
+        check_options("airsim", {k: options[k] for k in BACKEND_OPTIONS["airsim"]},
+                      BACKEND_OPTIONS["airsim"])
         self._fake = None
         self._gone = False  # the server stopped answering: send nothing more
         if fake:  # windscout's stand-in for AirSim, served from this process

@@ -27,12 +27,15 @@ the world model's cost, exactly).
 from __future__ import annotations
 
 import importlib
-from collections.abc import Sequence
+import inspect
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
+from windscout.config import SEED_LIMIT
 from windscout.errors import ConfigError
 
 STREAMS = ("segmentation", "depth", "scene")
@@ -42,6 +45,83 @@ BACKENDS = {
     "grid": "windscout.flight.grid:GridBackend",
     "rotorpy": "windscout.flight.rotorpy_backend:RotorpyBackend",
     "airsim": "windscout.flight.airsim_backend:AirSimBackend",
+}
+# What a backend must have (a class with these methods, `FlightBackend`).
+BACKEND_METHODS = ("take_off", "fly_leg", "close")
+
+
+@dataclass(frozen=True)
+class BackendOption:
+    """One keyword option of a backend's constructor (`fly --option NAME=VALUE`, the value
+    read as YAML): `rule` says what it takes ("> 0"), `ok` tests a value against it."""
+
+    rule: str
+    ok: Callable[[Any], bool]
+
+
+def _real(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _number(low: float, high: float = math.inf, above: bool = True, null: bool = False,
+            rule: str | None = None) -> BackendOption:
+    """A finite number > low (>= low with above=False) and <= high; None too with null."""
+    text = rule or (f"{'>' if above else '>='} {low:g}" if high == math.inf else
+                    f"a number in {'(' if above else '['}{low:g}, {high:g}]")
+    return BackendOption(text + (" (or null)" if null else ""), lambda v: (null and v is None)
+                         or (_real(v) and (v > low if above else v >= low) and v <= high))
+
+
+def _integer(low: int, high: int) -> BackendOption:
+    return BackendOption(f"an integer in {low}..{high}", lambda v: isinstance(v, int)
+                         and not isinstance(v, bool) and low <= v <= high)
+
+
+def _text(choices: Sequence[str] = (), null: bool = False) -> BackendOption:
+    rule = f"one of {', '.join(choices)}" if choices else "a text"
+    return BackendOption(rule + (" (or null)" if null else ""), lambda v: (null and v is None)
+                         or (isinstance(v, str) and (not choices or v in choices)))
+
+
+ROTORPY_CAMERAS = ("nadir", "body")
+# The options of the registered backends (their constructors' keywords), checked by
+# `check_backend` before anything flies and by the constructors themselves. A backend of your
+# own may declare its own, as a class attribute `OPTIONS` of the same form.
+BACKEND_OPTIONS: dict[str, dict[str, BackendOption]] = {
+    "grid": {"wind": BackendOption(
+        "a physics.wind.WindField (from Python; none from the command line) or null",
+        lambda v: v is None or callable(getattr(v, "velocity", None)))},
+    "rotorpy": {
+        "seed": _integer(0, SEED_LIMIT - 1),
+        "camera": _text(ROTORPY_CAMERAS),
+        "accel_mps2": _number(0.0, 50.0),
+        "vertical_accel_mps2": _number(0.0, 50.0),
+        "dt_s": _number(0.0, 0.1),
+        "motor_efficiency": _number(0.0, 1.0),
+        "mass_kg": _number(0.0, 100.0),
+        "params": BackendOption("a mapping of rotorpy quad_params (or null)",
+                                lambda v: v is None or isinstance(v, dict)),
+        "tolerance_m": _number(0.0, 100.0),
+        "settle_s": _number(0.0, 600.0, above=False),
+    },
+    "airsim": {
+        "host": _text(),
+        "port": _integer(1, 65535),
+        "timeout_s": BackendOption(
+            "a whole number of seconds >= 2 and <= 3600 (the RPC client's timer ticks once a "
+            "second)", lambda v: _real(v) and v == int(v) and 2 <= v <= 3600),
+        "vehicle_name": _text(),
+        "camera_name": _text(),
+        "step_s": _number(0.0, rule="> 0"),
+        "origin_m": BackendOption("three numbers [x, y, z] (m) or null", lambda v: v is None or (
+            isinstance(v, list | tuple) and len(v) == 3 and all(_real(x) for x in v))),
+        "climb_speed_mps": _number(0.0, rule="> 0"),
+        "capture_radius_m": _number(0.0, null=True),
+        "ball_mesh": _text(null=True),
+        "ball_segmentation_id": _integer(0, 255),
+        "fake": BackendOption("true or false", lambda v: isinstance(v, bool)),
+        "fake_response_s": _number(0.0, 60.0, above=False),
+    },
 }
 
 
@@ -86,10 +166,91 @@ class BackendTimeout(TimeoutError):
 
 def make_backend(name: str, cfg: Any, wind_level: float, layout: int = 0,
                  **options: Any) -> FlightBackend:
-    """The backend `name` for scenario `cfg` at `wind_level` over goal layout `layout`."""
-    if name not in BACKENDS:
-        raise ConfigError(f"unknown flight backend '{name}'; choose one of "
-                          f"{', '.join(BACKENDS)}")
-    module, factory = BACKENDS[name].split(":")
-    return getattr(importlib.import_module(module), factory)(
-        cfg, wind_level=wind_level, layout=layout, **options)
+    """The backend `name` — registered, or `module:Factory` (your own class with the
+    `FlightBackend` methods, called as the registered ones are) — for scenario `cfg` at
+    `wind_level` over goal layout `layout`, its options checked first (`check_backend`)."""
+    return check_backend(name, options)(cfg, wind_level=wind_level, layout=layout, **options)
+
+
+def check_backend(spec: str, options: dict[str, Any] | None = None) -> type:
+    """The class of backend `spec`, refused (ConfigError, one line) before anything flies
+    when it is not a registered name nor an importable `module:Factory` class with the
+    `FlightBackend` methods, or when an option is not one it takes or not of its type and
+    range (`BACKEND_OPTIONS`, a class's own `OPTIONS`, else its constructor's keywords).
+    A registered backend's module is not imported (rotorpy takes seconds)."""
+    if spec in BACKENDS:
+        schema: dict[str, BackendOption] | None = BACKEND_OPTIONS[spec]
+        label, cls = spec, None
+    else:
+        cls = _backend_class(spec)
+        schema = vars(cls).get("OPTIONS")
+        label = spec
+    check_options(label, options or {}, schema, cls)
+    if cls is None:
+        module, factory = BACKENDS[spec].split(":")
+        cls = getattr(importlib.import_module(module), factory)
+    return cls
+
+
+def check_options(label: str, options: dict[str, Any],
+                  schema: dict[str, BackendOption] | None, cls: type | None = None) -> None:
+    """Refuse an option `schema` does not name, or whose value breaks its rule; without a
+    schema, an option that is not a keyword of `cls`'s constructor (none is refused when it
+    takes **kwargs all the way up)."""
+    names = set(schema) if schema is not None else _keywords(cls)
+    for name, value in options.items():
+        if names is not None and name not in names:
+            takes = f"it takes {', '.join(sorted(names))}" if names else "it takes none"
+            raise ConfigError(f"{label} has no option {name!r}; {takes}")
+        if schema is not None and not schema[name].ok(value):
+            raise ConfigError(f"{label} option {name} must be {schema[name].rule}, got "
+                              f"{value!r}")
+
+
+def _keywords(cls: type | None) -> set[str] | None:
+    """The keyword options a backend class's constructor takes (beyond cfg, wind_level and
+    layout), following **kwargs up to the base that takes them; None when unknown."""
+    if cls is None:
+        return None
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        init = vars(klass).get("__init__")
+        if init is None:
+            continue
+        if klass is object:
+            break
+        try:
+            params = list(inspect.signature(init).parameters.values())
+        except (TypeError, ValueError):
+            return None
+        names |= {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        if not any(p.kind == p.VAR_KEYWORD for p in params):
+            break
+    return names - {"self", "cfg", "wind_level", "layout"}
+
+
+def _backend_class(spec: str) -> type:
+    """The class of a `module:Factory` backend (ConfigError when it is not one)."""
+    module, sep, factory = spec.partition(":")
+    if not sep or not all(part.isidentifier() for part in module.split(".")) or \
+            not factory.isidentifier():
+        raise ConfigError(f"backend {spec!r}: give a registered name ({', '.join(BACKENDS)}) "
+                          "or module:Factory, an importable module and a class in it (e.g. "
+                          "mypackage.drones:MyBackend)")
+    try:
+        found = getattr(importlib.import_module(module), factory)
+    except (ImportError, AttributeError) as exc:
+        raise ConfigError(f"backend {spec!r}: cannot import {factory} from {module} ({exc}); "
+                          f"give a registered name ({', '.join(BACKENDS)}) or an importable "
+                          "module:Factory") from None
+    except (Exception, SystemExit) as exc:  # the module's own code failed while importing
+        raise ConfigError(f"backend {spec!r}: importing {module} raised "
+                          f"{type(exc).__name__}: {exc}") from None
+    missing = [m for m in BACKEND_METHODS if not callable(getattr(found, m, None))]
+    if not inspect.isclass(found) or missing:
+        what = f"a class without {', '.join(missing)}" if inspect.isclass(found) else (
+            f"a {type(found).__name__}, not a class")
+        raise ConfigError(f"backend {spec!r}: {factory} is {what}; a backend is a class with "
+                          f"the methods {', '.join(BACKEND_METHODS)} (flight.backend."
+                          "FlightBackend)")
+    return found

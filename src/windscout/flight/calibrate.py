@@ -38,14 +38,18 @@ PROFILE_NAME = f"rotorpy-{VEHICLE_NAME}"
 # and descent speeds (m/s), seconds at full speed per leg.
 SPEEDS_MPS, HEADINGS, LEVELS = (10.0, 16.0, 22.0), 4, (0.0, 0.5, 1.0)
 ALTITUDE_M, CLIMB_MPS, DESCENT_MPS, CRUISE_S = 30.0, 5.0, 3.0, 5.0
-# Bounds checked before anything flies (a typo here would fly for hours).
+# Bounds checked before anything flies (a typo here would fly for hours). Each alone, and
+# the whole: at most MAX_LEGS legs (the default flies 84) and MAX_CRUISE_TOTAL_S seconds at
+# full speed over all of them (the default 360 s) — some 20 minutes here at most.
 MAX_HEADINGS, MAX_SPEEDS, MAX_LEVELS, MAX_CRUISE_S, MAX_ALTITUDE_M = 36, 8, 8, 120.0, 500.0
+MAX_LEGS, MAX_CRUISE_TOTAL_S = 600, 3600.0
 
 
 def check_recipe(speeds: Sequence[float], headings: int, levels: Sequence[float],
                  altitude_m: float, climb_mps: float, descent_mps: float, cruise_s: float,
                  max_speed_mps: float | None = None) -> None:
-    """Refuse a calibration recipe outside its stated bounds, before any flight."""
+    """Refuse a calibration recipe outside its stated bounds (each value's, MAX_LEGS and
+    MAX_CRUISE_TOTAL_S), before any flight."""
     def finite_positive(label: str, value: float, top: float) -> None:
         if not (np.isfinite(value) and 0 < value <= top):
             raise ConfigError(f"{label} {value:g}: allowed 0 < value <= {top:g}")
@@ -62,6 +66,16 @@ def check_recipe(speeds: Sequence[float], headings: int, levels: Sequence[float]
     finite_positive("--climb-speed", climb_mps, 30.0)
     finite_positive("--descent-speed", descent_mps, 30.0)
     finite_positive("--cruise-s", cruise_s, MAX_CRUISE_S)
+    runs = len(levels) * 2 * len(speeds) * headings  # the legs out and back, all levels
+    if runs + 4 * len(levels) > MAX_LEGS:
+        raise ConfigError(f"{len(levels)} levels x (2 x {len(speeds)} speeds x {headings} "
+                          f"headings + 4) = {runs + 4 * len(levels)} legs, more than the "
+                          f"{MAX_LEGS} a calibration flies; give fewer --levels, --speeds or "
+                          "--headings")
+    if runs * cruise_s > MAX_CRUISE_TOTAL_S:
+        raise ConfigError(f"{runs} legs x --cruise-s {cruise_s:g} = {runs * cruise_s:g} s at "
+                          f"full speed, more than the {MAX_CRUISE_TOTAL_S:g} s a calibration "
+                          "flies; give a shorter --cruise-s or fewer legs")
 
 
 def calibration_flight(cfg: ScenarioConfig, level: float,

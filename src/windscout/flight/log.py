@@ -62,6 +62,49 @@ COLUMNS = ("flight", "wind_level", "layout", "step", "seq", "cell", "action", "a
 JOURNAL_VERSION = 1
 
 
+_TEXT_COLUMNS = ("action_name", "termination")
+_LIST_COLUMNS = ("detections_x_m", "detections_y_m")
+
+
+def _journal_line(raw: bytes, where: str) -> dict:
+    """One whole line of a journal as its JSON object (ConfigError naming it otherwise)."""
+    try:
+        record = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        raise ConfigError(f"{where} is not a flight journal line (JSON); the file is "
+                          "damaged") from None
+    if not isinstance(record, dict):
+        raise ConfigError(f"{where} is {type(record).__name__} JSON, not a flight journal "
+                          "line (an object); the file is damaged")
+    return record
+
+
+def _journal_step(row: Any, where: str) -> dict:
+    """A journal's step row, checked: an object of exactly `COLUMNS`, texts, lists of
+    numbers and numbers where the log has them."""
+    if not isinstance(row, dict) or set(row) != set(COLUMNS):
+        raise ConfigError(f"{where}: a step that is not a row of the flight log's columns; "
+                          "the file is damaged")
+    for name, value in row.items():
+        if name in _TEXT_COLUMNS:
+            ok = isinstance(value, str)
+        elif name in _LIST_COLUMNS:
+            ok = isinstance(value, list) and all(_is_number(v) for v in value)
+        else:
+            ok = _is_number(value)
+        if not ok:
+            raise ConfigError(f"{where}: step column {name} holds {value!r}; the file is "
+                              "damaged")
+    if not isinstance(row["flight"], int) or row["flight"] < 0:
+        raise ConfigError(f"{where}: step column flight holds {row['flight']!r}; the file is "
+                          "damaged")
+    return row
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
 def _plain(value: Any) -> Any:
     """numpy scalars as the Python numbers JSON writes."""
     if isinstance(value, np.generic):
@@ -90,6 +133,7 @@ class FlightRecorder:
         self._battery_j = 0.0
         self._tables: WorldTables | None = None
         self.meta = dict(meta or {})
+        self.cut_short = 0  # bytes of a last journal line cut short (`from_journal`)
         self.journal = None if journal is None else Path(journal)
         self._fd: int | None = None
         if self.journal is not None:
@@ -126,25 +170,31 @@ class FlightRecorder:
     @classmethod
     def from_journal(cls, path: str | Path) -> FlightRecorder:
         """The recorder of a journal: its rows, finished flights and their measured energy
-        (`meta` as written; no journal of its own). A last line without its newline (the
-        writer killed in the middle of it) is dropped; any other bad line is an error."""
+        (`meta` as written; no journal of its own). Only whole lines are read: the bytes
+        after the last newline are a line the writer was killed in the middle of, left out
+        (`cut_short` holds how many bytes; nothing of a line is ever guessed). Any other bad
+        line (not UTF-8, not JSON, not an object of the journal's form) is an error naming it.
+        """
         from windscout.world.rollout import Rollout
 
         path = Path(path)
         try:
-            text = path.read_bytes().decode()
+            data = path.read_bytes()
         except FileNotFoundError:
             raise ConfigError(f"no flight journal at {path}; give the --out folder of a "
                               "`windscout fly` run that did not finish") from None
-        lines = text.split("\n")
-        lines = lines[:-1]  # after the last newline: empty, or a line cut short
+        if not data:
+            raise ConfigError(f"{path} is empty: the run stopped before its first line")
+        whole, newline, rest = data.rpartition(b"\n")
+        lines = whole.split(b"\n") if newline else []
+        if not lines:
+            raise ConfigError(f"{path} holds no whole line (no newline in its {len(data)} "
+                              "bytes): the run stopped while writing its first")
         recorder = cls()
-        for n, line in enumerate(lines):
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:
-                raise ConfigError(f"{path} line {n + 1} is not a flight journal line; the "
-                                  "file is damaged") from None
+        recorder.cut_short = len(rest)
+        for n, raw in enumerate(lines):
+            where = f"{path} line {n + 1}"
+            record = _journal_line(raw, where)
             if n == 0:
                 if record.get("windscout_flight_journal") != JOURNAL_VERSION:
                     raise ConfigError(f"{path} is not a windscout flight journal (version "
@@ -152,19 +202,31 @@ class FlightRecorder:
                 if record.get("columns") != list(COLUMNS):
                     raise ConfigError(f"{path} has other columns than this windscout's "
                                       "flight log; read it with the version that wrote it")
-                recorder.meta = record.get("meta", {})
+                meta = record.get("meta", {})
+                if not isinstance(meta, dict):
+                    raise ConfigError(f"{where}: its meta is not an object; the file is damaged")
+                recorder.meta = meta
             elif "step" in record:
-                recorder.rows.append(record["step"])
+                recorder.rows.append(_journal_step(record["step"], where))
             elif "flight" in record:
+                flight, measured = record.get("flight"), record.get("measured")
+                termination = record.get("termination", "")
+                if not (isinstance(flight, dict) and isinstance(measured, dict)
+                        and isinstance(termination, str)):
+                    raise ConfigError(f"{where}: a flight line needs its flight and measured "
+                                      "objects; the file is damaged")
+                try:
+                    rollout = Rollout.from_dict(flight)
+                except (TypeError, ValueError) as exc:
+                    raise ConfigError(f"{where}: not a flight record ({exc}); the file is "
+                                      "damaged") from None
                 steps = [r for r in recorder.rows if r["flight"] == len(recorder.flights)]
                 if steps and not steps[-1]["termination"]:
-                    steps[-1]["termination"] = record["termination"]
-                recorder.flights.append(Rollout.from_dict(record["flight"]))
-                recorder.measured.append(record["measured"])
+                    steps[-1]["termination"] = termination
+                recorder.flights.append(rollout)
+                recorder.measured.append(measured)
             else:
-                raise ConfigError(f"{path} line {n + 1}: neither a step nor a flight")
-        if not lines:
-            raise ConfigError(f"{path} is empty: the run stopped before its first line")
+                raise ConfigError(f"{where}: neither a step nor a flight")
         return recorder
 
     def begin(self, tables: WorldTables, take_off: Telemetry) -> None:

@@ -152,11 +152,12 @@ def wind_level(wind: Wind) -> float:
     return 1.0 if wind.speed_mps > 0 else 0.0
 
 
-def check_mission_backend(name: str) -> None:
-    """Refuse a backend that cannot fly a mission's metric legs with a measured energy."""
-    from windscout.flight.pipeline import check_backend_name
+def check_mission_backend(name: str, options: dict[str, Any] | None = None) -> None:
+    """Refuse a backend that cannot fly a mission's metric legs with a measured energy, or
+    options it does not take (`flight.backend.check_backend`)."""
+    from windscout.flight.backend import check_backend
 
-    check_backend_name(name)
+    check_backend(name, options)
     if name not in MISSION_BACKENDS:
         raise ConfigError(f"--backend {name}: --mission flies on {', '.join(MISSION_BACKENDS)} "
                           "only (grid flies cell moves; airsim's energy is the model's own "
@@ -175,7 +176,7 @@ def fly_mission(files: list[Path], field: Field, vehicle: VehicleProfile, winds:
     from windscout.mission.plan import scored_sorties
     from windscout.mission.sorties import leg_reports
 
-    check_mission_backend(backend)
+    check_mission_backend(backend, options)
     if max_legs is not None and max_legs < 1:
         raise WindscoutError(f"--max-legs {max_legs}: must be >= 1")
     cfg = backend_scenario(vehicle, winds.wind)

@@ -50,7 +50,6 @@ forked after the parent ran it).
 
 from __future__ import annotations
 
-import importlib
 import multiprocessing as mp
 import os
 import re
@@ -69,7 +68,13 @@ import numpy as np
 
 from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
-from windscout.flight.backend import BACKENDS, STREAMS, BackendTimeout, Telemetry, make_backend
+from windscout.flight.backend import (
+    STREAMS,
+    BackendTimeout,
+    Telemetry,
+    check_backend,
+    make_backend,
+)
 
 SHM_PREFIX = "windscout-"
 POLL_S = 0.05  # how often a waiting child checks that its parent is alive
@@ -214,34 +219,11 @@ def remove_stale_segments(folder: Path = SHM_FOLDER) -> list[str]:
     return removed
 
 
-def _factory(spec: str):
-    """The class of a `module:Factory` backend (ConfigError when it cannot be imported)."""
-    module, _, factory = spec.partition(":")
-    try:
-        return getattr(importlib.import_module(module), factory)
-    except (ImportError, AttributeError) as exc:
-        raise ConfigError(f"backend {spec!r}: cannot import {factory} from {module} ({exc}); "
-                          f"give a registered name ({', '.join(BACKENDS)}) or an importable "
-                          "module:Factory") from exc
-
-
 def open_backend(spec: str, cfg: ScenarioConfig, wind_level: float, layout: int,
                  options: dict[str, Any]):
     """The backend `spec`: a name of `BACKENDS`, or `module:Factory` (your own class with the
     `FlightBackend` protocol, called as the registered ones are)."""
-    if spec not in BACKENDS and ":" in spec:
-        return _factory(spec)(cfg, wind_level=wind_level, layout=layout, **options)
     return make_backend(spec, cfg, wind_level=wind_level, layout=layout, **options)
-
-
-def check_backend_name(spec: str) -> None:
-    """Refuse a backend that is neither registered nor an importable module:Factory."""
-    if spec in BACKENDS:
-        return
-    if ":" not in spec:
-        raise ConfigError(f"unknown flight backend '{spec}'; choose one of "
-                          f"{', '.join(BACKENDS)} (or module:Factory)")
-    _factory(spec)
 
 
 @contextmanager
@@ -590,7 +572,7 @@ class FlightPipeline:
                  streams: Sequence[str] = ("segmentation",), leg_timeout_s: float = 60.0,
                  start_timeout_s: float = 60.0, vision_timeout_s: float = 10.0,
                  grace_s: float = 2.0, profile_dir: str | os.PathLike | None = None) -> None:
-        check_backend_name(backend)
+        check_backend(backend, options)
         streams = tuple(dict.fromkeys(("segmentation", *streams)))
         unknown = [s for s in streams if s not in STREAMS]
         if unknown:

@@ -48,7 +48,14 @@ from scipy.spatial.transform import Rotation
 
 from windscout.config import ScenarioConfig, WindConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
+from windscout.flight.backend import (
+    BACKEND_OPTIONS,
+    STREAMS,
+    BackendTimeout,
+    Capture,
+    Telemetry,
+    check_options,
+)
 from windscout.flight.quadrotor import (
     MOTOR_EFFICIENCY,
     electrical_power_w,
@@ -60,7 +67,6 @@ from windscout.physics.wind import WindField, make_wind, wind_vector
 from windscout.vision import NumpyRenderer, Palette, PinholeCamera
 from windscout.world.goals import goal_layout
 
-CAMERAS = ("nadir", "body")
 _SETTLE_SPEED_MPS = 0.3
 # ... and its attitude steady: a leg begun while the braking's pitch still swings at 1.5 rad/s
 # can saturate the motors and flip the vehicle (seen in a 10 m/s crosswind).
@@ -184,15 +190,9 @@ class RotorpyBackend:
                  dt_s: float = 0.01, motor_efficiency: float = MOTOR_EFFICIENCY,
                  mass_kg: float = 1.5, params: dict | None = None, tolerance_m: float = 0.5,
                  settle_s: float = 3.0) -> None:
-        if camera not in CAMERAS:
-            raise ConfigError(f"unknown camera '{camera}'; choose one of {', '.join(CAMERAS)}")
-        for label, value in (("accel_mps2", accel_mps2), ("dt_s", dt_s), ("mass_kg", mass_kg),
-                             ("vertical_accel_mps2", vertical_accel_mps2),
-                             ("tolerance_m", tolerance_m)):
-            if not value > 0:
-                raise ConfigError(f"rotorpy option {label} must be positive, got {value}")
-        if not 0 < motor_efficiency <= 1:
-            raise ConfigError(f"motor_efficiency must be in (0, 1], got {motor_efficiency}")
+        options = dict(locals())  # the keyword options, before anything else is bound
+        check_options("rotorpy", {k: options[k] for k in BACKEND_OPTIONS["rotorpy"]},
+                      BACKEND_OPTIONS["rotorpy"])
         self.cfg = cfg
         self.wind_level = float(wind_level)
         self.camera_mode = camera
