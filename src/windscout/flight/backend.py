@@ -232,7 +232,10 @@ def _keywords(cls: type | None) -> set[str] | None:
 def _backend_class(spec: str) -> type:
     """The class of a `module:Factory` backend (ConfigError when it is not one)."""
     module, sep, factory = spec.partition(":")
-    if not sep or not all(part.isidentifier() for part in module.split(".")) or \
+    if not sep:
+        raise ConfigError(f"unknown flight backend '{spec}'; choose one of "
+                          f"{', '.join(BACKENDS)} (or module:Factory)")
+    if not all(part.isidentifier() for part in module.split(".")) or \
             not factory.isidentifier():
         raise ConfigError(f"backend {spec!r}: give a registered name ({', '.join(BACKENDS)}) "
                           "or module:Factory, an importable module and a class in it (e.g. "
