@@ -86,14 +86,7 @@ import numpy as np
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import (
-    BACKEND_OPTIONS,
-    STREAMS,
-    BackendTimeout,
-    Capture,
-    Telemetry,
-    check_options,
-)
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry, check_own_options
 from windscout.world.model import SurveyModel
 
 try:  # the `fly` extra
@@ -182,9 +175,7 @@ class AirSimBackend:
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
                  ball_mesh: str | None = None, ball_segmentation_id: int = 1,
                  fake: bool = False, fake_response_s: float = 0.0) -> None:
-        options = dict(locals())  # the keyword options, before anything else is bound
-        check_options("airsim", {k: options[k] for k in BACKEND_OPTIONS["airsim"]},
-                      BACKEND_OPTIONS["airsim"])
+        check_own_options("airsim", locals())  # before anything else is bound
         self._fake = None
         self._gone = False  # the server stopped answering: send nothing more
         if fake:  # windscout's stand-in for AirSim, served from this process

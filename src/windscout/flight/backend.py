@@ -207,6 +207,13 @@ def check_options(label: str, options: dict[str, Any],
                               f"{value!r}")
 
 
+def check_own_options(name: str, arguments: dict[str, Any]) -> None:
+    """A registered backend's constructor checks its own keyword `arguments` (its
+    `locals()` on entry) against `BACKEND_OPTIONS[name]`: the one statement of the rules."""
+    schema = BACKEND_OPTIONS[name]
+    check_options(name, {k: arguments[k] for k in schema}, schema)
+
+
 def _keywords(cls: type | None) -> set[str] | None:
     """The keyword options a backend class's constructor takes (beyond cfg, wind_level and
     layout), following **kwargs up to the base that takes them; None when unknown."""

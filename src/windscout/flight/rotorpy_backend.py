@@ -48,14 +48,7 @@ from scipy.spatial.transform import Rotation
 
 from windscout.config import ScenarioConfig, WindConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import (
-    BACKEND_OPTIONS,
-    STREAMS,
-    BackendTimeout,
-    Capture,
-    Telemetry,
-    check_options,
-)
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry, check_own_options
 from windscout.flight.quadrotor import (
     MOTOR_EFFICIENCY,
     electrical_power_w,
@@ -190,9 +183,7 @@ class RotorpyBackend:
                  dt_s: float = 0.01, motor_efficiency: float = MOTOR_EFFICIENCY,
                  mass_kg: float = 1.5, params: dict | None = None, tolerance_m: float = 0.5,
                  settle_s: float = 3.0) -> None:
-        options = dict(locals())  # the keyword options, before anything else is bound
-        check_options("rotorpy", {k: options[k] for k in BACKEND_OPTIONS["rotorpy"]},
-                      BACKEND_OPTIONS["rotorpy"])
+        check_own_options("rotorpy", locals())  # before anything else is bound
         self.cfg = cfg
         self.wind_level = float(wind_level)
         self.camera_mode = camera
