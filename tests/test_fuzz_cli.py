@@ -745,12 +745,14 @@ def test_a_journal_cut_short_keeps_its_whole_lines_and_says_so(tmp_path):
 def test_backend_options_are_the_constructors_keywords():
     """The declared options of each registered backend are exactly its constructor's
     keywords, so a name the constructor takes is never refused and no other is let by."""
+    import importlib
     import inspect
 
-    from windscout.flight.backend import BACKEND_OPTIONS, BACKENDS, check_backend
+    from windscout.flight.backend import BACKEND_OPTIONS, BACKENDS
 
-    for name in BACKENDS:
-        cls = check_backend(name)
+    for name, spec in BACKENDS.items():
+        module, factory = spec.split(":")
+        cls = getattr(importlib.import_module(module), factory)
         params = inspect.signature(cls.__init__).parameters
         assert set(BACKEND_OPTIONS[name]) == set(params) - {"self", "cfg", "wind_level",
                                                             "layout"}, name

@@ -169,27 +169,26 @@ def make_backend(name: str, cfg: Any, wind_level: float, layout: int = 0,
     """The backend `name` — registered, or `module:Factory` (your own class with the
     `FlightBackend` methods, called as the registered ones are) — for scenario `cfg` at
     `wind_level` over goal layout `layout`, its options checked first (`check_backend`)."""
-    return check_backend(name, options)(cfg, wind_level=wind_level, layout=layout, **options)
-
-
-def check_backend(spec: str, options: dict[str, Any] | None = None) -> type:
-    """The class of backend `spec`, refused (ConfigError, one line) before anything flies
-    when it is not a registered name nor an importable `module:Factory` class with the
-    `FlightBackend` methods, or when an option is not one it takes or not of its type and
-    range (`BACKEND_OPTIONS`, a class's own `OPTIONS`, else its constructor's keywords).
-    A registered backend's module is not imported (rotorpy takes seconds)."""
-    if spec in BACKENDS:
-        schema: dict[str, BackendOption] | None = BACKEND_OPTIONS[spec]
-        label, cls = spec, None
-    else:
-        cls = _backend_class(spec)
-        schema = vars(cls).get("OPTIONS")
-        label = spec
-    check_options(label, options or {}, schema, cls)
-    if cls is None:
-        module, factory = BACKENDS[spec].split(":")
+    check_backend(name, options)
+    if name in BACKENDS:
+        module, factory = BACKENDS[name].split(":")
         cls = getattr(importlib.import_module(module), factory)
-    return cls
+    else:
+        cls = _backend_class(name)
+    return cls(cfg, wind_level=wind_level, layout=layout, **options)
+
+
+def check_backend(spec: str, options: dict[str, Any] | None = None) -> None:
+    """Refuse (ConfigError, one line) before anything flies a backend `spec` that is not a
+    registered name nor an importable `module:Factory` class with the `FlightBackend`
+    methods, or an option it does not take or of the wrong type or range (`BACKEND_OPTIONS`,
+    a class's own `OPTIONS`, else its constructor's keywords). A registered backend's module
+    is not imported (rotorpy takes seconds)."""
+    if spec in BACKENDS:
+        check_options(spec, options or {}, BACKEND_OPTIONS[spec])
+        return
+    cls = _backend_class(spec)
+    check_options(spec, options or {}, vars(cls).get("OPTIONS"), cls)
 
 
 def check_options(label: str, options: dict[str, Any],
