@@ -138,7 +138,8 @@ WIND_CASES = {
     ".@90": FORM, "8@1e": FORM, "8@250/e": FORM, "nan@5": FORM, "inf@5": FORM,
     "8@-inf": FORM, "8@nan": FORM, "@": FORM, "8@@9": FORM, "8@": FORM, "@90": FORM,
     "8": FORM, "8 90": FORM, "8@90@1": FORM, "8@90/10/2": FORM, "8@90/nan": FORM,
-    "8_0@90": FORM, "0x8@90": FORM, "²@90": FORM, "8@90 m/s": FORM, "8,5@90": FORM,
+    "8_0@90": FORM, "0x8@90": FORM, "²@90": FORM, "٣@x": FORM, "8@90 m/s": FORM,
+    "8,5@90": FORM,
     "1e999@9": "1e999 is too large", "8@9e999": "9e999 is too large",
     "8@90/1e400": "1e400 is too large",
     "-1@5": "speed -1 m/s outside 0..40", "40.0001@0": "speed 40.0001 m/s outside 0..40",
@@ -160,7 +161,11 @@ WIND_COMMANDS = {
     "fly": lambda f, m, o: ["fly", "--mission", m, "--field", f, "--backend", "rotorpy",
                             "--out", o],
 }
-S_AT_D = ([("wind", c, t, n) for c in WIND_COMMANDS for t, n in WIND_CASES.items()]
+# score and fly --mission read --wind with plan's parser: each of its refusals once there
+EVERY_REFUSAL = (".@90", "8@1e", "8@250/e", "inf@5", "8@@9", "٣@x", "1e999@9", "-1@5", "8@361",
+                 "8@90/0")
+S_AT_D = ([("wind", "plan", t, n) for t, n in WIND_CASES.items()]
+          + [("wind", c, t, WIND_CASES[t]) for c in ("score", "fly") for t in EVERY_REFUSAL]
           + [("margin", c, t, n) for c in ("plan", "score") for t, n in MARGIN_CASES.items()]
           + [("sum", c, t, n) for c in ("plan", "score") for t, n in SUM_CASES.items()])
 
@@ -388,11 +393,11 @@ def test_mission_files_too_big_or_deep_are_refused_before_any_work(mission, fiel
     doc = json.loads((mission / "mission-sortie-1.plan").read_text())
     waypoint = _first(doc, 16)
 
-    def many(n: int, indent: int | None) -> Path:
+    def many(n: int) -> Path:
         big = copy.deepcopy(doc)
         big["mission"]["items"] = _items(doc)[:3] + [waypoint] * n + _items(doc)[-1:]
         path = tmp_path / f"many-{n}.plan"
-        path.write_text(json.dumps(big, indent=indent))
+        path.write_text(json.dumps(big))
         return path
 
     lines = (mission / "mission-sortie-1.waypoints").read_text().splitlines()
@@ -410,8 +415,8 @@ def test_mission_files_too_big_or_deep_are_refused_before_any_work(mission, fiel
     score = ["score", "--field", field_file, "--wind", WIND]
     over = MAX_MISSION_ITEMS + 1000
     _bounded([
-        ([*score, many(100_000, 4)], ("more than the 16,777,216 windscout reads",)),
-        ([*score, many(over, None)], (f"{over + 4:,} items, more than the 20,000",)),
+        ([*score, many(100_000)], ("more than the 16,777,216 windscout reads",)),
+        ([*score, many(over)], (f"{over + 4:,} items, more than the 20,000",)),
         ([*score, wpl], ("100,000 lines of items, more than the 20,000",)),
         ([*score, padded], ("bytes, more than the 16,777,216",)),
         ([*score, nested], ("nested 1505 deep, more than the 64",)),
