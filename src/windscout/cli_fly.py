@@ -31,6 +31,7 @@ import typer
 from windscout.cli_options import JsonOption, SetOption, console
 from windscout.config import check_layout
 from windscout.errors import ConfigError
+from windscout.mission.wind import MAX_WIND_MPS
 
 LOG_FILE = "flight.parquet"
 SUMMARY_FILE = "fly.json"
@@ -89,7 +90,9 @@ def fly_cmd(
         "flies on rotorpy.")] = "grid",
     wind: Annotated[str | None, typer.Option(
         help="Normalised wind level w/Wmax (e.g. -1, -0.5, 0, 0.5, 1); with --mission the "
-             "forecast SPEED@FROM (m/s, degrees it blows from; e.g. 6@250).")] = None,
+             f"forecast SPEED@FROM (m/s, at most {MAX_WIND_MPS:g}; degrees it blows from; "
+             "e.g. 6@250).")
+    ] = None,
     mission: Annotated[Path | None, typer.Option(
         help="Fly an exported mission instead of an agent: a mission-sortie-N.plan, "
              "mission.plan (split into sorties as `windscout score` splits it) or the --out "
@@ -186,20 +189,20 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     from windscout.agents.schedules import training_levels
     from windscout.cli_learn import _agent_file, _check_wind, _rollout_table, _scenario
     from windscout.files import write_text
+    from windscout.flight.backend import check_backend
     from windscout.flight.log import FlightRecorder
     from windscout.flight.pipeline import (
         EXIT_INTERRUPTED,
         EXIT_TERMINATED,
         FlightFault,
         FlightPipeline,
-        check_backend_name,
     )
     from windscout.flight.planner import fly_agent
     from windscout.world.rollout import rollouts_document
 
     _check_wind(wind)
-    check_backend_name(backend)
     options = _backend_options(option)
+    check_backend(backend, options)
     cfg = _scenario(scenario, set_)
     check_layout(cfg, layout)
     path = _agent_file(agent)
@@ -313,6 +316,10 @@ def _recover(out: Path) -> None:
     journal.unlink()
     console.print(f"recovered {len(recorder.rows)} steps ({finished} finished flight(s)) from "
                   f"{journal} into {out / LOG_FILE} and {out / SUMMARY_FILE}")
+    if recorder.cut_short:
+        console.print(f"its last line was cut short ({recorder.cut_short} bytes without their "
+                      "newline: the run was killed while writing it) and is left out; every "
+                      "whole line is in the log")
 
 
 def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: str,
@@ -338,8 +345,8 @@ def _fly_mission(mission: Path, field: Path | None, wind: str | None, backend: s
         raise ConfigError("--mission needs --field FIELD.geojson and --wind SPEED@FROM "
                           "(e.g. 6@250)")
     winds = WindCase(parse_wind(wind))
-    check_mission_backend(backend)
     options = _backend_options(option)
+    check_mission_backend(backend, options)
     profile = load_vehicle(vehicle if vehicle is not None else
                            ("rotorpy-paper-quad" if backend == "rotorpy" else None))
     files = mission_files(mission)
