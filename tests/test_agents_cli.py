@@ -207,7 +207,8 @@ def test_compare_trains_first_without_an_agent(app, tmp_path):
     (["train", "planar-5x5", "--engine", "gpu"], "unknown engine 'gpu'"),
     (["train", "planar-5x5", "--state", "belief"], "unknown state 'belief'; allowed: paper"),
     (["train", "exploration-630", "--state", "found"],
-     "--state found needs a fixed goal layout of at most 8 goals; exploration-630 has a random"),
+     "--state found needs one goal layout (fixed, or random and never relocated) of at most "
+     "8 goals; exploration-630 has a random layout of 10 relocated every 100 episodes"),
     (["train", "planar-5x5", "--state", "found", "--set",
       "goals.cells=[[0,0],[0,1],[0,2],[0,3],[0,4],[1,0],[1,1],[1,2],[1,3]]"],
      "planar-5x5 has a fixed layout of 9"),
@@ -266,7 +267,7 @@ def test_bad_baseline_choices_exit_2_with_one_line(args, message):
 def test_a_state_the_scenario_cannot_hold_exits_2_with_one_line(tmp_path):
     result = cli("train", "exploration-630", "--state", "found", "--out", str(tmp_path / "x"))
     assert result.returncode == 2
-    assert result.stderr.startswith("error: --state found needs a fixed goal layout")
+    assert result.stderr.startswith("error: --state found needs one goal layout")
     assert result.stderr.count("\n") == 1 and not result.stdout
     assert not (tmp_path / "x").exists()
 

@@ -144,22 +144,6 @@ def test_censored_runs_are_reported_as_censored():
     assert full.text(0).startswith("200 [")
 
 
-def test_the_reproduction_battery_is_the_papers():
-    # 20 min at 22 m/s in calm air: the exploration experiment's capacity override
-    from windscout.experiments.spec import cell_scenario, load_experiment
-    from windscout.world.model import SurveyModel
-
-    exp = load_experiment("exploration")
-    cell = next(c for c in exp.cells(quick=True) if c.variant == "one-battery")
-    model = SurveyModel(cell_scenario(cell.as_dict()))
-    pct_per_cell = model.power.straight_calm_cost() * 100.0 / model.capacity
-    metres = 100.0 / pct_per_cell * model.cfg.world.cell_m[0]
-    assert metres / model.cfg.uav.ground_speed_mps == pytest.approx(20 * 60, rel=1e-4)
-    ours = next(c for c in exp.cells() if c.variant == "one-battery-ours")
-    assert SurveyModel(cell_scenario(ours.as_dict())).capacity == pytest.approx(
-        model.capacity / 2, rel=1e-3)  # the preset's battery: one calm sweep, half the paper's
-
-
 def test_the_readme_block_is_replaced_between_its_markers(tmp_path):
     from windscout.experiments.reproduce import README_BEGIN, README_END, write_readme_block
 
@@ -199,9 +183,10 @@ def test_a_plan_that_misses_a_goal_counts_at_a_lower_bound_of_its_gap():
 
 
 def test_the_found_state_variant_flies_the_certified_optimum():
-    """planar.yaml's variant found (one agent over all winds, the quick run's episodes): its
-    greedy plan at w/Wmax -1 is within the report's tolerance of planners.optimum; the
-    paper state's (the episodic arm) is not, as bench_quality measures."""
+    """planar.yaml's variant found (one agent over all winds, the quick run's episodes): on
+    each of the quick run's layouts its greedy plan at w/Wmax -1 is within the report's
+    tolerance of planners.optimum; the paper state's (the two-phase arm) is not on every
+    one, as bench_quality measures."""
     from windscout.experiments.cells import run_cell
     from windscout.experiments.paper import GAP_TOLERANCE_PCT
     from windscout.experiments.spec import cell_scenario, load_experiment
@@ -209,17 +194,17 @@ def test_the_found_state_variant_flies_the_certified_optimum():
     from windscout.world.model import SurveyModel
 
     exp = load_experiment("planar")
-    cells = {c.variant: c for c in exp.cells(quick=True)
-             if c.wind in (-1.0, None) and c.seed == 0}
-    opt = solve_optimum(SurveyModel(cell_scenario(cells["found"].as_dict())), -1.0, 0)
-    assert opt.proven
-    gap = {}
-    for variant in ("found", "episodic"):
-        (ro,) = [f for kind, f in run_cell(cells[variant].as_dict()).flights
-                 if kind == "eval" and f.wind_level == -1.0]
-        gap[variant] = (100 * (ro.energy / opt.rollout.energy - 1)
-                        if ro.termination == "all_found" else math.inf)
-    assert gap["found"] <= GAP_TOLERANCE_PCT < gap["episodic"]
+    gaps = {"found": [], "two-phase": []}
+    for seed in exp.seed_list(quick=True):
+        cells = {c.variant: c for c in exp.cells(quick=True) if c.seed == seed}
+        opt = solve_optimum(SurveyModel(cell_scenario(cells["found"].as_dict())), -1.0, 0)
+        assert opt.proven
+        for variant, gap in gaps.items():
+            (ro,) = [f for kind, f in run_cell(cells[variant].as_dict()).flights
+                     if kind == "eval" and f.wind_level == -1.0]
+            gap.append(100 * (ro.energy / opt.rollout.energy - 1)
+                       if ro.termination == "all_found" else math.inf)
+    assert max(gaps["found"]) <= GAP_TOLERANCE_PCT < max(gaps["two-phase"])
 
 
 def test_settled_at_known_curves():

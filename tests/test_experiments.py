@@ -20,6 +20,7 @@ from tests import failing_cell
 from windscout.agents.io import load_agent
 from windscout.cli import main as cli_main
 from windscout.errors import ConfigError, DataFileError
+from windscout.experiments.claims import BY_ID, THRESHOLD_FROM
 from windscout.experiments.paper import ANALYSES, analyse
 from windscout.experiments.runner import run_experiment
 from windscout.experiments.spec import load_experiment, shipped_experiments
@@ -179,8 +180,18 @@ def test_quick_reproduction_end_to_end(tmp_path):
     _check_report(md, html, tmp_path)
     claims = [line for line in first.splitlines() if line.startswith("| 4.")]
     assert claims == [line for line in md.read_text().splitlines() if line.startswith("| 4.")]
-    readme = (tmp_path / "readme.md").read_text()  # the README block is the report's table
-    assert all(line in readme for line in claims)
+    readme = (tmp_path / "readme.md").read_text()  # the README block is the report's tally
+    tally = [line for line in claims if line.split(" | ")[0][2:] in BY_ID]
+    assert len(tally) >= 24 and all(line in readme for line in tally)
+    results = tmp_path / "docs" / "results.md"  # every row, claim by claim, beside it
+    rows = [line for line in claims if line not in tally]
+    assert all(line.split(" | ")[0] + " |" in results.read_text() for line in rows)
+    # written again from the finished store: neither file changes
+    before = readme, results.read_text()
+    with pytest.MonkeyPatch.context() as patch:
+        _forbid_training_and_flying(patch)
+        reproduce(tmp_path, quick=True, readme_block=tmp_path / "readme.md")
+    assert ((tmp_path / "readme.md").read_text(), results.read_text()) == before
 
 
 def _check_report(md: Path, html: Path, tmp_path: Path) -> None:
@@ -209,8 +220,22 @@ def _check_claims_json(path: Path, md: Path) -> None:
     rows = doc["claims"]
     assert doc["quick"] is True and len(rows) >= 25
     keys = {"id", "section", "claim", "paper", "ours", "ci_low", "ci_high", "unit", "verdict",
-            "note"}
+            "note", "paper_claim", "threshold_from", "context"}
     assert all(keys <= set(r) for r in rows)
+    assert all(r["paper_claim"] in BY_ID and r["threshold_from"] in THRESHOLD_FROM
+               for r in rows)
+    # the paper's claims, each with a verbatim quote (tests/test_paper_design.py) and the
+    # verdict of its headline row
+    paper = {c["id"]: c for c in doc["paper_claims"]}
+    assert len([c for c in paper if BY_ID[c].section.startswith("4")]) >= 24
+    by_id = {r["id"]: r for r in rows}
+    for c in paper.values():
+        assert c["quote"] == BY_ID[c["id"]].quote
+        assert c["verdict"] == by_id[c["headline"]]["verdict"], c  # quick runs measure all
+    battery = by_id["4.4-battery"]  # the calm sweep flown through the env's step
+    assert battery["unit"] == "share" and battery["sweep_end"] == "plan_done"
+    assert 0.95 <= battery["value"] <= 1.0
+    assert doc["seed_dependent"] and set(doc["seed_dependent"]) <= set(by_id)
     assert len({r["id"] for r in rows}) == len(rows)
     assert sum(doc["counts"].values()) == len(rows)
     text = md.read_text()
@@ -221,9 +246,11 @@ def _check_claims_json(path: Path, md: Path) -> None:
             assert r["ci_low"] <= r["value"] <= r["ci_high"], r
         if r["verdict"] == HOLDS and r["tolerance"].startswith(">"):
             assert r["ci_low"] > float(r["tolerance"][2:]), r  # never holds across the line
-    # the §4.4 rows show the three sweep axes
+    # the §4.4 rows compare with the stated sweep; the other axes and the 20-minute battery
+    # (in quick runs too) are context columns on the same row, not rows
     ids = {r["id"] for r in rows}
-    assert {"4.4-objects-q-w1-x", "4.4-objects-q-w1-y", "4.4-objects-q-w1-best"} <= ids
+    assert {"4.4-objects-q-w1", "4.4-objects-q-w0.5"} <= ids
+    assert {"sweep y", "sweep best", "battery 20min"} <= set(by_id["4.4-objects-q-w1"]["context"])
     # §4.3 "converges slower" where convergence is defined: the fixed-layout pair
     assert "4.3-slower-3d-fixed" in ids
     # "the RL path is optimal" at all five winds, for the paper's state and --state found

@@ -32,7 +32,13 @@ from windscout.cli_options import (
     run_identity,
     scenario_from_cli,
 )
-from windscout.config import ScenarioConfig, check_layout, check_wind_level, scenario_to_yaml
+from windscout.config import (
+    ScenarioConfig,
+    check_layout,
+    check_seed,
+    check_wind_level,
+    scenario_to_yaml,
+)
 from windscout.errors import ConfigError
 from windscout.files import out_lock
 
@@ -326,6 +332,12 @@ def evaluate_cmd(
         "wind, as rows beside (with the gap to the optimum).")]
     = True,
     json_: JsonOption = None,
+    ties: Annotated[str, typer.Option(
+        help="How equal action values are broken: first (the lowest action index, as plan "
+        "and fly choose) or random (one of them at random from --tie-seed, as the "
+        "reproduction's experiments evaluate).")] = "first",
+    tie_seed: Annotated[int, typer.Option(help="Seed of the random tie-breaks (--ties "
+                                          "random).")] = 0,
 ) -> None:
     """Fly a trained agent greedily, with the live camera and detector.
 
@@ -333,21 +345,26 @@ def evaluate_cmd(
     and on one battery), energy, steps, flight time, geolocation error and termination, and
     beside each wind the sweep along the axis cheaper for it (with the axes' planned costs).
     With --json the agent's flights first, then the sweeps ("baselines": their choices)."""
-    from windscout.agents.evaluate import evaluate
+    from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
 
     _check_wind(wind)
+    check_ties(ties)
+    check_seed(tie_seed, "--tie-seed")
     path = _agent_file(run)
     saved = load_agent(path)
     check_layout(saved.cfg, layout)
     levels = [wind] if wind is not None else list(
         training_levels(saved.cfg, saved.settings.get("wind")))
-    rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live) for w in levels]
+    rollouts = [evaluate(saved.agent, saved.cfg, w, layout, live=live, ties=ties,
+                         tie_seed=tie_seed) for w in levels]
     sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
         baselines) else []
     optima = _optima(saved.cfg, levels, layout) if baselines else {}
     done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
+    if ties == "random":
+        done += f", greedy ties at random (seed {tie_seed})"
     console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
                                  f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
                                  optima))

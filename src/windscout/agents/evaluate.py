@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from windscout.agents.tabular import TabularAgent
+from windscout.agents.rng import SplitMix64, seed_state
+from windscout.agents.tabular import TIES, TabularAgent
 from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
@@ -48,31 +49,48 @@ def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wi
     return log.finish(env.tables, env.state, termination)
 
 
-def greedy_policy(agent: TabularAgent, env: SurveyEnv) -> Callable[[np.ndarray, dict], int]:
-    """The agent's greedy choice among the valid actions (ties to the lowest index), as a
-    policy of the env's observation: `greedy_choice` read from the env's episode state, a
-    new one each episode (a reset makes a new state), so the found-set state keeps the
-    goals found by the moves this policy chose since the env's last reset."""
+TIE_STREAM = 7  # the SplitMix64 stream of the random tie-breaks (`seed_state(seed, stream)`)
+
+
+def check_ties(ties: str) -> str:
+    if ties not in TIES:
+        raise ConfigError(f"ties {ties!r}: allowed are {', '.join(TIES)} (first: the lowest "
+                          "action index among equal values; random: one of them at random, "
+                          "from a fixed seed)")
+    return ties
+
+
+def greedy_policy(agent: TabularAgent, env: SurveyEnv, ties: str = "first", tie_seed: int = 0
+                  ) -> Callable[[np.ndarray, dict], int]:
+    """The agent's greedy choice among the valid actions (ties as `greedy_choice` breaks
+    them), as a policy of the env's observation: `greedy_choice` read from the env's episode
+    state, a new one each episode (a reset makes a new state), so the found-set state keeps
+    the goals found by the moves this policy chose since the env's last reset."""
     current: list = [None, None]  # the episode's state, its greedy choice
 
     def choose(obs: np.ndarray, info: dict) -> int | None:
         if current[0] is not env.state:
-            current[:] = [env.state, greedy_choice(agent, env.tables)]
+            current[:] = [env.state, greedy_choice(agent, env.tables, ties, tie_seed)]
         return current[1](env.state)
 
     return choose
 
 
-def greedy_choice(agent: TabularAgent, tables: WorldTables
-                  ) -> Callable[[EpisodeState], int | None]:
-    """The agent's greedy choice among the valid actions of the episode state (ties to the
-    lowest index; None where no action is valid), for `world.rollout.fly` on `tables`, one
-    flight from its start. The found-set state keeps the goals found by the moves this
-    policy chose since the flight began (`WorldTables.found_bits`)."""
+def greedy_choice(agent: TabularAgent, tables: WorldTables, ties: str = "first",
+                  tie_seed: int = 0) -> Callable[[EpisodeState], int | None]:
+    """The agent's greedy choice among the valid actions of the episode state (None where no
+    action is valid), for `world.rollout.fly` on `tables`, one flight from its start.
+    `ties`: "first" (default) takes the lowest index among equal values, so `plan` and `fly`
+    repeat one flight; "random" one of them uniformly, drawn from a SplitMix64 generator
+    seeded by `tie_seed` (a draw only where there is a tie: the same seed, the same flight).
+    The found-set state keeps the goals found by the moves this policy chose since the
+    flight began (`WorldTables.found_bits`)."""
+    check_ties(ties)
     found_bits = tables.found_bits if agent.n_found > 1 else None
     wind = tables.wind_index
     n_actions = tables.next_cell.shape[1]
     flown = [0, -1, -1]  # found set, last cell, last action
+    rng = SplitMix64(seed_state(tie_seed, TIE_STREAM)) if ties == "random" else None
 
     def choose(state: EpisodeState) -> int | None:
         cell = state.cell
@@ -82,7 +100,15 @@ def greedy_choice(agent: TabularAgent, tables: WorldTables
             return None
         if found_bits is not None and flown[1] >= 0:
             flown[0] |= int(found_bits[flown[1], flown[2]])
-        a = agent.greedy_action(agent.state(cell, wind, state.battery, flown[0]), mask)
+        s = agent.state(cell, wind, state.battery, flown[0])
+        if rng is None:
+            a = agent.greedy_action(s, mask)
+        else:
+            v = agent.values(s)
+            valid = [x for x in range(n_actions) if mask[x]]
+            best = max(v[x] for x in valid)
+            tied = [x for x in valid if v[x] == best]
+            a = tied[0] if len(tied) == 1 else tied[rng.index(len(tied))]
         flown[1:] = [cell, a]
         return a
 
@@ -90,19 +116,24 @@ def greedy_choice(agent: TabularAgent, tables: WorldTables
 
 
 def evaluate(agent: TabularAgent, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
-             live: bool = True, model: SurveyModel | None = None) -> Rollout:
+             live: bool = True, model: SurveyModel | None = None, *, ties: str = "first",
+             tie_seed: int = 0) -> Rollout:
     """Greedy rollout of `agent` at `wind_level` on goal layout `layout`; `live` renders and
     detects every frame (no perception cache). A steady wind is flown on the world model's
     tables (`world.rollout.fly`, the env's own step without the Gymnasium wrapping: the same
     flight, tested); gusts through the env, which draws the episode's gust field. `model`
-    may share a `SurveyModel` of `cfg` (and its memoised tables) with other flights."""
+    may share a `SurveyModel` of `cfg` (and its memoised tables) with other flights.
+    `ties`, `tie_seed`: how equal action values are broken (`greedy_choice`; default the
+    lowest index, as `plan` and `fly` fly it)."""
     check_agent_fits(agent, cfg)
+    check_ties(ties)
     if cfg.wind.kind == "gusts":
         env = SurveyEnv(config=cfg, perception_cache=not live)
-        return rollout(env, greedy_policy(agent, env), wind_level, layout, policy="rl")
+        return rollout(env, greedy_policy(agent, env, ties, tie_seed), wind_level, layout,
+                       policy="rl")
     model = SurveyModel(cfg) if model is None else model
     tables = model.tables(float(wind_level), int(layout), live=live)
-    return fly(tables, greedy_choice(agent, tables), policy="rl")
+    return fly(tables, greedy_choice(agent, tables, ties, tie_seed), policy="rl")
 
 
 Policy = Callable[[np.ndarray, dict], int | None]

@@ -74,7 +74,7 @@ class TrainSettings(BaseModel):
                           "grid (above any return: optimistic, exploring what it has not tried)")
     state: str = Field("paper", description="the Q-table's state: paper (cell x, y, z and wind, "
                        "the paper's) or found (also the set of goals found so far, a bitmask "
-                       "of 2^n_goals entries; fixed goal layouts of at most 8 goals). found "
+                       "of 2^n_goals entries; one goal layout of at most 8 goals). found "
                        "brings its own defaults for the settings not given: "
                        + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
                                    for k, v in FOUND_DEFAULTS.items()))

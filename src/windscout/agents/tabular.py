@@ -8,9 +8,10 @@ w/Wmax ∈ {−1, −0.5, 0, 0.5, 1}, and the battery bin is 0 unless the agent 
 
 The paper's state [x, y, z, wind] is not Markov in a survey: what a cell is worth depends on
 which goals are already found. `state="found"` adds the set of goals found so far as one more
-axis, [cell, wind, battery bin, found set, action], a bitmask of size 2^n_goals (fixed goal
-layouts of at most 8 goals); goal g is found as `WorldTables.found_bits` defines it. The
-environment's observation is unchanged: the learner keeps the set from the moves it flew.
+axis, [cell, wind, battery bin, found set, action], a bitmask of size 2^n_goals (one goal
+layout of at most 8 goals: fixed, or random and never relocated); goal g is found as
+`WorldTables.found_bits` defines it. The environment's observation is unchanged: the learner
+keeps the set from the moves it flew.
 
 Four learners share one loop; they differ in the bootstrap of the TD target only:
 
@@ -48,6 +49,9 @@ ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
 N_WIND_LEVELS = len(PAPER_WIND_LEVELS)
 STATES = ("paper", "found")
+# How a greedy choice breaks ties between equal action values: the lowest index (the default,
+# `TabularAgent.greedy_action`) or one of them at random (`agents.evaluate.greedy_choice`).
+TIES = ("first", "random")
 MAX_FOUND_GOALS = 8  # 2^8 found sets: the table grows 256-fold
 
 
@@ -63,10 +67,13 @@ def found_sets(cfg: ScenarioConfig, state: str) -> int | None:
     if state == "paper":
         return None
     goals = cfg.goals
-    if goals.layout != "fixed" or goals.n_goals > MAX_FOUND_GOALS:
+    one_layout = goals.layout == "fixed" or goals.relocate_every is None  # never relocated
+    if not one_layout or goals.n_goals > MAX_FOUND_GOALS:
+        moved = "" if one_layout else f" relocated every {goals.relocate_every} episodes"
         raise ConfigError(
-            f"--state found needs a fixed goal layout of at most {MAX_FOUND_GOALS} goals; "
-            f"{cfg.name} has a {goals.layout} layout of {goals.n_goals}; use --state paper")
+            f"--state found needs one goal layout (fixed, or random and never relocated) of "
+            f"at most {MAX_FOUND_GOALS} goals; {cfg.name} has a {goals.layout} layout of "
+            f"{goals.n_goals}{moved}; use --state paper")
     return 2 ** goals.n_goals
 
 

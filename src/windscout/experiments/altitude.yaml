@@ -31,12 +31,20 @@ seeds: 10
 episodes: 1000
 # The analysis reads the training episodes only: no sweeps, and each cell's greedy flight in
 # calm air alone (not at all five winds; it stays in the store for whoever opens it).
+# The paper's setup: the state holds the battery (4 bins of 25 %, as in every experiment:
+# sparse.yaml says why); greedy flights break ties at random (seed = the cell's seed). The
+# state without the battery is the departure pair *-no-battery-state.
 options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, layout_seed_from_seed: true,
-          coverage: false, eval_winds: [0.0]}
+          coverage: false, eval_winds: [0.0], battery_bins: 4, eval_ties: random}
 variants:
   3d: {}
   planar:
     overrides: {world.altitudes_m: [30.0]}
+  3d-no-battery-state:
+    options: {battery_bins: 1}
+  planar-no-battery-state:
+    overrides: {world.altitudes_m: [30.0]}
+    options: {battery_bins: 1}
   3d-visible:
     overrides: {goals.radius_m: [0.5, 1.2]}
     episodes: 3000

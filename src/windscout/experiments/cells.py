@@ -5,12 +5,15 @@ coverage sweep through the real environment (live perception).
 trained agent and every flight as a full rollout record — which the runner saves beside the
 rows (`store.ResultStore`) so that analyses and figures never train or fly again.
 
-Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight; with the
-option `episode_rows: false` the episode rows are left out) or
-"coverage" (the sweep along `coverage_axis`; with the option `coverage_axes` also
-"coverage:<axis>" per further axis, "x", "y" or "best"), with the same metric columns where
-they apply. Paths are JSON lists
-of cell indices. `CellResult.flights` lists the flights in the order of their rows.
+Rows have `record` = "episode" (one per training episode), "eval" (the greedy RL flight,
+ties broken as the option `eval_ties` says; with the option `episode_rows: false` the
+episode rows are left out), "coverage" (the sweep along `coverage_axis`, by default the
+stated sweep `shared.STATED_SWEEP`; with the option `coverage_axes` also "coverage:<axis>" per
+further axis, "x", "y" or "best") or "battery-sweep" (option `battery_sweep`, calm cells
+only: the calm complete sweep flown through the Gymnasium env's own `step` with nothing
+to detect, so only the plan or the battery ends it), with the same metric columns where
+they apply. Paths are JSON lists of cell indices. `CellResult.flights` lists the flights in
+the order of their rows.
 
 A sweep does not depend on the learner: the cells of one layout share it (`sweep_flights`,
 through the results folder's `_shared` cache the runner names in the cell's dict), so the
@@ -31,6 +34,7 @@ from windscout.agents.evaluate import evaluate
 from windscout.agents.tabular import TabularAgent
 from windscout.agents.training import TrainSettings, train
 from windscout.config import ScenarioConfig
+from windscout.experiments.shared import stated_axis
 from windscout.experiments.spec import cell_scenario, train_settings
 from windscout.planners.coverage import coverage_plan
 from windscout.world.model import SurveyModel
@@ -63,6 +67,39 @@ def _flight_row(kind: str, flight: Rollout, charger: int, episodes: int) -> dict
 
 SHARED_KEY = "shared_folder"  # in the dict a runner hands a cell, beside `Cell.as_dict()`
 
+def sweep_axis(cfg: ScenarioConfig, axis: str) -> str:
+    """A cell option's sweep axis ("x", "y", "best" or "long-side") as `coverage_plan`
+    takes it."""
+    return stated_axis(cfg) if axis == "long-side" else axis
+
+
+def battery_sweep_flight(cfg: ScenarioConfig, shared: str | None = None) -> Rollout:
+    """The calm complete sweep of the lowest layer along the stated axis, flown through
+    the Gymnasium env's own `step` (`agents.evaluate.rollout`) with the detector unable to
+    see anything (`detector.min_area_px` above the frame's pixels), so only the plan's end
+    (`plan_done`) or the battery ends it: the share of the battery one complete sweep uses.
+    The goals do not matter when nothing is seen: one flight per scenario apart from them
+    (cached in `shared`)."""
+    from windscout.agents.evaluate import rollout
+    from windscout.env import SurveyEnv
+    from windscout.experiments.shared import cached
+
+    blind = cfg.model_copy(update={"detector": cfg.detector.model_copy(update={
+        "min_area_px": cfg.camera.width_px * cfg.camera.height_px + 1})})
+    axis = stated_axis(cfg)
+
+    def compute() -> dict[str, Any]:
+        env = SurveyEnv(config=blind, perception_cache=False)
+        plan = coverage_plan(env.model.tables(0.0, 0, live=True), axis)
+        moves = iter(plan.actions)
+        return rollout(env, lambda obs, info: next(moves, None), 0.0, 0,
+                       policy="coverage").as_dict()
+
+    if shared is None:
+        return Rollout.from_dict(compute())
+    key = blind.model_copy(update={"goals": blind.goals.model_copy(update={"seed": 0})})
+    return Rollout.from_dict(cached(Path(shared), "battery-sweep", key, compute, axis=axis))
+
 
 def sweep_flights(cfg: ScenarioConfig, level: float, layout: int, axes: list[str],
                   shared: str | None = None, model: SurveyModel | None = None
@@ -81,7 +118,7 @@ def sweep_flights(cfg: ScenarioConfig, level: float, layout: int, axes: list[str
     flown: dict[str, Rollout] = {}
     out = {}
     for axis in axes:
-        plan = coverage_plan(tables, axis)
+        plan = coverage_plan(tables, sweep_axis(cfg, axis))
         if plan.axis not in flown:  # "best" resolves to x or y
 
             def compute(plan=plan) -> dict[str, Any]:
@@ -117,17 +154,20 @@ def run_cell(spec: dict[str, Any]) -> CellResult:
         charger = Grid.from_config(cfg.world).index(cfg.world.charger)
     flights = []
     shared = spec.get(SHARED_KEY)
+    ties = options.get("eval_ties", "first")
     for level in levels:
         flights.append(("eval", evaluate(result.agent, cfg, float(level), layout, live=True,
-                                         model=model)))
+                                         model=model, ties=ties, tie_seed=int(spec["seed"]))))
         if options.get("coverage", True):
-            axis = options.get("coverage_axis", "x")
+            axis = sweep_axis(cfg, options.get("coverage_axis", "x"))
             kinds = [("coverage", axis)] + [  # more sweeps: "coverage:<axis>"
                 (f"coverage:{extra}", extra) for extra in options.get("coverage_axes", ())
                 if extra != axis]
             sweeps = sweep_flights(cfg, float(level), layout, [a for _, a in kinds], shared,
                                    model)
             flights += [(kind, sweeps[a]) for kind, a in kinds]
+    if options.get("battery_sweep") and spec["wind"] == 0.0:
+        flights.append(("battery-sweep", battery_sweep_flight(cfg, shared)))
     if options.get("optimum") and shared is not None:
         # the clairvoyant optimum of this layout at each level, solved now by the cell (in
         # parallel with the other cells) into the cache the analyses read (`shared.optimum`)

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.experiments.claims import BY_ID, PAPER, WINDSCOUT, row
 from windscout.experiments.figures import (
     EXTRAS,
     curve,
@@ -30,17 +31,16 @@ from windscout.experiments.figures import (
 from windscout.experiments.figures import paths as paths_figure
 from windscout.experiments.report import Claim, Section
 from windscout.experiments.stats import (
-    DESIGN,
     Interval,
-    approx,
+    Test,
     bootstrap_mean,
     censored_summary,
     ge,
     gt,
     le,
-    lt,
     paired_difference,
     ratio_of_means,
+    spread_difference,
 )
 from windscout.experiments.store import ResultStore
 from windscout.viz import flight_gif
@@ -308,13 +308,35 @@ def _variant(table: pd.DataFrame, name: str) -> pd.DataFrame:
     return rows if len(rows) else table
 
 
+def _ctx(test: Test, digits: int = 1, unit: str = "", **values: Interval | None
+         ) -> dict[str, str]:
+    """A row's context columns: the same statistic under each alternative (keyword: its
+    name, underscores as spaces), with the verdict the row's test would give it."""
+    return {name.replace("_", " "): f"{iv.text(digits, unit)} → {test.verdict(iv)}"
+            for name, iv in values.items() if iv is not None and iv.n}
+
+
+def _present(table: pd.DataFrame, *names: str) -> dict[str, pd.DataFrame]:
+    """The rows of each variant of `names` that the table holds."""
+    return {n: f for n in names if len(f := table[table["variant"] == n])}
+
+
+PLANAR_DEPARTURES = {"per_wind_episodic": "episodic", "preset_layout": "preset-layout",
+                     "no_battery_state": "no-battery-state"}  # context name: variant
+
+
 def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
            out: Path) -> Section:
-    from windscout.experiments.shared import sweep_moves
+    from windscout.experiments.shared import STATED_SWEEP, stated_axis, sweep_moves
 
     sec = Section(exp.title, exp.claim)
-    learning, converged = _variant(table, "constant"), _variant(table, "episodic")
-    winds = _winds(table)[::-1]
+    # the learning curve and the first episodes: constant ε at each wind (the paper's first
+    # phase); the converged path: the paper's two-phase plan over all winds, flown greedily
+    # at each (eval rows carry the wind they flew in `wind_level`)
+    learning, converged = _variant(table, "constant"), _variant(table, "two-phase")
+    others = {k: f for k, f in ((k, table[table["variant"] == v])
+                                for k, v in PLANAR_DEPARTURES.items()) if len(f)}
+    winds = _winds(learning)[::-1]
     high = max(winds)
     shown = [w for w in winds if w in (high, 0.0)] or winds[:1]
     fig, axes = plt.subplots(1, len(shown), figsize=(6 * len(shown), 3.6),
@@ -331,103 +353,156 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     fig.suptitle("Reward per episode, RL against complete coverage (planar-5x5)")
     _publish(sec, fig, out, "planar_rewards", (
         "Paper (rewards_comparison): the sweep's reward is a flat −50 in high wind while RL "
-        "rises within about 10 episodes. Ours: the same panels, mean over seeds with a 95 % "
-        "band (none below 3 seeds)."))
+        "rises within about 10 episodes. Ours: the same panels (constant ε at each wind), "
+        "mean over the layouts with a 95 % band (none below 3)."))
+    sec.text += (f"The sweep every row compares with is the stated sweep: {STATED_SWEEP}; "
+                 "the sweeps along x, y and the cheaper axis (best) are in the rows' context "
+                 "where they differ. Layouts: seed n flies its own random layout of 4 balls "
+                 "on cell centres, so every interval is over layouts.")
 
     cfg = _scenario(store, learning)
-    sweep = sweep_moves(store, cfg)
-    sec.claims.append(Claim(
-        "4.1-sweep-moves", "4.1", "complete coverage of the 5×5 grid takes 29 steps", "29",
-        Interval.point(sweep["moves"]), approx(29, 1.1), "moves", digits=0,
+    sweep = sweep_moves(store, cfg, stated_axis(cfg))
+    sec.claims.append(row(
+        "4.1:sweep-29-steps", "4.1-sweep-moves", "complete coverage of the 5×5 grid takes 29 "
+        "steps", Interval.point(sweep["moves"]), unit="moves", digits=0,
         detail=f"the planned sweep through all {sweep['cells']} cell centres",
-        note="a count: tolerance ×/÷ 1.1; a sweep of 25 cell centres from a corner needs "
+        note=f"a count, ×/÷ 1.5 as every count; a sweep of 25 cell centres from a corner needs "
              f"{sweep['cells'] - 1} moves, so 29 must count something else (turns?)"))
     cov = _flights(learning, "coverage", wind=high)
     rewards = cfg.reward
-    # the paper's reward without step costs: C_r per detection plus the ending's reward
-    paper_reward = cov["detected"] * rewards.detection + cov["termination"].map(
-        lambda end: Termination[end].reward(rewards))
-    sec.claims.append(Claim(
-        "4.1-sweep-reward", "4.1", "in high wind the sweep's reward is about −50",
-        "≈ −50", estimate(per_unit(cov, paper_reward)), approx(-50), "",
+
+    def paper_reward(f: pd.DataFrame) -> pd.Series:
+        # the paper's reward without step costs: C_r per detection plus the ending's reward
+        return f["detected"] * rewards.detection + f["termination"].map(
+            lambda end: Termination[end].reward(rewards))
+
+    sweeps = _sweeps(learning)
+    axis_ctx = {kind: _flights(learning, kind, wind=high) for kind, _ in sweeps[1:]}
+    c = BY_ID["4.1:sweep-reward-50"]
+    sec.claims.append(row(
+        c.id, "4.1-sweep-reward", "in high wind the sweep's reward is about −50",
+        estimate(per_unit(cov, paper_reward(cov))),
         detail=f"{(cov['termination'] == Termination.battery_empty.name).mean():.0%} of sweeps "
                "end on an empty battery",
+        context=_ctx(c.test, **{f"sweep {AXIS_NAMES[k]}": estimate(per_unit(f, paper_reward(f)))
+                                for k, f in axis_ctx.items()}),
         note="ours counts step costs in the return; this row is C_r·detections + the "
              "ending's reward, as the paper's −50"))
-    sec.claims.append(Claim(
-        "4.1-sweep-first-ball", "4.1", "in high wind the sweep runs out of battery just "
-        "after the first ball", "1 ball", estimate(per_unit(cov, cov["detected"].astype(float)),
-                                                   bounds=(0, float(cov["goals"].max()))),
-        approx(1), "balls"))
+    c = BY_ID["4.1:sweep-first-ball"]
+
+    def balls(f: pd.DataFrame) -> Interval:
+        return estimate(per_unit(f, f["detected"].astype(float)),
+                        bounds=(0, float(f["goals"].max())))
+
+    sec.claims.append(row(
+        c.id, "4.1-sweep-first-ball", "in high wind the sweep runs out of battery just after "
+        "the first ball", balls(cov), unit="balls",
+        context=_ctx(c.test, **{f"sweep {AXIS_NAMES[k]}": balls(f) for k, f in axis_ctx.items()})))
+    c = BY_ID["4.1:sweep-depletion"]
+
+    def empty(f: pd.DataFrame) -> Interval:
+        return estimate(per_unit(f, (f["termination"] == Termination.battery_empty.name
+                                     ).astype(float)), bounds=(0, 1))
+
+    sec.claims.append(row(
+        c.id, "4.1-sweep-depleted", f"at the highest wind (w/Wmax {high:+g}) the complete "
+        "coverage sweep empties the battery", empty(cov), unit="share of sweeps", digits=2,
+        context=_ctx(c.test, 2, **{f"sweep {AXIS_NAMES[k]}": empty(f)
+                                   for k, f in axis_ctx.items()})))
     first = first_all_found(_episodes(learning, wind=high))
     cens = censored_summary(first["episodes"], first["censored"],
                             float(_episodes(learning)["episode"].max() + 1))
-    sec.claims.append(Claim(
-        "4.1-ten-episodes", "4.1", "the RL planner finds all balls within about 10 episodes "
-        f"(w/Wmax {high:+g}, constant ε)", "≈ 10", cens.interval, approx(10), "episodes",
+    sec.claims.append(row(
+        "4.1:ten-episodes", "4.1-ten-episodes", "the RL planner finds all balls within about "
+        f"10 episodes (w/Wmax {high:+g}, constant ε)", cens.interval, unit="episodes",
         digits=1, censored=cens, detail="first training episode that finds all"))
     ev = _flights(converged, "eval")
-    sec.claims.append(Claim(
-        "4.1-all-winds", "4.1", "the learned greedy path finds all 4 balls at every wind",
-        "all", estimate(per_unit(ev, found_all(ev)), bounds=(0, 1)), ge(1.0), "share",
-        digits=2, detail=f"greedy flights at {len(winds)} winds "
-                         f"({', '.join(f'{w:+g}' for w in sorted(winds))})"))
+
+    def all_winds(f: pd.DataFrame) -> Interval:
+        e = _flights(f, "eval")
+        return estimate(per_unit(e, found_all(e)), bounds=(0, 1))
+
+    sec.claims.append(row(
+        "4.1:ten-episodes", "4.1-all-winds", "the learned greedy path finds all 4 balls at "
+        "every wind", all_winds(converged), test=ge(1.0), threshold_from=WINDSCOUT,
+        paper="all", unit="share", digits=2,
+        detail=f"greedy flights at {len(winds)} winds "
+               f"({', '.join(f'{w:+g}' for w in sorted(winds))})",
+        context=_ctx(ge(1.0), 2, **{k: all_winds(f) for k, f in others.items()}),
+        note="\"at every wind\" is windscout's reading"))
 
     gaps = with_gap(store, ev)
-    sec.claims.append(Claim(
-        "4.1-optimal", "4.1", "the RL planner's path converges toward the optimum "
-        "(its energy within 5 % of the clairvoyant optimum's)", "optimal",
-        estimate(gaps["gap_pct"], bounds=(0, math.inf), cluster=gaps["seed"]), le(5.0),
-        "% above optimum",
+    other_gaps = {k: with_gap(store, _flights(f, "eval")) for k, f in others.items()}
+
+    def mean_gap(g: pd.DataFrame) -> Interval:
+        return estimate(g["gap_pct"], bounds=(0, math.inf), cluster=g["seed"])
+
+    found_v = table[table["variant"] == "found"]
+    found_gaps = with_gap(store, _flights(found_v, "eval")) if len(found_v) else None
+    c = BY_ID["4.1:toward-optimality"]
+    sec.claims.append(row(
+        c.id, "4.1-optimal", "the RL planner's path converges toward the optimum (its energy "
+        "within 5 % of the clairvoyant optimum's)", mean_gap(gaps), unit="% above optimum",
         detail=f"{gaps['gap_pct'].notna().mean():.0%} of greedy flights find all "
                "(the gap counts those only)",
+        context=_ctx(c.test, **{k: mean_gap(g) for k, g in other_gaps.items()},
+                     found_state=None if found_gaps is None else mean_gap(found_gaps)),
         note="optimum: planners.optimum.solve_optimum with known goals; gap as "
              "planners.optimum.gap_pct"))
-    calm = gaps[np.isclose(gaps["wind_level"], 0.0)]
-    if len(calm):
-        extra = per_unit(calm, calm["steps"] - calm["opt_steps"])
-        sec.claims.append(Claim(
-            "4.1-calm-steps", "4.1", "in calm air the step costs do not force the agent to "
-            "minimise its steps", "more steps than needed", estimate(extra), gt(0),
-            "moves more than the optimum", note="greedy moves − the least-energy plan's moves, "
-            "per seed, w/Wmax 0"))
+
+    def calm_extra(g: pd.DataFrame) -> Interval | None:
+        calm = g[np.isclose(g["wind_level"], 0.0)]
+        return estimate(per_unit(calm, calm["steps"] - calm["opt_steps"])) if len(calm) else None
+
+    c = BY_ID["4.1:calm-extra-steps"]
+    if calm_extra(gaps) is not None:
+        sec.claims.append(row(
+            c.id, "4.1-calm-steps", "in calm air the step costs do not force the agent to "
+            "minimise its steps", calm_extra(gaps), unit="moves more than the optimum",
+            context=_ctx(c.test, **{k: calm_extra(g) for k, g in other_gaps.items()}),
+            note="greedy moves − the least-energy plan's moves, per layout, w/Wmax 0"))
     low_cr = table[table["variant"] == "low-cr"]
     if len(low_cr):
-        base = _flights(converged, "eval", wind=0.0)
-        low = _flights(low_cr, "eval", wind=0.0)
+        base = _flights(converged, "eval", wind_level=0.0)
+        low = _flights(low_cr, "eval", wind_level=0.0)
         a, b = paired(base, base["steps"].astype(float), low, low["steps"].astype(float))
         c_r = _scenario(store, low).reward.detection
-        sec.claims.append(Claim(
-            "4.1-lower-cr", "4.1", f"reducing C_r (here {rewards.detection:g} → {c_r:g}) "
-            "makes the calm-air path shorter", "fewer steps", paired_difference(a, b), gt(0),
-            "moves saved", note="paired by seed: greedy moves at C_r as preset − at the "
-            "reduced C_r, w/Wmax 0"))
-    # the paper's episodic ε against a constant ε: episodes to converge, same length
-    n_first = int(min(_episodes(learning)["episode"].max(),
-                      _episodes(converged)["episode"].max())) + 1
-    crit = {"window": 10, "share": 0.8}
-    c_const = converged_at(_episodes(learning, wind=high), limit=n_first, **crit)
-    c_epi = converged_at(_episodes(converged, wind=high), limit=n_first, **crit)
-    both = c_const.merge(c_epi, on=["algo", "seed"], suffixes=("_c", "_e"))
-    any_cens = bool(both["censored_c"].any() or both["censored_e"].any())
-    diff = paired_difference(both["episodes_c"], both["episodes_e"])
-    sec.claims.append(Claim(
-        "4.1-episodic-eps", "4.1", "the episodic ε converges faster than a constant ε "
-        f"(w/Wmax {high:+g})", "episodic faster", diff, gt(0), "episodes saved",
-        censored=censored_summary(both["episodes_e"], both["censored_e"] | both["censored_c"],
-                                  n_first) if any_cens else None,
-        note=CONVERGED.format(**crit) + f"; first {n_first} episodes of each arm; "
-             "paired by seed: constant − episodic"))
+        sec.claims.append(row(
+            "4.1:lower-cr", "4.1-lower-cr", f"reducing C_r (here {rewards.detection:g} → "
+            f"{c_r:g}) makes the calm-air path shorter", paired_difference(a, b),
+            unit="moves saved", note="paired by layout: greedy moves at C_r as preset − at "
+            "the reduced C_r, w/Wmax 0, both two-phase"))
+    # the paper's episodic ε against a constant ε: episodes to converge, at the same wind
+    # over the same number of episodes (both arms train as long), each over its whole run
+    episodic = table[table["variant"] == "episodic"]
+    if len(episodic):
+        n_first = int(min(_episodes(learning)["episode"].max(),
+                          _episodes(episodic)["episode"].max())) + 1
+        crit = {"window": 10, "share": 0.8}
+        c_const = converged_at(_episodes(learning, wind=high), limit=n_first, **crit)
+        c_epi = converged_at(_episodes(episodic, wind=high), limit=n_first, **crit)
+        both = c_const.merge(c_epi, on=["algo", "seed"], suffixes=("_c", "_e"))
+        any_cens = bool(both["censored_c"].any() or both["censored_e"].any())
+        sec.claims.append(row(
+            "4.2:episodic-faster", "4.1-episodic-eps", "the episodic ε converges faster than "
+            f"a constant ε (w/Wmax {high:+g})", paired_difference(both["episodes_c"],
+                                                                 both["episodes_e"]),
+            section="4.1", unit="episodes saved",
+            censored=censored_summary(both["episodes_e"], both["censored_e"]
+                                      | both["censored_c"], n_first) if any_cens else None,
+            detail=f"constant {c_const['episodes'].mean():.0f}, episodic "
+                   f"{c_epi['episodes'].mean():.0f} episodes (mean, censored at {n_first})",
+            note=CONVERGED.format(**crit) + f"; both arms {n_first} episodes at this wind, the "
+                 "episodic ε decaying over them (eq:episodic); paired by layout: constant − "
+                 "episodic"))
 
-    found = table[table["variant"] == "found"]
-    _optimality_per_wind(sec, store, {"paper": gaps, "found": with_gap(
-        store, _flights(found, "eval")) if len(found) else None}, winds)
+    _optimality_per_wind(sec, store, {"paper": gaps, "found": found_gaps}, winds)
 
     cfg = _scenario(store, converged)
     panels = []
     for w in shown:
-        rl = _flights(converged, "eval", wind=w).iloc[0]
-        sw = _flights(converged, "coverage", wind=w).iloc[0]
+        rl = _flights(converged, "eval", wind_level=w).iloc[0]
+        sw = _flights(learning, "coverage", wind=w, seed=rl["seed"]).iloc[0]
         panels.append({"cfg": cfg, "wind": w, "layout": int(rl["layout"]),
                        "title": f"w/Wmax {w:+g}: RL {rl['steps']} moves, {rl['energy']:.0f} %\n"
                                 f"sweep {sw['steps']} moves, {sw['energy']:.0f} %",
@@ -437,13 +512,13 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                    "The RL planner's path against the complete-coverage sweep", (
                        "Paper (OptimumvsNaive): the RL path against the complete-coverage "
                        "sweep, wind along x (left) and none (right). Ours: the saved greedy "
-                       "and sweep flights of the first seed, arrows give the direction of "
-                       "flight."))
+                       "flight (two-phase) and the stated sweep of the first layout, arrows "
+                       "give the direction of flight."))
     rows = []
     for w in sorted(winds):
-        for rec in ("eval", "coverage"):
-            f = _flights(converged, rec, wind=w)
-            rows.append([f"{w:+g}", "RL" if rec == "eval" else "coverage",
+        for rec, f in (("RL", _flights(converged, "eval", wind_level=w)),
+                       ("coverage", _flights(learning, "coverage", wind=w))):
+            rows.append([f"{w:+g}", rec,
                          estimate(per_unit(f, f["detected"].astype(float))).text(1),
                          estimate(per_unit(f, f["energy"])).text(1),
                          estimate(per_unit(f, f["steps"].astype(float))).text(1),
@@ -452,8 +527,8 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                                  "flight time s"], rows))
     sec.figures += _heatmaps(exp, converged, store, out, "planar")
     sec.captions["planar_policy"] = (
-        "The paper shows no Q-table. Ours: max Q and the greedy action per cell and wind of "
-        "the saved agents of one seed (the episodic arm), one agent per wind it trained at.")
+        "The paper shows no Q-table. Ours: max Q (over the battery bins) and the greedy action "
+        "per cell and wind of the saved agent of the first layout (two-phase, all winds).")
     sec.figures += _camera_and_gif(exp, converged, store, out, high)
     sec.captions["planar_camera"] = (
         "Paper (Simulation): the Unreal Engine view with the detections on the image stream. "
@@ -461,11 +536,11 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         "detector's boxes.")
     sec.captions["planar_flight"] = (
         "Paper (Simulation, its demo video): a flight in the simulator. Ours: the greedy "
-        "flight of the first seed at the highest wind, map and camera, one frame a move.")
+        "flight of the first layout at the highest wind, map and camera, one frame a move.")
     return sec
 
 
-GAP_TOLERANCE_PCT = 5.0  # "optimal": within 5 % of the certified optimum's energy
+GAP_TOLERANCE_PCT = BY_ID["4.1:toward-optimality"].test.value  # "optimal": within 5 %
 STATE_WORDS = {"paper": "the paper's state", "found": "found-set state, --state found"}
 
 
@@ -490,33 +565,32 @@ def _optimality_per_wind(sec: Section, store: ResultStore, gaps: dict[str, pd.Da
     for w in sorted(winds):
         first = next(iter(states.values()))
         o = first[np.isclose(first["wind_level"], w)]
-        row = [f"{w:+g}", estimate(per_unit(o, o["opt_energy"])).text(1),
+        line = [f"{w:+g}", estimate(per_unit(o, o["opt_energy"])).text(1),
                estimate(per_unit(o, o["opt_steps"].astype(float))).text(0)]
         for state, frame in states.items():
             g = frame[np.isclose(frame["wind_level"], w)]
             if not len(g):
-                row += ["n/a"] * 4
+                line += ["n/a"] * 4
                 continue
             ok = g["gap_pct"].notna()
             gap = estimate(per_unit(g, gap_bound(g)), bounds=(0, math.inf))
-            row += [estimate(per_unit(g, g["energy"])).text(1), gap.text(1),
+            line += [estimate(per_unit(g, g["energy"])).text(1), gap.text(1),
                     estimate(per_unit(g, g["steps"].astype(float))).text(1),
                     f"{int(ok.sum())}/{len(g)}"]
             proven = bool(g["opt_proven"].astype(bool).all())
-            sec.claims.append(Claim(
-                f"4.1-optimal-{state}-w{w:g}", "4.1", f"the RL planner's path is optimal at "
-                f"w/Wmax {w:+g} ({STATE_WORDS[state]}): its energy within "
-                f"{GAP_TOLERANCE_PCT:g} % of the optimum's", "optimal", gap, le(GAP_TOLERANCE_PCT),
-                "% above optimum",
+            sec.claims.append(row(
+                "4.1:toward-optimality", f"4.1-optimal-{state}-w{w:g}", f"the RL planner's path "
+                f"is optimal at w/Wmax {w:+g} ({STATE_WORDS[state]}): its energy within "
+                f"{GAP_TOLERANCE_PCT:g} % of the optimum's", gap, unit="% above optimum",
                 detail=f"{int(ok.sum())} of {len(g)} greedy plans find every goal"
                        + ("" if ok.all() else " (the others count at the energy they spent "
                                               "above the optimum's: a lower bound)")
                        + ("" if proven else "; optimum not proven"),
-                note="gap to planners.optimum (known goals) per seed; " + (
-                    "Q-table state: cell and wind" if state == "paper" else
+                note="gap to planners.optimum (known goals) per layout; " + (
+                    "Q-table state: cell, wind and battery (two-phase)" if state == "paper" else
                     "planar.yaml's variant found: the state also holds the set of goals "
                     "found, so a greedy plan can pass a cell twice")))
-        rows.append(row)
+        rows.append(line)
     sec.tables.append("Optimality gap of the learned greedy plans (energy % of a battery; gap "
                       "% above the certified optimum, a lower bound where a plan missed a "
                       "goal), per learner state:\n\n" + _md_table(header, rows))
@@ -534,16 +608,16 @@ def _camera_and_gif(exp: ExperimentConfig, table: pd.DataFrame, store: ResultSto
     files = [*figure_files(out / "planar_camera"), *gif]
     if reusable(*files):
         return files
-    rows = _flights(table, "eval", wind=wind, algo=exp.algorithms[0])
-    row = rows.sort_values("seed", kind="stable").iloc[0]
-    cfg = store.scenario(str(row["cell_id"]))
+    rows = _flights(table, "eval", wind_level=wind, algo=exp.algorithms[0])
+    first = rows.sort_values("seed", kind="stable").iloc[0]
+    cfg = store.scenario(str(first["cell_id"]))
     env = SurveyEnv(config=cfg)
     env.reset(seed=0, options={"wind": wind})
     x, y = env.perception.balls.positions_m[0]
     cell = (int(x // cfg.world.cell_m[0]), int(y // cfg.world.cell_m[1]), 0)
     figures = save(camera_figure(env, cell), out / "planar_camera")
     if gif:
-        figures.append(flight_gif(cfg, store.flight(row), gif[0]))
+        figures.append(flight_gif(cfg, store.flight(first), gif[0]))
     return figures
 
 
@@ -577,23 +651,48 @@ def _heatmaps(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore, ou
 # -- §4.2 -----------------------------------------------------------------------------------
 
 
+def last_successes(episodes: pd.DataFrame) -> pd.DataFrame:
+    """The paper's §4.2 averages (grid_prior: "after termination by successfully completing
+    the task", "for the last 10% of overall episodes"): the training episodes of the last
+    10 % of each run that found every goal."""
+    late = episodes[episodes["episode"] >= episodes["episode"].max() * 0.9]
+    return late[found_all(late) == 1]
+
+
+def goal_on_first_battery(flight, goal_xy: np.ndarray, radius_m: float) -> bool:
+    """Whether `flight` (a `Rollout`) labelled the goal at `goal_xy` on its first battery:
+    its labels are in the order found, and the first `detected_one_battery` of them were
+    found before the first recharge (or the flight's end)."""
+    labels = np.asarray(flight.labels_m, float).reshape(-1, 2)
+    near = np.flatnonzero(np.hypot(*(labels - goal_xy).T) <= radius_m)
+    return bool(len(near)) and int(near[0]) < flight.detected_one_battery
+
+
 def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
            out: Path) -> Section:
+    from windscout.world.goals import goal_layout
+
     sec = Section(exp.title, exp.claim)
     view = Rows(table)  # millions of episode rows (the moved charger trains long): not copied
     default, moved = view.where(variant="default"), view.where(variant="charger-moved")
+    preset = view.where(variant="preset-world")
     winds = _winds(default)
     algos = [a for a in exp.algorithms if a in _values(default, "algo")]
+    cfg = _scenario(store, default)
+    sec.text += (f"The world ({cfg.world.size_cells[0]} × {cfg.world.size_cells[1]} cells, start "
+                 f"{list(cfg.world.start[:2])}, goals {[list(c) for c in cfg.goals.cells]}, "
+                 f"charger {list(cfg.world.charger[:2])}; moved: (20, 0)) is derived in "
+                 "sparse.yaml from what §4.2's text fixes; its figure is not in the text. The "
+                 "preset's 10 × 8 world is the context column \"preset world\".")
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
     width = 0.8 / max(1, len(algos))
     rows = []
     for n, algo in enumerate(algos):
         means, errs, emeans, eerrs = [], [], [], []
         for w in winds:
-            ep = _episodes(default, algo=algo, wind=w)
-            last = ep[ep["episode"] >= ep["episode"].max() * 0.9]
-            r = estimate(last.groupby("seed")["return"].mean())
-            e = estimate(last.groupby("seed")["energy"].mean(), bounds=(0, math.inf))
+            done = last_successes(_episodes(default, algo=algo, wind=w))
+            r = estimate(done.groupby("seed")["return"].mean())
+            e = estimate(done.groupby("seed")["energy"].mean(), bounds=(0, math.inf))
             means.append(r.mean)
             errs.append(_err(r))
             emeans.append(e.mean)
@@ -606,62 +705,138 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         axes[0].bar(x, means, width, yerr=np.array(errs).T, label=ALGO_NAMES[algo], capsize=3)
         axes[1].bar(x, emeans, width, yerr=np.array(eerrs).T, label=ALGO_NAMES[algo],
                     capsize=3)
-    for ax, label in zip(axes, ("A) average reward, last 10 % of episodes",
-                                "B) average energy (battery %), last 10 %")):
+    for ax, label in zip(axes, ("A) average reward, last 10 %, task completed",
+                                "B) average energy (battery %), last 10 %, task completed")):
         ax.set_xticks(np.arange(len(winds)), [f"{w:+g}" for w in winds])
         ax.set_xlabel("w/Wmax")
         ax.set_title(label, fontsize=10)
         ax.legend(fontsize=8)
     _publish(sec, fig, out, "sparse_rewards_energy", (
-        "Paper (grid_prior): reward and energy of Q-learning and SARSA per wind, last 10 % of "
-        "episodes. Ours: the same, 95 % bootstrap intervals over seeds (none below 3)."))
-    sec.tables.append(_md_table(["algorithm", "w/Wmax", "reward (last 10 %)", "energy %",
-                                 "greedy finds both", "greedy visits charger",
-                                 "greedy energy %"], rows))
+        "Paper (grid_prior): reward and energy of Q-learning and SARSA per wind after "
+        "completing the task, last 10 % of episodes. Ours: the same (the training episodes of "
+        "the last 10 % that find both goals), 95 % bootstrap intervals over seeds (none below "
+        "3; a wind where no late episode completes the task has no bar)."))
+    sec.tables.append(_md_table(["algorithm", "w/Wmax", "reward (last 10 %, completed)",
+                                 "energy % (last 10 %, completed)", "greedy finds both",
+                                 "greedy visits charger", "greedy energy %"], rows))
 
     wmax = max(winds)
-    ev = _flights(default, "eval", wind=wmax)
-    done = ev[found_all(ev) == 1]
     unit = ("algo", "seed")
-    sec.claims.append(Claim(
-        "4.2-wmax-charger", "4.2", "at Wmax every path that finds both goals visits the "
-        "charger", "all", estimate(per_unit(done, done["visited_charger"], unit), bounds=(0, 1)),
-        ge(1.0), "share", digits=2,
-        detail=f"{len(done)} of {len(ev)} greedy flights (both algorithms) find both"))
-    all_ev = _flights(default, "eval")
-    first = (all_ev["detected_one_battery"] >= 1).astype(float)
-    sec.claims.append(Claim(
-        "4.2-goal1-one-battery", "4.2", "goal 1 is reached on a single battery by both "
-        "algorithms (every wind)", "both", estimate(per_unit(all_ev, first, unit),
-                                                     bounds=(0, 1)), ge(1.0), "share", digits=2,
-        note="share of greedy flights with a goal found before the first recharge or the "
-             "end of the battery"))
+
+    def via_charger(frame) -> Interval:
+        e = _flights(frame, "eval", wind=wmax)
+        done = e[found_all(e) == 1]
+        return estimate(per_unit(done, done["visited_charger"], unit), bounds=(0, 1))
+
+    ev = _flights(default, "eval", wind=wmax)
+    c = BY_ID["4.2:wmax-needs-charger"]
+    sec.claims.append(row(
+        c.id, "4.2-wmax-charger", "at Wmax every path that finds both goals visits the "
+        "charger", via_charger(default), unit="share", digits=2,
+        detail=f"{int(found_all(ev).sum())} of {len(ev)} greedy flights (both algorithms) find "
+               "both", context=_ctx(c.test, 2, preset_world=via_charger(preset)
+                                    if len(preset) else None)))
+
+    def goal1(frame) -> Interval:
+        e = _flights(frame, "eval")
+        f_cfg = _scenario(store, e)
+        goal = goal_layout(f_cfg, 0).positions_m[0]
+        hit = pd.Series([float(goal_on_first_battery(store.flight(r), goal,
+                                                     f_cfg.detector.match_radius_m))
+                         for _, r in e.iterrows()], index=e.index)
+        return estimate(per_unit(e, hit, unit), bounds=(0, 1))
+
+    c = BY_ID["4.2:goal1-one-battery"]
+    sec.claims.append(row(
+        c.id, "4.2-goal1-one-battery", "goal 1 is reached on a single battery by both "
+        "algorithms (every wind)", goal1(default), unit="share", digits=2,
+        context=_ctx(c.test, 2, preset_world=goal1(preset) if len(preset) else None),
+        note="share of greedy flights that label goal 1 (the nearer goal) before their first "
+             "recharge or the end of their battery; units: (algorithm, seed), every wind"))
+
+    def drain(frame, algo: str) -> Interval | None:
+        ep = _episodes(frame, algo=algo)
+        late = ep[ep["episode"] >= ep["episode"].max() * 0.9]
+        per_move = late["energy"] / late["steps"].clip(lower=1)
+        head = late["wind"] > 0
+        calm = np.isclose(late["wind"], 0.0)
+        if not head.any() or not calm.any():
+            return None
+        a, b = paired(late[head], per_move[head], late[calm], per_move[calm])
+        return ratio_of_means(a, b)
+
+    c = BY_ID["4.2:headwind-drain"]
+    for algo in algos:
+        sec.claims.append(row(
+            c.id, "4.2-headwind-drain" + ("" if algo == algos[0] else f"-{algo}"),
+            f"{ALGO_NAMES[algo]}: the headwinds (W_max/2, W_max) drain the battery faster per "
+            "move than calm air", drain(default, algo), unit="× the calm battery % per move",
+            digits=2, context=_ctx(c.test, 2, preset_world=drain(preset, algo)
+                                   if len(preset) else None),
+            note="battery % per move of the training episodes of the last 10 %, at w/Wmax "
+                 "+0.5 and +1 (mean of both, per seed) over w/Wmax 0, paired by seed"))
     if 0.5 in winds and {"q", "sarsa"} <= set(algos):
-        q = _flights(default, "eval", algo="q", wind=0.5)
-        sa = _flights(default, "eval", algo="sarsa", wind=0.5)
-        sec.claims.append(Claim(
-            "4.2-sarsa-charger", "4.2", "at Wmax/2 SARSA's path visits the charger",
-            "SARSA yes", estimate(per_unit(sa, sa["visited_charger"]), bounds=(0, 1)), gt(0.5),
-            "share of seeds", digits=2))
-        sec.claims.append(Claim(
-            "4.2-q-no-charger", "4.2", "at Wmax/2 Q-learning's path reaches goal 2 without "
-            "recharging", "Q no", estimate(per_unit(q, q["visited_charger"]), bounds=(0, 1)),
-            lt(0.5), "share visiting the charger", digits=2))
-        a, b = paired(q, q["energy"], sa, sa["energy"])
-        sec.claims.append(Claim(
-            "4.2-sarsa-cheaper", "4.2", "at Wmax/2 SARSA's path has the lower overall cost",
-            "SARSA lower", paired_difference(a, b), gt(0), "% battery (Q − SARSA)",
-            detail=f"Q {np.mean(a):.1f} %, SARSA {np.mean(b):.1f} %" if len(a) else "",
-            note="greedy flights' energy, paired by seed"))
+        def at_half(frame, algo: str) -> pd.DataFrame:
+            return _flights(frame, "eval", algo=algo, wind=0.5)
+
+        def share_charger(frame, algo: str) -> Interval:
+            f = at_half(frame, algo)
+            return estimate(per_unit(f, f["visited_charger"]), bounds=(0, 1))
+
+        c = BY_ID["4.2:sarsa-charger"]
+        sec.claims.append(row(
+            c.id, "4.2-sarsa-charger", "at Wmax/2 SARSA's path visits the charger",
+            share_charger(default, "sarsa"), unit="share of seeds", digits=2,
+            context=_ctx(c.test, 2, preset_world=share_charger(preset, "sarsa")
+                         if len(preset) else None)))
+        c = BY_ID["4.2:q-no-charger"]
+        sec.claims.append(row(
+            c.id, "4.2-q-no-charger", "at Wmax/2 Q-learning's path reaches goal 2 without "
+            "recharging", share_charger(default, "q"), unit="share visiting the charger",
+            digits=2, context=_ctx(c.test, 2, preset_world=share_charger(preset, "q")
+                                   if len(preset) else None)))
+
+        def late_diff(frame, column: str) -> tuple[Interval, str]:
+            q = last_successes(_episodes(frame, algo="q", wind=0.5))
+            sa = last_successes(_episodes(frame, algo="sarsa", wind=0.5))
+            a, b = paired(q, q[column], sa, sa[column])
+            return paired_difference(a, b), (f"Q {np.mean(a):.1f}, SARSA {np.mean(b):.1f}"
+                                             if len(a) else "no seed where both complete")
+
+        def greedy_diff(frame, column: str) -> Interval:
+            q, sa = at_half(frame, "q"), at_half(frame, "sarsa")
+            return paired_difference(*paired(q, q[column], sa, sa[column]))
+
+        for claim_id, rid, column, words, unit_text in (
+                ("4.2:sarsa-lower-reward", "4.2-sarsa-lower-reward", "return",
+                 "SARSA's reward is the lower", "reward (Q − SARSA)"),
+                ("4.2:sarsa-lower-cost", "4.2-sarsa-cheaper", "energy",
+                 "SARSA's path has the lower overall cost", "% battery (Q − SARSA)")):
+            c = BY_ID[claim_id]
+            iv, detail = late_diff(default, column)
+            sec.claims.append(row(
+                claim_id, rid, f"at Wmax/2 {words}", iv, unit=unit_text, detail=detail,
+                context=_ctx(c.test, 1, greedy_flights=greedy_diff(default, column),
+                             preset_world=late_diff(preset, column)[0] if len(preset)
+                             else None),
+                note="the training episodes of the last 10 % that find both goals (the "
+                     "paper's averages), per seed, paired by seed; greedy flights in the "
+                     "context"))
     if {"q", "sarsa"} <= set(algos):
-        q = _flights(default, "eval", algo="q")
-        sa = _flights(default, "eval", algo="sarsa")
-        a, b = paired(sa, sa["battery_end"], q, q["battery_end"], ("seed", "wind_level"))
-        sec.claims.append(Claim(
-            "4.2-sarsa-conservative", "4.2", "SARSA's paths are more conservative (more battery "
-            "left) than Q-learning's", "SARSA more conservative",
-            paired_difference(a, b), gt(0), "% battery left (SARSA − Q)",
-            note="paired by seed and wind over all winds; units resampled: (seed, wind)"))
+        def conservative(frame) -> Interval:
+            q = _flights(frame, "eval", algo="q")
+            sa = _flights(frame, "eval", algo="sarsa")
+            return paired_difference(*paired(sa, sa["battery_end"], q, q["battery_end"],
+                                             ("seed", "wind_level")))
+
+        c = BY_ID["4.2:sarsa-conservative"]
+        sec.claims.append(row(
+            c.id, "4.2-sarsa-conservative", "SARSA's paths are more conservative (more "
+            "battery left) than Q-learning's", conservative(default),
+            unit="% battery left (SARSA − Q)",
+            context=_ctx(c.test, preset_world=conservative(preset) if len(preset) else None),
+            note="greedy flights, paired by seed and wind over all winds; units resampled: "
+                 "(seed, wind)"))
     crit = {"window": 50, "share": 0.5}
     for algo in algos if len(moved) else ():
         base = converged_at(_episodes(default, wind=wmax, algo=algo), **crit)
@@ -673,17 +848,17 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         base_c = censored_summary(base["episodes"], base["censored"],
                                   float(_trained(default, algo=algo)))
         ratio = ratio_of_means(both["episodes_m"], both["episodes_b"])
-        sec.claims.append(Claim(
-            f"4.2-charger-moved-{algo}", "4.2", f"{ALGO_NAMES[algo]}: moving the charger "
-            "multiplies the episodes to converge at Wmax by about 10", "≈ 10×", ratio,
-            approx(10), "×", censored=cens if cens.k else None,
-            detail=f"preset charger {base_c.text(0)}, moved {cens.text(0)} episodes",
+        sec.claims.append(row(
+            "4.2:charger-moved-10x", f"4.2-charger-moved-{algo}", f"{ALGO_NAMES[algo]}: "
+            "moving the charger to (20, 0) multiplies the episodes to converge at Wmax by "
+            "about 10", ratio, unit="×", censored=cens if cens.k else None,
+            detail=f"charger as designed {base_c.text(0)}, moved {cens.text(0)} episodes",
             note=CONVERGED.format(**crit) + "; censored runs are never made into a ratio"))
     if len(moved):
         fig, axes = plt.subplots(1, len(algos), figsize=(6 * len(algos), 3.6),
                                  constrained_layout=True, squeeze=False)
         for ax, algo in zip(axes[0], algos):
-            for name, frame in (("charger as in the preset", default), ("charger moved", moved)):
+            for name, frame in (("charger as designed", default), ("charger at (20, 0)", moved)):
                 ep = _episodes(frame, wind=wmax, algo=algo).copy()
                 ep["found_all"] = found_all(ep)
                 curve(ax, ep, "found_all", name, window=50, bounds=(0, 50))
@@ -692,10 +867,9 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algo]}", fontsize=10)
             ax.legend(fontsize=8)
         _publish(sec, fig, out, "sparse_charger_moved", (
-            "Paper (§4.2, text): moving the charger multiplies the episodes to a reliable "
-            "convergence by about 10. Ours: the share of training episodes that find both "
-            "goals, per 50 episodes, for each algorithm."))
-    cfg = _scenario(store, default)
+            "Paper (§4.2, text): moving the charger to (20, 0) multiplies the episodes to a "
+            "reliable convergence by about 10. Ours: the share of training episodes that find "
+            "both goals, per 50 episodes, for each algorithm."))
     half = 0.5 in winds
     panels = []
     for algo in algos:
@@ -747,11 +921,8 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         if v3 not in variants or vp not in variants:
             continue
         ax = axes[0][min(n, axes.shape[1] - 1)]
-        late = {}
         for variant in (v3, vp):
-            ep = _episodes(table, variant=variant)
-            curve(ax, ep, "return", variant, window=10)
-            late[variant] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
+            curve(ax, _episodes(table, variant=variant), "return", variant, window=10)
         cfg = _scenario(store, table.where(variant=v3))
         vis = visible_share(cfg)
         vis_rows.append([v3, *[f"{x:.0%}" for x in vis["share"]]])
@@ -761,33 +932,46 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                      + "/".join(f"{x:.0%}" for x in vis["share"]) + ")", fontsize=8)
         ax.legend(fontsize=8)
         suffix = "" if v3 == "3d" else f" ({v3})"
-        l3, lp = late[v3], late[vp]
-        a, b = paired(l3, l3["return"], lp, lp["return"])
-        sec.claims.append(Claim(
-            f"4.3-reward-{v3}", "4.3", f"3-D motion collects higher rewards than planar{suffix}",
-            "3-D > planar", paired_difference(a, b), gt(0), "reward per episode (3-D − planar)",
+        alt = {"no_battery_state": ("3d-no-battery-state", "planar-no-battery-state")
+               } if v3 == "3d" else {}
+        alt = {k: p for k, p in alt.items() if p[0] in variants and p[1] in variants}
+        a, b = _late_pair(table, v3, vp, "return")
+        c = BY_ID["4.3:higher-reward"]
+        sec.claims.append(row(
+            c.id, f"4.3-reward-{v3}", f"3-D motion collects higher rewards than planar{suffix}",
+            paired_difference(a, b), unit="reward per episode (3-D − planar)",
             detail=f"3-D {np.mean(a):.1f}, planar {np.mean(b):.1f}" if len(a) else "",
+            context=_ctx(c.test, **{k: paired_difference(*_late_pair(table, *p, "return"))
+                                    for k, p in alt.items()}),
             note="last 20 % of training episodes, paired by seed (= layout)"))
-        a, b = paired(l3, l3["detected"].astype(float), lp, lp["detected"].astype(float))
-        sec.claims.append(Claim(
-            f"4.3-objects-{v3}", "4.3", "3-D motion detects more objects per battery life than "
-            f"planar{suffix}", "3-D > planar", paired_difference(a, b), gt(0),
-            "objects (3-D − planar)",
-            detail=f"3-D {np.mean(a):.2f}, planar {np.mean(b):.2f}" if len(a) else ""))
-        r3 = rise_time(_episodes(table, variant=v3))
-        rp = rise_time(_episodes(table, variant=vp))
-        common = r3.index.intersection(rp.index)
-        sec.claims.append(Claim(
-            f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower{suffix}", "3-D slower",
-            paired_difference(r3.loc[common], rp.loc[common]), gt(0),
-            "episodes (3-D − planar)",
+        a, b = _late_pair(table, v3, vp, "detected")
+        c = BY_ID["4.3:more-objects"]
+        sec.claims.append(row(
+            c.id, f"4.3-objects-{v3}", "3-D motion detects more objects per battery life than "
+            f"planar{suffix}", paired_difference(a, b), unit="objects (3-D − planar)",
+            detail=f"3-D {np.mean(a):.2f}, planar {np.mean(b):.2f}" if len(a) else "",
+            context=_ctx(c.test, 2, **{k: paired_difference(*_late_pair(table, *p, "detected"))
+                                       for k, p in alt.items()})))
+        c = BY_ID["4.3:slower-convergence"]
+        r3, rp, slower = _rise_pair(table, v3, vp)
+        sec.claims.append(row(
+            c.id, f"4.3-slower-{v3}", f"…but 3-D converges slower{suffix}", slower,
+            unit="episodes (3-D − planar)",
             detail=f"3-D {r3.mean():.0f}, planar {rp.mean():.0f} episodes",
+            context=_ctx(c.test, 0, **{k: _rise_pair(table, *p)[2] for k, p in alt.items()}),
             note="episodes until the 10-episode mean reward first reaches 80 % of the way to "
                  "its final level; paired by seed"))
-        sec.claims.append(Claim(
-            f"4.3-upper-blind-{v3}", "4.3", "the upper altitude is high enough that the "
-            f"detector misses some objects{suffix}", "some missed",
-            Interval.point(vis["share"][-1]), lt(1.0), "share visible at the top layer",
+        c = BY_ID["4.3:battery-terminations"]
+        sec.claims.append(row(
+            c.id, f"4.3-battery-ends-{v3}", "more 3-D training episodes end on an empty "
+            f"battery than planar ones{suffix}", _battery_ends(table, v3, vp),
+            unit="share of episodes (3-D − planar)", digits=3,
+            context=_ctx(c.test, 3, **{k: _battery_ends(table, *p) for k, p in alt.items()}),
+            note="every training episode, paired by seed (= layouts)"))
+        sec.claims.append(row(
+            "4:upper-altitude-blind", f"4.3-upper-blind-{v3}", "the upper altitude is high "
+            f"enough that the detector misses some objects{suffix}",
+            Interval.point(vis["share"][-1]), unit="share visible at the top layer",
             digits=2, detail=f"at {vis['altitudes_m'][-1]:g} m (radius ≥ "
                              f"{vis['min_radius_m'][-1]:.2f} m needed)",
             note="a ball centred under the camera covers π r²/gsd² px; the detector drops "
@@ -807,6 +991,36 @@ def altitude(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                           "under the camera):\n\n" + _md_table(
                               ["variant", *[f"{a:g} m" for a in alts]], vis_rows))
     return sec
+
+
+def _late_pair(table: pd.DataFrame | Rows, v3: str, vp: str, column: str
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Per seed, the mean of `column` over the last 20 % of the training episodes of the 3-D
+    variant `v3` and of the planar `vp`, aligned (paired by seed = layouts)."""
+    late = {}
+    for v in (v3, vp):
+        ep = _episodes(table, variant=v)
+        late[v] = ep[ep["episode"] >= ep["episode"].max() * 0.8]
+    l3, lp = late[v3], late[vp]
+    return paired(l3, l3[column].astype(float), lp, lp[column].astype(float))
+
+
+def _rise_pair(table: pd.DataFrame | Rows, v3: str, vp: str
+               ) -> tuple[pd.Series, pd.Series, Interval]:
+    """`rise_time` per seed of both variants and their paired difference (3-D − planar)."""
+    r3 = rise_time(_episodes(table, variant=v3))
+    rp = rise_time(_episodes(table, variant=vp))
+    common = r3.index.intersection(rp.index)
+    return r3, rp, paired_difference(r3.loc[common], rp.loc[common])
+
+
+def _battery_ends(table: pd.DataFrame | Rows, v3: str, vp: str) -> Interval:
+    """The share of training episodes that end on an empty battery, 3-D − planar, paired by
+    seed."""
+    e3, ep = (_episodes(table, variant=v) for v in (v3, vp))
+    empty = Termination.battery_empty.name
+    return paired_difference(*paired(e3, (e3["termination"] == empty).astype(float),
+                                     ep, (ep["termination"] == empty).astype(float)))
 
 
 ALTITUDE_CONVERGED = {"window": 50, "share": 0.5}  # item 6's criterion, as §4.2's
@@ -835,11 +1049,11 @@ def _slower_fixed(table: pd.DataFrame | Rows, store: ResultStore, v3: str, vp: s
     every = saved.cfg.goals.relocate_every
     winds = _winds(rows[v3])
     label = "" if v3 == "3d-fixed" else f" ({v3})"
-    return Claim(
-        f"4.3-slower-{v3}", "4.3", f"…but 3-D converges slower: episodes to converge on a "
-        f"fixed layout{label}", "3-D slower",
-        paired_difference(both["episodes_3"], both["episodes_p"]), gt(0),
-        "episodes (3-D − planar)",
+    return row(
+        "4.3:slower-convergence", f"4.3-slower-{v3}", "…but 3-D converges slower: episodes "
+        f"to converge on a fixed layout{label}",
+        paired_difference(both["episodes_3"], both["episodes_p"]),
+        unit="episodes (3-D − planar)",
         digits=0, censored=arms[shown] if shown else None, detail=detail,
         note=CONVERGED.format(**ALTITUDE_CONVERGED) + f"; of {trained:.0f} episodes; "
              + ("goals never relocate (seed n: layout n)" if every is None
@@ -899,21 +1113,35 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
                    out: Path) -> Section:
     sec = Section(exp.title, exp.claim)
     ev = _flights(table, "eval")
-    moves = {}
-    for variant, paper_moves in (("3d", 5), ("planar", 7)):
+
+    def moves(variant: str) -> tuple[pd.DataFrame, pd.Series]:
         f = ev[ev["variant"] == variant]
-        steps = f["steps"].astype(float).where(found_all(f) == 1)
-        moves[variant] = (f, steps)
-        sec.claims.append(Claim(
-            f"4.3-moves-{variant}", "4.3", f"{'3-D' if variant == '3d' else 'planar'} movement "
-            f"detects all objects in {paper_moves} steps", f"{paper_moves}",
-            estimate(per_unit(f, steps)), approx(paper_moves), "moves",
-            detail=f"{found_all(f).mean():.0%} of greedy flights find all (moves of those)"))
-    (f3, s3), (fp, sp) = moves["3d"], moves["planar"]
-    a, b = paired(fp, sp, f3, s3)
-    sec.claims.append(Claim(
-        "4.3-fewer-moves", "4.3", "3-D movement needs fewer steps than planar", "5 < 7",
-        paired_difference(a, b), gt(0), "moves (planar − 3-D)", note="paired by seed"))
+        return f, f["steps"].astype(float).where(found_all(f) == 1)
+
+    def fewer(v3: str, vp: str) -> Interval:
+        (f3, s3), (fp, sp) = moves(v3), moves(vp)
+        return paired_difference(*paired(fp, sp, f3, s3))
+
+    present = _values(ev, "variant")
+    for variant, claim_id in (("3d", "4.3:five-steps"), ("planar", "4.3:seven-steps")):
+        c = BY_ID[claim_id]
+        f, steps = moves(variant)
+        other = f"{variant}-no-battery-state"
+        sec.claims.append(row(
+            claim_id, f"4.3-moves-{variant}", f"{'3-D' if variant == '3d' else 'planar'} "
+            f"movement detects all objects in {c.paper} steps", estimate(per_unit(f, steps)),
+            unit="moves",
+            detail=f"{found_all(f).mean():.0%} of greedy flights find all (moves of those)",
+            context=_ctx(c.test, no_battery_state=estimate(per_unit(*moves(other)))
+                         if other in present else None)))
+    sec.claims.append(row(
+        "4.3:five-steps", "4.3-fewer-moves", "3-D movement needs fewer steps than planar",
+        fewer("3d", "planar"), test=gt(0), threshold_from=PAPER, paper="5 < 7",
+        unit="moves (planar − 3-D)", note="paired by seed",
+        context=_ctx(gt(0), no_battery_state=fewer("3d-no-battery-state",
+                                                   "planar-no-battery-state")
+                     if {"3d-no-battery-state", "planar-no-battery-state"} <= present
+                     else None)))
     panels = []
     for variant in ("3d", "planar"):
         f = ev[ev["variant"] == variant]
@@ -942,31 +1170,63 @@ def altitude_paths(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStor
 # -- §4.4 -----------------------------------------------------------------------------------
 
 
-AXIS_NAMES = {"coverage": "x", "coverage:y": "y", "coverage:best": "best"}
+# record kind of a sweep: its axis; "coverage" is the stated sweep (`shared.STATED_SWEEP`)
+AXIS_NAMES = {"coverage": "stated", "coverage:x": "x", "coverage:y": "y",
+              "coverage:best": "best"}
 
 
 def _sweeps(table: pd.DataFrame) -> list[tuple[str, str]]:
-    """(record kind, axis) of the sweeps the cells flew: "coverage" is the sweep along x
-    (lines along the wind), "coverage:y" across it, "coverage:best" the axis of lower
-    planned energy."""
+    """(record kind, axis name) of the sweeps the cells flew, the stated sweep first, then
+    the context sweeps: along x, across it (y), and the axis of lower planned energy
+    (best)."""
     kinds = _values(table, "record")
     return [(k, a) for k, a in AXIS_NAMES.items() if k in kinds]
 
 
+def _time_all(f: pd.DataFrame) -> pd.Series:
+    """Flight time of the flights that found every goal (NaN for the others)."""
+    return f["flight_time_s"].where(found_all(f) == 1)
+
+
+def _tenth(table: pd.DataFrame) -> pd.DataFrame:
+    """Each cell's last training episode as a flight row: "after 10 learning episodes" read
+    as the paper measured it, the 10th learning episode's own flight."""
+    ep = table[(table["record"] == "episode").to_numpy()]
+    last = ep[ep["episode"] == ep.groupby("cell_id")["episode"].transform("max")]
+    return last.assign(wind_level=last["wind"])
+
+
+EXPLORATION_DEPARTURES = {"battery_20min": "battery-20min",
+                          "no_battery_state": "no-battery-state"}  # context name: variant
+
+
 def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                 out: Path) -> Section:
+    from windscout.experiments.shared import STATED_SWEEP
+
     sec = Section(exp.title, exp.claim)
+    unlimited10 = table[(table["variant"] == "unlimited").to_numpy()]
+    tenth = _tenth(unlimited10)
     # §4.4 compares flights only: the training episodes' rows (nearly all of the table) are
     # left out once, not copied by every selection below
     table = table[(table["record"] != "episode").to_numpy()]
     winds = _winds(table)
     algos = [a for a in exp.algorithms if a in _values(table, "algo")]
     sweeps = _sweeps(table)
+    stated = sweeps[0][0] if sweeps else "coverage"
+    sec.text += (f"The sweep every row compares with is the stated sweep: {STATED_SWEEP} (x "
+                 "on this square field); the sweeps along y and along the axis of lower "
+                 "planned energy (best) are context columns on the same rows, as are the "
+                 "departures from the paper's setup (the 20-minute battery, the state without "
+                 "the battery). Greedy flights break ties at random (seed = the cell's seed). "
+                 "\"After 10 learning episodes\" is the 10th learning episode's own flight, "
+                 "the greedy flight after 10 episodes beside it.")
     planners = [("eval", a, ALGO_NAMES[a]) for a in algos] + [
         (k, algos[0], f"sweep {axis}") for k, axis in sweeps]
     panels = (("unlimited", "time_all", "A) time to detect all, unlimited battery, "
-               "10 learning episodes (s)"),
-              ("unlimited-1000", "time_all", "A') the same after 1000 learning episodes (s)"),
+               "the 10th learning episode (s)"),
+              ("unlimited-1000", "time_all", "A') the same, greedy after 1000 learning "
+               "episodes (s)"),
               ("one-battery", "detected_one_battery", "B) objects detected in one battery"))
     panels = [p for p in panels if p[0] in _values(table, "variant")]
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 3.8),
@@ -978,9 +1238,10 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         for n, (rec, algo, name) in enumerate(planners):
             means, errs = [], []
             for w in winds:
-                f = _flights(frame, rec, wind=w, algo=algo)
-                values = (f["flight_time_s"].where(found_all(f) == 1)
-                          if metric == "time_all" else f[metric].astype(float))
+                f = (_flights(tenth, "episode", wind=w, algo=algo)
+                     if variant == "unlimited" and rec == "eval"
+                     else _flights(frame, rec, wind=w, algo=algo))
+                values = _time_all(f) if metric == "time_all" else f[metric].astype(float)
                 est = estimate(per_unit(f, values), bounds=(0, math.inf))
                 means.append(est.mean)
                 errs.append(_err(est))
@@ -996,69 +1257,140 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     _publish(sec, fig, out, "exploration_time_and_objects", (
         "Paper (traversed_time): flight time to find all with unlimited battery after 10 "
         "episodes (left) and objects found within one battery (right), RL against the sweep. "
-        "Ours: the same for Q-learning, SARSA and the sweep along x (with the wind), y "
-        "(across it) and the axis of lower planned energy."))
+        "Ours: the same for Q-learning and SARSA (left: the 10th learning episode's own "
+        "flight) and the stated sweep (x), the sweep across it (y) and along the axis of "
+        "lower planned energy (best)."))
     sec.tables.append(_md_table(["battery", "planner", "w/Wmax", "value (95 % CI over "
                                  "layouts)", "found all"], rows))
     one = table[table["variant"] == "one-battery"]
+    others = {k: f for k, f in ((k, table[table["variant"] == v])
+                                for k, v in EXPLORATION_DEPARTURES.items()) if len(f)}
     unlimited = table[table["variant"] == "unlimited-1000"]
     ceiling = _ceiling(store, one) if len(one) else pd.DataFrame()
-    fit: dict[str, list[float]] = {}
+
+    def objects(frame: pd.DataFrame, algo: str, w: float, kind: str
+                ) -> tuple[Interval | None, np.ndarray, np.ndarray]:
+        rl = _flights(frame, "eval", wind=w, algo=algo)
+        cov = _flights(frame, kind, wind=w, algo=algo)
+        if not len(rl) or not len(cov):
+            return None, np.zeros(0), np.zeros(0)
+        a, b = paired(rl, rl["detected_one_battery"].astype(float), cov,
+                      cov["detected_one_battery"].astype(float))
+        return ratio_of_means(a, b), a, b
+
     for algo in algos:
-        for w, paper_ratio, test in ((0.5, "> 2×", gt(2.0)), (1.0, "≈ 4×", approx(4.0))):
+        for w, claim_id in ((0.5, "4.4:two-fold"), (1.0, "abstract:four-fold")):
+            c = BY_ID[claim_id]
+            iv, a, b = objects(one, algo, w, stated)
+            if iv is None:
+                continue
+            cap = ceiling[np.isclose(ceiling["wind_level"], w)] if len(ceiling) else ceiling
+            context = _ctx(c.test, 2, **{f"sweep_{axis}": objects(one, algo, w, kind)[0]
+                                         for kind, axis in sweeps[1:]},
+                           **{k: objects(f, algo, w, stated)[0] for k, f in others.items()})
+            if len(cap) and cap["opt_one_battery"].notna().any():
+                ceil = float(cap["opt_one_battery"].mean())
+                context["clairvoyant ceiling"] = (
+                    f"{ceil:.1f} objects, {ceil / max(np.mean(b), 1e-9):.2f}× the stated "
+                    f"sweep (over {len(cap)} layouts)")
             rl = _flights(one, "eval", wind=w, algo=algo)
-            if not len(rl):
-                continue
-            for kind, axis in sweeps:
-                cov = _flights(one, kind, wind=w, algo=algo)
-                a, b = paired(rl, rl["detected_one_battery"].astype(float), cov,
-                              cov["detected_one_battery"].astype(float))
-                iv = ratio_of_means(a, b)
-                fit.setdefault(axis, []).append(abs(math.log(max(iv.value, 1e-9)
-                                                             / test.value)))
-                cap = ceiling[np.isclose(ceiling["wind_level"], w)] if len(ceiling) else ceiling
-                cap_text = ""
-                if len(cap) and cap["opt_one_battery"].notna().any():
-                    c = float(cap["opt_one_battery"].mean())
-                    cap_text = (f"; clairvoyant ceiling {c:.1f} objects, "
-                                f"{c / max(np.mean(b), 1e-9):.2f}× the sweep "
-                                f"(over {len(cap)} layouts)")
-                sec.claims.append(Claim(
-                    f"4.4-objects-{algo}-w{w:g}-{axis}", "4.4",
-                    f"{ALGO_NAMES[algo]}: within one battery at w/Wmax = {w:g} RL detects "
-                    f"{paper_ratio} the objects of the sweep (lines along {axis})", paper_ratio,
-                    iv, test, "×", digits=2,
-                    detail=f"RL {np.mean(a):.1f} vs sweep {np.mean(b):.1f} of "
-                           f"{int(rl['goals'].max())}{cap_text}",
-                    note="ratio of means, paired by layout"))
-    if fit:
-        best = min(fit, key=lambda k: float(np.mean(fit[k])))
-        per = ", ".join(f"{k}: {np.exp(np.mean(v)):.2f}" for k, v in fit.items())
-        sec.text += (f"\n\n**Which sweep did the paper use?** Of the sweeps flown, the one "
-                     f"along {best} gives ratios closest to the paper's (> 2× at 0.5, ≈ 4× at "
-                     f"1; geometric mean factor off the paper's number per axis — {per}). The "
-                     "§4.4 verdicts depend on this choice: a sweep flown with its lines along "
-                     "the wind pays the headwind on every other line, one across it does "
-                     "not; the paper does not say which it flew.")
-    for variant, when in (("unlimited", "10"), ("unlimited-1000", "1000")):
-        unl = table[table["variant"] == variant]
-        for algo in algos:
-            rl0 = _flights(unl, "eval", wind=0.0, algo=algo)
-            cov0 = _flights(unl, "coverage", wind=0.0, algo=algo)
-            if not len(rl0) or not len(cov0):
-                continue
-            a, b = paired(rl0, rl0["flight_time_s"].where(found_all(rl0) == 1),
-                          cov0, cov0["flight_time_s"].where(found_all(cov0) == 1))
-            trained = int(rl0["episode"].max())  # what the cells trained (quick: fewer)
-            sec.claims.append(Claim(
-                f"4.4-time-{when}-{algo}", "4.4", f"{ALGO_NAMES[algo]}, no wind, unlimited "
-                f"battery: after {trained} learning episodes (paper: {when}) RL finds all "
-                "objects faster than the sweep", "RL faster", ratio_of_means(a, b), lt(1.0),
-                "× the sweep's time",
-                digits=2, detail=f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; "
-                f"{found_all(rl0).mean():.0%} of RL flights find all" if len(a) else
-                f"{found_all(rl0).mean():.0%} of RL flights find all",
-                note="ratio of means over layouts where both find all"))
+            sec.claims.append(row(
+                claim_id, f"4.4-objects-{algo}-w{w:g}", f"{ALGO_NAMES[algo]}: within one "
+                f"battery at w/Wmax = {w:g} RL detects {c.paper} the objects of the sweep",
+                iv, unit="×", digits=2,
+                detail=f"RL {np.mean(a):.1f} vs sweep {np.mean(b):.1f} of "
+                       f"{int(rl['goals'].max())}", context=context,
+                note="ratio of means, paired by layout; the stated sweep (lines along x)"))
+
+    def depleted(frame: pd.DataFrame, kind: str) -> Interval | None:
+        f = _flights(frame, kind, wind=max(winds), algo=algos[0])
+        return estimate(per_unit(f, (f["termination"] == Termination.battery_empty.name
+                                     ).astype(float)), bounds=(0, 1)) if len(f) else None
+
+    if len(one):
+        c = BY_ID["4.4:sweep-depletion"]
+        sec.claims.append(row(
+            c.id, "4.4-sweep-depleted", f"at w/Wmax {max(winds):g} the complete coverage sweep "
+            "runs out of battery before it covers the field", depleted(one, stated),
+            unit="share of sweeps", digits=2,
+            context=_ctx(c.test, 2, **{f"sweep_{axis}": depleted(one, kind)
+                                       for kind, axis in sweeps[1:]},
+                         battery_20min=depleted(others["battery_20min"], stated)
+                         if "battery_20min" in others else None)))
+    unl10 = table[table["variant"] == "unlimited"]
+
+    def time_ratio(rl: pd.DataFrame, cov: pd.DataFrame) -> Interval:
+        return ratio_of_means(*paired(rl, _time_all(rl), cov, _time_all(cov)))
+
+    for algo in algos:
+        t0 = _flights(tenth, "episode", wind=0.0, algo=algo)
+        g0 = _flights(unl10, "eval", wind=0.0, algo=algo)
+        cov0 = _flights(unl10, stated, wind=0.0, algo=algo)
+        if not len(t0) or not len(cov0):
+            continue
+        a, b = paired(t0, _time_all(t0), cov0, _time_all(cov0))
+        c = BY_ID["4.4:rapid-no-wind"]
+        trained = int(t0["episode"].max()) + 1
+        sec.claims.append(row(
+            c.id, f"4.4-time-10-{algo}", f"{ALGO_NAMES[algo]}, no wind, unlimited battery: "
+            f"the {trained}th learning episode finds all objects faster than the sweep",
+            ratio_of_means(a, b), unit="× the sweep's time", digits=2,
+            detail=(f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; " if len(a) else "")
+            + f"{found_all(t0).mean():.0%} of those episodes find all",
+            context=_ctx(c.test, 2, greedy_after_10=time_ratio(g0, cov0),
+                         **{f"sweep_{axis}": time_ratio(t0, _flights(unl10, kind, wind=0.0,
+                                                                      algo=algo))
+                            for kind, axis in sweeps[1:]}),
+            note="ratio of means over layouts where both find all; the 10th learning "
+                 "episode's own flight (ε ≈ 0 by then: the episodic ε over 10 episodes)"))
+        top = max(winds)
+
+        def longer(f: pd.DataFrame, w: float) -> Interval:
+            hi, lo = f[np.isclose(f["wind_level"], w)], f[np.isclose(f["wind_level"], 0.0)]
+            return ratio_of_means(*paired(hi, _time_all(hi), lo, _time_all(lo)))
+
+        def spread(f: pd.DataFrame, w: float) -> Interval:
+            hi, lo = f[np.isclose(f["wind_level"], w)], f[np.isclose(f["wind_level"], 0.0)]
+            return spread_difference(*paired(hi, _time_all(hi), lo, _time_all(lo)))
+
+        mine = tenth[tenth["algo"] == algo]
+        greedy = _flights(unl10, "eval", algo=algo)
+        if top > 0 and len(mine[np.isclose(mine["wind_level"], top)]):
+            c = BY_ID["4.4:longer-in-wind"]
+            sec.claims.append(row(
+                c.id, f"4.4-longer-{algo}", f"{ALGO_NAMES[algo]}, unlimited battery: the "
+                f"flight to find all takes longer at w/Wmax {top:g} than in calm air",
+                longer(mine, top), unit="× the calm flight time", digits=2,
+                context=_ctx(c.test, 2, greedy_after_10=longer(greedy, top),
+                             **{f"w/Wmax {w:g}": longer(mine, w) for w in winds
+                                if 0 < w < top}),
+                note="the 10th learning episode's own flight, ratio of means over layouts "
+                     "where both find all"))
+            c = BY_ID["4.4:spread-grows"]
+            sec.claims.append(row(
+                c.id, f"4.4-spread-{algo}", f"{ALGO_NAMES[algo]}, unlimited battery: the "
+                f"flight times spread more across layouts at w/Wmax {top:g} than in calm air",
+                spread(mine, top), unit="s (sd at the wind − sd in calm air)", digits=0,
+                context=_ctx(c.test, 0, greedy_after_10=spread(greedy, top),
+                             **{f"w/Wmax {w:g}": spread(mine, w) for w in winds
+                                if 0 < w < top}),
+                note="standard deviation over layouts of the 10th learning episode's flight "
+                     "time, layouts where both find all, resampled together"))
+    for algo in algos:
+        rl0 = _flights(unlimited, "eval", wind=0.0, algo=algo)
+        cov0 = _flights(unlimited, stated, wind=0.0, algo=algo)
+        if not len(rl0) or not len(cov0):
+            continue
+        a, b = paired(rl0, _time_all(rl0), cov0, _time_all(cov0))
+        trained = int(rl0["episode"].max())  # what the cells trained (quick: fewer)
+        sec.claims.append(row(
+            "4.4:shorter-flight", f"4.4-time-1000-{algo}", f"{ALGO_NAMES[algo]}, no wind, "
+            f"unlimited battery: after {trained} learning episodes (windscout's count; the "
+            "paper names none) RL finds all objects faster than the sweep",
+            ratio_of_means(a, b), unit="× the sweep's time", digits=2,
+            detail=(f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; " if len(a) else "")
+            + f"{found_all(rl0).mean():.0%} of RL flights find all",
+            note="greedy flights, ratio of means over layouts where both find all"))
     if len(unlimited):
         ev = _optimum_layouts(store, _flights(unlimited, "eval"))
         gaps = with_gap(store, ev)
@@ -1075,33 +1407,22 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                           "battery; energy % of a battery):\n\n" + _md_table(
                               ["w/Wmax", "planner", "RL energy", "optimum energy", "gap %"],
                               rows))
-        sec.claims.append(Claim(
-            "4.4-gap", "4.4", "the learned plans are near-optimal (within 5 % of the "
-            "clairvoyant optimum's energy)", "energy-aware", estimate(
-                gaps["gap_pct"], bounds=(0, math.inf), cluster=gaps["seed"]), le(5.0),
-            "% above optimum", detail=f"{gaps['gap_pct'].notna().mean():.0%} of greedy flights "
-            "find all (the gap counts those only)"))
+        sec.claims.append(row(
+            "4.4:shorter-flight", "4.4-gap", "the learned plans are near-optimal (within 5 % "
+            "of the clairvoyant optimum's energy)", estimate(
+                gaps["gap_pct"], bounds=(0, math.inf), cluster=gaps["seed"]), test=le(5.0),
+            threshold_from=WINDSCOUT, paper="energy-aware", unit="% above optimum",
+            detail=f"{gaps['gap_pct'].notna().mean():.0%} of greedy flights find all (the gap "
+                   "counts those only)", note="the 5 % band is windscout's"))
     if len(one):
-        cfg = _scenario(store, one)
-        from windscout.world.model import SurveyModel
-
-        model = SurveyModel(cfg)
-        calm = model.power.straight_calm_cost() * 100.0 / model.capacity  # % per calm cell
-        km = 100.0 / calm * cfg.world.cell_m[0] / 1000.0
-        minutes = km * 1000.0 / cfg.uav.ground_speed_mps / 60.0
-        sec.claims.append(Claim(
-            "4.4-battery", "4.4", "the battery lasts about 20 min at 22 m/s (≈ 26.4 km)",
-            "20 min", Interval.point(minutes), DESIGN, "min in calm air", digits=1,
-            detail=f"{km:.1f} km at {cfg.uav.ground_speed_mps:g} m/s; capacity "
-                   f"{model.capacity:.1f} units",
-            note="the reproduction's setting (experiment override); ours "
-                 "(scale_to_sweep) is reported beside it in the variant one-battery-ours"))
+        _battery_rows(sec, store, table, one, others.get("battery_20min"))
         w = winds[-1]
         rl = _flights(one, "eval", wind=w, algo=algos[-1]).iloc[0]
         flown = [(f"{ALGO_NAMES[algos[-1]]} greedy", rl, "-")]
         for kind, axis in sweeps[:2]:
-            c = _flights(one, kind, wind=w, seed=rl["seed"]).iloc[0]
-            flown.append((f"sweep {axis}", c, "--" if axis == "x" else ":"))
+            cover = _flights(one, kind, wind=w, seed=rl["seed"]).iloc[0]
+            flown.append((f"sweep {axis}", cover, "--" if kind == stated else ":"))
+        cfg = _scenario(store, one)
         # one map per flight: three long flights over 441 cells on one map hide each other
         panels = [{"cfg": cfg, "wind": w, "layout": int(r["layout"]),
                    "title": f"{name}: {int(r['detected_one_battery'])}/{int(r['goals'])} "
@@ -1110,28 +1431,68 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
         _publish_paths(sec, panels, out, "exploration_paths",
                        f"One battery on the 630 m field, w/Wmax {w:g}, layout "
                        f"{int(rl['layout'])}", (
-                           "Ours: the RL greedy flight and the sweeps along x and y on one "
-                           "battery, one map each (arrows: direction of flight; colour: battery "
-                           "left). The paper shows no such figure."))
-    ours = table[table["variant"] == "one-battery-ours"]
-    for algo in algos if len(ours) else ():
-        for w in (0.5, 1.0):
-            rl = _flights(ours, "eval", wind=w, algo=algo)
-            cov = _flights(ours, "coverage", wind=w, algo=algo)
-            if not len(rl) or not len(cov):
-                continue
-            a, b = paired(rl, rl["detected_one_battery"].astype(float), cov,
-                          cov["detected_one_battery"].astype(float))
-            test = gt(2.0) if w == 0.5 else approx(4.0)
-            sec.claims.append(Claim(
-                f"4.4-objects-{algo}-w{w:g}-x-ours", "4.4",
-                f"{ALGO_NAMES[algo]}: the same at w/Wmax = {w:g}, sweep along x, with our "
-                "battery (one calm sweep)", "> 2×" if w == 0.5 else "≈ 4×",
-                ratio_of_means(a, b), test, "×", digits=2,
-                detail=f"RL {np.mean(a):.1f} vs sweep {np.mean(b):.1f}",
-                note="windscout's preset battery (scale_to_sweep), shown where the battery "
-                     "changes the verdict"))
+                           "Ours: the RL greedy flight and the stated sweep (x) and the one "
+                           "across it (y) on one battery, one map each (arrows: direction of "
+                           "flight; colour: battery left). The paper shows no such figure."))
     return sec
+
+
+def _battery_rows(sec: Section, store: ResultStore, table: pd.DataFrame, one: pd.DataFrame,
+                  twenty: pd.DataFrame | None) -> None:
+    """Row 4.4-battery: the share of the battery the calm complete sweep uses, flown through
+    the env's own step with nothing to detect (the cells' "battery-sweep" flight), with the
+    way it ended (`sweep_end`, which must be plan_done: a sweep that runs out reads 1.00) and
+    the planned cost ÷ battery beside it; and row 4.4-state-space, the table's size."""
+    from windscout.experiments.shared import planned_sweep_share
+    from windscout.world.model import SurveyModel
+
+    def share(frame: pd.DataFrame | None) -> tuple[pd.Series | None, ScenarioConfig | None]:
+        if frame is None:
+            return None, None
+        f = _flights(frame, "battery-sweep")
+        return (f.iloc[0], _scenario(store, f)) if len(f) else (None, None)
+
+    flown, cfg = share(one)
+    c = BY_ID["4.4:sweep-takes-battery"]
+    if flown is not None:
+        model = SurveyModel(cfg)
+        calm = model.power.straight_calm_cost()  # units per calm cell
+        minutes = model.capacity / calm * cfg.world.cell_m[0] / cfg.uav.ground_speed_mps / 60
+        paper_units = 20 * 60 * cfg.uav.ground_speed_mps / cfg.world.cell_m[0] * calm
+        other, other_cfg = share(twenty)
+        context = {}
+        if other is not None:
+            context = _ctx(c.test, 2, battery_20min=Interval.point(other["energy"] / 100.0))
+            context["battery 20min"] += (f" (sweep end {other['termination']}, capacity "
+                                         f"{SurveyModel(other_cfg).capacity:.1f} units)")
+        sec.claims.append(row(
+            c.id, "4.4-battery", "the calm complete sweep (every lane of the 50 %-overlap "
+            "sweep: every cell centre) takes one battery", Interval.point(
+                flown["energy"] / 100.0), unit="share", digits=4,
+            detail=f"ends {flown['termination']} after {int(flown['steps'])} moves; planned "
+                   f"cost ÷ battery {planned_sweep_share(store, cfg):.4f}; this battery "
+                   f"{model.capacity:.1f} units = {minutes:.1f} min at "
+                   f"{cfg.uav.ground_speed_mps:g} m/s in calm air; the paper's 20 min "
+                   f"(≈ 26.4 km) would be {paper_units:.1f} units, the variant battery-20min",
+            context=context,
+            fields={"sweep_end": str(flown["termination"]),
+                    "planned_share": planned_sweep_share(store, cfg)},
+            note="flown through the Gymnasium env's own step, the detector blind (so only the "
+                 "plan or the battery ends it), the stated sweep in calm air"))
+    if cfg is None:
+        cfg = _scenario(store, one)
+    from windscout.world.grid import Grid
+
+    grid = Grid.from_config(cfg.world)
+    bins = int(store.agent(str(one["cell_id"].iloc[0])).agent.battery_bins)
+    size = grid.n_cells * 5 * grid.n_actions
+    sec.claims.append(row(
+        "4.4:state-action-space", "4.4-state-space", "2205 states, 110250 state-action values "
+        "over 5 winds and 10 actions", Interval.point(size), unit="state-action values",
+        digits=0, detail=f"{grid.n_cells} cells × 5 winds × {grid.n_actions} actions; with "
+                         f"the battery in the state ({bins} bins) the table holds "
+                         f"{size * bins:,}",
+        note="the paper's count holds no battery, which §3.1 lists in the state"))
 
 
 def _optimum_layouts(store: ResultStore, flights: pd.DataFrame) -> pd.DataFrame:
@@ -1176,9 +1537,9 @@ def drag_section(out: Path) -> Section:
         "Paper (DragTheta): drag coefficient against heading relative to the wind, one line "
         "per relative velocity. Ours: the same drawn from the shipped table "
         "(src/windscout/data/drag_coefficients.csv)."))
-    sec.claims.append(Claim(
-        "2-drag-table", "2", "the drag coefficient is tabulated at 8 heading angles",
-        "8 angles", Interval.point(len(table.angles_deg)), DESIGN, "angles", digits=0,
+    sec.claims.append(row(
+        "2:drag-angles", "2-drag-table", "the drag coefficient is tabulated at 8 heading "
+        "angles", Interval.point(len(table.angles_deg)), unit="angles", digits=0,
         detail=f"{len(table.airspeeds_mps)} airspeeds"))
     return sec
 

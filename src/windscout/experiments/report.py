@@ -35,7 +35,13 @@ class Claim:
     why a verdict may differ from the paper's; `censored` (a `stats.Censored`) replaces the
     interval for durations some runs never reached: such a row is inconclusive (a mean with
     censored runs in it has no upper bound, and the row's test is often of another quantity
-    built from the durations: a ratio, a difference)."""
+    built from the durations: a ratio, a difference).
+
+    `paper_claim` names the claim of the paper the row measures (an id of
+    `claims.CLAIMS`; rows are made by `claims.row`), `threshold_from` whether the test's
+    threshold is the paper's or windscout's; `context` gives the same statistic under the
+    alternatives beside the row (the other sweep axes, a departure from the paper's setup),
+    as text; `fields` adds named values to the row's JSON."""
 
     id: str
     section: str
@@ -48,6 +54,10 @@ class Claim:
     note: str = ""
     digits: int = 1
     censored: Censored | None = None
+    paper_claim: str = ""
+    threshold_from: str = ""
+    context: dict[str, str] = field(default_factory=dict)
+    fields: dict[str, object] = field(default_factory=dict)
 
     @property
     def verdict(self) -> str:
@@ -77,14 +87,21 @@ class Claim:
         def num(x):
             return None if x is None or not np.isfinite(x) else float(x)
 
-        return {"id": self.id, "section": self.section, "claim": self.statement,
-                "paper": self.paper, "ours": self.ours,
+        return {"id": self.id, "section": self.section, "paper_claim": self.paper_claim,
+                "claim": self.statement, "paper": self.paper, "ours": self.ours,
                 "value": num(est.value) if est is not None else None,
                 "ci_low": num(est.low) if shown else None,
                 "ci_high": num(est.high) if shown else None,
                 "n": est.n if est is not None else 0, "unit": self.unit,
-                "tolerance": self.test.tolerance(), "verdict": self.verdict,
-                "note": self.note}
+                "tolerance": self.test.tolerance(), "threshold_from": self.threshold_from,
+                "verdict": self.verdict, "context": dict(self.context), "note": self.note,
+                **self.fields}
+
+    def with_estimate(self, estimate: Interval | None) -> Claim:
+        """The same row with another estimate (what-if: another number of units)."""
+        from dataclasses import replace
+
+        return replace(self, estimate=estimate, censored=None)
 
 
 @dataclass
@@ -102,40 +119,46 @@ QUICK_WARNING = ("**Quick run (3 seeds, fewer episodes): its verdicts are indica
 
 
 def verdict_counts(claims: list[Claim]) -> dict[str, int]:
-    """How many claims got each verdict (every verdict named, zeros included)."""
+    """How many rows got each verdict (every verdict named, zeros included)."""
     return {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
 
 
 def counts_text(claims: list[Claim]) -> str:
     counts = verdict_counts(claims)
-    return (f"{len(claims)} claims: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS))
-
-
-def claims_table(claims: list[Claim]) -> list[str]:
-    """The Markdown claim table (also what the README's results section shows)."""
-    lines = ["| id | § | claim | paper | ours (95 % bootstrap CI) | test | verdict | note |",
-             "|---|---|---|---|---|---|---|---|"]
-    for c in claims:
-        lines.append(f"| {c.id} | {c.section} | {c.statement} | {c.paper} | {c.ours} | "
-                     f"{c.test.tolerance()} | **{c.verdict}** | {c.note} |")
-    return lines
+    return (f"{len(claims)} rows: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS))
 
 
 def write_claims_json(path: str | Path, claims: list[Claim], meta: dict) -> Path:
-    """The claim table as JSON (`reproduce --json FILE`), written atomically."""
-    doc = {**meta, "counts": verdict_counts(claims), "claims": [c.row() for c in claims]}
+    """The rows and the paper's claims they fill (`claims.tally`) as JSON (`reproduce --json
+    FILE`), written atomically."""
+    from windscout.experiments.claims import tally, tally_counts
+
+    tallied = tally(claims)
+    paper = [{"id": t.claim.id, "section": t.claim.section, "quote": t.claim.quote,
+              "paper": t.claim.paper, "tolerance": t.claim.test.tolerance(),
+              "threshold_from": t.claim.threshold_from, "headline": t.claim.headline,
+              "verdict": t.verdict, "rows": [r.id for r in t.rows]} for t in tallied]
+    doc = {**meta, "paper_claims_counts": tally_counts(tallied), "paper_claims": paper,
+           "counts": verdict_counts(claims), "claims": [c.row() for c in claims]}
     return write_text(Path(path), json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
 
 
 def write_report(out: str | Path, sections: list[Section], header: str,
-                 quick: bool = False) -> tuple[Path, Path]:
-    """Write report.md and report.html into `out`; return their paths. A quick report says
-    on every section that its verdicts are indicative only."""
+                 quick: bool = False, notes: list[str] | None = None) -> tuple[Path, Path]:
+    """Write report.md and report.html into `out`; return their paths: the paper's claims
+    (`claims.tally`: each with the verdict of its headline row), then every row, then the
+    sections. A quick report says on every section that its verdicts are indicative only;
+    `notes` (Markdown lines) follow the claims table."""
+    from windscout.experiments.claims import rows_table, tally, tally_table, tally_text
+
     out = Path(out)
     claims = [c for s in sections for c in s.claims]
+    tallied = tally(claims)
     warn = [QUICK_WARNING, ""] if quick else []
     lines = ["# windscout reproduction report", "", *warn, header, "", "## Claims", "",
-             *warn, counts_text(claims) + ".", "", *claims_table(claims)]
+             *warn, tally_text(tallied) + " (a claim's verdict is its headline row's).", "",
+             *tally_table(tallied), "", *(notes or []), "## Rows", "", *warn,
+             counts_text(claims) + ".", "", *rows_table(claims)]
     for s in sections:
         lines += ["", f"## {s.title}", "", *warn]
         if s.text:

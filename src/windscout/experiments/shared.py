@@ -150,6 +150,20 @@ def optimum_in(folder: str, cfg: ScenarioConfig, wind_level: float, layout: int,
                   **_extra(wind_level, layout, time_limit_s))
 
 
+# The sweep every claim compares with, stated before the numbers (the paper's figure of it is
+# not in its text): lines along the field's long side, the fewest turns; x where the sides
+# are equal (the grid's first axis, along the paper's wind).
+STATED_SWEEP = ("lines along the field's long side (the fewest turns), along x where the "
+                "sides are equal")
+
+
+def stated_axis(cfg: ScenarioConfig) -> str:
+    """The axis of the stated sweep (`STATED_SWEEP`) on the field of `cfg`: "x" or "y"."""
+    nx, ny = cfg.world.size_cells
+    cx, cy = cfg.world.cell_m
+    return "y" if ny * cy > nx * cx else "x"
+
+
 def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
     """The planned full sweep of the lowest layer (calm air, layout 0): its moves and cells."""
 
@@ -162,6 +176,23 @@ def sweep_moves(store, cfg: ScenarioConfig, axis: str = "x") -> dict:
         return {"moves": len(plan.actions), "cells": int(np.prod(cfg.world.shape[:2]))}
 
     return cached(shared_folder(store), "sweep", cfg, compute, axis=axis)
+
+
+def planned_sweep_share(store, cfg: ScenarioConfig) -> float:
+    """The planned cost of the calm complete sweep of the lowest layer along the stated axis
+    (`stated_axis`) over the battery: the sum of its moves' costs (`coverage.planned_energy`,
+    nothing flown) ÷ 100 %."""
+
+    def compute() -> dict:
+        from windscout.planners.coverage import coverage_plan, planned_energy
+        from windscout.world.model import SurveyModel
+
+        tables = SurveyModel(cfg).tables(0.0, 0, live=True)
+        plan = coverage_plan(tables, stated_axis(cfg))
+        return {"share": planned_energy(tables, plan.actions) / 100.0}
+
+    return float(cached(shared_folder(store), "planned-sweep", cfg, compute,
+                        axis=stated_axis(cfg))["share"])
 
 
 def visible_share(cfg: ScenarioConfig) -> dict:

@@ -24,7 +24,7 @@ from pydantic import (
     field_validator,
 )
 
-from windscout.agents.tabular import ALGORITHMS
+from windscout.agents.tabular import ALGORITHMS, TIES
 from windscout.config import (
     EpisodesOrNull,
     _check_level,
@@ -213,14 +213,16 @@ class ExperimentConfig(_Spec):
 TRAIN_OPTIONS = ("schedule", "epsilon", "epsilon_init", "alpha", "gamma", "battery_bins", "state",
                  "restarts", "q_init")
 CELL_OPTIONS = {*TRAIN_OPTIONS, "layout_seed_from_seed", "coverage", "optimum", "coverage_axis",
-                "coverage_axes", "eval_winds", "episode_rows"}
-COVERAGE_AXES = ("x", "y", "best")
+                "coverage_axes", "eval_winds", "episode_rows", "eval_ties", "battery_sweep"}
+# "long-side": the stated sweep, `cells.STATED_SWEEP` (lines along the field's long side)
+COVERAGE_AXES = ("x", "y", "best", "long-side")
 
 
 def check_cell_options(options: dict[str, Any]) -> None:
     """The values of the cell options that are not training settings (those are checked
     by `TrainSettings`): one-line `ConfigError` naming the option and what is allowed."""
-    for key in ("layout_seed_from_seed", "coverage", "optimum", "episode_rows"):
+    for key in ("layout_seed_from_seed", "coverage", "optimum", "episode_rows",
+                "battery_sweep"):
         if key in options and not isinstance(options[key], bool):
             raise ConfigError(f"options.{key} {options[key]!r}: give true or false")
     axis = options.get("coverage_axis", "x")
@@ -230,6 +232,10 @@ def check_cell_options(options: dict[str, Any]) -> None:
     if not isinstance(axes, list) or any(a not in COVERAGE_AXES for a in axes):
         raise ConfigError(f"options.coverage_axes {axes!r}: give a list of sweep axes, each "
                           f"one of {', '.join(COVERAGE_AXES)}")
+    ties = options.get("eval_ties", "first")
+    if ties not in TIES:
+        raise ConfigError(f"options.eval_ties {ties!r}: allowed {', '.join(TIES)} (how "
+                          "the greedy flights break ties between equal action values)")
     winds = options.get("eval_winds", [0.0])
     if not isinstance(winds, list) or not winds or any(isinstance(w, bool) for w in winds):
         raise ConfigError(f"options.eval_winds {winds!r}: give a non-empty list of wind levels "

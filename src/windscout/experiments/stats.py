@@ -4,9 +4,10 @@ Intervals are 95 % percentile bootstraps over the independent units of an experi
 seeds, each of which (with `layout_seed_from_seed`) is also its own goal layout; where a unit
 holds several values (a seed flown at several winds or layouts) the units are resampled whole
 (`cluster`). Where two planners share their units (the same seeds, the same layouts) they
-are resampled together (`paired_difference`, `ratio_of_means`), so the interval is the one
-of the comparison, not of two independent means. The bootstrap generator has a fixed seed
-(`BOOT_SEED`), so a report computed twice from the same cells is the same report.
+are resampled together (`paired_difference`, `ratio_of_means`, `spread_difference`), so
+the interval is the one of the comparison, not of two independent means. The bootstrap
+generator has a fixed seed (`BOOT_SEED`), so a report computed twice from the same cells is
+the same report.
 
 Intervals are clipped to the possible range of the quantity (`bounds`) and are not shown
 below `MIN_UNITS` units: a 2-seed interval says nothing and is printed as the mean alone, and
@@ -169,6 +170,23 @@ def ratio_of_means(a, b, *, bounds: tuple[float, float] | None = (0.0, math.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
         stats = np.where(den > 0, a[idx].mean(axis=1) / den, np.nan)
     low, high = _clip(*_percentiles(stats), bounds)
+    return Interval(value, low, high, n)
+
+
+def spread_difference(a, b) -> Interval:
+    """sd(a) − sd(b), the sample standard deviations (ddof 1) of two quantities measured on
+    the same units (e.g. one flight time per layout at two winds), over the units where both
+    are known, resampling the units together."""
+    a, b = _paired(a, b)
+    n = len(a)
+    if n < 2:
+        return Interval(math.nan, math.nan, math.nan, n)
+    value = float(a.std(ddof=1) - b.std(ddof=1))
+    if n < MIN_UNITS:
+        return Interval(value, math.nan, math.nan, n)
+    idx = _rng().integers(0, n, size=(N_BOOT, n))
+    stats = a[idx].std(axis=1, ddof=1) - b[idx].std(axis=1, ddof=1)
+    low, high = _percentiles(stats)
     return Interval(value, low, high, n)
 
 
