@@ -33,10 +33,12 @@ def _time(quick: bool, backend: str) -> list[tuple[float, str, float]]:
             wall = time.perf_counter() - start
             failed = sum(len(r.failed) for r in reports.values())
             ran = sum(len(r.ran) for r in reports.values())
-            claims = [ln for ln in md.read_text().splitlines() if ln.startswith("| 4.")]
+            text = md.read_text()
+            tally = next(ln for ln in text.splitlines() if " claims of the paper: " in ln)
+            rows = next(ln for ln in text.splitlines() if " rows: " in ln)
             load = os.getloadavg()[0]
-            out.append((wall, f"{len(claims)} claims, {ran} cells run, {failed} failed, "
-                              f"load average {load:.1f}", load))
+            out.append((wall, f"{tally.split(':')[0]}, {rows.split(':')[0]}, {ran} cells run, "
+                              f"{failed} failed, load average {load:.1f}", load))
         return out
     finally:
         shutil.rmtree(folder, ignore_errors=True)

@@ -1,7 +1,8 @@
-"""The paper's claims, as data: one entry per claim the paper makes in its section 4 (and the
-two it makes elsewhere that the reproduction checks), each with its verbatim quote, the test
-its words make (its tolerance), where that threshold comes from, and the row whose verdict
-is the claim's (its headline).
+"""The paper's claims, as data (`windscout/data/paper_claims.csv`): one entry per claim the
+paper makes in its section 4 (and the two it makes elsewhere that the reproduction checks),
+each with its verbatim quote, the test its words make (its tolerance), where that threshold
+comes from, the row whose verdict is the claim's (its headline), and what the paper leaves
+unsaid that windscout chose (its note).
 
 The analyses (`paper.py`) fill each claim with rows (`report.Claim`, made by `row`): the
 headline, and sub-rows that measure the same words another way (another algorithm, wind,
@@ -22,11 +23,14 @@ A claim's verdict is its headline row's (`tally`); the other rows are the eviden
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
-from windscout.experiments.report import Claim
+from windscout.experiments.report import Claim, verdict_counts
 from windscout.experiments.stats import DESIGN, VERDICTS, Test, approx, ge, gt, le, lt
+from windscout.files import write_text
 
 PAPER, WINDSCOUT = "paper", "windscout"
 THRESHOLD_FROM = (PAPER, WINDSCOUT)
@@ -50,178 +54,43 @@ class PaperClaim:
     note: str = ""
 
 
-CLAIMS: tuple[PaperClaim, ...] = (
-    PaperClaim(
-        "2:drag-angles", "2",
-        "the drag coefficient of the drone in various wind vectors was calculated in 8 "
-        "different $\\theta$s", "8 angles", DESIGN, PAPER, "2-drag-table"),
-    PaperClaim(
-        "4:upper-altitude-blind", "4",
-        "The upper bound of the motion along $z$ axis is set high enough so that the vision "
-        "module fails to detect some of the smaller objects.", "some missed", lt(1.0), PAPER,
-        "4.3-upper-blind-3d"),
-    # -- §4.1 planar path planning -----------------------------------------------------------
-    PaperClaim(
-        "4.1:sweep-29-steps", "4.1",
-        "a small state-space with the size of 25, requires 29 steps for a complete coverage",
-        "29", approx(29), WINDSCOUT, "4.1-sweep-moves",
-        note="the paper does not say what it counts; a sweep through 25 cell centres from a "
-             "corner is 24 moves"),
-    PaperClaim(
-        "4.1:sweep-first-ball", "4.1",
-        "in a high wind scenario the Naive planner runs out of battery just after detecting "
-        "the first ball", "1 ball", approx(1), WINDSCOUT, "4.1-sweep-first-ball"),
-    PaperClaim(
-        "4.1:sweep-reward-50", "4.1", "resulting a constant reward of -50", "−50",
-        approx(-50), WINDSCOUT, "4.1-sweep-reward"),
-    PaperClaim(
-        "4.1:sweep-depletion", "4.1",
-        "the presence of high wind can lead to complete power depletion during the mission, "
-        "if the complete coverage path is taken", "depleted", gt(0.5), WINDSCOUT,
-        "4.1-sweep-depleted",
-        note="\"can lead\": tested as more than half of the sweeps at the highest wind"),
-    PaperClaim(
-        "4.1:ten-episodes", "4.1",
-        "after 10 learning episodes, the RL planner is capable of finding all the balls and "
-        "maximize its obtained reward", "≈ 10", approx(10), WINDSCOUT, "4.1-ten-episodes"),
-    PaperClaim(
-        "4.1:toward-optimality", "4.1",
-        "the reward of detection increases the value of the state-action pairs leading to the "
-        "goal object and the path convergence toward optimality", "optimal", le(5.0),
-        WINDSCOUT, "4.1-optimal",
-        note="the paper gives no optimality band: within 5 % of the certified optimum's "
-             "energy is windscout's"),
-    PaperClaim(
-        "4.1:calm-extra-steps", "4.1",
-        "the negative rewards of every step often do not force the agent to reduce its number "
-        "of steps", "more steps than needed", gt(0), PAPER, "4.1-calm-steps"),
-    PaperClaim(
-        "4.1:lower-cr", "4.1", "which can be adjusted by reducing the $C_r$", "fewer steps",
-        gt(0), PAPER, "4.1-lower-cr",
-        note="the paper names no reduced value: C_r 50 → 25 is windscout's"),
-    # -- §4.2 sparse goals -------------------------------------------------------------------
-    PaperClaim(
-        "4.2:goal1-one-battery", "4.2",
-        "goal 1 could be reached with minimal cost via both RL algorithms in a single battery "
-        "life", "both", ge(1.0), PAPER, "4.2-goal1-one-battery"),
-    PaperClaim(
-        "4.2:headwind-drain", "4.2",
-        "the head-wind fields $(W_{max}/2,W_{max})$ could cause a fast drop in battery level "
-        "due to the drag force", "fast drop", gt(1.0), PAPER, "4.2-headwind-drain"),
-    PaperClaim(
-        "4.2:wmax-needs-charger", "4.2",
-        "When the wind reached to its maximum amount, any path that did not visit the charging "
-        "spot ended with a termination due to the battery loss.", "all", ge(1.0), PAPER,
-        "4.2-wmax-charger"),
-    PaperClaim(
-        "4.2:sarsa-charger", "4.2",
-        "for $w_x=W_{max}/2$: SARSA generated the path to visit the charging spot",
-        "SARSA yes", gt(0.5), WINDSCOUT, "4.2-sarsa-charger"),
-    PaperClaim(
-        "4.2:sarsa-lower-reward", "4.2",
-        "SARSA generated the path to visit the charging spot resulting in lower rewards",
-        "SARSA lower", gt(0), PAPER, "4.2-sarsa-lower-reward",
-        note="the paper's rewards: the last 10 % of the training episodes that complete the "
-             "task"),
-    PaperClaim(
-        "4.2:sarsa-lower-cost", "4.2",
-        "lower overall cost, in comparison with the path of Q-learning", "SARSA lower",
-        gt(0), PAPER, "4.2-sarsa-cheaper",
-        note="the paper's cost: the energy of the last 10 % of the training episodes that "
-             "complete the task"),
-    PaperClaim(
-        "4.2:q-no-charger", "4.2",
-        "Q-learning found a path to reach the goal 2 without recharging", "Q no", lt(0.5),
-        WINDSCOUT, "4.2-q-no-charger"),
-    PaperClaim(
-        "4.2:sarsa-conservative", "4.2", "often SARSA generated a more conservative path",
-        "SARSA more conservative", gt(0), PAPER, "4.2-sarsa-conservative"),
-    PaperClaim(
-        "4.2:charger-moved-10x", "4.2",
-        "moving the charging sport from where it is in Fig. \\ref{fig: baseline} to "
-        "$(x_c,y_c)=(20,0)$ can increase the required number of episodes by a factor of 10 "
-        "for reliable convergence", "≈ 10×", approx(10), WINDSCOUT, "4.2-charger-moved-q"),
-    PaperClaim(
-        "4.2:episodic-faster", "4.2",
-        "the $\\epsilon_{episodic}$ (Eq. \\ref{eq: episodic}) was proven to improve the "
-        "convergence rate of the RL agent", "episodic faster", gt(0), PAPER,
-        "4.1-episodic-eps",
-        note="measured on §4.1's grid, where both arms train as long at each wind"),
-    # -- §4.3 altitude -----------------------------------------------------------------------
-    PaperClaim(
-        "4.3:battery-terminations", "4.3",
-        "This exploration comes at the cost of a slower convergence, as the termination in "
-        "many episodes will occur due to the depletion of the battery in the newly explored "
-        "states.", "more battery ends", gt(0), PAPER, "4.3-battery-ends-3d",
-        note="written in §4.2's text about §4.3's 3-D runs; tested as the share of 3-D "
-             "training episodes that end on the battery, above the planar runs'"),
-    PaperClaim(
-        "4.3:five-steps", "4.3",
-        "The 3D movement requires only 5 steps to detect all the objects", "5", approx(5),
-        WINDSCOUT, "4.3-moves-3d"),
-    PaperClaim(
-        "4.3:seven-steps", "4.3", "the planar motion which requires 7 steps", "7",
-        approx(7), WINDSCOUT, "4.3-moves-planar"),
-    PaperClaim(
-        "4.3:higher-reward", "4.3", "operating in 3D motion will result in higher rewards",
-        "3-D > planar", gt(0), PAPER, "4.3-reward-3d"),
-    PaperClaim(
-        "4.3:more-objects", "4.3", "more detected objects per battery life", "3-D > planar",
-        gt(0), PAPER, "4.3-objects-3d"),
-    PaperClaim(
-        "4.3:slower-convergence", "4.3", "but the algorithm convergence significantly slower",
-        "3-D slower", gt(0), PAPER, "4.3-slower-3d"),
-    # -- §4.4 energy-aware exploration ------------------------------------------------------
-    PaperClaim(
-        "4.4:sweep-takes-battery", "4.4",
-        "The search domain size is adjusted so that a quadrotor can sweep the entire domain "
-        "with $50\\%$ overlap in a common SOTA flight time of 20 minutes.",
-        "one sweep = one battery", approx(1.0, 1.05), WINDSCOUT, "4.4-battery",
-        note="the paper's own numbers (21 × 21 cells of 30 m at 22 m/s) make that sweep 10 "
-             "minutes, so its \"20 minutes\" and \"the sweep takes the battery\" cannot both "
-             "hold; the battery is one calm sweep (its design intent), the 20-minute battery "
-             "a variant"),
-    PaperClaim(
-        "4.4:rapid-no-wind", "4.4",
-        "when there is no wind, the optimal path is rapidly found by the RL agent",
-        "RL faster", lt(1.0), PAPER, "4.4-time-10-q",
-        note="read as the paper measured it: the 10th learning episode's own flight "
-             "(unlimited battery) against the sweep's time to find all"),
-    PaperClaim(
-        "4.4:spread-grows", "4.4",
-        "the deviation of the flight duration grows under higher wind intensities", "grows",
-        gt(0), PAPER, "4.4-spread-q"),
-    PaperClaim(
-        "4.4:longer-in-wind", "4.4", "resulting in a longer flight time", "longer", gt(1.0),
-        PAPER, "4.4-longer-q"),
-    PaperClaim(
-        "4.4:sweep-depletion", "4.4",
-        "in cases with high intensities the complete coverage path often results in rapid "
-        "depletion of the battery", "often", gt(0.5), WINDSCOUT, "4.4-sweep-depleted",
-        note="\"often\": tested as more than half of the sweeps at w/Wmax 1"),
-    PaperClaim(
-        "4.4:two-fold", "4.4",
-        "In an average wind field ($w/w_{max} =0.5$), the energy-aware RL planner demonstrates "
-        "a more than 2-fold improvement in the object detection performance.", "> 2×",
-        gt(2.0), PAPER, "4.4-objects-q-w0.5"),
-    PaperClaim(
-        "4.4:shorter-flight", "4.4",
-        "detecting the desired objects may be achievable in extremely shorter flight duration",
-        "RL faster", lt(1.0), WINDSCOUT, "4.4-time-1000-q",
-        note="the paper names no episode count for a trained planner: 1000 is windscout's"),
-    PaperClaim(
-        "4.4:state-action-space", "4.4",
-        "In scenario 4, the state-space alone consists of 2205 which constitutes to "
-        "state-action space of 110250 when solved for 5 wind fields and 3D actions are "
-        "allowed.", "110250", DESIGN, PAPER, "4.4-state-space",
-        note="the paper's count holds no battery, which §3.1 lists in the state"),
-    PaperClaim(
-        "abstract:four-fold", "abstract",
-        "In high wind intensities, the energy-aware algorithm could detect 4 times the amount "
-        "of goal objects when compared to its complete coverage counterpart.", "≈ 4×",
-        approx(4.0), WINDSCOUT, "4.4-objects-q-w1",
-        note="stated in the abstract only; §4.4 gives no number at w/Wmax 1"),
-)
+CLAIMS_FILE = "paper_claims.csv"  # in windscout/data: one row per claim (its columns below)
+TESTS = {"gt": gt, "lt": lt, "ge": ge, "le": le, "approx": approx}
+
+
+def parse_test(text: str) -> Test:
+    """A claim's test as the table writes it: "design", "gt 2", "le 5", "approx 29" (×/÷ 1.5)
+    or "approx 1 1.05" (its own factor)."""
+    kind, *numbers = text.split()
+    if kind == "design" and not numbers:
+        return DESIGN
+    if kind not in TESTS or not 1 <= len(numbers) <= (2 if kind == "approx" else 1):
+        raise ValueError(f"test {text!r}: give design, or gt/lt/ge/le and a number, or approx "
+                         "and a number (and a factor)")
+    return TESTS[kind](*map(float, numbers))
+
+
+def load_claims(text: str | None = None) -> tuple[PaperClaim, ...]:
+    """The claims table (`CLAIMS_FILE`, or its `text`): columns id, section, paper, test
+    (`parse_test`), threshold_from, headline, quote, note."""
+    import csv
+    import io
+    from importlib import resources
+
+    if text is None:
+        text = (resources.files("windscout") / "data" / CLAIMS_FILE).read_text(encoding="utf-8")
+    rows = list(csv.DictReader(io.StringIO(text)))
+    claims = tuple(PaperClaim(r["id"], r["section"], r["quote"], r["paper"],
+                              parse_test(r["test"]), r["threshold_from"], r["headline"],
+                              r["note"]) for r in rows)
+    bad = [c.id for c in claims if c.threshold_from not in THRESHOLD_FROM]
+    if bad or len({c.id for c in claims}) != len(claims):
+        raise ValueError(f"{CLAIMS_FILE}: ids must be unique and threshold_from one of "
+                         f"{', '.join(THRESHOLD_FROM)} (check {bad})")
+    return claims
+
+
+CLAIMS: tuple[PaperClaim, ...] = load_claims()
 BY_ID: dict[str, PaperClaim] = {c.id: c for c in CLAIMS}
 
 
@@ -229,11 +98,14 @@ def row(claim: str, id: str, statement: str, estimate, *, test: Test | None = No
         threshold_from: str | None = None, paper: str | None = None, **kw) -> Claim:
     """A row of `claim` (an id of `CLAIMS`): its section and, unless given, the claim's test,
     threshold source and paper figure. A row with its own test states where its threshold
-    comes from."""
+    comes from; the headline row's note ends with the claim's (what the paper leaves
+    unsaid)."""
     c = BY_ID[claim]
     if test is not None and threshold_from is None:
         raise ValueError(f"row {id}: a row with its own test says where its threshold comes "
                          "from (threshold_from)")
+    if id == c.headline and c.note:  # where the paper is silent, the headline row says so
+        kw["note"] = "; ".join(n for n in (kw.get("note", ""), c.note) if n)
     return Claim(id, kw.pop("section", c.section), statement, c.paper if paper is None else paper,
                  estimate, c.test if test is None else test, paper_claim=claim,
                  threshold_from=c.threshold_from if threshold_from is None else threshold_from,
@@ -327,6 +199,28 @@ def rows_table(rows: Iterable[Claim]) -> list[str]:
                      f"{_cell(r.ours)} | {r.test.tolerance()} ({r.threshold_from}) | "
                      f"**{r.verdict}** | {_cell(context)} | {_cell(r.note)} |")
     return lines
+
+
+def write_claims_json(path: str | Path, claims: list[Claim], meta: dict) -> Path:
+    """The rows and the paper's claims they fill (`claims.tally`) as JSON (`reproduce --json
+    FILE`), written atomically."""
+    tallied = tally(claims)
+    paper = [{"id": t.claim.id, "section": t.claim.section, "quote": t.claim.quote,
+              "paper": t.claim.paper, "tolerance": t.claim.test.tolerance(),
+              "threshold_from": t.claim.threshold_from, "headline": t.claim.headline,
+              "verdict": t.verdict, "rows": [r.id for r in t.rows]} for t in tallied]
+    doc = {**meta, "paper_claims_counts": tally_counts(tallied), "paper_claims": paper,
+           "counts": verdict_counts(claims), "claims": [c.row() for c in claims]}
+    return write_text(Path(path), json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
+
+
+def report_parts(rows: list[Claim], notes: list[str] | None = None
+                 ) -> tuple[list[str], list[str]]:
+    """The report's claims part (the tally, its table and `notes`) and rows part (every
+    row), as Markdown lines (`report.write_report`)."""
+    tallied = tally(rows)
+    return ([tally_text(tallied) + " (a claim's verdict is its headline row's).", "",
+             *tally_table(tallied), "", *(notes or [])], rows_table(rows))
 
 
 def results_markdown(tallied: list[Tallied], header: list[str]) -> str:

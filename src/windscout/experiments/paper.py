@@ -1345,37 +1345,31 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                  "episode's own flight (ε ≈ 0 by then: the episodic ε over 10 episodes)"))
         top = max(winds)
 
-        def longer(f: pd.DataFrame, w: float) -> Interval:
+        def against_calm(stat, f: pd.DataFrame, w: float) -> Interval:
+            """`stat` of the flight times at wind `w` and in calm air, paired by layout."""
             hi, lo = f[np.isclose(f["wind_level"], w)], f[np.isclose(f["wind_level"], 0.0)]
-            return ratio_of_means(*paired(hi, _time_all(hi), lo, _time_all(lo)))
-
-        def spread(f: pd.DataFrame, w: float) -> Interval:
-            hi, lo = f[np.isclose(f["wind_level"], w)], f[np.isclose(f["wind_level"], 0.0)]
-            return spread_difference(*paired(hi, _time_all(hi), lo, _time_all(lo)))
+            return stat(*paired(hi, _time_all(hi), lo, _time_all(lo)))
 
         mine = tenth[tenth["algo"] == algo]
         greedy = _flights(unl10, "eval", algo=algo)
-        if top > 0 and len(mine[np.isclose(mine["wind_level"], top)]):
-            c = BY_ID["4.4:longer-in-wind"]
+        if not (top > 0 and len(mine[np.isclose(mine["wind_level"], top)])):
+            continue
+        for claim_id, rid, words, stat, unit_text, digits, note in (
+                ("4.4:longer-in-wind", "longer", "the flight to find all takes longer",
+                 ratio_of_means, "× the calm flight time", 2, "ratio of means over layouts "
+                 "where both find all"),
+                ("4.4:spread-grows", "spread", "the flight times spread more across layouts",
+                 spread_difference, "s (sd at the wind − sd in calm air)", 0, "standard "
+                 "deviation over layouts, layouts where both find all, resampled together")):
+            c = BY_ID[claim_id]
             sec.claims.append(row(
-                c.id, f"4.4-longer-{algo}", f"{ALGO_NAMES[algo]}, unlimited battery: the "
-                f"flight to find all takes longer at w/Wmax {top:g} than in calm air",
-                longer(mine, top), unit="× the calm flight time", digits=2,
-                context=_ctx(c.test, 2, greedy_after_10=longer(greedy, top),
-                             **{f"w/Wmax {w:g}": longer(mine, w) for w in winds
+                claim_id, f"4.4-{rid}-{algo}", f"{ALGO_NAMES[algo]}, unlimited battery: "
+                f"{words} at w/Wmax {top:g} than in calm air", against_calm(stat, mine, top),
+                unit=unit_text, digits=digits,
+                context=_ctx(c.test, digits, greedy_after_10=against_calm(stat, greedy, top),
+                             **{f"w/Wmax {w:g}": against_calm(stat, mine, w) for w in winds
                                 if 0 < w < top}),
-                note="the 10th learning episode's own flight, ratio of means over layouts "
-                     "where both find all"))
-            c = BY_ID["4.4:spread-grows"]
-            sec.claims.append(row(
-                c.id, f"4.4-spread-{algo}", f"{ALGO_NAMES[algo]}, unlimited battery: the "
-                f"flight times spread more across layouts at w/Wmax {top:g} than in calm air",
-                spread(mine, top), unit="s (sd at the wind − sd in calm air)", digits=0,
-                context=_ctx(c.test, 0, greedy_after_10=spread(greedy, top),
-                             **{f"w/Wmax {w:g}": spread(mine, w) for w in winds
-                                if 0 < w < top}),
-                note="standard deviation over layouts of the 10th learning episode's flight "
-                     "time, layouts where both find all, resampled together"))
+                note=f"the 10th learning episode's own flight; {note}"))
     for algo in algos:
         rl0 = _flights(unlimited, "eval", wind=0.0, algo=algo)
         cov0 = _flights(unlimited, stated, wind=0.0, algo=algo)

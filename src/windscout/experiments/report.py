@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -128,37 +127,19 @@ def counts_text(claims: list[Claim]) -> str:
     return (f"{len(claims)} rows: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS))
 
 
-def write_claims_json(path: str | Path, claims: list[Claim], meta: dict) -> Path:
-    """The rows and the paper's claims they fill (`claims.tally`) as JSON (`reproduce --json
-    FILE`), written atomically."""
-    from windscout.experiments.claims import tally, tally_counts
-
-    tallied = tally(claims)
-    paper = [{"id": t.claim.id, "section": t.claim.section, "quote": t.claim.quote,
-              "paper": t.claim.paper, "tolerance": t.claim.test.tolerance(),
-              "threshold_from": t.claim.threshold_from, "headline": t.claim.headline,
-              "verdict": t.verdict, "rows": [r.id for r in t.rows]} for t in tallied]
-    doc = {**meta, "paper_claims_counts": tally_counts(tallied), "paper_claims": paper,
-           "counts": verdict_counts(claims), "claims": [c.row() for c in claims]}
-    return write_text(Path(path), json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
-
-
 def write_report(out: str | Path, sections: list[Section], header: str,
-                 quick: bool = False, notes: list[str] | None = None) -> tuple[Path, Path]:
-    """Write report.md and report.html into `out`; return their paths: the paper's claims
-    (`claims.tally`: each with the verdict of its headline row), then every row, then the
-    sections. A quick report says on every section that its verdicts are indicative only;
-    `notes` (Markdown lines) follow the claims table."""
-    from windscout.experiments.claims import rows_table, tally, tally_table, tally_text
-
+                 quick: bool = False, claims_part: list[str] | None = None,
+                 rows_part: list[str] | None = None) -> tuple[Path, Path]:
+    """Write report.md and report.html into `out`; return their paths: `claims_part` (the
+    paper's claims, Markdown lines: `claims.report_parts`), then `rows_part` (every row),
+    then the sections. A quick report says on every section that its verdicts are
+    indicative only."""
     out = Path(out)
     claims = [c for s in sections for c in s.claims]
-    tallied = tally(claims)
     warn = [QUICK_WARNING, ""] if quick else []
     lines = ["# windscout reproduction report", "", *warn, header, "", "## Claims", "",
-             *warn, tally_text(tallied) + " (a claim's verdict is its headline row's).", "",
-             *tally_table(tallied), "", *(notes or []), "## Rows", "", *warn,
-             counts_text(claims) + ".", "", *rows_table(claims)]
+             *warn, *(claims_part or []), "## Rows", "", *warn, counts_text(claims) + ".",
+             "", *(rows_part or [])]
     for s in sections:
         lines += ["", f"## {s.title}", "", *warn]
         if s.text:

@@ -9,13 +9,9 @@ from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
+from windscout.experiments.claims import report_parts, write_claims_json
 from windscout.experiments.figures import EXTRAS, REUSE, figures_stamp
-from windscout.experiments.report import (
-    QUICK_WARNING,
-    Section,
-    write_claims_json,
-    write_report,
-)
+from windscout.experiments.report import QUICK_WARNING, Section, write_report
 from windscout.experiments.runner import (
     RunReport,
     default_workers,
@@ -169,7 +165,9 @@ def _finish(out: Path, sections: list[Section], reports: dict[str, RunReport], s
     notes = [SEED_DEPENDENT.format(n=len(dependent)) + (": " + ", ".join(
         f"{c.id} ({c.verdict} → {projected})" for c, projected in dependent) if dependent
         else "."), ""] if quick else []
-    md, html = write_report(out, sections, header, quick=quick, notes=notes)
+    claims_part, rows_part = report_parts([c for s in sections for c in s.claims], notes)
+    md, html = write_report(out, sections, header, quick=quick, claims_part=claims_part,
+                            rows_part=rows_part)
     if not any(r.failed for r in reports.values()) and not from_cache:
         write_text(stamp_file, stamp)
         _remember_sections(out, sections, stamp)
@@ -268,17 +266,20 @@ def write_results(readme: Path, claims: list, design_of: dict[str, str], quick: 
     return write_readme_block(readme, block), results
 
 
-DESIGN_TEXT = ("Design: each seed of an experiment draws its own goal layouts where the "
-               "experiment says `layout_seed_from_seed` (one per seed in §4.4; in §4.3 the "
-               "goals move every 100 training episodes, so each seed trains over several); "
-               "planners that share seeds share their layouts and are compared paired.")
-STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (each with its own layouts), "
-              "paired where two "
-              "planners share them, fixed bootstrap seed, clipped to the possible range, none "
-              "shown below 3 seeds; verdicts from the interval alone (`experiments/stats.py`): "
-              "holds = the whole interval on the claim's side, contradicted = the whole "
-              "interval on the other side, else inconclusive; ≈ x = within ×/÷ 1.5 unless the "
-              "row states otherwise.")
+DESIGN_TEXT = ("Design: where an experiment says `layout_seed_from_seed` each seed draws its "
+               "own goal layouts (§4.1: one random layout of 4 balls per seed; §4.3: the goals "
+               "move every 100 training episodes, so each seed trains over several; §4.4: one "
+               "per seed); §4.2 and the §4.3 paths figure fly the paper's one world, so there "
+               "the seeds are training runs over it; planners that share seeds share their "
+               "layouts and are compared paired. Greedy flights break ties at random (seed = "
+               "the cell's seed) where the design line says so.")
+STATS_TEXT = ("Intervals: 95 % percentile bootstrap over seeds (over layouts where each seed "
+              "has its own), paired where two planners share them, fixed bootstrap seed, "
+              "clipped to the possible range, none shown below 3 seeds; verdicts from the "
+              "interval alone (`experiments/stats.py`): holds = the whole interval on the "
+              "claim's side, contradicted = the whole interval on the other side, else "
+              "inconclusive; ≈ x = within ×/÷ 1.5 unless the row states otherwise. A claim of "
+              "the paper (`experiments/claims.py`) takes the verdict of its headline row.")
 
 
 def design(exp, quick: bool, cells: list | None = None) -> str:
@@ -313,4 +314,7 @@ def design(exp, quick: bool, cells: list | None = None) -> str:
     flown = {c.wind for c in cells}
     winds = ", ".join("all (drawn per episode)" if w is None else f"{w:+g}" for w in order
                       if w in flown)
-    return f"{seeds} seeds × {layouts}, winds {winds}, {len(cells)} cells"
+    ties = {c.options.get("eval_ties", "first") for c in cells}
+    tie_words = ", greedy ties at random" if ties == {"random"} else (
+        ", greedy ties at random in some variants" if "random" in ties else "")
+    return f"{seeds} seeds × {layouts}, winds {winds}{tie_words}, {len(cells)} cells"
