@@ -146,7 +146,8 @@ TRAIN_CASES = {
                    "(see `windscout train --help`)"),
     "unknown-option": (["--nope"], "No such option: --nope"),
     "found-state-on-random": (["--state", "found", "--set", "goals.layout=random",
-                               "--set", "goals.cells=null"], "--state found needs a fixed"),
+                               "--set", "goals.cells=null", "--set", "goals.relocate_every=100"],
+                              "--state found needs one goal layout"),
 }
 
 

@@ -220,3 +220,20 @@ def test_evaluate_refuses_an_unknown_tie_rule_in_one_line(tmp_path):
     assert result.returncode == 2
     assert result.stderr.startswith("error: ties 'sideways': allowed are first, random")
     assert result.stderr.count("\n") == 1
+
+
+def test_the_claims_file_reads_every_test_and_refuses_a_bad_one():
+    from windscout.experiments.claims import load_claims, parse_test
+    from windscout.experiments.stats import DESIGN, approx, le
+
+    assert parse_test("design") == DESIGN and parse_test("le 5") == le(5)
+    assert parse_test("approx 1 1.05") == approx(1, 1.05) and parse_test("approx 29").factor == 1.5
+    with pytest.raises(ValueError, match="give design"):
+        parse_test("about 4")
+    header = "id,section,paper,test,threshold_from,headline,quote,note\n"
+    good = "a,4.1,1,gt 0,paper,r,\"quote, with a comma\",\n"
+    assert load_claims(header + good)[0].quote == "quote, with a comma"
+    with pytest.raises(ValueError, match="unique"):
+        load_claims(header + good + good)
+    with pytest.raises(ValueError, match="threshold_from"):
+        load_claims(header + good.replace(",paper,", ",ours,"))

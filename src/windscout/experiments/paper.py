@@ -1,7 +1,9 @@
 """The paper's section 4, one analysis per experiment: from the tidy results table and what
 its cells saved (agents, flights: `store.ResultStore`) to its figures, its table of numbers
-and its claims (paper's number, ours with a 95 % CI, verdict). Analyses never train or fly:
-a path is drawn from the cell's saved rollout, a policy from its saved agent.
+and its rows: each fills a claim of the paper (`claims.CLAIMS`, made by `claims.row`) with
+the paper's number, ours with a 95 % CI, the verdict, and the same statistic beside it under
+the other sweeps and the departures from the paper's setup (`context`). Analyses never train
+or fly: a path is drawn from the cell's saved rollout, a policy from its saved agent.
 
 `ANALYSES` at the end is the one registry of analyses by name; experiment files name one
 (`ExperimentConfig.analysis`, validated against it). This module does not import the specs,
@@ -377,14 +379,19 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             lambda end: Termination[end].reward(rewards))
 
     sweeps = _sweeps(learning)
-    axis_ctx = {kind: _flights(learning, kind, wind=high) for kind, _ in sweeps[1:]}
+    # the sweep rows' context: the other axes, and the stated sweep on the preset's layout
+    axis_ctx = {f"sweep {AXIS_NAMES[kind]}": _flights(learning, kind, wind=high)
+                for kind, _ in sweeps[1:]}
+    if "preset_layout" in others:
+        axis_ctx["preset layout"] = _flights(others["preset_layout"], "coverage",
+                                             wind_level=high)
     c = BY_ID["4.1:sweep-reward-50"]
     sec.claims.append(row(
         c.id, "4.1-sweep-reward", "in high wind the sweep's reward is about −50",
         estimate(per_unit(cov, paper_reward(cov))),
         detail=f"{(cov['termination'] == Termination.battery_empty.name).mean():.0%} of sweeps "
                "end on an empty battery",
-        context=_ctx(c.test, **{f"sweep {AXIS_NAMES[k]}": estimate(per_unit(f, paper_reward(f)))
+        context=_ctx(c.test, **{k: estimate(per_unit(f, paper_reward(f)))
                                 for k, f in axis_ctx.items()}),
         note="ours counts step costs in the return; this row is C_r·detections + the "
              "ending's reward, as the paper's −50"))
@@ -397,7 +404,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     sec.claims.append(row(
         c.id, "4.1-sweep-first-ball", "in high wind the sweep runs out of battery just after "
         "the first ball", balls(cov), unit="balls",
-        context=_ctx(c.test, **{f"sweep {AXIS_NAMES[k]}": balls(f) for k, f in axis_ctx.items()})))
+        context=_ctx(c.test, **{k: balls(f) for k, f in axis_ctx.items()})))
     c = BY_ID["4.1:sweep-depletion"]
 
     def empty(f: pd.DataFrame) -> Interval:
@@ -407,8 +414,7 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
     sec.claims.append(row(
         c.id, "4.1-sweep-depleted", f"at the highest wind (w/Wmax {high:+g}) the complete "
         "coverage sweep empties the battery", empty(cov), unit="share of sweeps", digits=2,
-        context=_ctx(c.test, 2, **{f"sweep {AXIS_NAMES[k]}": empty(f)
-                                   for k, f in axis_ctx.items()})))
+        context=_ctx(c.test, 2, **{k: empty(f) for k, f in axis_ctx.items()})))
     first = first_all_found(_episodes(learning, wind=high))
     cens = censored_summary(first["episodes"], first["censored"],
                             float(_episodes(learning)["episode"].max() + 1))
