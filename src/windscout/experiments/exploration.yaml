@@ -56,5 +56,11 @@ variants:
     overrides: {battery.unlimited: true}
     episodes: 1000
     options: {optimum: true}
+  # Departure: the same without the battery in the state, at the claim's wind (no wind)
+  unlimited-1000-no-battery-state:
+    overrides: {battery.unlimited: true}
+    episodes: 1000
+    winds: [0.0]
+    options: {battery_bins: 1}
 quick: {seeds: 3, episodes: 300, variants: [one-battery, battery-20min, unlimited,
                                             unlimited-1000]}

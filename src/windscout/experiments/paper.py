@@ -468,16 +468,24 @@ def planar(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             context=_ctx(c.test, **{k: calm_extra(g) for k, g in other_gaps.items()}),
             note="greedy moves − the least-energy plan's moves, per layout, w/Wmax 0"))
     low_cr = table[table["variant"] == "low-cr"]
+
+    def saved(base_rows: pd.DataFrame, low_rows: pd.DataFrame) -> Interval:
+        base = _flights(base_rows, "eval", wind_level=0.0)
+        low = _flights(low_rows, "eval", wind_level=0.0)
+        return paired_difference(*paired(base, base["steps"].astype(float), low,
+                                          low["steps"].astype(float)))
+
     if len(low_cr):
-        base = _flights(converged, "eval", wind_level=0.0)
-        low = _flights(low_cr, "eval", wind_level=0.0)
-        a, b = paired(base, base["steps"].astype(float), low, low["steps"].astype(float))
-        c_r = _scenario(store, low).reward.detection
+        c_r = _scenario(store, low_cr).reward.detection
+        low_nbs = table[table["variant"] == "low-cr-no-battery-state"]
+        c = BY_ID["4.1:lower-cr"]
         sec.claims.append(row(
-            "4.1:lower-cr", "4.1-lower-cr", f"reducing C_r (here {rewards.detection:g} → "
-            f"{c_r:g}) makes the calm-air path shorter", paired_difference(a, b),
-            unit="moves saved", note="paired by layout: greedy moves at C_r as preset − at "
-            "the reduced C_r, w/Wmax 0, both two-phase"))
+            c.id, "4.1-lower-cr", f"reducing C_r (here {rewards.detection:g} → {c_r:g}) makes "
+            "the calm-air path shorter", saved(converged, low_cr), unit="moves saved",
+            context=_ctx(c.test, no_battery_state=saved(others["no_battery_state"], low_nbs)
+                         if len(low_nbs) and "no_battery_state" in others else None),
+            note="paired by layout: greedy moves at C_r as preset − at the reduced C_r, "
+                 "w/Wmax 0, both two-phase"))
     # the paper's episodic ε against a constant ε: episodes to converge, at the same wind
     # over the same number of episodes (both arms train as long), each over its whole run
     episodic = table[table["variant"] == "episodic"]
@@ -1383,6 +1391,8 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             continue
         a, b = paired(rl0, _time_all(rl0), cov0, _time_all(cov0))
         trained = int(rl0["episode"].max())  # what the cells trained (quick: fewer)
+        nbs = table[table["variant"] == "unlimited-1000-no-battery-state"]
+        c = BY_ID["4.4:shorter-flight"]
         sec.claims.append(row(
             "4.4:shorter-flight", f"4.4-time-1000-{algo}", f"{ALGO_NAMES[algo]}, no wind, "
             f"unlimited battery: after {trained} learning episodes (windscout's count; the "
@@ -1390,6 +1400,9 @@ def exploration(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             ratio_of_means(a, b), unit="× the sweep's time", digits=2,
             detail=(f"RL {np.mean(a):.0f} s vs sweep {np.mean(b):.0f} s; " if len(a) else "")
             + f"{found_all(rl0).mean():.0%} of RL flights find all",
+            context=_ctx(c.test, 2, no_battery_state=time_ratio(
+                _flights(nbs, "eval", wind=0.0, algo=algo),
+                _flights(nbs, stated, wind=0.0, algo=algo)) if len(nbs) else None),
             note="greedy flights, ratio of means over layouts where both find all"))
     if len(unlimited):
         ev = _optimum_layouts(store, _flights(unlimited, "eval"))

@@ -49,6 +49,13 @@ variants:
     options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1,
               eval_winds: [-1.0, -0.5, 0.0, 0.5, 1.0]}
   # Departures (windscout's, each beside the paper's setup in the rows' context):
+  # the lower C_r without the battery in the state (beside no-battery-state)
+  low-cr-no-battery-state:
+    winds: [null]
+    episodes: 750
+    overrides: {reward.detection: 25.0}
+    options: {schedule: two-phase, epsilon: 0.1, epsilon_init: 0.1, battery_bins: 1,
+              eval_winds: [-1.0, -0.5, 0.0, 0.5, 1.0]}
   # the preset's one fixed layout, seeds as training runs over it (the earlier design)
   preset-layout:
     winds: [null]
