@@ -233,6 +233,6 @@ def results_markdown(tallied: list[Tallied], header: list[str]) -> str:
         c = t.claim
         lines += ["", f"## {c.id} (§{c.section}): {t.verdict}", "", f"> {c.quote}", "",
                   f"Test: {c.test.tolerance()} (threshold from {c.threshold_from}); headline "
-                  f"row {c.headline}." + (f" {c.note}." if c.note else ""), ""]
+                  f"row {c.headline}." + (f" Note: {c.note}." if c.note else ""), ""]
         lines += rows_table(t.rows) if t.rows else ["No row in this run."]
     return "\n".join(lines) + "\n"
