@@ -318,11 +318,6 @@ def _ctx(test: Test, digits: int = 1, unit: str = "", **values: Interval | None
             for name, iv in values.items() if iv is not None and iv.n}
 
 
-def _present(table: pd.DataFrame, *names: str) -> dict[str, pd.DataFrame]:
-    """The rows of each variant of `names` that the table holds."""
-    return {n: f for n in names if len(f := table[table["variant"] == n])}
-
-
 PLANAR_DEPARTURES = {"per_wind_episodic": "episodic", "preset_layout": "preset-layout",
                      "no_battery_state": "no-battery-state"}  # context name: variant
 
