@@ -216,7 +216,14 @@ def test_s_at_d_valid_forms_read_as_the_same_wind(mission, field_file, tmp_path)
 
 
 def _items(doc: dict) -> list:
-    return doc["mission"]["items"]
+    """The mission's simple items in flight order, those inside a survey's ComplexItem too."""
+    out = []
+    for it in doc["mission"]["items"]:
+        if it.get("type") == "ComplexItem":
+            out.extend(it["TransectStyleComplexItem"]["Items"])
+        else:
+            out.append(it)
+    return out
 
 
 def _first(doc: dict, command: int) -> dict:
@@ -292,13 +299,13 @@ PLAN_CASES = {
                                                             [51.9988, 5.0, 100.0]),
                                    _set("frame", 0)(d), _param(6, 80.0)(d)),
                         "80 m AMSL, -20 m above home (100 m AMSL)"),
-    "complex-without-items": (lambda d: _items(d).append(
+    "complex-without-items": (lambda d: d["mission"]["items"].append(
         {"type": "ComplexItem", "complexItemType": "survey"}),
         "a ComplexItem (survey) without its Items"),
-    "complex-items-not-list": (lambda d: _items(d).append(
+    "complex-items-not-list": (lambda d: d["mission"]["items"].append(
         {"type": "ComplexItem", "TransectStyleComplexItem": {"Items": 3}}), "without its Items"),
     "complex-nested-30": (_nest(30), f"more than the {MAX_JSON_DEPTH} windscout reads"),
-    "item-not-object": (lambda d: _items(d).append(16), "not an object"),
+    "item-not-object": (lambda d: d["mission"]["items"].append(16), "not an object"),
     "items-not-list": (lambda d: d["mission"].__setitem__("items", {}), "no mission.items"),
     "no-mission": (lambda d: d.pop("mission"), "no mission.items list"),
     "wrong-file-type": (lambda d: d.__setitem__("fileType", "Mission"),
