@@ -18,6 +18,7 @@ two the warm one). The summary table reads only what those runs printed.
 | live vision steps/s | bench_env | whole-frame rendering (the reference renderer) |
 | vector env agent-steps/s | bench_vector | SyncVectorEnv of single envs |
 | quick reproduction | bench_reproduce | the same run with its cells done (re-run) |
+| full reproduction memory | bench_reproduce --memory | the 1 GB bound of issue 26 |
 
 With --json the last line is one JSON object: {"rows": [...], "runs": {bench: its JSON}}.
 """
@@ -40,7 +41,7 @@ BENCHES = {  # name -> extra arguments
     "bench_env": [],
     "bench_vision": [],
     "bench_vector": [],
-    "bench_reproduce": ["--quick-only", "--backends", "local"],
+    "bench_reproduce": ["--quick-only", "--backends", "local", "--memory"],
 }
 TRAIN_ARGS = ["train", "exploration-630", "--algo", "q", "--episodes", "10000"]
 
@@ -168,10 +169,18 @@ def summary_rows(runs: dict) -> list[dict]:
     if q := runs.get("bench_reproduce"):
         if "quick_local_s" in q:  # issue #10's targets; no reference run
             rows.append(row("reproduce --quick, local, no finished cells", q["quick_local_s"],
-                            "s", target="<= 20 s (issue #10)", met=q["quick_local_s"] <= 20))
+                            "s", target="<= 25 s (issue 24)", met=q["quick_local_s"] <= 25))
             rerun = q["quick_local_rerun_s"]
             rows.append(row("  re-run over its finished cells", rerun, "s",
                             target="<= 5 s (issue #10)", met=rerun <= 5))
+        if m := q.get("full_memory"):
+            rows.append(row("reproduce (full), local, tree peak PSS", m["peak_tree_pss_mb"],
+                            "MB", target="<= 1024 MB (issue 26)",
+                            met=m["peak_tree_pss_mb"] <= 1024))
+            rows.append(row("  its largest process, peak RSS", m["peak_rss_mb_max"], "MB",
+                            target="reported"))
+            rows.append(row("  its wall time, memory sampled", m["wall_s"], "s",
+                            target="<= 150 s (issue 24)", met=m["wall_s"] <= 150))
     return rows
 
 

@@ -120,7 +120,7 @@ def test_the_claims_table_is_the_papers_claims_with_a_headline_each():
 
 
 def _paper_text() -> str | None:
-    """The paper's text, if this machine has it (WINDSCOUT_PAPER, or ../shared beside the checkout)."""
+    """The paper's text, if this machine has it (WINDSCOUT_PAPER, or ../shared)."""
     beside = Path(__file__).resolve().parents[2] / "shared/paper/000_0e6df834683169ff.txt"
     for candidate in (os.environ.get("WINDSCOUT_PAPER"), str(beside)):
         if candidate and Path(candidate).is_file():

@@ -89,6 +89,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                                             address=address, progress=progress)
             reports[exp.name] = report
             section = analyse(exp, table, p.store, out / "figures")
+            del table  # this process holds one experiment's rows at a time
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
