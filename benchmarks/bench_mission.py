@@ -16,7 +16,9 @@ made on first use: a venv with opencoverage and its numpy, pyproj and shapely fr
 windscout dependency): `long-edge` (lines along the longest edge), `min-width` (opencoverage's
 optimal sweep: the direction of least width), `north-south` (its default back-and-forth) and
 `wind-aligned` (its following-wind pattern at the forecast's direction; not at calm), at the
-altitude (30 m) and side overlap (50 %) of windscout's plan and its camera footprint, on the
+altitude (30 m), side and front overlaps (50 %, 70 %) of windscout's plan with the vehicle's
+camera (the M100's Zenmuse X3): its footprint, lane spacing, trigger distance and the survey
+speed the camera allows, from `windscout.mission.camera` (`camera_job`), on the
 area windscout's lanes may use (the field minus the no-fly areas grown by windscout's 5 m
 clearance), as QGC WPL 110 files. opencoverage flies straight over no-fly areas; its legs that
 would are rerouted along the grown areas' edge (shapely; the table's generator column says on
@@ -26,7 +28,8 @@ how many fields), so that every mission scored is one a drone may fly. For each 
 single` the single-heading plan of the same build; each mission.plan (its sorties as planned)
 and every pattern's .waypoints (`--split`: one whole survey, split into the sorties the battery
 needs) are scored by `windscout score ... --field FIELD --wind S@D --json` (same vehicle).
-Both commands run in this process through `windscout.cli.main`.
+Both commands run in this process through `windscout.cli.main`. Every plan and every score
+is checked to fly the same camera, survey speed and lane spacing (`check_like`).
 
 Per wind a table: per planner the energy (Wh), sorties, coverage (mean, min), flight time (s)
 summed over the fields it was scored on (n), metres flown over no-fly areas (by the scored legs,
@@ -61,6 +64,7 @@ sys.path.insert(0, str(HERE.parent / "src"))
 sys.path.insert(0, str(HERE))
 
 from random_fields import write_random_fields, write_shaped_fields  # noqa: E402
+from windscout.errors import WindscoutError  # noqa: E402
 from windscout.physics.vehicle import DEFAULT_VEHICLE, load_vehicle  # noqa: E402
 
 OPENCOVERAGE = "opencoverage==0.2.0"
@@ -135,15 +139,23 @@ def example_fields() -> list[Path]:
 
 
 def camera_job(vehicle: str) -> dict:
-    """The footprint, trigger overlap and speed windscout's plan flies (for opencoverage)."""
-    from windscout.mission import field, sweep
+    """What windscout's plan flies, for opencoverage: the vehicle's camera (`--vehicle`'s
+    profile names it, else the paper's), its footprint, lane spacing and trigger distance at
+    ALTITUDE_M with the overlaps, and the survey speed the camera allows
+    (`mission.camera.survey_geometry` and `survey_speed`: the package's rule, not restated)."""
+    from windscout.mission import field
+    from windscout.mission.camera import survey_camera, survey_geometry, survey_speed
 
-    camera = sweep.paper_camera()
-    across_m, along_m = camera.footprint_m(ALTITUDE_M)
-    return {"altitude_m": ALTITUDE_M, "side_overlap": SIDE_OVERLAP,
-            "forward_overlap": FORWARD_OVERLAP, "footprint_across_m": across_m,
-            "footprint_along_m": along_m, "no_fly_clearance_m": field.NO_FLY_CLEARANCE_M,
-            "speed_mps": load_vehicle(vehicle).cruise_speed_mps}
+    profile = load_vehicle(vehicle)
+    geometry = survey_geometry(*survey_camera(profile), ALTITUDE_M, None, SIDE_OVERLAP,
+                               FORWARD_OVERLAP)
+    across_m, along_m = geometry.footprint_m
+    return {"altitude_m": geometry.altitude_m, "side_overlap": SIDE_OVERLAP,
+            "forward_overlap": FORWARD_OVERLAP, "camera": geometry.camera.name,
+            "footprint_across_m": across_m, "footprint_along_m": along_m,
+            "lane_spacing_m": geometry.spacing_m, "trigger_distance_m": geometry.trigger_m,
+            "no_fly_clearance_m": field.NO_FLY_CLEARANCE_M,
+            "speed_mps": survey_speed(geometry, profile, None).speed_mps}
 
 
 def make_patterns(oc_python: Path, fields: list[Path], work: Path, directions: list[float],
@@ -199,45 +211,59 @@ def row(field: str, wind: str, planner: str, scored: dict, seconds: float, **ext
             "legs": len(scored["legs"]), "score_s": seconds, **extra}
 
 
+def plan(field: Path, wind: str, vehicle: str, out: Path, *options: str) -> tuple[dict, float]:
+    """`windscout plan FIELD` at the benchmark's altitude and overlaps (and `options`) into
+    `out`: its summary.json and the seconds it took."""
+    t0 = time.perf_counter()
+    windscout("plan", str(field), "--wind", wind, "--vehicle", vehicle, *options,
+              "--altitude", f"{ALTITUDE_M:g}", "--overlap", f"{SIDE_OVERLAP:g}",
+              "--front-overlap", f"{FORWARD_OVERLAP:g}", "--out", str(out))
+    seconds = time.perf_counter() - t0
+    return json.loads((out / "summary.json").read_text()), seconds
+
+
+def check_like(what: str, job: dict, camera: str, speed_mps: float,
+               spacing_m: float | None = None) -> None:
+    """Raise RuntimeError unless `what` flew `job`'s camera and survey speed (and lane
+    spacing): every mission of the benchmark is planned and scored alike."""
+    if camera != job["camera"] or abs(speed_mps - job["speed_mps"]) > 1e-6 or (
+            spacing_m is not None and abs(spacing_m - job["lane_spacing_m"]) > 1e-6):
+        raise RuntimeError(
+            f"{what}: camera {camera}, {speed_mps:g} m/s"
+            + ("" if spacing_m is None else f", lanes {spacing_m:g} m apart")
+            + f"; the benchmark's job: camera {job['camera']}, {job['speed_mps']:g} m/s, "
+            f"lanes {job['lane_spacing_m']:g} m apart")
+
+
 def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], work: Path,
-              vehicle: str, failures: list[dict]) -> list[dict]:
-    """Plan and score every wind on `field`: one row per planner and wind. A pattern `score`
+              vehicle: str, job: dict, failures: list[dict]) -> list[dict]:
+    """Plan and score every wind on `field`: one row per planner and wind, each checked to
+    fly `job`'s camera, survey speed and lane spacing (`check_like`). A pattern `score`
     refuses goes to `failures` (windscout's own plan failing stops the benchmark)."""
     rows = []
+    for meta in patterns["patterns"].values():
+        check_like(f"{field.stem} {Path(meta['file']).name}", job, job["camera"],
+                   meta["speed_mps"], meta["line_spacing_m"])
     for speed, direction in winds:
         wind = wind_label(speed, direction)
-        out = work / field.stem / f"windscout-{wind}"
-        t0 = time.perf_counter()
-        windscout("plan", str(field), "--wind", wind, "--vehicle", vehicle,
-                  "--altitude", f"{ALTITUDE_M:g}", "--overlap", f"{SIDE_OVERLAP:g}",
-                  "--front-overlap", f"{FORWARD_OVERLAP:g}", "--out", str(out))
-        plan_s = time.perf_counter() - t0
-        summary = json.loads((out / "summary.json").read_text())
-        spacings = {m["line_spacing_m"] for m in patterns["patterns"].values()}
-        if any(abs(s - summary["lane_spacing_m"]) > 1e-6 for s in spacings):
-            raise RuntimeError(f"{field.stem}: windscout's lanes are "
-                               f"{summary['lane_spacing_m']} m apart, opencoverage's {spacings}")
-        t0 = time.perf_counter()
-        scored = score(out / "mission.plan", field, wind, vehicle)
-        rows.append(row(field.stem, wind, "windscout", scored, time.perf_counter() - t0,
-                        plan_s=plan_s, plan_energy_wh=float(summary["energy_wh"]),
-                        lanes=summary["lanes"], cells=len(summary.get("cells", [])) or 1,
-                        over_no_fly_m=over_no_fly_m(field, scored),
-                        generator="windscout plan (best-sweep)"))
-        single = work / field.stem / f"windscout-single-{wind}"
-        t0 = time.perf_counter()
-        windscout("plan", str(field), "--wind", wind, "--vehicle", vehicle, "--lanes", "single",
-                  "--altitude", f"{ALTITUDE_M:g}", "--overlap", f"{SIDE_OVERLAP:g}",
-                  "--front-overlap", f"{FORWARD_OVERLAP:g}", "--out", str(single))
-        single_s = time.perf_counter() - t0
-        one = json.loads((single / "summary.json").read_text())
-        t0 = time.perf_counter()
-        scored = score(single / "mission.plan", field, wind, vehicle)
-        rows.append(row(field.stem, wind, SINGLE, scored, time.perf_counter() - t0,
-                        plan_s=single_s, plan_energy_wh=float(one["energy_wh"]),
-                        lane_heading_deg=one["pattern"]["lane_heading_deg"],
-                        over_no_fly_m=over_no_fly_m(field, scored),
-                        generator="windscout plan --lanes single"))
+        for planner, options in (("windscout", ()), (SINGLE, ("--lanes", "single"))):
+            out = work / field.stem / f"{planner}-{wind}"
+            summary, plan_s = plan(field, wind, vehicle, out, *options)
+            check_like(f"{field.stem} {wind} {planner} plan", job, summary["camera"]["name"],
+                       summary["survey_speed"]["speed_mps"], summary["lane_spacing_m"])
+            t0 = time.perf_counter()
+            scored = score(out / "mission.plan", field, wind, vehicle)
+            check_like(f"{field.stem} {wind} {planner} score", job, scored["camera"],
+                       scored["speed_mps"])
+            extra = ({"lanes": summary["lanes"], "cells": len(summary.get("cells", [])) or 1}
+                     if planner == "windscout" else
+                     {"lane_heading_deg": summary["pattern"]["lane_heading_deg"]})
+            rows.append(row(field.stem, wind, planner, scored, time.perf_counter() - t0,
+                            plan_s=plan_s, plan_energy_wh=float(summary["energy_wh"]),
+                            over_no_fly_m=over_no_fly_m(field, scored),
+                            generator=f"windscout plan --lanes "
+                                      f"{'auto' if planner == 'windscout' else 'single'}",
+                            **extra))
         for name in PATTERNS:
             key = name if name != "wind-aligned" else f"wind-aligned@{direction:g}"
             if name == "wind-aligned" and speed == 0:
@@ -250,6 +276,8 @@ def run_field(field: Path, patterns: dict, winds: list[tuple[float, float]], wor
                 failures.append({"field": field.stem, "wind": wind, "planner": name,
                                  "error": str(exc)})
                 continue
+            check_like(f"{field.stem} {wind} {name} score", job, scored["camera"],
+                       scored["speed_mps"])
             rows.append(row(field.stem, wind, name, scored, time.perf_counter() - t0,
                             over_no_fly_m=over_no_fly_m(field, scored),
                             line_bearing_deg=meta["line_bearing_deg"],
@@ -497,6 +525,10 @@ def main() -> None:
     args = parser.parse_args()
     if args.fields < 0:
         parser.error("--fields must be >= 0")
+    try:  # before the venv or any field is made: the vehicle and its camera must load
+        job = camera_job(args.vehicle)
+    except WindscoutError as exc:
+        parser.error(f"--vehicle {args.vehicle}: {exc}")
     n_random = min(args.fields, 2) if args.quick else args.fields
     winds = bench_winds(args.quick)
     t_start = time.perf_counter()
@@ -511,14 +543,15 @@ def main() -> None:
                   + write_random_fields(work / "fields", n_random, args.seed))
         directions = sorted({d for s, d in winds if s > 0})
         t0 = time.perf_counter()
-        patterns = make_patterns(oc_python, fields, work, directions, camera_job(args.vehicle))
+        patterns = make_patterns(oc_python, fields, work, directions, job)
         patterns_s = time.perf_counter() - t0
         print(f"opencoverage patterns for {len(fields)} fields: {patterns_s:.1f} s", flush=True)
         rows: list[dict] = []
         failures: list[dict] = []
         for field in fields:
             t0 = time.perf_counter()
-            rows += run_field(field, patterns[field.stem], winds, work, args.vehicle, failures)
+            rows += run_field(field, patterns[field.stem], winds, work, args.vehicle, job,
+                              failures)
             print(f"  {field.stem}: {len(winds)} winds planned and scored in "
                   f"{time.perf_counter() - t0:.1f} s", flush=True)
         comps = comparisons(rows)

@@ -7,8 +7,14 @@ opencoverage 0.2.0 and its numpy, pyproj and shapely; windscout is not installed
 file imports nothing of windscout). JOB.json:
 
     {"field": "FIELD.geojson", "out": "DIR", "altitude_m": 30, "side_overlap": 0.5,
-     "forward_overlap": 0.7, "footprint_across_m": 60, "footprint_along_m": 33.75,
-     "speed_mps": 22, "no_fly_clearance_m": 5, "wind_from_deg": [0, 90, 180, 270]}
+     "forward_overlap": 0.7, "camera": "zenmuse-x3", "footprint_across_m": 51.27,
+     "footprint_along_m": 38.46, "lane_spacing_m": 25.64, "trigger_distance_m": 11.54,
+     "speed_mps": 5.768, "no_fly_clearance_m": 5, "wind_from_deg": [0, 90, 180, 270]}
+
+The camera's figures and the survey speed are windscout's (`bench_mission.camera_job`, from
+`windscout.mission.camera`); opencoverage's own line spacing and photo distance, from the
+footprint and the overlaps, must equal `lane_spacing_m` and `trigger_distance_m`
+(`check_distances`), or the job stops.
 
 For the field (the GeoJSON of issue 12 item 1: its polygon's holes and `"no_fly": true`
 polygons, grown by `no_fly_clearance_m`, are cut out of the survey area, as a survey tool's user
@@ -66,6 +72,7 @@ PATTERNS = {"long-edge": "long_edge", "min-width": "optimal_sweep",
             "north-south": "back_forth"}
 WIND_PATTERN = "following_wind"
 REPEAT_M = 0.01  # consecutive points closer than this are one
+DISTANCE_TOL_M = 1e-6  # opencoverage's spacing and photo distance against windscout's
 
 
 @dataclass(frozen=True)
@@ -230,6 +237,16 @@ def detour(path_xy: np.ndarray, zone) -> np.ndarray:
     return drop_repeats(np.vstack(out))
 
 
+def check_distances(job: dict, lateral_m: float, forward_m: float) -> None:
+    """Raise ValueError unless opencoverage's line spacing `lateral_m` and photo distance
+    `forward_m` are the job's (windscout's) `lane_spacing_m` and `trigger_distance_m`."""
+    for what, got, key in (("line spacing", lateral_m, "lane_spacing_m"),
+                           ("photo distance", forward_m, "trigger_distance_m")):
+        if not abs(got - job[key]) <= DISTANCE_TOL_M:
+            raise ValueError(f"{job['field']}: opencoverage's {what} is {got:.6f} m, "
+                             f"windscout's {job[key]:.6f} m ({key})")
+
+
 def _index(flown: np.ndarray, point: np.ndarray, which: int) -> int:
     """Index in `flown` of the first (which=0) or last (-1) point equal to `point`."""
     return int(np.flatnonzero(np.hypot(*(flown - point).T) < REPEAT_M)[which])
@@ -264,7 +281,8 @@ def _generate(job: dict) -> dict:
     home_xy = np.array(to_local.transform(*geo.home_lonlat))
 
     h = float(job["altitude_m"])
-    # Footprint at h: across = h * sensor_width / focal, along = h * sensor_height / focal.
+    # opencoverage's camera made to have windscout's footprint at h (its footprint is h x
+    # sensor / focal); its spacing and photo distance are checked against windscout's.
     focal_mm = 1.0
     camera = oc.PinholeCamera(pixel_size_mm=0.001, focal_length_mm=focal_mm,
                               sensor_width_mm=job["footprint_across_m"] / h * focal_mm,
@@ -281,6 +299,7 @@ def _generate(job: dict) -> dict:
                           lateral_overlap=job["side_overlap"],
                           forward_overlap=job["forward_overlap"], target="altitude",
                           target_value=h, reference=ref, wind_direction_deg=wind_deg)
+        check_distances(job, mission.lateral_distance, mission.forward_distance)
         raw = drop_repeats(np.asarray(mission.path, dtype=float))
         # Legs over a no-fly area (opencoverage flies straight over them) go around it.
         flown = detour(np.vstack([home_xy, raw, home_xy]), grown)
@@ -299,6 +318,7 @@ def _generate(job: dict) -> dict:
             "wind_direction_deg": wind_deg if pattern == WIND_PATTERN else None,
             "line_bearing_deg": round(line_bearing_deg(raw), 3) % 180.0,
             "line_spacing_m": mission.lateral_distance, "altitude_m": mission.flight_height,
+            "trigger_distance_m": mission.forward_distance, "speed_mps": job["speed_mps"],
             "waypoints": len(latlon) - 2, "path_m": flown.length,
             "detour_m": flown.length - raw_flown.length,
             "opencoverage_over_no_fly_m": raw_flown.intersection(no_fly).length

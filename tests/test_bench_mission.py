@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
 import sys
 from pathlib import Path
 
@@ -245,3 +246,53 @@ def test_the_shapes_are_what_their_names_say(tmp_path):
         assert (outline.convex_hull.area <= 1.001 * outline.area) == (path.stem != "l-farmstead")
     holes = random_fields.shaped_field("two-holes").polygon.interiors
     assert len(holes) == 2
+
+
+def test_patterns_fly_the_plans_camera_spacing_and_speed():
+    # the M100 names its Zenmuse X3: at 30 m its footprint is 6.17 x 30 / 3.61 m across and
+    # 4.6275 x 30 / 3.61 m along; 50 % side and 70 % front overlap; one photo per 2 s at most
+    job = bench_mission.camera_job("dji-m100")
+    across, along = 6.17 * 30 / 3.61, 4.6275 * 30 / 3.61
+    assert job["camera"] == "zenmuse-x3"
+    assert job["footprint_across_m"] == pytest.approx(across, rel=1e-12)
+    assert job["footprint_along_m"] == pytest.approx(along, rel=1e-12)
+    assert job["lane_spacing_m"] == pytest.approx(0.5 * across, rel=1e-12)
+    assert job["trigger_distance_m"] == pytest.approx(0.3 * along, rel=1e-12)
+    assert job["speed_mps"] == pytest.approx(math.floor(1000 * 0.3 * along / 2.0) / 1000)
+    assert job["speed_mps"] < 12.0  # below the M100's cruise speed: the camera caps it
+    # a vehicle that names no camera flies the paper's (2h x 1.125h), at its cruise speed
+    paper = bench_mission.camera_job("paper-drone")
+    assert paper["camera"] == "paper"
+    assert (paper["footprint_across_m"], paper["footprint_along_m"]) == \
+        (pytest.approx(60.0), pytest.approx(33.75))
+    assert paper["speed_mps"] == 22.0
+
+
+def test_a_mission_flown_unlike_the_job_stops_the_benchmark():
+    job = bench_mission.camera_job("dji-m100")
+    bench_mission.check_like("same", job, "zenmuse-x3", job["speed_mps"], job["lane_spacing_m"])
+    for camera, speed, spacing in (("paper", job["speed_mps"], None),
+                                   ("zenmuse-x3", 12.0, None),
+                                   ("zenmuse-x3", job["speed_mps"], 30.0)):
+        with pytest.raises(RuntimeError, match="the benchmark's job"):
+            bench_mission.check_like("other", job, camera, speed, spacing)
+
+
+def test_opencoverage_distances_must_be_windscouts():
+    job = {"field": "f.geojson", "lane_spacing_m": 25.6, "trigger_distance_m": 11.5}
+    mission_patterns.check_distances(job, 25.6, 11.5)
+    with pytest.raises(ValueError, match="line spacing is 30.000000 m, windscout's 25.6"):
+        mission_patterns.check_distances(job, 30.0, 11.5)
+    with pytest.raises(ValueError, match="photo distance"):
+        mission_patterns.check_distances(job, 25.6, 10.125)
+
+
+def test_an_unknown_vehicle_exits_2_before_anything_is_made(tmp_path):
+    bench = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_mission.py"
+    out = subprocess.run([sys.executable, str(bench), "--vehicle", "nope", "--out",
+                          str(tmp_path / "run"), "--opencoverage-env", str(tmp_path / "venv")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.splitlines()[-1].startswith(
+        "bench_mission.py: error: --vehicle nope: unknown vehicle 'nope'")
+    assert not (tmp_path / "run").exists() and not (tmp_path / "venv").exists()
