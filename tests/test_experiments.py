@@ -499,19 +499,17 @@ def test_a_rerun_reads_the_sealed_results_table_and_a_changed_one_is_built_again
     folder = out / exp.name
     assert (folder / "results.seal.json").is_file()
 
-    def no_cell_rows(*_):
-        raise AssertionError("a cell's rows were parsed although results.parquet is sealed")
+    import pyarrow.parquet as pq
 
-    monkeypatch.setattr(ResultStore, "read", no_cell_rows)
+    reads = []  # the cells' Parquet files parsed
+    original = pq.read_table
+    monkeypatch.setattr(pq, "read_table", lambda source, **k: (
+        reads.append(source) if Path(str(source)).parent == folder / "cells" else None)
+        or original(source, **k))
     again, report = run_experiment(exp, out, workers=1)
     assert report.ran == [] and len(report.skipped) == 2
     pd.testing.assert_frame_equal(first, again)
-    monkeypatch.undo()
-
-    reads = []
-    original = ResultStore.read
-    monkeypatch.setattr(ResultStore, "read", lambda self, c: reads.append(c.id) or original(
-        self, c))
+    assert reads == [], "a cell's rows were parsed although results.parquet is sealed"
     for damage in (lambda: _flip_a_byte(folder / "results.parquet"),
                    lambda: (folder / "results.seal.json").unlink(),
                    lambda: (folder / "results.seal.json").write_text(json.dumps(
@@ -556,6 +554,69 @@ def test_the_fast_parquet_reader_gives_pandas_frame(two_cells, tmp_path):
             got = read_parquet(source)
             pd.testing.assert_frame_equal(got, expected, check_exact=True)
             assert list(got.dtypes) == list(expected.dtypes)
+
+
+def test_the_results_table_is_the_concatenation_of_its_cells_rows(two_cells):
+    """`ResultStore.table` (number columns filled cell by cell, strings decoded once) gives
+    `pd.concat` of the cells' frames: gaps in floats and strings, whole numbers, no rows,
+    and cells whose columns differ (whole numbers with a gap: pandas makes them floats)."""
+    exp, table, out = two_cells
+    cells = exp.cells()
+    store = ResultStore.of(exp, out)
+    done = {c.id for c in cells}
+
+    def expected() -> pd.DataFrame:
+        return pd.concat([pd.read_parquet(store.path(c)) for c in cells], ignore_index=True)
+
+    def check() -> None:
+        got = ResultStore.of(exp, out).table(cells, done)
+        pd.testing.assert_frame_equal(got, expected(), check_exact=True)
+        pd.testing.assert_frame_equal(pd.read_parquet(store.folder / "results.parquet"),
+                                      expected(), check_exact=True)
+
+    check()  # the cells as they ran
+    odd = [pd.DataFrame({"s": ["x", None, "y"], "f": [1.0, None, 2.0], "i": [1, 2, 3]}),
+           pd.DataFrame({"s": [None, "z"], "f": [float("nan"), 4.0], "i": [4, 5]})]
+    for frames in (odd, [odd[0], odd[0].iloc[:0]], [odd[0], odd[1].drop(columns="f")],
+                   [odd[0], odd[1].assign(i=[None, 5])]):
+        for c, frame in zip(cells, frames):
+            frame.to_parquet(store.path(c), index=False)
+        check()
+
+
+def test_a_reproduction_holds_one_experiments_rows_at_a_time(small, tmp_path, monkeypatch):
+    """Issue 26: when `reproduce` analyses an experiment, nothing of an earlier one is left
+    in the process: not its table, not its store (the agents and flights it read), not its
+    cells' results (a finished future holds its cell's bytes)."""
+    import gc
+    import weakref
+
+    import windscout.experiments.paper as paper
+    import windscout.experiments.reproduce as rp
+    import windscout.experiments.runner as runner
+
+    other = tmp_path / "other.yaml"
+    other.write_text(SMALL.replace("name: small", "name: other").replace("seeds: 3", "seeds: 2"))
+    queued, seen = [], []
+    real_submit, real_analyse = runner.submit, paper.analyse
+
+    def submit(*args, **kwargs):
+        queued.append(real_submit(*args, **kwargs))
+        return queued[-1]
+
+    def analyse(exp, table, store, out):
+        gc.collect()
+        assert [ref() for ref in seen] == [None] * len(seen), "an earlier table or store"
+        assert all(not futures for futures in queued[:len(seen) // 2 + 1]), [len(f) for f in queued]
+        seen.extend([weakref.ref(table), weakref.ref(store)])
+        return real_analyse(exp, table, store, out)
+
+    monkeypatch.setattr(rp, "submit", submit)
+    monkeypatch.setattr(paper, "analyse", analyse)
+    _, _, reports, _ = rp.reproduce(tmp_path / "out", experiments=(str(small), str(other)),
+                                    workers=2)
+    assert not any(r.failed for r in reports.values())
+    assert len(seen) == 4 and len(queued) == 2
 
 
 def test_a_cells_scenario_from_its_spec_is_the_one_its_agent_saved(two_cells):

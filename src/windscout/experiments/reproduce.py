@@ -81,15 +81,22 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         POOL["pool"] = pool  # the analyses solve a large field's optima there
         # the analyses (and matplotlib) load now, while the pool starts on the first cells
         from windscout.experiments.paper import analyse, drag_section
-        for n, (exp, p) in enumerate(zip(run, planned)):
+        for n, exp in enumerate(run):
+            # taken out of the lists: once analysed, an experiment's store (the rows, agents
+            # and flights it read) and its cells' results are let go
+            p, planned[n] = planned[n], None
             if queued is not None:
-                table, report = run_submitted(p, queued[n], workers, progress)
+                futures, queued[n] = queued[n], None
+                table, report = run_submitted(p, futures, workers, progress)
+                del futures
             else:
                 table, report = run_planned(p, backend=backend, workers=workers,
                                             address=address, progress=progress)
             reports[exp.name] = report
+            give_memory_back()  # what building the table freed, before the analysis adds
             section = analyse(exp, table, p.store, out / "figures")
-            del table  # this process holds one experiment's rows at a time
+            del table, p  # this process holds one experiment's rows at a time
+            give_memory_back()
             if report.failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
                     f"{k}: {v}" for k, v in report.failed.items())
@@ -110,6 +117,21 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
             ray.shutdown()
     return _finish(out, sections, reports, specs, cells, quick, backend, start, stamp,
                    json_path, readme_block, experiments)
+
+
+def give_memory_back() -> None:
+    """Hand the memory freed since the last call back to the system: Arrow's allocator and
+    glibc's keep freed pages for reuse, so the process's resident memory after an
+    experiment's analysis would stay at its peak while the next one stacks on top."""
+    import ctypes
+
+    import pyarrow as pa
+
+    pa.default_memory_pool().release_unused()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: its allocator returns pages its own way
+        pass
 
 
 def _known_sections(out: Path, stamp: str) -> list[Section] | None:

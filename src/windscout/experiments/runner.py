@@ -159,7 +159,8 @@ def run_submitted(planned: Planned, futures: dict[Future, Cell], workers: int,
                   progress: Callable[[str, int, int], None] | None = None,
                   cell: CellFunction = run_cell) -> tuple[pd.DataFrame, RunReport]:
     """`run_experiment` for cells `submit` queued: wait for them (a failed cell is retried
-    once in a fresh pool) and save them; the results table and what happened."""
+    once in a fresh pool) and save them; the results table and what happened. Each future
+    is taken out of `futures` as it is saved."""
     finished = _run_local(planned.todo, workers, cell, None, planned.extra, futures)
     return collect(planned, finished, progress)
 
@@ -291,11 +292,13 @@ def _round(cells: list[Cell], workers: int, cell: CellFunction,
 
 
 def _drain(futures: dict[Future, Cell]) -> Finished:
-    """(cell, result, error) of each future as it finishes."""
-    futures = dict(futures)
+    """(cell, result, error) of each future as it finishes, each taken out of `futures`:
+    a finished future holds its cell's bytes until nothing refers to it (the 640 cells of
+    §4.4 encode 235 MB)."""
     while futures:
         finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-        for fut in finished:
+        while finished:  # nor kept in this set once saved
+            fut = finished.pop()
             yield _outcome(futures.pop(fut), fut.result)
 
 

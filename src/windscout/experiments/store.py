@@ -112,18 +112,29 @@ def read_parquet(source: Path | bytes) -> pd.DataFrame:
         return pa.BufferReader(source) if isinstance(source, bytes) else source
 
     schema = pq.read_schema(opened())
-    strings = {f.name for f in schema
-               if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)}
+    strings = _strings(schema)
     if not strings:
         return pd.read_parquet(io.BytesIO(source) if isinstance(source, bytes) else source)
-    table = pq.read_table(opened(), read_dictionary=list(strings))
+    table = pq.read_table(opened(), read_dictionary=strings)
     columns = [pa.chunked_array([col.unify_dictionaries().combine_chunks().cast(f.type)])
                if f.name in strings else col for f, col in zip(schema, table.columns)]
     del table
-    # a block per column, each Arrow buffer freed once converted: not every number copied
-    # twice into one block (the §4.2 table is 2.6 million rows, most of a gigabyte)
-    return pa.Table.from_arrays(columns, schema=schema).to_pandas(split_blocks=True,
-                                                                  self_destruct=True)
+    return _frame(pa.Table.from_arrays(columns, schema=schema))
+
+
+def _strings(schema) -> list[str]:
+    """The names of a schema's string columns."""
+    import pyarrow as pa
+
+    return [f.name for f in schema
+            if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)]
+
+
+def _frame(table) -> pd.DataFrame:
+    """The pandas frame of an Arrow table, a block per column, each Arrow buffer freed once
+    converted: not every number copied twice into one block (the §4.2 table is 2 million
+    rows, half a gigabyte)."""
+    return table.to_pandas(split_blocks=True, self_destruct=True)
 
 
 def _read_sealed(path: Path, seal_path: Path, holds: list) -> pd.DataFrame | None:
@@ -198,8 +209,8 @@ class ResultStore:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self.cells_dir = self.folder / "cells"
-        # what has been read, so checking a cell and then using it reads each file once
-        self._rows: dict[str, pd.DataFrame] = {}
+        # what the analyses read, read once; not the rows: the table is their one copy, and
+        # `problem` keeps nothing it parsed (a store checks hundreds of cells)
         self._agents: dict[str, SavedAgent] = {}
         self._flights: dict[str, list[tuple[str, Rollout]]] = {}
         self._cells: dict[str, Cell] = {}  # the cells handed to `problem` or `write`, by id
@@ -267,7 +278,7 @@ class ResultStore:
         no partial file, and a file a power loss damaged fails its seal (size and SHA-256)
         or the full check, and the cell runs again. (fsync was a third of the time a quick
         reproduction spent saving its 168 cells, 4 files each.)"""
-        for cache in (self._rows, self._agents, self._flights, self._seals, self._checked):
+        for cache in (self._agents, self._flights, self._seals, self._checked):
             cache.pop(cell.id, None)
         self._cells[cell.id] = cell
         paths = self._files(cell)
@@ -299,8 +310,8 @@ class ResultStore:
             return sealed  # None: the files are as written and checked
         try:
             rows = self.read(cell)
-            self.agent(cell.id)
-            flights = self.flights(cell.id)
+            self._load_agent(cell.id)
+            flights = self._read_flights(self.flights_path(cell.id), cell.id)
         except WindscoutError as exc:
             return str(exc)
         described = rows[rows["record"] != "episode"]
@@ -315,15 +326,56 @@ class ResultStore:
         return self.problem(cell) is None
 
     def read(self, cell: Cell) -> pd.DataFrame:
-        """The rows of `cell`."""
-        if cell.id not in self._rows:
-            path = self.path(cell)
-            try:
-                self._rows[cell.id] = read_parquet(path)
-            except Exception as exc:  # pyarrow raises many types for a damaged file
-                raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
-                                    f"{RECOMPUTE}") from None
-        return self._rows[cell.id]
+        """The rows of `cell`, read from its file (not kept)."""
+        path = self.path(cell)
+        try:
+            return read_parquet(path)
+        except Exception as exc:  # pyarrow raises many types for a damaged file
+            raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
+                                f"{RECOMPUTE}") from None
+
+    def _concatenated(self, cells: list[Cell]) -> pd.DataFrame | None:
+        """The rows of `cells` in one frame, as `pd.concat` of `read` gives it (a test says
+        so), holding the rows once: each number column filled cell by cell into one array,
+        each string column kept dictionary-encoded until it is decoded whole (a frame per
+        cell and then their concatenation held the §4.2 table, half a gigabyte, twice).
+        None when the cells' columns differ, a column is of another kind (whole numbers with
+        gaps become floats in pandas) or a file does not read: `table` uses `pd.concat`."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        paths = [self.path(c) for c in cells]
+        try:
+            metas = [pq.read_metadata(path) for path in paths]
+            schema = metas[0].schema.to_arrow_schema()
+            if any(not m.schema.to_arrow_schema().equals(schema) for m in metas[1:]):
+                return None
+            strings = _strings(schema)
+            numbers = [f for f in schema if f.name not in strings]
+            if not all(pa.types.is_integer(f.type) or pa.types.is_floating(f.type)
+                       for f in numbers):
+                return None
+            arrays = {f.name: np.empty(sum(m.num_rows for m in metas), f.type.to_pandas_dtype())
+                      for f in numbers}
+            chunks: dict[str, list] = {name: [] for name in strings}
+            at = 0
+            for path in paths:
+                part = pq.read_table(path, read_dictionary=strings)
+                for f in numbers:
+                    column = part.column(f.name)
+                    if column.null_count and not pa.types.is_floating(f.type):
+                        return None
+                    arrays[f.name][at:at + len(part)] = column.to_numpy()  # a gap: NaN
+                for name in strings:
+                    chunks[name].extend(part.column(name).chunks)
+                at += len(part)
+        except Exception:  # a file that does not read: `read` names it
+            return None
+        del part
+        columns = [pa.chunked_array(chunks.pop(f.name)).unify_dictionaries().combine_chunks()
+                   .cast(f.type) if f.name in strings else pa.array(arrays.pop(f.name))
+                   for f in schema]  # the numbers not copied: Arrow wraps the arrays
+        return _frame(pa.Table.from_arrays(columns, schema=schema))
 
     def _holds(self, cells: list[Cell]) -> list | None:
         """What results.parquet must hold to be the table of `cells` (finished, checked by
@@ -361,7 +413,9 @@ class ResultStore:
                 table = None
             if table is not None:
                 return table
-        table = pd.concat([self.read(c) for c in done], ignore_index=True)
+        table = self._concatenated(done)
+        if table is None:
+            table = pd.concat([self.read(c) for c in done], ignore_index=True)
         seal_path.unlink(missing_ok=True)  # first: a crash before the new seal leaves none
         buffer = io.BytesIO()
         table.to_parquet(buffer, index=False)
@@ -383,15 +437,18 @@ class ResultStore:
     def agent(self, cell_id: str) -> SavedAgent:
         """The agent cell `cell_id` trained (with the resolved scenario it trained on)."""
         if cell_id not in self._agents:
-            path = self.agent_path(cell_id)
-            if not path.is_file():
-                raise DataFileError(f"the saved agent {path} is missing; {RECOMPUTE}")
-            try:
-                self._agents[cell_id] = load_agent(path)
-            except DataFileError as exc:
-                why = str(exc).split("; ")[0]
-                raise DataFileError(f"{why}; {RECOMPUTE}") from None
+            self._agents[cell_id] = self._load_agent(cell_id)
         return self._agents[cell_id]
+
+    def _load_agent(self, cell_id: str) -> SavedAgent:
+        path = self.agent_path(cell_id)
+        if not path.is_file():
+            raise DataFileError(f"the saved agent {path} is missing; {RECOMPUTE}")
+        try:
+            return load_agent(path)
+        except DataFileError as exc:
+            why = str(exc).split("; ")[0]
+            raise DataFileError(f"{why}; {RECOMPUTE}") from None
 
     def flights(self, cell_id: str) -> list[tuple[str, Rollout]]:
         """The (record kind, rollout) pairs of cell `cell_id`, in the order of its rows."""
