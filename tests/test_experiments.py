@@ -584,6 +584,20 @@ def test_the_results_table_is_the_concatenation_of_its_cells_rows(two_cells):
         check()
 
 
+def test_the_columns_no_analysis_reads_change_no_section(two_cells, tmp_path):
+    """`paper.unread_dropped` (what `reproduce` hands the analyses): the same section as
+    the whole table gives; the columns it drops are in the table."""
+    from windscout.experiments.paper import UNREAD_COLUMNS, unread_dropped
+
+    exp, table, out = two_cells
+    assert set(UNREAD_COLUMNS) <= set(table.columns)
+    store = ResultStore.of(exp, out)
+    whole = analyse(exp, table, store, tmp_path / "whole")
+    dropped = analyse(exp, unread_dropped(table), store, tmp_path / "dropped")
+    assert repr((dropped.text, dropped.tables, dropped.claims)) == repr(
+        (whole.text, whole.tables, whole.claims))  # repr: a NaN is equal to itself there
+
+
 def test_a_reproduction_holds_one_experiments_rows_at_a_time(small, tmp_path, monkeypatch):
     """Issue 26: when `reproduce` analyses an experiment, nothing of an earlier one is left
     in the process: not its table, not its store (the agents and flights it read), not its

@@ -1561,6 +1561,19 @@ ANALYSES: dict[str, Analysis | None] = {
 }
 
 
+# Columns of the results table that no analysis reads (a KeyError, never a silent change, if
+# one comes to): `unread_dropped` lets them go before the analyses run, 150 MB of §4.2's
+# two million rows.
+UNREAD_COLUMNS = ("phase", "epsilon", "recharges", "energy_one_battery",
+                  "geolocation_error_m", "path", "experiment")
+
+
+def unread_dropped(table: pd.DataFrame) -> pd.DataFrame:
+    """`table` without `UNREAD_COLUMNS`; the other columns are not copied (pandas' copy on
+    write), and the dropped ones are freed once the caller lets `table` go."""
+    return table.drop(columns=[c for c in UNREAD_COLUMNS if c in table.columns])
+
+
 def analyse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
             out: Path) -> Section:
     """The section of `exp`: its analysis over the results `table` and what the cells saved

@@ -80,7 +80,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         queued = [submit(p, pool) for p in planned] if pool is not None else None
         POOL["pool"] = pool  # the analyses solve a large field's optima there
         # the analyses (and matplotlib) load now, while the pool starts on the first cells
-        from windscout.experiments.paper import analyse, drag_section
+        from windscout.experiments.paper import analyse, drag_section, unread_dropped
         for n, exp in enumerate(run):
             # taken out of the lists: once analysed, an experiment's store (the rows, agents
             # and flights it read) and its cells' results are let go
@@ -93,6 +93,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
                 table, report = run_planned(p, backend=backend, workers=workers,
                                             address=address, progress=progress)
             reports[exp.name] = report
+            table = unread_dropped(table)
             give_memory_back()  # what building the table freed, before the analysis adds
             section = analyse(exp, table, p.store, out / "figures")
             del table, p  # this process holds one experiment's rows at a time
