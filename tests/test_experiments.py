@@ -633,6 +633,34 @@ def test_a_reproduction_holds_one_experiments_rows_at_a_time(small, tmp_path, mo
     assert len(seen) == 4 and len(queued) == 2
 
 
+def test_a_large_table_is_analysed_once_the_pool_has_closed(small, tmp_path, monkeypatch):
+    """A table of more than `reproduce.PARALLEL_ROWS` rows waits for every cell to be saved
+    and the pool to close (the workers' memory and its own never add up); a small one is
+    analysed while the pool trains the next experiment's cells; the report keeps the order
+    asked for."""
+    import windscout.experiments.paper as paper
+    import windscout.experiments.reproduce as rp
+    from windscout.experiments.shared import POOL
+
+    other = tmp_path / "other.yaml"
+    other.write_text(SMALL.replace("small", "other"))
+    pools, real = [], paper.analyse
+    monkeypatch.setattr(paper, "analyse", lambda exp, *a: pools.append(
+        (exp.name, POOL["pool"] is not None)) or real(exp, *a))
+    monkeypatch.setattr(rp, "PARALLEL_ROWS", 100)  # small: 3 seeds × 2 algorithms × 40 rows
+    md, _, _, _ = rp.reproduce(tmp_path / "out", experiments=(str(small), str(other)),
+                               workers=2)
+    assert pools == [("small", False), ("other", False)]
+    text = md.read_text()
+    assert text.index(load_experiment(small).title) < text.index(
+        load_experiment(other).title)
+    monkeypatch.setattr(rp, "PARALLEL_ROWS", 10**6)
+    pools.clear()
+    shutil.rmtree(tmp_path / "out")
+    rp.reproduce(tmp_path / "out", experiments=(str(small), str(other)), workers=2)
+    assert pools == [("small", True), ("other", False)]
+
+
 def test_a_cells_scenario_from_its_spec_is_the_one_its_agent_saved(two_cells):
     """`ResultStore.scenario` parses a known cell's scenario YAML instead of loading its
     agent: the same resolved scenario; a cell the store was not handed: from its agent."""

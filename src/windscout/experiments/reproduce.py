@@ -18,7 +18,7 @@ from windscout.experiments.runner import (
     new_pool,
     plan_experiment,
     run_planned,
-    run_submitted,
+    save_submitted,
     start_ray,
     submit,
 )
@@ -32,6 +32,11 @@ PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "explorat
 # the end (the report keeps the order asked for). altitude's analysis reads episode rows
 # only (~0.7 s), exploration's draws three maps (~3 s).
 RUN_LAST = ("altitude",)
+# While the pool trains, the analyses of tables up to this many rows run beside it (§4.1,
+# the §4.3 paths); larger ones (§4.2, §4.4 and §4.3's, 0.9 to 2 million rows, a few hundred
+# megabytes each in pandas) wait until every cell is saved and the pool's workers (about
+# 250 MB each) have left, so the two never share the machine's memory (issue 26: 1 GB).
+PARALLEL_ROWS = 100_000
 STAMP_FILE = ".stamp"  # in figures/: the cells and code the figures were drawn from
 SECTIONS_FILE = ".sections.json"  # in figures/, beside the stamp: the analyses' sections
 
@@ -81,29 +86,51 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         POOL["pool"] = pool  # the analyses solve a large field's optima there
         # the analyses (and matplotlib) load now, while the pool starts on the first cells
         from windscout.experiments.paper import analyse, drag_section, unread_dropped
+        done: dict[str, Section] = {}
+
+        def analysed(exp, table, store) -> None:
+            table = unread_dropped(table)
+            give_memory_back()  # what building the table freed, before the analysis adds
+            section = analyse(exp, table, store, out / "figures")
+            del table  # this process holds one experiment's rows at a time
+            give_memory_back()
+            failed = reports[exp.name].failed
+            if failed:
+                section.text += "\n\nFailed cells: " + "; ".join(
+                    f"{k}: {v}" for k, v in failed.items())
+            done[exp.name] = section
+
+        later = []  # large tables, analysed once the pool has closed
         for n, exp in enumerate(run):
             # taken out of the lists: once analysed, an experiment's store (the rows, agents
             # and flights it read) and its cells' results are let go
             p, planned[n] = planned[n], None
-            if queued is not None:
-                futures, queued[n] = queued[n], None
-                table, report = run_submitted(p, futures, workers, progress)
-                del futures
-            else:
-                table, report = run_planned(p, backend=backend, workers=workers,
-                                            address=address, progress=progress)
-            reports[exp.name] = report
-            table = unread_dropped(table)
-            give_memory_back()  # what building the table freed, before the analysis adds
-            section = analyse(exp, table, p.store, out / "figures")
-            del table, p  # this process holds one experiment's rows at a time
-            give_memory_back()
-            if report.failed:
-                section.text += "\n\nFailed cells: " + "; ".join(
-                    f"{k}: {v}" for k, v in report.failed.items())
-            sections.append(section)
+            if queued is None:
+                table, reports[exp.name] = run_planned(p, backend=backend, workers=workers,
+                                                       address=address, progress=progress)
+                analysed(exp, table, p.store)
+                del table, p
+                continue
+            futures, queued[n] = queued[n], None
+            finished, reports[exp.name] = save_submitted(p, futures, workers, progress)
+            del futures
+            if any(queued):  # the pool still trains: only a small table is analysed now
+                if p.store.rows([c for c in p.cells if c.id in finished]) > PARALLEL_ROWS:
+                    later.append((exp, p, finished))
+                else:
+                    analysed(exp, p.store.table(p.cells, finished), p.store)
+                del p
+                continue
+            POOL["pool"] = None  # every cell saved: the pool's workers leave
+            pool.shutdown()
+            later.append((exp, p, finished))  # after those waiting for it
+            del p
+            while later:
+                exp, p, finished = later.pop(0)
+                analysed(exp, p.store.table(p.cells, finished), p.store)
+                del p
         # the report and what ran: in the order asked for
-        sections = [sections[order.index(i)] for i in range(len(specs))]
+        sections = [done[e.name] for e in specs]
         reports = {e.name: reports[e.name] for e in specs}
         sections.insert(0, drag_section(out / "figures"))
     finally:
@@ -125,9 +152,11 @@ def give_memory_back() -> None:
     glibc's keep freed pages for reuse, so the process's resident memory after an
     experiment's analysis would stay at its peak while the next one stacks on top."""
     import ctypes
+    import gc
 
     import pyarrow as pa
 
+    gc.collect()  # a closed figure is a cycle of objects: its arrays go with the cycle
     pa.default_memory_pool().release_unused()
     try:
         ctypes.CDLL("libc.so.6").malloc_trim(0)

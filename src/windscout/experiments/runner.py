@@ -161,15 +161,33 @@ def run_submitted(planned: Planned, futures: dict[Future, Cell], workers: int,
     """`run_experiment` for cells `submit` queued: wait for them (a failed cell is retried
     once in a fresh pool) and save them; the results table and what happened. Each future
     is taken out of `futures` as it is saved."""
+    done, report = save_submitted(planned, futures, workers, progress, cell)
+    return planned.store.table(planned.cells, done), report
+
+
+def save_submitted(planned: Planned, futures: dict[Future, Cell], workers: int,
+                   progress: Callable[[str, int, int], None] | None = None,
+                   cell: CellFunction = run_cell) -> tuple[set[str], RunReport]:
+    """`run_submitted` without the results table: the ids of the finished cells (for
+    `ResultStore.table` to build it when the caller wants it) and what happened."""
     finished = _run_local(planned.todo, workers, cell, None, planned.extra, futures)
-    return collect(planned, finished, progress)
+    return save(planned, finished, progress)
 
 
 def collect(planned: Planned, finished: Finished,
             progress: Callable[[str, int, int], None] | None = None
             ) -> tuple[pd.DataFrame, RunReport]:
-    """Save the cells as they finish (the parent is the one writer: module docstring);
-    the results table of all finished cells and what happened."""
+    """Save the cells as they finish (`save`); the results table of all finished cells and
+    what happened."""
+    done, report = save(planned, finished, progress)
+    return planned.store.table(planned.cells, done), report
+
+
+def save(planned: Planned, finished: Finished,
+         progress: Callable[[str, int, int], None] | None = None
+         ) -> tuple[set[str], RunReport]:
+    """Save the cells as they finish (the parent is the one writer: module docstring); the
+    ids of all finished cells and what happened."""
     store, report, name = planned.store, planned.report, planned.exp.name
     done = len(report.skipped)
     if progress:
@@ -184,8 +202,7 @@ def collect(planned: Planned, finished: Finished,
         if progress:
             progress(name, done, len(planned.cells))
     ids = {c.label: c.id for c in planned.cells}
-    finished = {ids[label] for label in report.skipped + report.ran}
-    return store.table(planned.cells, finished), report
+    return {ids[label] for label in report.skipped + report.ran}, report
 
 
 def run_encoded(cell: CellFunction, spec: dict[str, Any]) -> CellFiles:

@@ -334,6 +334,12 @@ class ResultStore:
             raise DataFileError(f"{path} does not read ({type(exc).__name__}); "
                                 f"{RECOMPUTE}") from None
 
+    def rows(self, cells: list[Cell]) -> int:
+        """How many rows the table of `cells` (finished) has, from their files' footers."""
+        import pyarrow.parquet as pq
+
+        return sum(pq.read_metadata(self.path(c)).num_rows for c in cells)
+
     def _concatenated(self, cells: list[Cell]) -> pd.DataFrame | None:
         """The rows of `cells` in one frame, as `pd.concat` of `read` gives it (a test says
         so), holding the rows once: each number column filled cell by cell into one array,
