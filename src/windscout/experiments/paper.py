@@ -868,9 +868,10 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                                  constrained_layout=True, squeeze=False)
         for ax, algo in zip(axes[0], algos):
             for name, frame in (("charger as designed", default), ("charger at (20, 0)", moved)):
-                ep = _episodes(frame, wind=wmax, algo=algo).copy()
+                ep = _episodes(frame, wind=wmax, algo=algo)  # its own rows (copy on write)
                 ep["found_all"] = found_all(ep)
                 curve(ax, ep, "found_all", name, window=50, bounds=(0, 50))
+                del ep  # before the next selection, not after it
             ax.set_xlabel("episode")
             ax.set_ylabel("episodes finding both balls (per 50)")
             ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algo]}", fontsize=10)
