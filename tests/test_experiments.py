@@ -586,11 +586,13 @@ def test_the_results_table_is_the_concatenation_of_its_cells_rows(two_cells):
 
 def test_the_columns_no_analysis_reads_change_no_section(two_cells, tmp_path):
     """`paper.unread_dropped` (what `reproduce` hands the analyses): the same section as
-    the whole table gives; the columns it drops are in the table."""
-    from windscout.experiments.paper import UNREAD_COLUMNS, unread_dropped
+    the whole table gives; the columns it drops are in the table. (§4.2's own list: the
+    full report over a finished store is the same.)"""
+    from windscout.experiments.paper import UNREAD_BY, UNREAD_COLUMNS, unread_dropped
 
     exp, table, out = two_cells
-    assert set(UNREAD_COLUMNS) <= set(table.columns)
+    assert set(UNREAD_COLUMNS) | {c for cs in UNREAD_BY.values() for c in cs} <= set(
+        table.columns)
     store = ResultStore.of(exp, out)
     whole = analyse(exp, table, store, tmp_path / "whole")
     dropped = analyse(exp, unread_dropped(table), store, tmp_path / "dropped")

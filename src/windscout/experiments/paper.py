@@ -1567,12 +1567,17 @@ ANALYSES: dict[str, Analysis | None] = {
 # two million rows.
 UNREAD_COLUMNS = ("phase", "epsilon", "recharges", "energy_one_battery",
                   "geolocation_error_m", "path", "experiment")
+# and those one analysis does not read either (§4.2's: 80 MB more of its table)
+UNREAD_BY = {"sparse": ("termination", "wind_index", "flight_time_s",
+                        "detected_one_battery")}
 
 
-def unread_dropped(table: pd.DataFrame) -> pd.DataFrame:
-    """`table` without `UNREAD_COLUMNS`; the other columns are not copied (pandas' copy on
-    write), and the dropped ones are freed once the caller lets `table` go."""
-    return table.drop(columns=[c for c in UNREAD_COLUMNS if c in table.columns])
+def unread_dropped(table: pd.DataFrame, analysis: str | None = None) -> pd.DataFrame:
+    """`table` without `UNREAD_COLUMNS` (and those of `UNREAD_BY[analysis]`); the other
+    columns are not copied (pandas' copy on write), and the dropped ones are freed once the
+    caller lets `table` go."""
+    unread = (*UNREAD_COLUMNS, *UNREAD_BY.get(analysis, ()))
+    return table.drop(columns=[c for c in unread if c in table.columns])
 
 
 def analyse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,

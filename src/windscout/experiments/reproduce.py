@@ -89,7 +89,7 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         done: dict[str, Section] = {}
 
         def analysed(exp, table, store) -> None:
-            table = unread_dropped(table)
+            table = unread_dropped(table, exp.analysis)
             give_memory_back()  # what building the table freed, before the analysis adds
             section = analyse(exp, table, store, out / "figures")
             del table  # this process holds one experiment's rows at a time

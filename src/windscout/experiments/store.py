@@ -378,9 +378,14 @@ class ResultStore:
         except Exception:  # a file that does not read: `read` names it
             return None
         del part
-        columns = [pa.chunked_array(chunks.pop(f.name)).unify_dictionaries().combine_chunks()
-                   .cast(f.type) if f.name in strings else pa.array(arrays.pop(f.name))
-                   for f in schema]  # the numbers not copied: Arrow wraps the arrays
+        pool = pa.default_memory_pool()
+        pool.release_unused()  # the files' read buffers: its allocator keeps freed pages
+        columns = []
+        for f in schema:  # the numbers not copied: Arrow wraps the arrays
+            columns.append(pa.chunked_array(chunks.pop(f.name)).unify_dictionaries()
+                           .combine_chunks().cast(f.type) if f.name in strings
+                           else pa.array(arrays.pop(f.name)))
+            pool.release_unused()  # a string column's dictionary chunks, once decoded
         return _frame(pa.Table.from_arrays(columns, schema=schema))
 
     def _holds(self, cells: list[Cell]) -> list | None:
