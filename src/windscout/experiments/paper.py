@@ -868,9 +868,10 @@ def sparse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
                                  constrained_layout=True, squeeze=False)
         for ax, algo in zip(axes[0], algos):
             for name, frame in (("charger as designed", default), ("charger at (20, 0)", moved)):
-                ep = _episodes(frame, wind=wmax, algo=algo).copy()
+                ep = _episodes(frame, wind=wmax, algo=algo)  # its own rows (copy on write)
                 ep["found_all"] = found_all(ep)
                 curve(ax, ep, "found_all", name, window=50, bounds=(0, 50))
+                del ep  # before the next selection, not after it
             ax.set_xlabel("episode")
             ax.set_ylabel("episodes finding both balls (per 50)")
             ax.set_title(f"w/Wmax {wmax:+g}, {ALGO_NAMES[algo]}", fontsize=10)
@@ -1559,6 +1560,24 @@ ANALYSES: dict[str, Analysis | None] = {
     "altitude-paths": altitude_paths, "exploration": exploration,
     "none": None,  # the cells only: no figures, no claims
 }
+
+
+# Columns of the results table that no analysis reads (a KeyError, never a silent change, if
+# one comes to): `unread_dropped` lets them go before the analyses run, 150 MB of §4.2's
+# two million rows.
+UNREAD_COLUMNS = ("phase", "epsilon", "recharges", "energy_one_battery",
+                  "geolocation_error_m", "path", "experiment")
+# and those one analysis does not read either (§4.2's: 80 MB more of its table)
+UNREAD_BY = {"sparse": ("termination", "wind_index", "flight_time_s",
+                        "detected_one_battery")}
+
+
+def unread_dropped(table: pd.DataFrame, analysis: str | None = None) -> pd.DataFrame:
+    """`table` without `UNREAD_COLUMNS` (and those of `UNREAD_BY[analysis]`); the other
+    columns are not copied (pandas' copy on write), and the dropped ones are freed once the
+    caller lets `table` go."""
+    unread = (*UNREAD_COLUMNS, *UNREAD_BY.get(analysis, ()))
+    return table.drop(columns=[c for c in unread if c in table.columns])
 
 
 def analyse(exp: ExperimentConfig, table: pd.DataFrame, store: ResultStore,
