@@ -33,10 +33,12 @@ PAPER_EXPERIMENTS = ("planar", "sparse", "altitude-paths", "altitude", "explorat
 # only (~0.7 s), exploration's draws three maps (~3 s).
 RUN_LAST = ("altitude",)
 # While the pool trains, the analyses of tables up to this many rows run beside it (§4.1,
-# the §4.3 paths); larger ones (§4.2, §4.4 and §4.3's, 0.9 to 2 million rows, a few hundred
-# megabytes each in pandas) wait until every cell is saved and the pool's workers (about
-# 250 MB each) have left, so the two never share the machine's memory (issue 26: 1 GB).
-PARALLEL_ROWS = 100_000
+# the §4.3 paths, every table of a quick run: §4.2's is 0.13 M rows there); larger ones
+# (the full run's §4.2, §4.4 and §4.3, 0.9 to 2 million rows, a few hundred megabytes each in
+# pandas) wait until every cell is saved and the pool's workers (about 250 MB each) have
+# left, so the two never share the machine's memory (issue 26: 1 GB), and only they hand
+# their freed pages back (`give_memory_back`: a full collection costs 0.1-0.3 s a call).
+PARALLEL_ROWS = 500_000
 STAMP_FILE = ".stamp"  # in figures/: the cells and code the figures were drawn from
 SECTIONS_FILE = ".sections.json"  # in figures/, beside the stamp: the analyses' sections
 
@@ -89,11 +91,14 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         done: dict[str, Section] = {}
 
         def analysed(exp, table, store) -> None:
+            large = len(table) > PARALLEL_ROWS
             table = unread_dropped(table, exp.analysis)
-            give_memory_back()  # what building the table freed, before the analysis adds
+            if large:  # what building the table freed, before the analysis adds
+                give_memory_back()
             section = analyse(exp, table, store, out / "figures")
             del table  # this process holds one experiment's rows at a time
-            give_memory_back()
+            if large:  # a small table's pages are not worth a full collection's time
+                give_memory_back()
             failed = reports[exp.name].failed
             if failed:
                 section.text += "\n\nFailed cells: " + "; ".join(
