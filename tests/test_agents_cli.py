@@ -279,3 +279,12 @@ def test_train_options_are_the_settings_fields():
         option = hints[name].__metadata__[0]
         assert option.help == TrainSettings.option_help(name)
     assert "ε_init⁰ = 1" in TrainSettings.option_help("epsilon_init")
+
+
+def test_compare_refuses_its_baseline_choices_before_training(app, tmp_path, monkeypatch):
+    """A bad baseline choice is refused before an agent is trained into runs/compare."""
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(app, ["compare", "planar-5x5", "--axis", "diagonal"])
+    assert isinstance(result.exception, WindscoutError), result.output
+    assert "sweep axis 'diagonal'" in str(result.exception)
+    assert not (tmp_path / "runs").exists()

@@ -456,6 +456,9 @@ def compare_cmd(
     _check_wind(wind)
     cfg = _scenario(scenario, set_)
     check_layout(cfg, layout)
+    # the baseline first: its choices (planner, axis, layer, overlap) are refused before any
+    # agent is trained or loaded
+    bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     if agent is not None:
         path = _agent_file(agent)
         trained = load_agent(path).agent
@@ -472,7 +475,6 @@ def compare_cmd(
         with out_lock(folder, f"compare {scenario}",
                       run_identity("train", scenario_to_yaml(cfg), settings.result_keys())):
             trained = train(cfg, settings, folder, resume=again).agent
-    bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
     optima = _optima(cfg, [wind], layout)
