@@ -175,7 +175,7 @@ def test_goals_visible_per_layer_follow_the_detector_area_rule():
 def test_a_plan_that_misses_a_goal_counts_at_a_lower_bound_of_its_gap():
     import pandas as pd
 
-    from windscout.experiments.paper import gap_bound
+    from windscout.experiments.analyses.planar import gap_bound
 
     gaps = pd.DataFrame({"energy": [30.0, 100.0, 45.0], "opt_energy": [25.0, 25.0, 30.0],
                          "gap_pct": [20.0, np.nan, np.nan]})  # found all / empty / stopped
@@ -187,8 +187,8 @@ def test_the_found_state_variant_flies_the_certified_optimum():
     each of the quick run's layouts its greedy plan at w/Wmax -1 is within the report's
     tolerance of planners.optimum; the paper state's (the two-phase arm) is not on every
     one, as bench_quality measures."""
+    from windscout.experiments.analyses.planar import GAP_TOLERANCE_PCT
     from windscout.experiments.cells import run_cell
-    from windscout.experiments.paper import GAP_TOLERANCE_PCT
     from windscout.experiments.spec import cell_scenario, load_experiment
     from windscout.planners.optimum import solve_optimum
     from windscout.world.model import SurveyModel
@@ -212,7 +212,7 @@ def test_settled_at_known_curves():
     # 300 episodes; one still rising at the end is censored at its length.
     import pandas as pd
 
-    from windscout.experiments.paper import settled_at
+    from windscout.experiments.analyses.convergence import settled_at
 
     flat_after = np.repeat([0.0, 50.0, 80.0] + [100.0] * 7, 100)
     rising = np.repeat(np.linspace(0.0, 100.0, 10), 100)
@@ -242,8 +242,8 @@ def _fixed_pair_rows(first_all: dict[str, list[int | None]], episodes: int = 400
 
 
 class _Store:
-    """The one thing `paper._slower_fixed` reads from a result store: the saved agent's
-    scenario and settings."""
+    """The one thing `analyses.altitude.slower_fixed_row` reads from a result store: the
+    saved agent's scenario and settings."""
 
     def agent(self, cell_id):
         from types import SimpleNamespace
@@ -256,33 +256,33 @@ class _Store:
 
 
 def test_fixed_layout_convergence_row_pairs_seeds_and_reports_censoring():
-    from windscout.experiments.paper import _slower_fixed
+    from windscout.experiments.analyses.altitude import slower_fixed_row
 
     # every run converges, 3-D 100 episodes later on each seed: a paired difference of 100
     done = _fixed_pair_rows({"3d-fixed": [150, 250, 300], "planar-fixed": [50, 150, 200]})
-    claim = _slower_fixed(done, _Store(), "3d-fixed", "planar-fixed")
+    claim = slower_fixed_row(done, _Store(), "3d-fixed", "planar-fixed")
     assert claim.censored is None and claim.estimate.value == pytest.approx(100.0)
     assert claim.verdict == HOLDS
     assert "goals never relocate" in claim.note and "γ = 0.95" in claim.note
     # a planar run that never converges: the row is censored, never a difference
     one = _fixed_pair_rows({"3d-fixed": [150, 250, 300], "planar-fixed": [50, None, 200]})
-    claim = _slower_fixed(one, _Store(), "3d-fixed", "planar-fixed")
+    claim = slower_fixed_row(one, _Store(), "3d-fixed", "planar-fixed")
     assert claim.verdict == INCONCLUSIVE
     assert claim.ours.startswith("≥ 201 (mean), 1 of 3 never converged; in planar; 3-D 209 [")
     # censored 3-D runs: the 3-D arm's own bound (mean of 126, 400, 400)
     three = _fixed_pair_rows({"3d-fixed": [150, None, None], "planar-fixed": [50, 150, 200]})
-    claim = _slower_fixed(three, _Store(), "3d-fixed", "planar-fixed")
+    claim = slower_fixed_row(three, _Store(), "3d-fixed", "planar-fixed")
     assert claim.verdict == INCONCLUSIVE
     assert claim.ours.startswith("≥ 309 (mean), 2 of 3 never converged; in 3-D; planar 109 [")
 
 
 def test_the_convergence_table_lists_the_fixed_pair():
-    from windscout.experiments.paper import _convergence
+    from windscout.experiments.analyses.altitude import convergence_table
     from windscout.experiments.report import Section
 
     rows = _fixed_pair_rows({"3d-fixed": [150, None, 300], "planar-fixed": [50, 150, 200]})
     sec = Section("t", "c")
-    _convergence(sec, rows, ["3d-fixed", "planar-fixed"])
+    convergence_table(sec, rows, ["3d-fixed", "planar-fixed"])
     (table,) = sec.tables
     lines = {line.split(" | ")[0].strip("| "): line for line in table.splitlines()}
     assert "| 2 of 3 | ≥ 267 (mean), 1 of 3 never converged |" in lines["3d-fixed"]

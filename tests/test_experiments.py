@@ -20,8 +20,9 @@ from tests import failing_cell
 from windscout.agents.io import load_agent
 from windscout.cli import main as cli_main
 from windscout.errors import ConfigError, DataFileError
+from windscout.experiments.analyses import ANALYSES
+from windscout.experiments.analyses.sections import analyse
 from windscout.experiments.claims import BY_ID, THRESHOLD_FROM
-from windscout.experiments.paper import ANALYSES, analyse
 from windscout.experiments.runner import run_experiment
 from windscout.experiments.spec import load_experiment, shipped_experiments
 from windscout.experiments.store import ResultStore
@@ -447,7 +448,7 @@ def test_the_optimum_of_each_seeds_own_layout(tmp_path, monkeypatch):
     """With `layout_seed_from_seed` every seed flies its own goals (layout index 0 for all):
     the optimality gap compares each flight with the optimum of its own layout, which the
     cells solved (option `optimum`) so that the analysis only reads it."""
-    from windscout.experiments.paper import with_gap
+    from windscout.experiments.analyses.estimates import with_gap
     from windscout.experiments.shared import optimum
     from windscout.planners import optimum as optimum_module
 
@@ -585,10 +586,10 @@ def test_the_results_table_is_the_concatenation_of_its_cells_rows(two_cells):
 
 
 def test_the_columns_no_analysis_reads_change_no_section(two_cells, tmp_path):
-    """`paper.unread_dropped` (what `reproduce` hands the analyses): the same section as
+    """`analyses.sections.unread_dropped` (what `reproduce` hands the analyses): the same section as
     the whole table gives; the columns it drops are in the table. (§4.2's own list: the
     full report over a finished store is the same.)"""
-    from windscout.experiments.paper import UNREAD_BY, UNREAD_COLUMNS, unread_dropped
+    from windscout.experiments.analyses.sections import UNREAD_BY, UNREAD_COLUMNS, unread_dropped
 
     exp, table, out = two_cells
     assert set(UNREAD_COLUMNS) | {c for cs in UNREAD_BY.values() for c in cs} <= set(
@@ -607,14 +608,14 @@ def test_a_reproduction_holds_one_experiments_rows_at_a_time(small, tmp_path, mo
     import gc
     import weakref
 
-    import windscout.experiments.paper as paper
+    import windscout.experiments.analyses.sections as sections
     import windscout.experiments.reproduce as rp
     import windscout.experiments.runner as runner
 
     other = tmp_path / "other.yaml"
     other.write_text(SMALL.replace("name: small", "name: other").replace("seeds: 3", "seeds: 2"))
     queued, seen = [], []
-    real_submit, real_analyse = runner.submit, paper.analyse
+    real_submit, real_analyse = runner.submit, sections.analyse
 
     def submit(*args, **kwargs):
         queued.append(real_submit(*args, **kwargs))
@@ -628,7 +629,7 @@ def test_a_reproduction_holds_one_experiments_rows_at_a_time(small, tmp_path, mo
         return real_analyse(exp, table, store, out)
 
     monkeypatch.setattr(rp, "submit", submit)
-    monkeypatch.setattr(paper, "analyse", analyse)
+    monkeypatch.setattr(sections, "analyse", analyse)
     _, _, reports, _ = rp.reproduce(tmp_path / "out", experiments=(str(small), str(other)),
                                     workers=2)
     assert not any(r.failed for r in reports.values())
@@ -640,14 +641,14 @@ def test_a_large_table_is_analysed_once_the_pool_has_closed(small, tmp_path, mon
     and the pool to close (the workers' memory and its own never add up); a small one is
     analysed while the pool trains the next experiment's cells; the report keeps the order
     asked for."""
-    import windscout.experiments.paper as paper
+    import windscout.experiments.analyses.sections as sections
     import windscout.experiments.reproduce as rp
     from windscout.experiments.shared import POOL
 
     other = tmp_path / "other.yaml"
     other.write_text(SMALL.replace("small", "other"))
-    pools, real = [], paper.analyse
-    monkeypatch.setattr(paper, "analyse", lambda exp, *a: pools.append(
+    pools, real = [], sections.analyse
+    monkeypatch.setattr(sections, "analyse", lambda exp, *a: pools.append(
         (exp.name, POOL["pool"] is not None)) or real(exp, *a))
     monkeypatch.setattr(rp, "PARALLEL_ROWS", 100)  # small: 3 seeds × 2 algorithms × 40 rows
     md, _, _, _ = rp.reproduce(tmp_path / "out", experiments=(str(small), str(other)),
@@ -675,9 +676,9 @@ def test_a_cells_scenario_from_its_spec_is_the_one_its_agent_saved(two_cells):
 
 
 def test_rows_select_what_a_copy_of_the_table_selects(two_cells):
-    """`paper.Rows` (masks over the table, no copies) selects the rows that copying the
-    table variant by variant and selecting again selects: same rows, index and columns."""
-    from windscout.experiments.paper import Rows, _episodes, _flights, _trained
+    """`analyses.rows.Rows` (masks over the table, no copies) selects the rows that copying
+    the table variant by variant and selecting again selects: same rows, index and columns."""
+    from windscout.experiments.analyses.rows import Rows, episodes_of, episodes_trained, flights_of
 
     _, table, _ = two_cells
     view = Rows(table)
@@ -685,11 +686,11 @@ def test_rows_select_what_a_copy_of_the_table_selects(two_cells):
         sub = table[table["algo"] == algo]
         rows = view.where(algo=algo)
         assert len(rows) == len(sub) and rows["seed"].equals(sub["seed"])
-        pd.testing.assert_frame_equal(_episodes(rows, wind=1.0), _episodes(sub, wind=1.0))
-        pd.testing.assert_frame_equal(_flights(rows, "eval", seed=0),
-                                      _flights(sub, "eval", seed=0))
-        assert _trained(rows) == int(_episodes(sub)["episode"].max()) + 1
-    assert _flights(view, "eval", wind=0.5).empty
+        pd.testing.assert_frame_equal(episodes_of(rows, wind=1.0), episodes_of(sub, wind=1.0))
+        pd.testing.assert_frame_equal(flights_of(rows, "eval", seed=0),
+                                      flights_of(sub, "eval", seed=0))
+        assert episodes_trained(rows) == int(episodes_of(sub)["episode"].max()) + 1
+    assert flights_of(view, "eval", wind=0.5).empty
 
 
 def test_scenario_yaml_is_the_pure_python_emitters_text():
@@ -718,7 +719,7 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
     finished cells with the same code writes the same report and claims without analysing
     (nor reading the results tables); a damaged sections file, or other cells, analyse
     again, to the same report."""
-    import windscout.experiments.paper as paper
+    import windscout.experiments.analyses.sections as sections
     import windscout.experiments.reproduce as rp
 
     out = tmp_path / "out"
@@ -731,9 +732,9 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
 
     first, first_claims = body(md), json.loads(claims.read_text())["claims"]
     calls = []
-    real = paper.analyse
+    real = sections.analyse
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(sections, "analyse", lambda *a: calls.append(a) or real(*a))
         patch.setattr(ResultStore, "table", lambda *a, **k: pytest.fail("a table was read"))
         md, _, reports, _ = rp.reproduce(out, experiments=(str(small),), workers=1,
                                          json_path=claims)
@@ -741,11 +742,11 @@ def test_a_rerun_with_the_same_cells_and_code_reuses_the_analyses(small, tmp_pat
         assert body(md) == first and json.loads(claims.read_text())["claims"] == first_claims
     (out / "figures" / rp.SECTIONS_FILE).write_bytes(b"not a pickle")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(sections, "analyse", lambda *a: calls.append(a) or real(*a))
         md, _, _, _ = rp.reproduce(out, experiments=(str(small),), workers=1)
     assert len(calls) == 1 and body(md) == first
     small.write_text(SMALL.replace("seeds: 3", "seeds: 2"))  # other cells: analysed again
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(paper, "analyse", lambda *a: calls.append(a) or real(*a))
+        patch.setattr(sections, "analyse", lambda *a: calls.append(a) or real(*a))
         rp.reproduce(out, experiments=(str(small),), workers=1)
     assert len(calls) == 2

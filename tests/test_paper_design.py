@@ -173,7 +173,7 @@ def test_spread_difference_of_a_doubled_spread():
 
 
 def test_a_goal_counts_on_the_first_battery_only_if_labelled_before_the_recharge():
-    from windscout.experiments.paper import goal_on_first_battery
+    from windscout.experiments.analyses.sparse import goal_on_first_battery
     from windscout.world.rollout import Rollout
 
     flight = Rollout("rl", 0.0, 0, labels_m=[[10.0, 10.0], [100.0, 0.0]],

@@ -236,7 +236,7 @@ def experiment(
 
     FILE is a shipped experiment (planar, sparse, altitude-paths, altitude, exploration) or
     your own YAML; see "Experiment files" in the README for the keys and an example."""
-    from windscout.experiments.paper import analyse
+    from windscout.experiments.analyses.sections import analyse
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
     from windscout.experiments.store import ResultStore

@@ -4,10 +4,10 @@ each with its verbatim quote, the test its words make (its tolerance), where tha
 comes from, the row whose verdict is the claim's (its headline), and what the paper leaves
 unsaid that windscout chose (its note).
 
-The analyses (`paper.py`) fill each claim with rows (`report.Claim`, made by `row`): the
-headline, and sub-rows that measure the same words another way (another algorithm, wind,
-state or quantity). Every row names its claim (`paper_claim`) and where its threshold comes
-from (`threshold_from`):
+The analyses (`analyses/`, one module per experiment) fill each claim with rows
+(`report.Claim`, made by `row`): the headline, and sub-rows that measure the same words
+another way (another algorithm, wind, state or quantity). Every row names its claim
+(`paper_claim`) and where its threshold comes from (`threshold_from`):
 
 - ``paper``: the test is the paper's own words and number — a direction ("higher", "fewer",
   "slower", "faster": a difference above 0 or a ratio below 1) or a bound it states ("more

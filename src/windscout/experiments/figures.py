@@ -55,7 +55,7 @@ def figures_stamp(cell_ids: list[str]) -> str:
     from importlib import resources
 
     h = hashlib.sha256("\n".join(sorted(cell_ids)).encode())
-    for package in ("windscout.experiments", "windscout.viz"):
+    for package in ("windscout.experiments", "windscout.experiments.analyses", "windscout.viz"):
         for f in sorted(resources.files(package).iterdir(), key=lambda f: f.name):
             if f.name.endswith(".py"):
                 h.update(f.read_bytes())

@@ -87,7 +87,14 @@ def reproduce(out: str | Path, *, quick: bool = False, backend: str = "local",
         queued = [submit(p, pool) for p in planned] if pool is not None else None
         POOL["pool"] = pool  # the analyses solve a large field's optima there
         # the analyses (and matplotlib) load now, while the pool starts on the first cells
-        from windscout.experiments.paper import analyse, drag_section, unread_dropped
+        from windscout.experiments.analyses import resolve
+        from windscout.experiments.analyses.drag import drag_section
+        from windscout.experiments.analyses.sections import analyse, unread_dropped
+        from windscout.experiments.figures import pyplot
+
+        pyplot()
+        for exp in run:
+            resolve(exp.analysis)
         done: dict[str, Section] = {}
 
         def analysed(exp, table, store) -> None:

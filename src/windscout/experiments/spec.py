@@ -83,7 +83,7 @@ class ExperimentConfig(_Spec):
     name: str = Field(description="short id, also the results folder name")
     title: str = ""
     claim: str = Field("", description="the paper's statement this experiment checks")
-    analysis: str = Field("none", description="a name of `paper.ANALYSES`, the registry")
+    analysis: str = Field("none", description="a name of `analyses.ANALYSES`, the registry")
     scenario: str
     algorithms: list[str] = ["q"]
     winds: list[float | None] = Field([None], description="levels; null = all winds, two-phase")
@@ -114,9 +114,9 @@ class ExperimentConfig(_Spec):
     @field_validator("analysis")
     @classmethod
     def _analysis(cls, v: str) -> str:
-        # The registry lives beside the analyses; paper.py never imports this module, so
-        # reading it here makes no import cycle.
-        from windscout.experiments.paper import ANALYSES
+        # The registry names the analyses as strings and imports none of them (nor
+        # anything that imports this module): reading it here makes no import cycle.
+        from windscout.experiments.analyses import ANALYSES
 
         if v not in ANALYSES:
             raise ValueError(f"unknown analysis {v!r}; allowed: {', '.join(ANALYSES)}")
