@@ -698,7 +698,8 @@ def test_scenario_yaml_is_the_pure_python_emitters_text():
     finished cell of a results folder would count as another cell and run again."""
     import yaml
 
-    from windscout.config import _plain, load_scenario, preset_names, scenario_to_yaml
+    from windscout.config import load_scenario, preset_names, scenario_to_yaml
+    from windscout.config.yaml_io import _plain
     from windscout.experiments.spec import cell_scenario
 
     cfgs = [load_scenario(p) for p in preset_names()]

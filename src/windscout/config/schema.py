@@ -1,24 +1,25 @@
-"""Validated configuration: one model per part of the paper's world, loaded from YAML.
+"""The scenario's schema: one validated model per part of the paper's world.
 
-Every default lives here, once, with its unit and its source (the paper or docs/model.md).
-A scenario is a `ScenarioConfig`; the four paper scenarios ship as YAML presets in
-`windscout/scenarios/`, and `load_scenario` resolves a preset name or a path, applies dotted
-overrides (``{"world.start": [2, 2, 0]}``) and validates the result.
+Every default lives here, once, with its unit and its source (the paper or docs/model.md),
+and every field's rule sits beside it (`rule`). A scenario is a `ScenarioConfig` of ten
+sections (`WorldConfig`, `WindConfig`, ...); each section is a `ConfigModel`, which refuses
+unknown keys, NaN/inf and true/false where a field takes numbers. `validate_scenario` turns a
+mapping into a `ScenarioConfig` or a one-line `ConfigError` naming the field
+(`format_validation_error`, read by every model windscout validates: agents' settings, the
+vehicle profile, experiment specs).
+
+Reading YAML is `config.yaml_io`'s; what a user changes (dotted overrides, `--set`, values
+from the command line) is `config.overrides`'.
 """
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import typing
 from collections.abc import Callable
-from importlib import resources
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import numpy as np
-import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -56,13 +57,6 @@ MAX_FRAME_PX = 3840 * 2160  # camera pixels in one frame (4K UHD)
 SEED_LIMIT = 2**64  # seeds are 64-bit generator states: 0 <= seed < 2^64, never taken modulo
 
 
-def check_seed(value: Any, name: str = "--seed") -> int:
-    """A seed from the user: an integer in 0 ... 2^64 - 1, or a one-line `ConfigError`."""
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < SEED_LIMIT:
-        raise ConfigError(f"{name} {value!r}: a seed must be an integer in 0 ... 2^64 - 1")
-    return value
-
-
 Positive = Annotated[float, rule(lambda v: v > 0, "must be positive")]
 Seed = Annotated[int, rule(lambda v: 0 <= v < SEED_LIMIT, "must be in 0 ... 2^64 - 1")]
 NonNegative = Annotated[float, rule(lambda v: v >= 0, "must be >= 0")]
@@ -92,24 +86,11 @@ def _allowed(shape: tuple[int, int, int]) -> str:
 MAX_WIND_LEVEL = 2.0  # |w/Wmax| allowed: the range the physics is tested on (docs/model.md §2)
 
 
-def _check_level(level: float) -> None:
+def check_level(level: float) -> None:
+    """A normalised wind level w/Wmax, finite and within ±MAX_WIND_LEVEL, or ValueError."""
     if not (math.isfinite(level) and abs(level) <= MAX_WIND_LEVEL):
         raise ValueError(f"wind levels are normalised w/Wmax, finite and within "
                          f"±{MAX_WIND_LEVEL:g}; got {level}")
-
-
-def check_wind_level(level: float, name: str = "--wind") -> float:
-    """A normalised wind level from the user (a real number: not a string, not a bool), or a
-    one-line `ConfigError` naming `name`."""
-    try:
-        if isinstance(level, bool | np.bool_) or not isinstance(level, int | float | np.number):
-            raise TypeError("not a real number")
-        value = float(level)
-        _check_level(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} {level!r}: give a normalised level w/Wmax, finite and "
-                          f"within ±{MAX_WIND_LEVEL:g} (e.g. -1, -0.5, 0, 0.5, 1)") from None
-    return value
 
 
 def _admits_bool(annotation: Any) -> bool:
@@ -142,7 +123,7 @@ def refuse_bools(model: type[BaseModel], value: Any, info: ValidationInfo) -> An
     return value
 
 
-class _Model(BaseModel):
+class ConfigModel(BaseModel):
     """Every config section: unknown keys, NaN/inf and true/false for numbers are refused."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
@@ -153,7 +134,7 @@ class _Model(BaseModel):
         return refuse_bools(cls, value, info)
 
 
-class WorldConfig(_Model):
+class WorldConfig(ConfigModel):
     """The grid world (docs/model.md §1): cell (i, j, k) has its centre at
     ((i + 0.5)·cell_x_m, (j + 0.5)·cell_y_m, altitudes_m[k])."""
 
@@ -203,7 +184,7 @@ class WorldConfig(_Model):
         return self
 
 
-class WindConfig(_Model):
+class WindConfig(ConfigModel):
     """The wind (docs/model.md §1–2). Levels are normalised, w/Wmax; positive blows toward +x when
     direction_deg is 0. `level: null` draws a level from `levels` each episode."""
 
@@ -225,14 +206,14 @@ class WindConfig(_Model):
         if not v:
             raise ValueError("needs at least one wind level")
         for level in v:
-            _check_level(level)
+            check_level(level)
         return v
 
     @field_validator("level")
     @classmethod
     def _level(cls, v: float | None) -> float | None:
         if v is not None:
-            _check_level(v)
+            check_level(v)
         return v
 
     @model_validator(mode="after")
@@ -242,13 +223,13 @@ class WindConfig(_Model):
         return self
 
 
-class UAVConfig(_Model):
+class UAVConfig(ConfigModel):
     """The drone's motion (paper §2: constant ground speed)."""
 
     ground_speed_mps: Positive = Field(22.0, description="constant ground speed V_g (m/s)")
 
 
-class PowerConfig(_Model):
+class PowerConfig(ConfigModel):
     """Step costs (docs/model.md §2). `paper`: drag-table model in battery percent, calibrated
     so that one straight cell into the maximum headwind costs `headwind_cost`. `rotary`: Zeng, Xu &
     Zhang (2019) rotary-wing propulsion power, energy in joules, battery in Wh."""
@@ -262,7 +243,7 @@ class PowerConfig(_Model):
     battery_wh: Positive = Field(89.2, description="rotary: battery energy (Wh)")
 
 
-class BatteryConfig(_Model):
+class BatteryConfig(ConfigModel):
     """The battery s_b in percent (paper §3.1). Step costs are in units of a reference
     battery; `capacity` says how many such units this battery holds (100 = the paper's)."""
 
@@ -279,7 +260,7 @@ class BatteryConfig(_Model):
     )
 
 
-class GoalsConfig(_Model):
+class GoalsConfig(ConfigModel):
     """Goal objects: orange balls resting on the ground. `fixed` places them on `cells`
     (cell centres) or at `positions_m`; `random` draws `count` balls from a seeded generator,
     a new layout every `relocate_every` episodes."""
@@ -323,7 +304,7 @@ class GoalsConfig(_Model):
         return self.count
 
 
-class CameraConfig(_Model):
+class CameraConfig(ConfigModel):
     """The nadir pinhole camera (docs/model.md §3): f = width / 2 / tan(hfov / 2) = 128 px."""
 
     width_px: Pixels = 256
@@ -342,7 +323,7 @@ class CameraConfig(_Model):
         return self
 
 
-class DetectorConfig(_Model):
+class DetectorConfig(ConfigModel):
     """The colour-segmentation detector (docs/model.md §3, paper §3.2)."""
 
     lower_rgb: tuple[int, int, int] = Field((200, 80, 0), description="inRange lower bound")
@@ -364,7 +345,7 @@ class DetectorConfig(_Model):
         return self
 
 
-class RewardConfig(_Model):
+class RewardConfig(ConfigModel):
     """Rewards (paper §3.1, docs/model.md §4): r_t = −cost + detection·new_detections + terminal."""
 
     detection: float = Field(50.0, description="C_r, per newly detected object")
@@ -376,14 +357,14 @@ class RewardConfig(_Model):
     leaving_q_init: float = Field(-100.0, description="Q init of domain-leaving actions")
 
 
-class PerceptionConfig(_Model):
+class PerceptionConfig(ConfigModel):
     """How the camera work is done: `cache` memoises what each move detects per goal layout
     (the world is static within a layout); false renders and detects live on every step."""
 
     cache: bool = True
 
 
-class ScenarioConfig(_Model):
+class ScenarioConfig(ConfigModel):
     """A whole scenario: the world, its wind, the drone, and what the agent is rewarded for."""
 
     name: str = "custom"
@@ -432,214 +413,6 @@ class ScenarioConfig(_Model):
         return self
 
 
-# ---------------------------------------------------------------------------------------------
-# Loading
-
-
-def preset_names() -> list[str]:
-    """Names of the scenario presets shipped with windscout."""
-    folder = resources.files("windscout") / "scenarios"
-    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
-
-
-# What a YAML input may be, checked while it is read (before any of it is used): its size,
-# how deep it nests, and how many values it holds once its aliases are expanded (an "alias
-# bomb" of nine nested aliases is 10^9 values from a few hundred bytes). Scenario and
-# experiment files are a few kB; these are far above that and far below trouble.
-MAX_YAML_BYTES = 100_000
-MAX_YAML_DEPTH = 64
-MAX_YAML_VALUES = 100_000
-
-
-class _Refused(yaml.MarkedYAMLError):
-    """A YAML input windscout does not read (too deep, too many values, a key twice)."""
-
-
-class _StrictLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
-    """PyYAML's safe loader (libyaml's where PyYAML has it; no Python tag is ever
-    constructed) that also refuses a key given twice in one mapping."""
-
-    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[tuple[str, str], Any] = {}
-            for key_node, _ in node.value:
-                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
-                    continue
-                key = (key_node.tag, key_node.value)
-                if key in seen:
-                    raise _Refused(problem=f"the key {key_node.value!r} is given twice (first "
-                                   f"at line {seen[key].start_mark.line + 1}); give each key once",
-                                   problem_mark=key_node.start_mark)
-                seen[key] = key_node
-        return super().construct_mapping(node, deep)
-
-
-def _check_graph(root: Any) -> None:
-    """Refuse a node graph nested deeper than MAX_YAML_DEPTH or holding more than
-    MAX_YAML_VALUES values with every alias expanded (counted memoised per node, so an
-    alias bomb is counted without being expanded)."""
-    sizes: dict[int, int] = {}
-
-    def size(node: Any, depth: int) -> int:
-        if depth > MAX_YAML_DEPTH:
-            raise _Refused(problem=f"nested more than {MAX_YAML_DEPTH} levels deep",
-                           problem_mark=node.start_mark)
-        if id(node) not in sizes:
-            if isinstance(node, yaml.SequenceNode):
-                total = 1 + sum(size(n, depth + 1) for n in node.value)
-            elif isinstance(node, yaml.MappingNode):
-                total = 1 + sum(size(k, depth + 1) + size(v, depth + 1) for k, v in node.value)
-            else:
-                total = 1
-            sizes[id(node)] = min(total, MAX_YAML_VALUES + 1)
-        return sizes[id(node)]
-
-    if size(root, 1) > MAX_YAML_VALUES:
-        raise _Refused(problem=f"more than {MAX_YAML_VALUES:,} values once its aliases are "
-                       "expanded", problem_mark=root.start_mark)
-
-
-def _check_flow_depth(text: str, source: str) -> None:
-    """Refuse flow collections (`[`, `{`) nested deeper than MAX_YAML_DEPTH before PyYAML
-    sees them: its scanner looks ahead over a whole run of openers, in time quadratic in
-    their number (100 000 `[` take seconds before the composer's own depth check)."""
-    depth, quote, line = 0, "", 1
-    comment = False
-    previous = "\n"
-    for char in text:
-        if char == "\n":
-            line += 1
-            comment = False
-        elif comment:
-            pass
-        elif quote:
-            if char == quote:
-                quote = ""
-        elif char in "'\"":
-            quote = char
-        elif char == "#" and previous in " \t\n":
-            comment = True
-        elif char in "[{":
-            depth += 1
-            if depth > MAX_YAML_DEPTH:
-                raise ConfigError(f"{source} at line {line}: nested more than "
-                                  f"{MAX_YAML_DEPTH} levels deep")
-        elif char in "]}":
-            depth = max(0, depth - 1)
-        previous = char
-
-
-def parse_yaml(text: str, source: str) -> Any:
-    """The value of a YAML text, or a one-line `ConfigError` naming `source`, where and why:
-    more than MAX_YAML_BYTES, malformed, a Python tag (never constructed), a key given
-    twice, nested more than MAX_YAML_DEPTH levels, or more than MAX_YAML_VALUES values after
-    alias expansion (all checked before anything is constructed)."""
-    if len(text) > MAX_YAML_BYTES:
-        raise ConfigError(f"{source}: {len(text):,} characters is more than the "
-                          f"{MAX_YAML_BYTES:,} a windscout YAML may have")
-    _check_flow_depth(text, source)
-    loader = None
-    try:
-        loader = _StrictLoader(text)  # its reader refuses control characters at once
-        node = loader.get_single_node()
-        if node is not None:
-            _check_graph(node)
-        return None if node is None else loader.construct_document(node)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or "not valid YAML"
-        if isinstance(exc, _Refused):
-            raise ConfigError(f"{source}{where}: {problem}") from None
-        if "constructor for the tag" in problem:
-            problem = f"{problem}; windscout reads plain YAML, without tags"
-        raise ConfigError(f"{source}: malformed YAML{where}: {problem}") from None
-    finally:
-        if loader is not None:
-            loader.dispose()
-
-
-def read_text_file(path: Path, what: str) -> str:
-    """The UTF-8 text of a YAML input file `path`, size-checked before it is read."""
-    size = path.stat().st_size
-    if size > MAX_YAML_BYTES:
-        raise ConfigError(f"{what} {path} is {size:,} bytes, more than the "
-                          f"{MAX_YAML_BYTES:,} a windscout YAML may have")
-    try:
-        return path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{what} {path} is not UTF-8 text (byte {exc.start}); give a YAML "
-                          "file") from None
-
-
-def _read_yaml(text: str, source: str) -> dict[str, Any]:
-    data = parse_yaml(text, source)
-    if data is None:
-        raise ConfigError(f"{source} is empty; give the sections to change (see `windscout "
-                          "show planar-5x5`) or name a preset (`windscout scenarios`)")
-    if not isinstance(data, dict):
-        raise ConfigError(f"{source}: the top level must be a mapping of sections, got "
-                          f"{type(data).__name__}")
-    return data
-
-
-def scenario_source(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
-    """The raw mapping of a preset name or a YAML path, and a label of where it came from."""
-    text_name = str(name_or_path)
-    if text_name in preset_names():
-        path = resources.files("windscout") / "scenarios" / f"{text_name}.yaml"
-        return _read_yaml(path.read_text(), f"preset {text_name}"), text_name
-    path = Path(text_name)
-    if path.suffix in (".yaml", ".yml") or path.exists():
-        if not path.is_file():
-            raise ConfigError(f"scenario file {text_name} does not exist")
-        return _read_yaml(read_text_file(path, "scenario file"), text_name), text_name
-    raise ConfigError(
-        f"unknown scenario '{text_name}'; presets: {', '.join(preset_names())} "
-        f"(or give a path to a .yaml file)"
-    )
-
-
-def apply_overrides(
-    data: dict[str, Any], overrides: dict[str, Any] | None, model: type[BaseModel] = ScenarioConfig
-) -> dict[str, Any]:
-    """Return a copy of `data` with dotted keys set (``{"world.start": [2, 2, 0]}``).
-
-    Unknown keys are an error naming the known keys at that level; `overrides` that is not
-    a mapping of strings is a TypeError.
-    """
-    if overrides is not None and not isinstance(overrides, dict):
-        raise TypeError(f"overrides must be a dict of dotted keys to values, e.g. "
-                        f"{{'world.start': [2, 2, 0]}}; got a {type(overrides).__name__}")
-    out = copy.deepcopy(data)
-    for key, value in (overrides or {}).items():
-        if not isinstance(key, str):
-            raise TypeError(f"an override key is a dotted string ('world.start'), got {key!r}")
-        parts = key.split(".")
-        node_model: type[BaseModel] | None = model
-        node = out
-        for depth, part in enumerate(parts):
-            fields = node_model.model_fields if node_model is not None else {}
-            if part not in fields:
-                where = ".".join(parts[:depth]) or "the top level"
-                raise ConfigError(
-                    f"unknown override key '{key}': '{part}' is not a field of {where}; "
-                    f"known: {', '.join(fields)}"
-                )
-            if depth == len(parts) - 1:
-                node[part] = value
-                break
-            annotation = fields[part].annotation
-            if not (isinstance(annotation, type) and issubclass(annotation, BaseModel)):
-                raise ConfigError(f"unknown override key '{key}': '{part}' has no sub-fields")
-            child = node.get(part)
-            if not isinstance(child, dict):
-                child = {}
-                node[part] = child
-            node, node_model = child, annotation
-    return out
-
-
 def format_validation_error(
     exc: ValidationError, source: str,
     unknown: str = "unknown field; check the spelling against `windscout show`",
@@ -659,96 +432,9 @@ def format_validation_error(
 
 
 def validate_scenario(data: dict[str, Any], source: str = "scenario") -> ScenarioConfig:
+    """`data` (a scenario mapping) as a `ScenarioConfig`, or a one-line `ConfigError` per
+    `format_validation_error` naming `source`."""
     try:
         return ScenarioConfig.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, source)) from None
-
-
-def load_scenario(
-    name_or_path: str | Path, overrides: dict[str, Any] | None = None
-) -> ScenarioConfig:
-    """Load a preset (``"planar-5x5"``) or a YAML file, apply dotted overrides, validate.
-
-    >>> cfg = load_scenario("planar-5x5", {"world.start": [2, 2, 0]})
-    >>> cfg.world.start
-    (2, 2, 0)
-
-    Raises `ConfigError` with a one-line message naming the field and what is allowed.
-    """
-    data, source = scenario_source(name_or_path)
-    data = apply_overrides(data, overrides)
-    data.setdefault("name", Path(str(name_or_path)).stem)
-    check_effective(data, source)
-    return validate_scenario(data, source)
-
-
-# Goal keys that only one kind of layout reads (scenario_to_yaml leaves out the others).
-_FIXED_ONLY = ("cells", "positions_m", "radii_m")
-_RANDOM_ONLY = ("count", "relocate_every")
-
-
-def check_effective(data: dict[str, Any], source: str) -> None:
-    """Refuse a setting the scenario `data` (a user's file and overrides, before validation)
-    gives but its configuration never reads, saying why (rather than ignoring it)."""
-    goals = data.get("goals")
-    if not isinstance(goals, dict):
-        return
-    layout = goals.get("layout", GoalsConfig.model_fields["layout"].default)
-    unused = _RANDOM_ONLY if layout == "fixed" else _FIXED_ONLY
-    for key in unused:
-        if goals.get(key) is not None:
-            why = ("a fixed layout has the balls of cells and positions_m" if layout == "fixed"
-                   else f"layout {layout!r} draws goals.count balls")
-            change = "random" if layout == "fixed" else "fixed"
-            raise ConfigError(f"{source}: goals.{key} has no effect: {why}; remove it (from "
-                              f"an override: --set goals.{key}=null), or set "
-                              f"goals.layout={change}")
-
-
-LAYOUT_LIMIT = 2**63  # layout indices are int64 in the vector env: 0 <= layout < 2^63
-
-
-def check_layout(cfg: ScenarioConfig, layout: int, name: str = "--layout") -> int:
-    """A goal layout index from the user: an integer (a numpy one too, never a bool) in
-    0 … 2^63 − 1, and 0 on a fixed layout (it has one)."""
-    if isinstance(layout, bool | np.bool_) or not isinstance(layout, int | np.integer) \
-            or not 0 <= layout < LAYOUT_LIMIT:
-        raise ConfigError(f"{name} {layout!r}: a layout index is an integer in 0 ... 2^63 - 1")
-    if cfg.goals.layout == "fixed" and layout != 0:
-        raise ConfigError(f"{name} {layout}: {cfg.name} has a fixed goal layout, which has "
-                          "only layout 0; drop the option or use a random layout")
-    return int(layout)
-
-
-def parse_set_options(items: list[str] | None) -> dict[str, Any]:
-    """Parse CLI ``--set key=value`` items; values are read as YAML (``[2, 2, 0]``, ``0.5``)."""
-    overrides: dict[str, Any] = {}
-    for item in items or []:
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"--set {item!r}: expected key=value, e.g. --set world.start=[2,2,0]")
-        overrides[key.strip()] = parse_yaml(raw, f"--set {item!r}")
-    return overrides
-
-
-def scenario_to_yaml(cfg: ScenarioConfig) -> str:
-    """The resolved config as YAML (lists, not tuples), loadable again by `load_scenario`;
-    the goal keys the layout does not read are left out (`check_effective`)."""
-    data = cfg.model_dump()
-    if cfg.goals.layout == "fixed":
-        del data["goals"]["count"]  # the others a fixed layout does not read are null
-    # libyaml's emitter where there is one: the same text (the cell ids hash it, and a test
-    # holds them equal) in a quarter of the time; a run resolves a hundred scenarios
-    return yaml.dump(_plain(data), Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
-                     sort_keys=False)
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, float) and math.isfinite(value) and value == int(value):
-        return float(value)
-    return value
