@@ -433,8 +433,8 @@ def test_the_stores_flight_text_is_json_safe_text():
     as null, numpy numbers as numbers."""
     import numpy as np
 
-    from windscout.agents.evaluate import json_safe
     from windscout.experiments.store import json_text
+    from windscout.files import json_safe
 
     clean = {"a": [1, 2.5, [3.0, 4]], "b": np.float64(0.1), "c": np.int64(7), "d": None}
     dirty = clean | {"e": [1.0, float("nan")], "f": np.float32("inf")}

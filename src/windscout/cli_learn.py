@@ -245,7 +245,8 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
     """The lock of the run folder `out`, checked before any work: refuse a second run into
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
-    from windscout.agents.training import AGENT_FILE, _check_out
+    from windscout.agents.training import AGENT_FILE
+    from windscout.agents.training import check_resume as _check_out
 
     identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
 

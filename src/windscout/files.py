@@ -9,12 +9,16 @@ A run that writes into an output folder over time (train, experiment, reproduce)
 folder's lock (`out_lock`): a second run into the same folder is refused with one line
 naming the first, and a lock left by a killed run is taken over (the lock is the kernel's
 `flock`, released when its process dies, kill -9 included).
+
+`json_safe` makes a document JSON can hold (NaN and infinity become null, numpy scalars plain
+numbers): what every `--json` output, summary and stored flight writes.
 """
 
 from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import secrets
 import shutil
@@ -86,6 +90,19 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def json_safe(value: Any) -> Any:
+    """Floats that JSON can hold (NaN/inf become None), recursively."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    return value
 
 
 def write_text(path: str | Path, text: str, durable: bool = True) -> Path:

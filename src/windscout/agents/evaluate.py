@@ -12,7 +12,6 @@ rollouts, over winds and goal layouts.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +24,7 @@ from windscout.agents.tabular import TIES, TabularAgent
 from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
+from windscout.files import json_safe as json_safe  # re-exported: cli*.py, experiments/store.py
 from windscout.world.dynamics import EpisodeState, Termination, WorldTables
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import FlightLog, Rollout, fly
@@ -216,16 +216,3 @@ def check_agent_fits(agent: TabularAgent, cfg: ScenarioConfig) -> None:
             f"the agent's Q-table has {agent.tables.shape[1]} cells x {agent.n_actions} actions "
             f"but scenario {cfg.name!r} has {grid.n_cells} x {grid.n_actions}; evaluate it on "
             "the scenario it was trained on")
-
-
-def json_safe(value: Any) -> Any:
-    """Floats that JSON can hold (NaN/inf become None), recursively."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, np.generic):
-        return json_safe(value.item())
-    return value
