@@ -1,8 +1,8 @@
 """Segment and detect many camera poses at once (docs/model.md §3): the fast twin of
 `NumpyRenderer.segmentation` followed by `ColourDetector.detect`, in numba.
 
-Per pose, only the pixels a ball can cover are cast: the pixel boxes of
-`NumpyRenderer._pixel_boxes` with the same float operations, and inside them the same
+Per pose, only the pixels a ball can cover are cast: the renderer's pixel boxes, from its
+arrays (`NumpyRenderer.pixel_cast`) with the same float operations, and inside them the same
 discriminant test, so a pixel is set here exactly when the renderer paints it `ball_seg`.
 Every other pixel is the plain background, which `batch_applies` has checked, for real, the
 detector reads as nothing. The mask is then read as `ColourDetector.detect` reads it: row bands
@@ -22,9 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from windscout.vision import detect as _detect
-from windscout.vision import render as _render
-from windscout.vision.detect import ColourDetector
+from windscout.vision.detect import MAX_BANDS, ColourDetector
 from windscout.vision.render import Balls, NumpyRenderer
 
 
@@ -61,17 +59,15 @@ class PoseReader:
 
     def __init__(self, renderer: NumpyRenderer, detector: ColourDetector, balls: Balls) -> None:
         cam = renderer.camera
-        h, w = renderer._ray_sq.shape
+        cast = renderer.pixel_cast
+        h, w = cast.ray_sq.shape
         k = len(balls)
         self.cap = k + 4
         self.floor_m = 2.0 * balls.max_radius_m  # poses must be above (the renderer's rule)
         self.args = (
-            balls.box_extents_m, balls.positions_m, balls.radii_m,
-            _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre,
-            renderer._box_scale, renderer._box_min, renderer._box_max, renderer._dx,
-            renderer._dy, renderer._ray_sq, float(cam.cx), float(cam.cy), float(cam.fx),
-            float(cam.fy), int(detector.min_area_px), detector.connectivity == 8,
-            int(_detect._MAX_BANDS))
+            balls.box_extents_m, balls.positions_m, balls.radii_m, *cast, float(cam.cx),
+            float(cam.cy), float(cam.fx), float(cam.fy), int(detector.min_area_px),
+            detector.connectivity == 8, int(MAX_BANDS))
         # mask (H, W) all zero between calls (each pose clears what it set); boxes (k, 4)
         # and which (k,) the balls in view; rows (3, H) per row count, first column, sum of
         # columns; stack (H·W,) the flood fill's.
@@ -305,15 +301,13 @@ def segmentation_frame(renderer: NumpyRenderer, pose_m: np.ndarray, balls: Balls
     given (an (H, W, 3) uint8 array, e.g. a shared-memory slot) or a new array: the
     background, then each ball's pixel box cast as `detect_poses` casts it. ValueError, as
     the renderer's, when the camera is not above every ball."""
-    x, y, z = renderer._camera(pose_m, balls)
+    x, y, z = renderer.camera_position(pose_m, balls)
     if out is None:
-        out = renderer._background_seg.copy()
+        out = renderer.background_seg.copy()
     else:
-        np.copyto(out, renderer._background_seg)
+        np.copyto(out, renderer.background_seg)
     _paint_frame(out, x, y, z, balls.box_extents_m, balls.positions_m, balls.radii_m,
-                 _render._BOX_WANTS_MAX, _render._BOX_SIGN, renderer._box_centre,
-                 renderer._box_scale, renderer._box_min, renderer._box_max, renderer._dx,
-                 renderer._dy, renderer._ray_sq, renderer._ball_seg)
+                 *renderer.pixel_cast, renderer.ball_seg)
     return out
 
 

@@ -18,7 +18,7 @@ from windscout.vision.camera import PinholeCamera, as_camera_xyz
 
 # Beyond this many row bands one whole-image labelling (~100 µs) is cheaper than one small
 # labelling per band (~8 µs each).
-_MAX_BANDS = 12
+MAX_BANDS = 12
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,7 +147,7 @@ class ColourDetector:
         rows = points[:, 1]
         # A band of consecutive rows ends where the next set pixel is >= 2 rows further down.
         cuts = (np.flatnonzero(rows[1:] - rows[:-1] > 1) + 1).tolist()
-        if len(cuts) >= _MAX_BANDS:
+        if len(cuts) >= MAX_BANDS:
             return self._components(mask, xyz, rotation)
         all_stats, all_centroids = [], []
         for first, end in zip([0, *cuts], [*cuts, len(rows)], strict=True):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -143,6 +143,24 @@ _BOX_WANTS_MAX = _constant([False, True, True, False], bool)
 _BOX_SIGN = _constant([-1.0, 1.0, -1.0, 1.0])
 
 
+class PixelCast(NamedTuple):
+    """What `NumpyRenderer` casts a ball's pixels with (`NumpyRenderer.pixel_cast`): pixel
+    boxes are (u0, u1, v0, v1); `box_wants_max` (4,) which bounds are maxima, `box_sign` (4,)
+    the rounding sign (+1 floor), `box_centre`/`box_scale` (4,) the principal point and focal
+    lengths in box order, `box_min`/`box_max` (4,) the image's clip bounds; `dx` (W,) and `dy`
+    (H,) each pixel-centre ray's x per column and y per row, `ray_sq` (H, W) |d|²."""
+
+    box_wants_max: np.ndarray
+    box_sign: np.ndarray
+    box_centre: np.ndarray
+    box_scale: np.ndarray
+    box_min: np.ndarray
+    box_max: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    ray_sq: np.ndarray
+
+
 class NumpyRenderer:
     """Ray-cast segmentation, depth and scene images of balls on a ground plane (docs/model.md §3).
 
@@ -195,9 +213,31 @@ class NumpyRenderer:
                       self._box_max):
             array.setflags(write=False)
 
+    # ----- what the numba twins read (vision/batch.py) ---------------------------------------
+
+    @property
+    def pixel_cast(self) -> PixelCast:
+        """The read-only arrays the pixel boxes and ray casts are computed from, in the order
+        `vision.batch`'s kernels take them (the same arrays, so the same float operations)."""
+        return PixelCast(_BOX_WANTS_MAX, _BOX_SIGN, self._box_centre, self._box_scale,
+                         self._box_min, self._box_max, self._dx, self._dy, self._ray_sq)
+
+    @property
+    def background_seg(self) -> np.ndarray:
+        """(H, W, 3) uint8, read-only: the segmentation frame without a ball in view."""
+        return self._background_seg
+
+    @property
+    def ball_seg(self) -> np.ndarray:
+        """(3,) uint8: the segmentation colour of a ball pixel."""
+        return self._ball_seg
+
     # ----- geometry -------------------------------------------------------------------------
 
-    def _camera(self, camera_xyz: ArrayLike, balls: Balls) -> tuple[float, float, float]:
+    def camera_position(self, camera_xyz: ArrayLike, balls: Balls
+                        ) -> tuple[float, float, float]:
+        """The camera centre (X, Y, Z) m as floats, or ValueError where it is not above every
+        ball (Z <= 2 r_max): the check every method makes first."""
         x, y, z = as_camera_xyz(camera_xyz).tolist()
         if z <= 2.0 * balls.max_radius_m:
             raise ValueError(
@@ -230,7 +270,7 @@ class NumpyRenderer:
 
     def balls_in_view(self, camera_xyz: ArrayLike, balls: Balls) -> np.ndarray:
         """bool (n,): True for every ball that may cover a pixel centre (conservative)."""
-        xyz = self._camera(camera_xyz, balls)
+        xyz = self.camera_position(camera_xyz, balls)
         if len(balls) == 0:
             return np.zeros(0, dtype=bool)
         boxes = self._pixel_boxes(xyz, balls)
@@ -267,7 +307,7 @@ class NumpyRenderer:
                      rotation: ArrayLike | None = None) -> np.ndarray:
         """Segmentation image, (H, W, 3) uint8 RGB: `ball_seg` where a ray hits a ball, else
         `ground_seg` (hard labels, docs/model.md §3)."""
-        xyz = self._camera(camera_xyz, balls)
+        xyz = self.camera_position(camera_xyz, balls)
         seg = self._background_seg.copy()
         if rotation is not None:
             _rays, _a, hits = self._tilted(xyz, as_rotation(rotation), balls)
@@ -288,7 +328,7 @@ class NumpyRenderer:
     def depth(self, camera_xyz: ArrayLike, balls: Balls,
               rotation: ArrayLike | None = None) -> np.ndarray:
         """Depth image, (H, W) float32: metres along each pixel's ray to the first surface."""
-        xyz = self._camera(camera_xyz, balls)
+        xyz = self.camera_position(camera_xyz, balls)
         if rotation is not None:
             rays, a, hits = self._tilted(xyz, as_rotation(rotation), balls)
             depth, _t_ground = self._tilted_ground(xyz, rays, a)
@@ -305,7 +345,7 @@ class NumpyRenderer:
     def scene(self, camera_xyz: ArrayLike, balls: Balls,
               rotation: ArrayLike | None = None) -> np.ndarray:
         """Scene image, (H, W, 3) uint8 RGB: Lambert-shaded balls on a field texture."""
-        xyz = self._camera(camera_xyz, balls)
+        xyz = self.camera_position(camera_xyz, balls)
         if rotation is not None:
             return self._tilted_scene(xyz, as_rotation(rotation), balls)
         scene = self._ground_texture(xyz)
