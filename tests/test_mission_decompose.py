@@ -199,7 +199,7 @@ def _brute(owner, first, sizes, w, out_wh, back_wh, hop) -> float:
 @given(seed=st.integers(0, 10_000), cells=st.integers(1, 4), patterns=st.integers(1, 3))
 def test_the_exact_order_is_the_least_over_every_order_and_corner(seed, cells, patterns):
     inst = _instance(seed, cells, patterns)
-    orders = decompose._order_exact(*inst, count=3)
+    orders = decompose.order_exact(*inst, count=3)
     owner, first, sizes, w, out_wh, back_wh, hop = inst
     assert orders[0].energy_wh == pytest.approx(_brute(*inst), rel=1e-12)
     assert [o.energy_wh for o in orders] == sorted(o.energy_wh for o in orders)

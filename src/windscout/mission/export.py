@@ -28,7 +28,7 @@ import numpy as np
 
 from windscout.files import atomic_write, write_text
 from windscout.mission.camera import photo_count
-from windscout.mission.field import Field, _polygons
+from windscout.mission.field import Field, polygons_of
 
 CMD_WAYPOINT = 16
 CMD_RTL = 20
@@ -179,7 +179,7 @@ def _surveys(field: Field, simple: list[dict], survey: dict) -> list[dict]:
 
 def _survey_polygon(field: Field) -> list[list[float]]:
     """The survey item's area, [lat, lon] vertices: the outline of the field's largest part."""
-    poly = max(_polygons(field.area), key=lambda p: p.area)
+    poly = max(polygons_of(field.area), key=lambda p: p.area)
     ring = field.to_lonlat(np.asarray(poly.exterior.coords)[:-1])
     return [[round(float(la), 9), round(float(lo), 9)] for lo, la in ring]
 
@@ -213,7 +213,7 @@ def _ring_coords(field: Field, ring) -> list[list[float]]:
 def geojson_document(field: Field, path_xyz: np.ndarray, sorties, report: dict) -> dict:
     """Field, no-fly areas, home, the whole path, each sortie and each leg as features."""
     feats = []
-    for poly in _polygons(field.area):
+    for poly in polygons_of(field.area):
         feats.append({"type": "Feature", "properties": {"kind": "field"},
                       "geometry": {"type": "Polygon", "coordinates": [
                           _ring_coords(field, poly.exterior)]
@@ -257,7 +257,7 @@ def write_kml(path: Path, field: Field, sorties, report: dict) -> Path:
     import simplekml
 
     kml = simplekml.Kml(name=f"windscout mission over {field.name}")
-    for poly in _polygons(field.area):
+    for poly in polygons_of(field.area):
         pol = kml.newpolygon(name="field", outerboundaryis=_ring_coords(field, poly.exterior),
                              innerboundaryis=[_ring_coords(field, r) for r in poly.interiors])
         pol.style.polystyle.color = simplekml.Color.changealphaint(60, simplekml.Color.green)
@@ -288,7 +288,7 @@ def write_map(path: Path, field: Field, sorties, report: dict, wind_vector: np.n
 
     fig = Figure(figsize=(8, 7), dpi=110)  # no pyplot: nothing to show, no backend to pick
     ax = fig.add_subplot()
-    for poly in _polygons(field.area):
+    for poly in polygons_of(field.area):
         ax.fill(*poly.exterior.xy, color="#cfe8c4", zorder=0)
         ax.plot(*poly.exterior.xy, color="#4d7a3a", lw=1)
         for r in poly.interiors:

@@ -106,7 +106,7 @@ class Field:
         """Directions (deg, counter-clockwise from east, in [0, 180)) of the field's outer
         edges, longest first."""
         edges = []
-        for poly in _polygons(self.area):
+        for poly in polygons_of(self.area):
             xy = np.asarray(poly.exterior.coords)
             d = np.diff(xy, axis=0)
             edges.append(np.column_stack([np.hypot(d[:, 0], d[:, 1]),
@@ -120,7 +120,8 @@ def _aeqd(lon0: float, lat0: float) -> CRS:
                           "+units=m +no_defs")
 
 
-def _polygons(geom) -> list[Polygon]:
+def polygons_of(geom) -> list[Polygon]:
+    """The polygons of a shapely Polygon or MultiPolygon (a collection's parts), [] if empty."""
     if geom.is_empty:
         return []
     return list(geom.geoms) if hasattr(geom, "geoms") else [geom]

@@ -28,8 +28,8 @@ from windscout.errors import WindscoutError
 from windscout.mission.field import (
     NO_FLY_CLEARANCE_M,
     Field,
-    _polygons,
     point_blocked,
+    polygons_of,
     segment_clear,
     segments_clear,
 )
@@ -216,7 +216,7 @@ class FlightModel:
             return np.zeros((0, 2))
         grown = self.field.no_fly_union.buffer(NO_FLY_CLEARANCE_M, join_style="mitre")
         pts = []
-        for poly in _polygons(grown):
+        for poly in polygons_of(grown):
             for ring in [poly.exterior, *poly.interiors]:
                 pts.extend(np.asarray(ring.coords)[:-1])
         return np.asarray(pts)

@@ -18,7 +18,7 @@ The search tries every heading `HEADING_STEP_DEG` apart, the field's edge direct
 exact direction of least width (`min_width_angles_deg`, from the convex hull) and the wind's
 axis, each with both lane counts and four starts (first lane at either side, flown either
 way), and ranks them by the energy of the whole path from home to home split into sorties
-with straight ways home and back out (`_split_estimates_wh`; the energies are those of
+with straight ways home and back out (`split_estimates_wh`; the energies are those of
 `FlightModel`, the one energy model `score` uses). Around the `REFINE_ANGLES` best headings
 it searches finer, in steps of `REFINE_STEPS_DEG` (down to 0.1°). It then splits the
 `FINALISTS` best patterns into sorties exactly (`split_sorties`) and keeps the one with the
@@ -253,7 +253,7 @@ def candidate_angles(field: Field, wind_vector: np.ndarray, step_deg: float | No
     return out
 
 
-def _paths_legs_wh(model: FlightModel, paths: list[np.ndarray]) -> list[np.ndarray]:
+def paths_legs_wh(model: FlightModel, paths: list[np.ndarray]) -> list[np.ndarray]:
     """(n-1, m) each path's leg energies (Wh, turns included), the legs of all of them in one
     evaluation when the vehicle's turns are free."""
     if model.turns_cost:
@@ -274,7 +274,7 @@ def _home_legs_wh(model: FlightModel, pts: np.ndarray) -> tuple[np.ndarray, np.n
     return e[:k] + e[k:2 * k], e[2 * k:3 * k] + e[3 * k:]
 
 
-def _split_estimates_wh(model: FlightModel, paths: list[np.ndarray]) -> list[float]:
+def split_estimates_wh(model: FlightModel, paths: list[np.ndarray]) -> list[float]:
     """Forecast energy (Wh) of each (n, 3) path from home to home split into sorties, as
     `split_sorties` flies it but with straight ways home and back out, and each cut found
     to 1/`CUT_SAMPLES` of its leg (the ranking before the exact split of the finalists).
@@ -284,7 +284,7 @@ def _split_estimates_wh(model: FlightModel, paths: list[np.ndarray]) -> list[flo
     back, _ = _home_legs_wh(model, np.vstack(paths))
     firsts = np.cumsum([0] + [len(p) for p in paths[:-1]])
     ts = np.linspace(0.0, 1.0, CUT_SAMPLES + 1)
-    legs_all = _paths_legs_wh(model, paths)
+    legs_all = paths_legs_wh(model, paths)
     cums = [np.vstack([np.zeros((1, model.m)), np.cumsum(legs, axis=0)]) for legs in legs_all]
     total = np.zeros(len(paths))
     # Per path: its sortie starts at fraction cut_t of leg cut_i, after the outbound `extra`
@@ -351,7 +351,7 @@ def best_sweep(model: FlightModel, altitude_m: float, spacing_m: float,
                     xyz, cam = sweep_path(model, pattern, spacing_m, altitude_m, lines)
                     batch.append([0.0, len(ranked) + len(batch), pattern, xyz, cam])
         if batch:
-            for r, energy in zip(batch, _split_estimates_wh(model, [r[3] for r in batch])):
+            for r, energy in zip(batch, split_estimates_wh(model, [r[3] for r in batch])):
                 r[0] = energy
             ranked.extend(batch)
             ranked.sort(key=lambda r: (r[0], r[1]))
