@@ -40,7 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import windscout  # noqa: F401  (registers the environments)
-from windscout.world.perception import MovePerception
+from windscout.world import MovePerception
 
 
 def _survey_rate(cache: bool, steps: int, seed: int = 0) -> float:

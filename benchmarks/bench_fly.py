@@ -49,7 +49,7 @@ from windscout.env.survey import SurveyEnv
 from windscout.flight.log import FlightRecorder
 from windscout.flight.pipeline import FlightPipeline, FrameRing
 from windscout.flight.planner import PipelineEnv
-from windscout.world.model import SurveyModel
+from windscout.world import SurveyModel
 
 SCENARIO = "planar-5x5"
 

@@ -25,8 +25,7 @@ except ImportError:  # running from a checkout without an installed package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 import windscout
-from windscout.world.model import SurveyModel
-from windscout.world.perception import MovePerception, MovePoses
+from windscout.world import MovePerception, MovePoses, SurveyModel
 
 SCENARIO = "exploration-630"
 

@@ -33,7 +33,7 @@ from windscout.agents.training import TrainSettings, train  # noqa: E402
 from windscout.config import PAPER_WIND_LEVELS, load_scenario  # noqa: E402
 from windscout.planners.baselines import fly_baseline  # noqa: E402
 from windscout.planners.optimum import gap_pct, solve_optimum  # noqa: E402
-from windscout.world.model import SurveyModel  # noqa: E402
+from windscout.world import SurveyModel  # noqa: E402
 
 SCENARIOS = ("planar-5x5", "altitude-3d")
 

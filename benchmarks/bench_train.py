@@ -29,7 +29,7 @@ from windscout.agents.tabular import ALGORITHMS, TabularAgent, reference_episode
 from windscout.agents.training import TrainSettings, training_plan  # noqa: E402
 from windscout.config import load_scenario  # noqa: E402
 from windscout.env.survey import SurveyEnv  # noqa: E402
-from windscout.world.model import SurveyModel  # noqa: E402
+from windscout.world import SurveyModel  # noqa: E402
 
 SCENARIO = "exploration-630"
 

@@ -19,15 +19,8 @@ from numba import njit
 from windscout.agents.rng import nb_index, nb_uniform
 from windscout.agents.tabular import ALGO_CODE, TabularAgent, battery_bin
 from windscout.errors import ConfigError
-from windscout.world.compiled import (
-    NO_VALID_ACTIONS,
-    RUNNING,
-    TRUNCATED,
-    compiled_step,
-    mask_bits,
-    step_arrays,
-)
-from windscout.world.model import SurveyModel
+from windscout.world import SurveyModel, compiled_step, mask_bits, step_arrays
+from windscout.world.compiled import NO_VALID_ACTIONS, RUNNING, TRUNCATED  # numba's int codes
 
 
 @dataclass

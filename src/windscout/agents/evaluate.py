@@ -25,9 +25,15 @@ from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
 from windscout.files import json_safe as json_safe  # re-exported: cli*.py, experiments/store.py
-from windscout.world.dynamics import EpisodeState, Termination, WorldTables
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import FlightLog, Rollout, fly
+from windscout.world import (
+    EpisodeState,
+    FlightLog,
+    Rollout,
+    SurveyModel,
+    Termination,
+    WorldTables,
+    fly,
+)
 
 
 def rollout(env: SurveyEnv, choose: Callable[[np.ndarray, dict], int | None], wind_level: float,
@@ -208,7 +214,7 @@ def evaluate_policy(policy: Policy, scenario: str | ScenarioConfig,
 
 
 def check_agent_fits(agent: TabularAgent, cfg: ScenarioConfig) -> None:
-    from windscout.world.grid import Grid
+    from windscout.world import Grid
 
     grid = Grid.from_config(cfg.world)
     if agent.tables.shape[1] != grid.n_cells or agent.n_actions != grid.n_actions:

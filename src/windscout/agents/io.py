@@ -24,7 +24,7 @@ from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, STATES, TabularA
 from windscout.config import ScenarioConfig, parse_yaml, scenario_to_yaml, validate_scenario
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write
-from windscout.world.grid import Grid
+from windscout.world import Grid
 
 FORMAT = "windscout-agent"
 VERSION = 2  # 2 adds the state kind ("found": a found-set axis); files without it: "paper"

@@ -169,7 +169,7 @@ class TrainSettings(BaseModel):
         """Refuse, before anything is allocated, a Q-table of more than MAX_TABLE_ENTRIES
         entries for the scenario `cfg` (a `ScenarioConfig`)."""
         from windscout.agents.tabular import found_sets, table_shape
-        from windscout.world.grid import Grid
+        from windscout.world import Grid
 
         grid = Grid.from_config(cfg.world)
         shape = table_shape(grid.n_cells, grid.n_actions, self.algo, self.battery_bins,

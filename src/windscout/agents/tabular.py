@@ -43,7 +43,7 @@ from numba import njit
 from windscout.agents.rng import SplitMix64
 from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.errors import ConfigError
-from windscout.world.dynamics import Termination
+from windscout.world import Termination
 
 ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}

@@ -41,8 +41,7 @@ from windscout.agents.tabular import (
 from windscout.config import ScenarioConfig, scenario_to_yaml
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write, write_text
-from windscout.world.dynamics import NAMES
-from windscout.world.model import SurveyModel, wind_index
+from windscout.world import NAMES, SurveyModel, wind_index
 
 AGENT_FILE = "agent.npz"
 EPISODES_FILE = "episodes.parquet"

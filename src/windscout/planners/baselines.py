@@ -18,8 +18,7 @@ from typing import Any
 from windscout.errors import ConfigError
 from windscout.planners.coverage import coverage_plan
 from windscout.planners.greedy import GreedyPlanner
-from windscout.world.dynamics import WorldTables
-from windscout.world.rollout import Rollout, fly
+from windscout.world import Rollout, WorldTables, fly
 
 PLANNERS = ("sweep", "lawnmower", "greedy")
 DEFAULT_OVERLAP = 0.6  # the lawnmower's side overlap unless given: mid of the paper's 40–80 %

@@ -30,10 +30,7 @@ import numpy as np
 from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
 from windscout.vision import PinholeCamera
-from windscout.world.dynamics import WorldTables
-from windscout.world.grid import ACTION_DELTAS, Grid
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import Rollout, fly
+from windscout.world import ACTION_DELTAS, Grid, Rollout, SurveyModel, WorldTables, fly
 
 AXES = ("x", "y")
 AXIS_CHOICES = (*AXES, "best")

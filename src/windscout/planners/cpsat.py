@@ -56,9 +56,7 @@ from windscout.planners.instance import (
     prepare,
     sighting_bounds,
 )
-from windscout.world.dynamics import Termination, WorldTables
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import Rollout, fly
+from windscout.world import Rollout, SurveyModel, Termination, WorldTables, fly
 
 SOLVER = "cp-sat"
 CEILING_POLICY = "ceiling"

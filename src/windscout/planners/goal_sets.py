@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from windscout.world.dynamics import WorldTables
+from windscout.world import WorldTables
 
 
 @dataclass(frozen=True)

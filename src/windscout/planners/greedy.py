@@ -28,9 +28,7 @@ import heapq
 import numpy as np
 
 from windscout.config import ScenarioConfig
-from windscout.world.dynamics import EpisodeState, WorldTables
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import Rollout, fly
+from windscout.world import EpisodeState, Rollout, SurveyModel, WorldTables, fly
 
 
 def shortest_paths(tables: WorldTables, state: EpisodeState) -> tuple[np.ndarray, np.ndarray,

@@ -14,9 +14,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from windscout.errors import ConfigError, WindscoutError
 from windscout.planners.goal_sets import GoalSets, goal_sets
-from windscout.world.dynamics import Termination, WorldTables
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import Rollout
+from windscout.world import Rollout, SurveyModel, Termination, WorldTables
 
 POLICY = "optimum"
 # The record keys `Optimum.record` adds to `Rollout.as_dict()`; pop them before

@@ -52,9 +52,7 @@ from windscout.planners.instance import (
     prepare,
     sighting_bounds,
 )
-from windscout.world.dynamics import Termination, WorldTables
-from windscout.world.model import SurveyModel
-from windscout.world.rollout import fly
+from windscout.world import SurveyModel, Termination, WorldTables, fly
 
 # Above this many (cell, goal set) states, a flight without a charger is searched by the
 # numba Dijkstra; the reference label setting stays the description and the small-grid path.

@@ -32,9 +32,7 @@ from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.files import write_figure, write_png_and_svg
 from windscout.vision import Balls
 from windscout.viz._pyplot import pyplot
-from windscout.world.goals import goal_layout
-from windscout.world.grid import Grid
-from windscout.world.rollout import Rollout
+from windscout.world import Grid, Rollout, goal_layout
 
 BATTERY_CMAP = "plasma"
 PLANNER_STYLES = {"rl": "-", "coverage": "--", "lawnmower": ":"}  # line style per policy

@@ -13,7 +13,7 @@ from windscout.files import write_figure, write_gif, write_png
 from windscout.vision import draw_detections
 from windscout.viz._pyplot import pyplot
 from windscout.viz.maps import draw_map
-from windscout.world.rollout import Rollout
+from windscout.world import Rollout
 
 
 def camera_positions(env, n_goals: int = 3) -> list[tuple[int, int, int]]:
@@ -79,8 +79,7 @@ def flight_gif(cfg: ScenarioConfig, flight: Rollout, path: str | Path,
     """An animated GIF of a flight, a frame per move: the map (`draw_map`: the path so far,
     the balls found so far) beside the camera's scene at that cell with the detector's
     boxes. Drawn from the rollout: nothing is flown again."""
-    from windscout.world.goals import goal_layout
-    from windscout.world.model import SurveyModel
+    from windscout.world import SurveyModel, goal_layout
 
     plt = pyplot()
     model = SurveyModel(cfg)
