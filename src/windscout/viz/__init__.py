@@ -6,8 +6,10 @@ tables); nothing here flies or trains.
   (`compare`, `coverage --png`).
 - `training`: the learning curve of a run (`write_learning_curve`).
 - `scenario`: the camera streams and the rendered map of a scenario, and a flight's GIF.
+- `pyplot()`: matplotlib's pyplot on the file-only Agg backend, for every figure outside viz.
 """
 
+from windscout.viz._pyplot import pyplot
 from windscout.viz.maps import (
     battery_scale,
     draw_map,
@@ -25,5 +27,5 @@ from windscout.viz.scenario import (
 from windscout.viz.training import write_learning_curve
 
 __all__ = ["battery_scale", "camera_figure", "camera_positions", "draw_map", "flight_gif",
-           "goals_found", "map_figure", "paths_figure", "render_scenario",
+           "goals_found", "map_figure", "paths_figure", "pyplot", "render_scenario",
            "write_learning_curve", "write_paths_figure"]
