@@ -434,8 +434,8 @@ def test_the_stores_flight_text_is_json_safe_text():
     as null, numpy numbers as numbers."""
     import numpy as np
 
-    from windscout.agents.evaluate import json_safe
     from windscout.experiments.store import json_text
+    from windscout.files import json_safe
 
     clean = {"a": [1, 2.5, [3.0, 4]], "b": np.float64(0.1), "c": np.int64(7), "d": None}
     dirty = clean | {"e": [1.0, float("nan")], "f": np.float32("inf")}
@@ -699,7 +699,8 @@ def test_scenario_yaml_is_the_pure_python_emitters_text():
     finished cell of a results folder would count as another cell and run again."""
     import yaml
 
-    from windscout.config import _plain, load_scenario, preset_names, scenario_to_yaml
+    from windscout.config import load_scenario, preset_names, scenario_to_yaml
+    from windscout.config.yaml_io import _plain
     from windscout.experiments.spec import cell_scenario
 
     cfgs = [load_scenario(p) for p in preset_names()]
