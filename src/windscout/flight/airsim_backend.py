@@ -31,7 +31,9 @@ wind w set at the vehicle costs `power.lateral_cost(u, d, w)` (the model's airsp
 |V_g·u − w| at the scenario's ground speed V_g, not the speed flown), climbs cost the scenario's
 climb cost per layer pro rata (descents `descend_factor` of it; a planar scenario has no
 layers, so no climb cost), in percent of the scenario's battery (`energy_pct`, the grid's
-unit); `energy_j` is that percent of `power.battery_wh`. A straight leg flown exactly at the
+unit): the world's rule of a move's cost (`world.dynamics.straight_costs`, what
+`SurveyModel.move_costs` is built from) applied to each step; `energy_j` is that percent of
+`power.battery_wh` (`world.dynamics.pct_to_joules`). A straight leg flown exactly at the
 ground speed therefore costs what the grid predicts; what differs is the track AirSim flew.
 `energy_source` says so.
 
@@ -84,9 +86,10 @@ from typing import Any
 
 import numpy as np
 
-from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
+from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry, check_own_options
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, FlightBackend, Telemetry
+from windscout.world.dynamics import battery_pct, pct_to_joules, straight_costs
 from windscout.world.model import SurveyModel
 
 try:  # the `fly` extra
@@ -161,7 +164,7 @@ def _vector(v: Any) -> np.ndarray:
     return np.array([v.x_val, v.y_val, v.z_val], float)
 
 
-class AirSimBackend:
+class AirSimBackend(FlightBackend):
     """Flies legs in AirSim/Colosseum (see the module docstring for frames, units, energy)."""
 
     name = "airsim"
@@ -175,7 +178,7 @@ class AirSimBackend:
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
                  ball_mesh: str | None = None, ball_segmentation_id: int = 1,
                  fake: bool = False, fake_response_s: float = 0.0) -> None:
-        check_own_options("airsim", locals())  # before anything else is bound
+        self.check_own_options(locals())  # before anything else is bound
         self._fake = None
         self._gone = False  # the server stopped answering: send nothing more
         if fake:  # windscout's stand-in for AirSim, served from this process
@@ -198,8 +201,8 @@ class AirSimBackend:
         self.origin_m = None if origin_m is None else np.asarray(origin_m, float).reshape(3)
         self._ball_rgb: np.ndarray | None = None
         altitudes = np.asarray(self.model.grid.altitudes_m, float)
-        self._climb_pct_per_m = (self.model.climb_cost * FULL_BATTERY_PCT / self.model.capacity
-                                 / float(np.diff(altitudes).mean())) if len(altitudes) > 1 else 0.0
+        # A climb is costed per layer of the grid's mean layer height (none with one layer).
+        self._layer_m = float(np.diff(altitudes).mean()) if len(altitudes) > 1 else None
         self._wind_set: np.ndarray | None = None
         self._energy_pct = 0.0
         self._pieces: list[np.ndarray] = []  # (dx, dy, dz, wind x, wind y) flown, not costed
@@ -313,31 +316,26 @@ class AirSimBackend:
         stamp, position, velocity, attitude = state
         pct = self._energy()
         return Telemetry(time_s=self._sim_s(stamp), position_m=position, velocity_mps=velocity,
-                         attitude_quat=attitude, wind_mps=wind, energy_j=self._energy_j(pct),
-                         energy_pct=pct)
-
-    def _energy_j(self, pct: float) -> float:
-        return pct / FULL_BATTERY_PCT * self.cfg.power.battery_wh * 3600.0
+                         attitude_quat=attitude, wind_mps=wind,
+                         energy_j=pct_to_joules(pct, self.cfg.power.battery_wh), energy_pct=pct)
 
     def _spend(self, a_m: np.ndarray, b_m: np.ndarray, wind: np.ndarray) -> None:
         """Book the straight piece a -> b flown in `wind` (costed in bulk by `_energy`)."""
         self._pieces.append(np.concatenate([b_m - a_m, wind[:2]]))
 
     def _energy(self) -> float:
-        """Battery percent since take-off: the power model's cost of every booked piece (its
-        horizontal displacement along its heading in its wind), plus climbs (see module)."""
+        """Battery percent since take-off: the world's cost of every booked piece
+        (`world.dynamics.straight_costs`, the rule of the grid's move costs: its horizontal
+        displacement along its heading in its wind, plus its climb in layers; see module)."""
         if self._pieces:
             pieces = np.array(self._pieces)
             self._pieces.clear()
-            flat = np.hypot(pieces[:, 0], pieces[:, 1])
-            moved = flat > 0.0
-            if moved.any():
-                heading = pieces[moved, :2] / flat[moved, None]
-                cost = self.model.power.lateral_cost(heading, flat[moved], pieces[moved, 3:5])
-                self._energy_pct += float(cost.sum()) * FULL_BATTERY_PCT / self.model.capacity
-            climb = pieces[:, 2] * self._climb_pct_per_m
-            self._energy_pct += float(np.where(climb > 0, climb, -climb
-                                               * self.cfg.power.descend_factor).sum())
+            layers = (pieces[:, 2] / self._layer_m if self._layer_m is not None
+                      else np.zeros(len(pieces)))
+            cost = straight_costs(self.model.power, pieces[:, :3],
+                                  lambda moving: pieces[moving, 3:5], layers,
+                                  self.model.climb_cost, self.cfg.power.descend_factor)
+            self._energy_pct += float(battery_pct(float(cost.sum()), self.model.capacity))
         return self._energy_pct
 
     def _run_until(self, done: list[Any], what: str, timeout_s: float,

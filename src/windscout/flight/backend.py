@@ -1,27 +1,39 @@
-"""Flight backends: what flies the vehicle and films the field, behind one small protocol.
+"""Flight backends: what flies the vehicle and films the field, behind one small base class.
 
-Like rotorpy's winds (one class, one method), a backend is swapped by name:
+Like rotorpy's winds (one class, one method), a backend is swapped by name, through one
+factory:
 
     backend = make_backend("rotorpy", cfg, wind_level=1.0, layout=0)
     tel = backend.take_off(start_m)
     captures = backend.fly_leg(points_m, speed_mps, STREAMS[:1], timeout_s=30.0)
 
+The contract is `FlightBackend`: `take_off`, `fly_leg` and `close` a backend must have;
+`iter_leg`, `camera_rotation` and `telemetry` it may have, each with a documented default
+in the base class, so callers call them and never ask whether a backend has them.
 `fly_leg` flies through `points_m` (k, 3) in order without stopping at the intermediate ones
 and returns one `Capture` per point: the telemetry when the vehicle passed it (closest
 approach) and the camera frames taken there, from the vehicle's *true* pose. The pipeline
 passes the poses where a move takes its frames (`world.perception.MovePoses`), so the vision
-process sees what a drifting vehicle sees. A backend may also have `iter_leg` (the same
-arguments and `frame_buffers=None`), yielding the same captures one at a time as they are
-taken: the pipeline then hands each frame to the vision process while the next one is
-filmed, and passes `frame_buffers`, a callable giving the arrays (a shared-memory slot) to
-film the next capture into (a capture whose frames are those arrays is not copied). The grid
-backend has one; `flight.pipeline._streams_its_legs` says when it is used.
+process sees what a drifting vehicle sees. `iter_leg` (the same arguments and
+`frame_buffers=None`) yields the same captures one at a time as they are taken; the
+pipeline flies every leg through it, handing each frame to the vision process while the
+next one is filmed, and passes `frame_buffers`, a callable giving the arrays (a
+shared-memory slot) to film the next capture into (a capture whose frames are those arrays
+is not copied). Its default flies `fly_leg` and yields its list; the grid backend streams.
+
+Your own backend: subclass `FlightBackend` (`flight/backend_template.py` is a working one to
+copy) and fly it as `--backend mypackage.drones:MyBackend`. The constructor is called as the
+registered ones are, `cls(cfg, wind_level=..., layout=..., **options)`; its keyword options
+are declared by a class attribute `OPTIONS` (name -> `BackendOption`), else read from its
+constructor's keywords, and checked before anything flies (`check_backend`). A class with
+the three methods that does not derive from `FlightBackend` is flown as one that does (the
+factory adds the base class after it, so it gets the defaults).
 
 Frames: `segmentation` (H, W, 3) uint8 RGB class colours, `depth` (H, W) float32 metres,
 `scene` (H, W, 3) uint8 RGB. Coordinates: the world frame of docs/model.md §1 (x, y metres on the
 field, z metres up). Energy: `energy_j` is the electrical energy the backend measured since
 take-off, `energy_pct` the same as percent of the scenario's battery (the grid backend's is
-the world model's cost, exactly).
+the world model's cost, exactly; `world.dynamics.pct_to_joules` converts one to the other).
 """
 
 from __future__ import annotations
@@ -29,9 +41,10 @@ from __future__ import annotations
 import importlib
 import inspect
 import math
-from collections.abc import Callable, Sequence
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -46,8 +59,10 @@ BACKENDS = {
     "rotorpy": "windscout.flight.rotorpy_backend:RotorpyBackend",
     "airsim": "windscout.flight.airsim_backend:AirSimBackend",
 }
-# What a backend must have (a class with these methods, `FlightBackend`).
+# What a backend must have (the abstract methods of `FlightBackend`).
 BACKEND_METHODS = ("take_off", "fly_leg", "close")
+_A_BACKEND = (f"a backend is a class with the methods {', '.join(BACKEND_METHODS)} "
+              "(flight.backend.FlightBackend; flight/backend_template.py is one to copy)")
 
 
 @dataclass(frozen=True)
@@ -146,18 +161,69 @@ class Capture:
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-class FlightBackend(Protocol):
+class FlightBackend(ABC):
     """Takes off, flies legs through frame points, films, lands. Calls may time out
-    (`BackendTimeout`); a backend never blocks forever."""
+    (`BackendTimeout`); a backend never blocks forever.
 
-    name: str
+    Must have: `take_off(position_m) -> Telemetry` (the vehicle at `position_m` (3,) m, time
+    and energy 0 there), `fly_leg(points_m, speed_mps, streams, timeout_s) -> [Capture]`
+    (one per point, frames of `streams`), `close()` (release the simulator; called once).
 
+    May have, defaults here:
+    - `iter_leg(..., frame_buffers=None)`: `fly_leg`'s captures one at a time; the default
+      flies `fly_leg` and yields its list. A class that redefines `fly_leg` but not
+      `iter_leg` gets this default back, so its `fly_leg` is what flies (a subclass of the
+      grid backend that slows its legs is flown through them).
+    - `camera_rotation(telemetry)`: the camera's (3, 3) rotation, nadir camera frame to
+      world (`vision.camera.as_rotation`), when the camera is body-fixed; the default None
+      is a gimbal-stabilised nadir camera.
+    - `telemetry()`: the vehicle's state now (after a leg has settled); the default None
+      says the backend reports its state only with its captures.
+    `name` names the backend in messages; `OPTIONS` declares its keyword options (a
+    constructor may check them itself, `check_own_options(locals())`)."""
+
+    name: ClassVar[str] = "custom"
+    OPTIONS: ClassVar[dict[str, BackendOption] | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "fly_leg" in vars(cls) and "iter_leg" not in vars(cls):
+            cls.iter_leg = FlightBackend.iter_leg  # type: ignore[method-assign]
+
+    @abstractmethod
     def take_off(self, position_m: np.ndarray) -> Telemetry: ...
 
+    @abstractmethod
     def fly_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
                 timeout_s: float) -> list[Capture]: ...
 
+    @abstractmethod
     def close(self) -> None: ...
+
+    def iter_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
+                 timeout_s: float,
+                 frame_buffers: Callable[[], dict[str, np.ndarray]] | None = None
+                 ) -> Iterator[Capture]:
+        """`fly_leg`'s captures one by one (the default: the whole leg flown first;
+        `frame_buffers` is not used)."""
+        yield from self.fly_leg(points_m, speed_mps, streams, timeout_s)
+
+    def camera_rotation(self, telemetry: Telemetry) -> np.ndarray | None:
+        """The camera's rotation at `telemetry` for a body-fixed camera; None (the default)
+        for a gimbal-stabilised nadir camera."""
+        return None
+
+    def telemetry(self) -> Telemetry | None:
+        """The vehicle's state now; None (the default) when only captures carry it."""
+        return None
+
+    def check_own_options(self, arguments: dict[str, Any]) -> None:
+        """A constructor checks its own keyword `arguments` (its `locals()` on entry)
+        against the backend's declared options, the one statement of their rules: `OPTIONS`,
+        or for a registered backend without, `BACKEND_OPTIONS[name]`."""
+        schema = self.OPTIONS if self.OPTIONS is not None else BACKEND_OPTIONS.get(self.name)
+        if schema is not None:
+            check_options(self.name, {k: arguments[k] for k in schema}, schema)
 
 
 class BackendTimeout(TimeoutError):
@@ -166,16 +232,12 @@ class BackendTimeout(TimeoutError):
 
 def make_backend(name: str, cfg: Any, wind_level: float, layout: int = 0,
                  **options: Any) -> FlightBackend:
-    """The backend `name` — registered, or `module:Factory` (your own class with the
-    `FlightBackend` methods, called as the registered ones are) — for scenario `cfg` at
-    `wind_level` over goal layout `layout`, its options checked first (`check_backend`)."""
+    """The one factory: the backend `name` — registered (`BACKENDS`), or `module:Factory`
+    (your own `FlightBackend` class, called as the registered ones are) — for scenario
+    `cfg` at `wind_level` over goal layout `layout`, its options checked first
+    (`check_backend`)."""
     check_backend(name, options)
-    if name in BACKENDS:
-        module, factory = BACKENDS[name].split(":")
-        cls = getattr(importlib.import_module(module), factory)
-    else:
-        cls = _backend_class(name)
-    return cls(cfg, wind_level=wind_level, layout=layout, **options)
+    return backend_class(name)(cfg, wind_level=wind_level, layout=layout, **options)
 
 
 def check_backend(spec: str, options: dict[str, Any] | None = None) -> None:
@@ -187,8 +249,17 @@ def check_backend(spec: str, options: dict[str, Any] | None = None) -> None:
     if spec in BACKENDS:
         check_options(spec, options or {}, BACKEND_OPTIONS[spec])
         return
-    cls = _backend_class(spec)
+    cls = backend_class(spec)
     check_options(spec, options or {}, vars(cls).get("OPTIONS"), cls)
+
+
+def backend_class(spec: str) -> type[FlightBackend]:
+    """The class of backend `spec`: a registered name (its module imported now) or
+    `module:Factory` (ConfigError when it is not a backend class)."""
+    if spec in BACKENDS:
+        module, factory = BACKENDS[spec].split(":")
+        return getattr(importlib.import_module(module), factory)
+    return _own_class(spec)
 
 
 def check_options(label: str, options: dict[str, Any],
@@ -204,13 +275,6 @@ def check_options(label: str, options: dict[str, Any],
         if schema is not None and not schema[name].ok(value):
             raise ConfigError(f"{label} option {name} must be {schema[name].rule}, got "
                               f"{value!r}")
-
-
-def check_own_options(name: str, arguments: dict[str, Any]) -> None:
-    """A registered backend's constructor checks its own keyword `arguments` (its
-    `locals()` on entry) against `BACKEND_OPTIONS[name]`: the one statement of the rules."""
-    schema = BACKEND_OPTIONS[name]
-    check_options(name, {k: arguments[k] for k in schema}, schema)
 
 
 def _keywords(cls: type | None) -> set[str] | None:
@@ -235,8 +299,10 @@ def _keywords(cls: type | None) -> set[str] | None:
     return names - {"self", "cfg", "wind_level", "layout"}
 
 
-def _backend_class(spec: str) -> type:
-    """The class of a `module:Factory` backend (ConfigError when it is not one)."""
+def _own_class(spec: str) -> type[FlightBackend]:
+    """The class of a `module:Factory` backend (ConfigError when it is not one); a class
+    that does not derive from `FlightBackend` gets it as a base after its own (its
+    `OPTIONS` kept), so it has the defaults."""
     module, sep, factory = spec.partition(":")
     if not sep:
         raise ConfigError(f"unknown flight backend '{spec}'; choose one of "
@@ -255,11 +321,21 @@ def _backend_class(spec: str) -> type:
     except (Exception, SystemExit) as exc:  # the module's own code failed while importing
         raise ConfigError(f"backend {spec!r}: importing {module} raised "
                           f"{type(exc).__name__}: {exc}") from None
-    missing = [m for m in BACKEND_METHODS if not callable(getattr(found, m, None))]
-    if not inspect.isclass(found) or missing:
-        what = f"a class without {', '.join(missing)}" if inspect.isclass(found) else (
-            f"a {type(found).__name__}, not a class")
-        raise ConfigError(f"backend {spec!r}: {factory} is {what}; a backend is a class with "
-                          f"the methods {', '.join(BACKEND_METHODS)} (flight.backend."
-                          "FlightBackend)")
-    return found
+    if not inspect.isclass(found):
+        raise ConfigError(f"backend {spec!r}: {factory} is a {type(found).__name__}, not a "
+                          f"class; {_A_BACKEND}")
+    cls = found
+    if not issubclass(found, FlightBackend):
+        try:
+            cls = type(found.__name__, (found, FlightBackend),
+                       {"OPTIONS": vars(found).get("OPTIONS"), "__module__": found.__module__,
+                        "__qualname__": found.__qualname__})
+        except TypeError as exc:  # a base that cannot be combined (its metaclass, layout)
+            raise ConfigError(f"backend {spec!r}: {factory} cannot take FlightBackend as a "
+                              f"base ({exc}); {_A_BACKEND}") from None
+    missing = [m for m in BACKEND_METHODS if m in cls.__abstractmethods__]
+    if missing:
+        raise ConfigError(f"backend {spec!r}: {factory} is a class without "
+                          f"{', '.join(missing)}; {_A_BACKEND}")
+    return cls
+

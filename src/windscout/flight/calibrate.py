@@ -30,6 +30,7 @@ from windscout.energy.check import prepare
 from windscout.energy.fit import FitResult, fit_profile
 from windscout.energy.log import FlightLog, FlightMeta
 from windscout.errors import ConfigError
+from windscout.flight.backend import make_backend
 from windscout.flight.quadrotor import VEHICLE_NAME
 from windscout.flight.rotorpy_backend import LegLog, RotorpyBackend
 
@@ -86,7 +87,8 @@ def calibration_flight(cfg: ScenarioConfig, level: float,
                        **options) -> FlightLog:
     """One calibration flight at wind `level` (see the module text); `options` go to
     `RotorpyBackend` (e.g. accel_mps2)."""
-    backend = RotorpyBackend(cfg, wind_level=level, seed=seed, **options)
+    backend: RotorpyBackend = make_backend("rotorpy", cfg, wind_level=level, seed=seed,
+                                           **options)
     centre = np.array([cfg.world.size_cells[0] * cfg.world.cell_m[0] / 2,
                        cfg.world.size_cells[1] * cfg.world.cell_m[1] / 2, 0.0])
     top = centre + [0.0, 0.0, altitude_m]

@@ -22,11 +22,12 @@ from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
-from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
+from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
-from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, FlightBackend, Telemetry
 from windscout.physics import WindField
 from windscout.vision import batch
+from windscout.world.dynamics import pct_to_joules
 
 _LEVEL_QUAT = np.array([0.0, 0.0, 0.0, 1.0])  # x, y, z, w: level, yaw 0
 _STILL = np.zeros(3)
@@ -50,7 +51,7 @@ def _model(cfg: ScenarioConfig):
     return _LAST_MODEL[1]
 
 
-class GridBackend:
+class GridBackend(FlightBackend):
     """Flies the world model's moves exactly (see the module docstring).
 
     `wind`: this flight's own wind field (a gust field drawn for the episode); default the
@@ -67,7 +68,7 @@ class GridBackend:
         # A subclass that films its own frames (`_frame`) is filmed through them.
         self._fast_seg = (batch.draws_like_renderer(self.renderer)
                           and type(self)._frame is GridBackend._frame)
-        self.battery_j = float(cfg.power.battery_wh) * 3600.0
+        self.battery_wh = float(cfg.power.battery_wh)
         self._cell = -1
         self._time_s = 0.0
         self._energy_pct = 0.0
@@ -93,7 +94,7 @@ class GridBackend:
         return Telemetry(time_s=time_s, position_m=np.array(position_m, float),
                          velocity_mps=_STILL, attitude_quat=_LEVEL_QUAT,
                          wind_mps=np.array([wind[0], wind[1], 0.0]),
-                         energy_j=energy_pct / FULL_BATTERY_PCT * self.battery_j,
+                         energy_j=pct_to_joules(energy_pct, self.battery_wh),
                          energy_pct=energy_pct)
 
     def take_off(self, position_m: np.ndarray) -> Telemetry:
@@ -108,7 +109,7 @@ class GridBackend:
         """One move from the current cell to the cell centre `points_m[-1]`, through the
         frame points `points_m` (k, 3) on the segment between them; one `Capture` per point.
         The move costs `WorldTables.move_cost` at the flight time before it."""
-        return list(self.iter_leg(points_m, speed_mps, streams, timeout_s))
+        return list(self._captures(points_m, speed_mps, streams, timeout_s))
 
     def iter_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
                  timeout_s: float, frame_buffers: Callable[[], dict[str, np.ndarray]] | None
@@ -121,6 +122,13 @@ class GridBackend:
         (H, W, 3) uint8 / (H, W) float32 arrays by stream, e.g. a shared-memory slot); the
         capture's frames are then those very arrays (segmentation drawn in place, the other
         streams rendered and copied in)."""
+        return self._captures(points_m, speed_mps, streams, timeout_s, frame_buffers)
+
+    def _captures(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
+                  timeout_s: float, frame_buffers: Callable[[], dict[str, np.ndarray]] | None
+                  = None) -> Iterator[Capture]:
+        """The generator behind `fly_leg` and `iter_leg` (a subclass that redefines
+        `fly_leg` alone streams through its own `fly_leg`, see `FlightBackend`)."""
         started = time.perf_counter()
         if self._cell < 0:
             raise ConfigError("take_off before fly_leg")

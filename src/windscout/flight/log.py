@@ -46,7 +46,7 @@ from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
 from windscout.files import atomic_write, write_figure
 from windscout.flight.backend import Telemetry
-from windscout.world.dynamics import WorldTables
+from windscout.world.dynamics import JOULES_PER_WH, WorldTables
 from windscout.world.grid import ACTION_NAMES
 from windscout.world.rollout import Rollout
 
@@ -272,7 +272,7 @@ class FlightRecorder:
             "battery_pct": float(info["battery"]), "predicted_pct": float(info["energy"]),
             "measured_pct": measured_pct, "predicted_total_pct": self._predicted,
             "measured_total_pct": self._measured_pct - self._start_pct,
-            "measured_wh": (self._measured_j - self._start_j) / 3600.0,
+            "measured_wh": (self._measured_j - self._start_j) / JOULES_PER_WH,
             "reward": float(reward), "new_labels": int(info["new_detections"]),
             "detections": len(positions),
             "detections_x_m": positions[:, 0].tolist(), "detections_y_m": positions[:, 1].tolist(),
@@ -293,7 +293,7 @@ class FlightRecorder:
         self.measured.append({
             "rollout": len(self.flights) - 1,
             "energy_pct": self._measured_pct - self._start_pct,
-            "energy_wh": (self._measured_j - self._start_j) / 3600.0,
+            "energy_wh": (self._measured_j - self._start_j) / JOULES_PER_WH,
             "energy_pct_per_step": [r["measured_pct"] for r in steps]})
         if self._fd is not None:
             # The last step's termination is filled in now: the journal says it again.

@@ -175,6 +175,7 @@ def fly_mission(files: list[Path], field: Field, vehicle: VehicleProfile, winds:
     from windscout.flight.backend import make_backend
     from windscout.mission.plan import scored_sorties
     from windscout.mission.sorties import leg_reports
+    from windscout.world.dynamics import JOULES_PER_WH
 
     check_mission_backend(backend, options)
     if max_legs is not None and max_legs < 1:
@@ -197,12 +198,13 @@ def fly_mission(files: list[Path], field: Field, vehicle: VehicleProfile, winds:
                     speed = leg_speed_mps(vehicle, rep)
                     timeout = max(LEG_TIMEOUT_FLOOR_S, LEG_TIMEOUT_PER_SIM_S * rep.time_s)
                     captures = fly.fly_leg(rep.end[None, :], speed, (), timeout)
-                    now = fly.telemetry() if hasattr(fly, "telemetry") else \
-                        captures[-1].telemetry
+                    now = fly.telemetry()  # after the leg settled; None: the captures'
+                    if now is None:
+                        now = captures[-1].telemetry
                     leg = FlownLeg(
                         sortie=number, leg=rep.index, kind=rep.kind, distance_m=rep.distance_m,
                         predicted_wh=rep.energy_wh,
-                        flown_wh=(now.energy_j - last.energy_j) / 3600.0,
+                        flown_wh=(now.energy_j - last.energy_j) / JOULES_PER_WH,
                         predicted_s=rep.time_s, flown_s=now.time_s - last.time_s,
                         end_m=np.asarray(rep.end, float),
                         error_m=float(np.linalg.norm(now.position_m - rep.end)))

@@ -48,7 +48,7 @@ from scipy.spatial.transform import Rotation
 
 from windscout.config import ScenarioConfig, WindConfig
 from windscout.errors import ConfigError, WindscoutError
-from windscout.flight.backend import STREAMS, BackendTimeout, Capture, Telemetry, check_own_options
+from windscout.flight.backend import STREAMS, BackendTimeout, Capture, FlightBackend, Telemetry
 from windscout.flight.quadrotor import (
     MOTOR_EFFICIENCY,
     electrical_power_w,
@@ -58,6 +58,7 @@ from windscout.flight.quadrotor import (
 from windscout.physics.gusts import DrydenGusts
 from windscout.physics.wind import WindField, make_wind, wind_vector
 from windscout.vision import NumpyRenderer, Palette, PinholeCamera
+from windscout.world.dynamics import joules_to_pct
 from windscout.world.goals import goal_layout
 
 _SETTLE_SPEED_MPS = 0.3
@@ -167,7 +168,7 @@ class LegLog:
     attitude_quat: np.ndarray
 
 
-class RotorpyBackend:
+class RotorpyBackend(FlightBackend):
     """A rotorpy quadrotor flying the scenario `cfg` in wind `wind_level` over goal layout
     `layout` (see the module text). Options: `seed` (gusts), `camera` ("nadir" | "body"),
     `accel_mps2` (8), `vertical_accel_mps2` (3: PX4's MPC_ACC_DOWN_MAX; the cap of a climb's
@@ -183,7 +184,7 @@ class RotorpyBackend:
                  dt_s: float = 0.01, motor_efficiency: float = MOTOR_EFFICIENCY,
                  mass_kg: float = 1.5, params: dict | None = None, tolerance_m: float = 0.5,
                  settle_s: float = 3.0) -> None:
-        check_own_options("rotorpy", locals())  # before anything else is bound
+        self.check_own_options(locals())  # before anything else is bound
         self.cfg = cfg
         self.wind_level = float(wind_level)
         self.camera_mode = camera
@@ -196,7 +197,7 @@ class RotorpyBackend:
         self.params = params if params is not None else paper_quad_params(mass_kg)
         self.hover_rad_s = hover_rotor_speed(self.params)
         self.wind = flight_wind(cfg.wind, wind_level, cfg.uav.ground_speed_mps, seed, self.dt_s)
-        self.battery_j = cfg.power.battery_wh * 3600.0
+        self.battery_wh = cfg.power.battery_wh
         cam = cfg.camera
         self.camera = PinholeCamera(cam.width_px, cam.height_px, cam.hfov_deg)
         self.renderer = NumpyRenderer(self.camera, Palette(), cam.texture_seed)
@@ -275,7 +276,7 @@ class RotorpyBackend:
         return Telemetry(time_s=self._t_s, position_m=s["x"].copy(), velocity_mps=s["v"].copy(),
                          attitude_quat=s["q"].copy(), wind_mps=np.asarray(s["wind"], float).copy(),
                          energy_j=self._energy_j,
-                         energy_pct=100.0 * self._energy_j / self.battery_j)
+                         energy_pct=joules_to_pct(self._energy_j, self.battery_wh))
 
     def camera_rotation(self, telemetry: Telemetry) -> np.ndarray | None:
         """The camera's rotation (3, 3) body to world for a body-fixed camera, None for nadir."""

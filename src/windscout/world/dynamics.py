@@ -40,6 +40,15 @@ battery level the Q-table (without battery bins) cannot see.
 
 Winds that change with time (gusts) have no cost table (`tables.costs` is None): the cost of
 a move is computed when it is flown, at the midpoint of the move at the flight time so far.
+
+Energy, stated once (docs/model.md §2): `straight_costs` is what flying a straight piece
+costs in the power model's units (its horizontal part by `PowerModel.lateral_cost` along its
+heading in its wind, plus `climb_cost` per layer climbed and `climb_cost · descend_factor`
+per layer descended); `battery_pct` turns those units into battery percent of a battery
+holding `capacity` units. `SurveyModel.move_costs` builds the cost table of the grid's moves
+with them, and the airsim backend costs the track it flew with them. `pct_to_joules` and
+`joules_to_pct` convert battery percent of a `battery_wh` battery to joules and back (every
+backend's `Telemetry` carries both).
 """
 
 from __future__ import annotations
@@ -54,10 +63,50 @@ import numpy as np
 
 from windscout.config import FULL_BATTERY_PCT, RewardConfig
 from windscout.errors import InvalidActionError, ResetNeededError
-from windscout.physics import WindField
+from windscout.physics import PowerModel, WindField
 from windscout.world.grid import ACTION_NAMES, Grid
 from windscout.world.labels import LabelSet
 from windscout.world.perception import MovePerception
+
+JOULES_PER_WH = 3600.0
+
+
+def straight_costs(power: PowerModel, offsets_m: np.ndarray,
+                   winds_of: Callable[[np.ndarray], np.ndarray], layers: np.ndarray,
+                   climb_cost: float, descend_factor: float) -> np.ndarray:
+    """(n,) cost, in the power model's units, of flying each straight piece `offsets_m`
+    (n, 3) m: the lateral cost of its horizontal part along its heading (a piece with none
+    costs nothing across), plus `climb_cost` per layer it climbs and `climb_cost ·
+    descend_factor` per layer it descends. `layers` (n,) are the layers each climbs (> 0) or
+    descends (< 0): ±1 for a grid move up or down, a flown piece's dz over the layer height.
+    `winds_of(moving)` gives the (k, 2) m/s wind of the k pieces of the mask `moving` that
+    move across (read only where it matters: a grid move's wind at its midpoint)."""
+    dist = np.hypot(offsets_m[:, 0], offsets_m[:, 1])
+    lateral = dist > 0
+    cost = np.zeros(len(dist))
+    if lateral.any():
+        heading = offsets_m[lateral, :2] / dist[lateral, None]
+        cost[lateral] = power.lateral_cost(heading, dist[lateral], winds_of(lateral))
+    up, down = layers > 0, layers < 0
+    cost[up] += climb_cost * layers[up]
+    cost[down] -= climb_cost * descend_factor * layers[down]
+    return cost
+
+
+def battery_pct(cost: np.ndarray | float, capacity: float) -> np.ndarray | float:
+    """Costs in the power model's units as battery percent of a battery of `capacity`
+    units (`SurveyModel.capacity`)."""
+    return cost * (FULL_BATTERY_PCT / capacity)
+
+
+def pct_to_joules(energy_pct: float, battery_wh: float) -> float:
+    """Battery percent of a `battery_wh` battery in joules."""
+    return energy_pct / FULL_BATTERY_PCT * (battery_wh * JOULES_PER_WH)
+
+
+def joules_to_pct(energy_j: float, battery_wh: float) -> float:
+    """Joules as battery percent of a `battery_wh` battery (`pct_to_joules` reversed)."""
+    return FULL_BATTERY_PCT * energy_j / (battery_wh * JOULES_PER_WH)
 
 
 class Termination(IntEnum):
@@ -343,5 +392,6 @@ def invalid_action_message(tables: WorldTables, state: EpisodeState, a: int) -> 
             f"{tables.grid.cell(state.cell)} this episode (pruned); valid now: {valid}")
 
 
-__all__ = ["EpisodeState", "Termination", "Transition", "WorldTables", "action_index",
-           "initial_state", "invalid_action_message", "step"]
+__all__ = ["JOULES_PER_WH", "EpisodeState", "Termination", "Transition", "WorldTables",
+           "action_index", "battery_pct", "initial_state", "invalid_action_message",
+           "joules_to_pct", "pct_to_joules", "step", "straight_costs"]

@@ -10,7 +10,7 @@ from functools import cached_property
 
 import numpy as np
 
-from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS, ScenarioConfig
+from windscout.config import PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.errors import ConfigError
 from windscout.physics import (
     DragTable,
@@ -21,7 +21,7 @@ from windscout.physics import (
     make_wind,
 )
 from windscout.vision import ColourDetector, NumpyRenderer, Palette, PinholeCamera
-from windscout.world.dynamics import WorldTables
+from windscout.world.dynamics import WorldTables, battery_pct, straight_costs
 from windscout.world.goals import goal_layout
 from windscout.world.grid import DOWN, UP, Grid
 from windscout.world.perception import MovePerception, MovePoses
@@ -115,17 +115,13 @@ class SurveyModel:
             cells_idx, acts = np.asarray(cells), np.asarray(actions)
         vec = g.move_vectors_m[cells_idx, acts]
         mid = g.centres_m[cells_idx] + 0.5 * vec
-        dist = np.hypot(vec[:, 0], vec[:, 1])
-        lateral = dist > 0
-        cost = np.zeros(len(cells_idx))
-        if lateral.any():
-            heading = vec[lateral, :2] / dist[lateral, None]
-            cost[lateral] = self.power.lateral_cost(heading, dist[lateral],
-                                                    wind.velocity(mid[lateral], t_s))
         inside = g.next_cell[cells_idx, acts] >= 0
-        cost[(acts == UP) & inside] = self.climb_cost
-        cost[(acts == DOWN) & inside] = self.climb_cost * self.cfg.power.descend_factor
-        cost *= FULL_BATTERY_PCT / self.capacity
+        layers = np.zeros(len(cells_idx))
+        layers[(acts == UP) & inside] = 1.0
+        layers[(acts == DOWN) & inside] = -1.0
+        cost = straight_costs(self.power, vec, lambda moving: wind.velocity(mid[moving], t_s),
+                              layers, self.climb_cost, self.cfg.power.descend_factor)
+        cost = battery_pct(cost, self.capacity)
         return cost.reshape(g.n_cells, g.n_actions) if cells is None else cost
 
     def wind_field(self, level: float) -> WindField:
