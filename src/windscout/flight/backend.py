@@ -223,7 +223,8 @@ class FlightBackend(ABC):
         or for a registered backend without, `BACKEND_OPTIONS[name]`."""
         schema = self.OPTIONS if self.OPTIONS is not None else BACKEND_OPTIONS.get(self.name)
         if schema is not None:
-            check_options(self.name, {k: arguments[k] for k in schema}, schema)
+            check_options(self.name, {k: arguments[k] for k in schema if k in arguments},
+                          schema)
 
 
 class BackendTimeout(TimeoutError):
