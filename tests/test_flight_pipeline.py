@@ -32,7 +32,7 @@ from windscout.config import load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
 from windscout.flight.log import COLUMNS, FlightRecorder
-from windscout.flight.messages import Leg
+from windscout.flight.messages import Leg, send
 from windscout.flight.pipeline import (
     EXIT_BACKEND_FAILED,
     EXIT_FLIGHT_DIED,
@@ -252,8 +252,8 @@ def test_a_stale_reply_is_never_acted_on(planar):
     with FlightPipeline(planar, "grid") as pipe:
         pipe.begin(0.0, 0, model.grid.centres_m[cell])
         # an old command still in the pipe: the move north, under an earlier number
-        pipe._cmd.send(Leg(pipe.seq - 1, perception.poses(cell, 2).tolist(),
-                           planar.uav.ground_speed_mps, pipe.streams, 10.0))
+        send(pipe._cmd, Leg(pipe.seq - 1, perception.poses(cell, 2).tolist(),
+                            planar.uav.ground_speed_mps, pipe.streams, 10.0))
         on = pipe.fly_move(perception.poses(north, 2), planar.uav.ground_speed_mps)
         assert on.seq == pipe.seq and pipe.stale == 1
     np.testing.assert_array_equal(on.positions_m, perception.move(north, 2))

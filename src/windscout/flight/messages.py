@@ -21,10 +21,15 @@ numpy arrays; the values are exact, float64 to float and back).
 `item` is a `FrameItem` (frame number, ring slot, true position, camera rotation or None);
 `telemetry` is a `Telemetry` as the flat tuple of `wire_telemetry` (None when a leg had no
 capture).
+
+On the wire (`send`, `receive`) a message is a plain tuple, the index of its type in
+`MESSAGES` first, and its FrameItems plain tuples too: a NamedTuple is pickled with its
+class's name, several times slower than a tuple (~10 µs a message, a few % of a move).
 """
 
 from __future__ import annotations
 
+from multiprocessing import connection
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -148,3 +153,31 @@ def unwire_telemetry(w: tuple | None) -> Telemetry | None:
     return Telemetry(time_s=w[0], position_m=np.array(w[1:4]), velocity_mps=np.array(w[4:7]),
                      attitude_quat=np.array(w[7:11]), wind_mps=np.array(w[11:14]),
                      energy_j=w[14], energy_pct=w[15])
+
+
+MESSAGES = (Begin, Leg, Stop, NewFlight, Ready, Error, Frame, LegEnd, Detections)
+_KIND = {kind: n for n, kind in enumerate(MESSAGES)}
+_FRAME, _LEG_END = _KIND[Frame], _KIND[LegEnd]
+
+
+def send(conn: connection.Connection, msg: tuple) -> None:
+    """Send one message of `MESSAGES` down a pipe (as the plain tuple of the module text)."""
+    kind = type(msg)
+    if kind is Frame:
+        conn.send((_FRAME, msg.seq, tuple(msg.item)))
+    elif kind is LegEnd:
+        conn.send((_LEG_END, msg.seq, [tuple(i) for i in msg.items], msg.telemetry,
+                   msg.flight_s))
+    else:
+        conn.send((_KIND[kind], *msg))
+
+
+def receive(conn: connection.Connection, _new=tuple.__new__) -> tuple:
+    """The next message `send` sent down the pipe, as its NamedTuple."""
+    wire = conn.recv()
+    kind = MESSAGES[wire[0]]
+    if kind is Frame:
+        return Frame(wire[1], _new(FrameItem, wire[2]))
+    if kind is LegEnd:
+        return LegEnd(wire[1], [_new(FrameItem, i) for i in wire[2]], wire[3], wire[4])
+    return _new(kind, wire[1:])

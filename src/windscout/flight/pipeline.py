@@ -74,6 +74,8 @@ from windscout.flight.messages import (
     Leg,
     NewFlight,
     Stop,
+    receive,
+    send,
     unwire_telemetry,
 )
 from windscout.flight.processes import (
@@ -245,7 +247,7 @@ class FlightPipeline:
         for conn in (getattr(self, "_cmd", None), getattr(self, "_ctl", None)):
             if conn is not None:
                 try:
-                    conn.send(Stop(-1))
+                    send(conn, Stop(-1))
                 except (OSError, ValueError):
                     pass
         children = [p for p in (self.flight, self.vision) if p is not None and p.pid]
@@ -280,10 +282,10 @@ class FlightPipeline:
         if self.flight is None:
             raise RuntimeError("start the pipeline first (FlightPipeline.start or `with`)")
         self.seq += 1
-        self._ctl.send(NewFlight(self.seq))
-        self._cmd.send(Begin(self.seq, float(wind_level), int(layout),
-                             {**self.options, **(options or {})},
-                             np.asarray(start_m, float).tolist()))
+        send(self._ctl, NewFlight(self.seq))
+        send(self._cmd, Begin(self.seq, float(wind_level), int(layout),
+                              {**self.options, **(options or {})},
+                              np.asarray(start_m, float).tolist()))
         return unwire_telemetry(self._await(self._tel, self.start_timeout_s,
                                             "take-off").telemetry)
 
@@ -293,8 +295,8 @@ class FlightPipeline:
         started = time.perf_counter()
         self.seq += 1
         # Floats as Python lists: pickled several times faster than a numpy array.
-        self._cmd.send(Leg(self.seq, np.asarray(points_m, float).tolist(),
-                           float(speed_mps), self.streams, self.leg_timeout_s))
+        send(self._cmd, Leg(self.seq, np.asarray(points_m, float).tolist(),
+                            float(speed_mps), self.streams, self.leg_timeout_s))
         found: Detections = self._await(self._det, self.leg_timeout_s + self.grace_s,
                                         "the leg", errors=self._tel)
         return MoveResult(self.seq, np.array(found.positions_m, float).reshape(-1, 2),
@@ -324,7 +326,7 @@ class FlightPipeline:
             ready = waiter.wait(left)
             if errors is not None and errors in ready:
                 try:
-                    msg = errors.recv()
+                    msg = receive(errors)
                 except EOFError:
                     ready = connection.wait(sentinels, 1.0)
                 else:
@@ -333,7 +335,7 @@ class FlightPipeline:
                     continue
             if conn in ready:
                 try:
-                    msg = conn.recv()
+                    msg = receive(conn)
                 except EOFError:  # the sender is gone: say which one
                     ready = connection.wait(sentinels, 1.0)
                 else:

@@ -47,6 +47,8 @@ from windscout.flight.messages import (
     Ready,
     Stop,
     error_of,
+    receive,
+    send,
     wire_telemetry,
 )
 from windscout.flight.ring import FrameRing, RingSpec
@@ -183,7 +185,7 @@ def _fly_leg(backend: FlightBackend, points: np.ndarray, speed_mps: float,
             views = free_slot()
             bad = _bad_frames(capture.frames, views, streams)
             if bad:
-                tel.send(Error(seq, "backend", bad))
+                send(tel, Error(seq, "backend", bad))
                 return next_no
             for stream in streams:
                 frame = capture.frames[stream]
@@ -195,18 +197,18 @@ def _fly_leg(backend: FlightBackend, points: np.ndarray, speed_mps: float,
             next_no += 1
             last_capture = capture
             if n < last:
-                frames.send(Frame(seq, item))
+                send(frames, Frame(seq, item))
             else:
                 held.append(item)
     except _SlotTimeout:
-        tel.send(Error(seq, "timeout", "vision did not release a frame slot within "
+        send(tel, Error(seq, "timeout", "vision did not release a frame slot within "
                        f"{release_timeout_s} s"))
         return -1
     except Exception as exc:  # noqa: BLE001 - reported to the planner
-        tel.send(error_of(seq, exc))
+        send(tel, error_of(seq, exc))
         return next_no
     telemetry = wire_telemetry(last_capture.telemetry) if last_capture is not None else None
-    frames.send(LegEnd(seq, held, telemetry, time.perf_counter() - started))
+    send(frames, LegEnd(seq, held, telemetry, time.perf_counter() - started))
     return next_no
 
 
@@ -227,7 +229,7 @@ def flight_main(cmd: connection.Connection, tel: connection.Connection,
                     ring.unlink()
                     return
                 continue
-            msg = cmd.recv()
+            msg = receive(cmd)
             if type(msg) is Stop:
                 return
             if type(msg) is Begin:
@@ -237,10 +239,10 @@ def flight_main(cmd: connection.Connection, tel: connection.Connection,
                         backend = None
                     backend = make_backend(backend_spec, cfg, wind_level=msg.wind_level,
                                            layout=msg.layout, **msg.options)
-                    tel.send(Ready(msg.seq, wire_telemetry(
+                    send(tel, Ready(msg.seq, wire_telemetry(
                         backend.take_off(np.asarray(msg.start_m, float)))))
                 except Exception as exc:  # noqa: BLE001 - reported to the planner
-                    tel.send(error_of(msg.seq, exc))
+                    send(tel, error_of(msg.seq, exc))
                 continue
             # a Leg
             points = np.asarray(msg.points_m, float)
@@ -288,11 +290,11 @@ def vision_main(frames: connection.Connection, ctl: connection.Connection,
                     return
                 continue
             if ctl in ready:
-                if type(ctl.recv()) is Stop:
+                if type(receive(ctl)) is Stop:
                     return
                 labels.clear()  # NewFlight
                 continue
-            msg = frames.recv()
+            msg = receive(frames)
             if msg.seq != seq:  # a new move (a move cut short by a fault is dropped)
                 seq, found, count, vision_s = msg.seq, [], 0, 0.0
             started = time.perf_counter()
@@ -314,7 +316,7 @@ def vision_main(frames: connection.Connection, ctl: connection.Connection,
                 continue
             new = labels.add(np.array(found, float)) if found else 0
             vision_s += time.perf_counter() - started
-            det.send(Detections(seq, found, new, vision_s, msg.telemetry, msg.flight_s, count))
+            send(det, Detections(seq, found, new, vision_s, msg.telemetry, msg.flight_s, count))
             seq = -1
     except (EOFError, BrokenPipeError, KeyboardInterrupt):
         return
