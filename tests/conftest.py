@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import os
 
-# The CLI console takes its width when windscout.cli_options is first imported: fix it for
+# The CLI console takes its width when windscout.cli.common is first imported: fix it for
 # every test process (pytest-xdist workers import in their own order), so tables are whole.
 os.environ.setdefault("COLUMNS", "160")
 

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from tests.cli_run import cli
 from windscout.agents.io import load_agent
 from windscout.agents.settings import TrainSettings
-from windscout.cli_learn import register, train_cmd
+from windscout.cli.learn import register, train_cmd
 from windscout.errors import DataFileError, WindscoutError
 from windscout.world.rollout import Rollout
 

@@ -187,10 +187,16 @@ OTHER_COMMANDS = {
     "optimum-wind": (["optimum", "planar-5x5", "--wind", "9"], "--wind 9.0"),
     "optimum-time-limit": (["optimum", "planar-5x5", "--time-limit", "-1"],
                            "Invalid value for '--time-limit'"),
-    "fly-backend": (["fly", "planar-5x5", "--agent", "nowhere", "--backend", "nope",
+    "fly-backend": (["fly", "agent", "planar-5x5", "--agent", "nowhere", "--backend", "nope",
                      "--out", "f"], "nope"),
-    "fly-no-agent": (["fly", "planar-5x5", "--out", "f"], "give SCENARIO and --agent RUN"),
-    "fly-empty-out": (["fly", "planar-5x5", "--agent", "a", "--out", ""],
+    "fly-no-agent": (["fly", "agent", "planar-5x5", "--out", "f"], "Missing option '--agent'"),
+    "fly-level-wind": (["fly", "agent", "planar-5x5", "--agent", "a", "--wind", "6@250",
+                        "--out", "f"], "Invalid value for '--wind'"),
+    "fly-mission-no-field": (["fly", "mission", "m", "--wind", "6@250", "--out", "f"],
+                             "Missing option '--field'"),
+    "fly-recover-extra": (["fly", "recover", "--out", "f", "planar-5x5"],
+                          "unexpected extra argument"),
+    "fly-empty-out": (["fly", "agent", "planar-5x5", "--agent", "a", "--out", ""],
                       "--out '': an empty value"),
     "calibrate-backend": (["calibrate", "planar-5x5", "--out", "p.yaml", "--backend", "grid"],
                           "calibrate flies on rotorpy only"),
@@ -459,7 +465,7 @@ def test_another_scenarios_agent_is_refused(capsys, tmp_path):
     _refused(capsys, ["compare", "altitude-3d", "--agent", path],
              "the agent's Q-table has 25 cells x 8 actions but scenario 'altitude-3d' has "
              "75 x 10")
-    _refused(capsys, ["fly", "altitude-3d", "--agent", path, "--out", tmp_path / "f"],
+    _refused(capsys, ["fly", "agent", "altitude-3d", "--agent", path, "--out", tmp_path / "f"],
              "but scenario 'altitude-3d'")
     assert not (tmp_path / "f").exists()
 
@@ -493,8 +499,8 @@ def test_fly_never_replaces_a_file_with_its_folder(capsys, tmp_path):
     agent = _agent(tmp_path / "agent.npz")
     notes = tmp_path / "notes.txt"
     notes.write_text("my notes")
-    _refused(capsys, ["fly", "planar-5x5", "--agent", agent, "--backend", "grid", "--out",
-                      notes], "notes.txt: is a file, not a folder")
+    _refused(capsys, ["fly", "agent", "planar-5x5", "--agent", agent, "--backend", "grid",
+                      "--out", notes], "notes.txt: is a file, not a folder")
     assert notes.read_text() == "my notes"
     _nothing_partial(tmp_path)
 
@@ -593,10 +599,10 @@ def test_taking_a_lock_removes_what_killed_writers_left_anywhere_below(tmp_path)
 
 def test_ray_starts_locally_and_says_so_unless_given_an_address(capsys, monkeypatch):
     ray = pytest.importorskip("ray")
-    from windscout.cli import _check_backend
+    from windscout.cli.experiments import check_backend
     from windscout.experiments.runner import start_ray
 
-    _check_backend("ray", None, 3)
+    check_backend("ray", None, 3)
     assert "starting a local Ray instance (3 workers)" in capsys.readouterr().out
     calls = []
     monkeypatch.setattr(ray, "is_initialized", lambda: False)
@@ -758,10 +764,11 @@ def test_help_lists_the_choices(capsys):
 def test_wind_defaults_agree_across_commands(capsys):
     import inspect
 
-    from windscout import cli, cli_learn
+    from windscout.cli import learn, scenarios
 
     defaults = {f.__name__: inspect.signature(f).parameters["wind"].default
-                for f in (cli.render, cli.demo, cli_learn.coverage_cmd, cli_learn.compare_cmd)}
+                for f in (scenarios.render_cmd, scenarios.demo_cmd, learn.coverage_cmd,
+                          learn.compare_cmd)}
     assert set(defaults.values()) == {1.0}, defaults
 
 

@@ -25,9 +25,8 @@ from typer.testing import CliRunner
 
 from windscout.agents.evaluate import evaluate, rollout
 from windscout.agents.training import TrainSettings, train
-from windscout.cli_fly import LOG_FILE, SUMMARY_FILE, journal_path
-from windscout.cli_fly import register as register_fly
-from windscout.cli_learn import register as register_learn
+from windscout.cli import flight as fly_commands
+from windscout.cli import learn as learn_commands
 from windscout.config import load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
@@ -44,6 +43,7 @@ from windscout.flight.pipeline import (
     FlightPipeline,
 )
 from windscout.flight.planner import PipelineEnv, fly_agent
+from windscout.flight.run import LOG_FILE, SUMMARY_FILE, journal_path
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import Rollout
 
@@ -310,8 +310,8 @@ def test_3d_plans_fly_as_through_the_env():
 
 def _app() -> typer.Typer:
     app = typer.Typer(pretty_exceptions_enable=False)
-    register_learn(app)
-    register_fly(app)
+    learn_commands.register(app)
+    fly_commands.register(app)
     return app
 
 
@@ -320,8 +320,8 @@ EVALUATE_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines",
 
 
 def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_dir, tmp_path):
-    fly = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "1",
-                                 "--out", str(tmp_path / "out"),
+    fly = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
+                                 "--wind", "1", "--out", str(tmp_path / "out"),
                                  "--json", str(tmp_path / "f.json")])
     assert fly.exit_code == 0, fly.output
     flown = json.loads((tmp_path / "f.json").read_text())
@@ -340,23 +340,26 @@ def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_d
 
 def test_fly_refuses_bad_input(run_dir, tmp_path):
     app = _app()
+    agent = ["fly", "agent", "planar-5x5", "--agent", str(run_dir)]
     for args, words in ((["--backend", "nope"], "unknown flight backend"),
                         (["--backend", "no.such.module:X"], "cannot import"),
                         (["--option", "bad"], "name=value"),
                         (["--layout", "-1"], "--layout")):
-        result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
-                                     "0", "--out", str(tmp_path / "o"), *args])
+        result = runner.invoke(app, [*agent, "--wind", "0", "--out", str(tmp_path / "o"),
+                                     *args])
         assert isinstance(result.exception, ConfigError), (args, result.output)
         assert words in str(result.exception)
-    result = runner.invoke(app, ["fly", "exploration-630", "--agent", str(run_dir),
+    result = runner.invoke(app, ["fly", "agent", "exploration-630", "--agent", str(run_dir),
                                  "--out", str(tmp_path / "o")])
     assert isinstance(result.exception, ConfigError) and "Q-table" in str(result.exception)
     assert _segments() == [] and list(tmp_path.iterdir()) == []
     journal_path(tmp_path / "o").write_text("")  # a run into o was killed
-    result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "0",
-                                 "--out", str(tmp_path / "o")])
-    assert isinstance(result.exception, ConfigError) and "--recover" in str(result.exception)
-    for args in (["planar-5x5"], ["--agent", str(run_dir)]):
+    result = runner.invoke(app, [*agent, "--wind", "0", "--out", str(tmp_path / "o")])
+    assert isinstance(result.exception, ConfigError)
+    assert f"`windscout fly recover --out {tmp_path / 'o'}`" in str(result.exception)
+    for args in (["planar-5x5"], ["--agent", str(run_dir)]):  # recover takes only --out
+        result = runner.invoke(app, ["fly", "recover", "--out", str(tmp_path / "o"), *args])
+        assert result.exit_code == 2 and not (tmp_path / "o").exists(), result.output
         result = runner.invoke(app, ["fly", "--recover", "--out", str(tmp_path / "o"), *args])
         assert isinstance(result.exception, ConfigError) and "only --out" in str(
             result.exception)
@@ -419,8 +422,8 @@ def test_a_hanging_backend_times_out(planar, agent):
 
 def test_a_failing_backend_and_the_cli_exit_code(run_dir, tmp_path):
     out = tmp_path / "out"
-    result = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
-                                    "0", "--backend", "tests.flight_backends:Fail",
+    result = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
+                                    "--wind", "0", "--backend", "tests.flight_backends:Fail",
                                     "--option", "fail_at=3", "--out", str(out)])
     assert result.exit_code == EXIT_BACKEND_FAILED, result.output
     assert "the simulator went away" in result.output
@@ -447,7 +450,7 @@ def _fly_process(run_dir: Path, out: Path, legs: Path):
     """`windscout fly` in a forked process (the imports are done already) on the slowed grid
     backend, a line in `legs` per leg flown."""
     proc = mp.get_context("fork").Process(target=_fly_cli, args=([
-        "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
+        "agent", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
         "tests.flight_backends:Slow", "--option", "leg_s=0.15", "--option",
         f"legs_file={legs}", "--out", str(out)],))
     proc.start()
@@ -534,13 +537,13 @@ def test_a_killed_planner_stops_its_children_and_keeps_every_step(planar, agent,
     expected = evaluate(agent, planar, 0.0, 0)
     assert flown >= 2 and kept["cell"].tolist() == expected.path[:flown]
     assert kept["step"].tolist() == list(range(1, flown + 1))
-    result = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    result = runner.invoke(_app(), ["fly", "recover", "--out", str(out)])
     assert result.exit_code == 0, result.output
     pd.testing.assert_frame_equal(pd.read_parquet(out / LOG_FILE), kept)
     summary = json.loads((out / SUMMARY_FILE).read_text())
     assert summary["recovered"] and summary["steps"] == flown and summary["flights"] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["legs", "out"]
-    again = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    again = runner.invoke(_app(), ["fly", "recover", "--out", str(out)])
     assert isinstance(again.exception, ConfigError) and "no flight journal" in str(
         again.exception)
 
@@ -566,7 +569,7 @@ def test_the_next_fly_removes_the_segments_of_a_run_killed_with_its_children(run
     other = shared_memory.SharedMemory(f"not-{SHM_PREFIX}{proc.pid}-{os.urandom(4).hex()}",
                                        create=True, size=64)  # another program's
     try:
-        result = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir),
+        result = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
                                         "--wind", "0", "--out", str(tmp_path / "next")])
         assert result.exit_code == 0, result.output
         assert _segments(proc.pid) == []
@@ -582,7 +585,7 @@ def test_fly_out_never_replaces_a_folder_windscout_did_not_write(run_dir, tmp_pa
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.txt").write_text("three years")
-    args = ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--out"]
+    args = ["fly", "agent", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--out"]
     result = runner.invoke(_app(), [*args, str(mine)])
     assert isinstance(result.exception, ConfigError)
     assert "thesis.txt" in str(result.exception)

@@ -1,4 +1,4 @@
-"""`windscout fly --mission` (issue #12 item 7): an exported mission's sorties flown on rotorpy,
+"""`windscout fly mission` (issue #12 item 7): an exported mission's sorties flown on rotorpy,
 the flown energy beside `windscout score`'s prediction, leg by leg; bad input exits 2.
 
 The field is tiny (80 m x 50 m, planned at 10 m: lanes of a few tens of metres) and only the
@@ -18,10 +18,10 @@ from hypothesis import strategies as st
 
 from tests.mission_fields import run_main, small_field
 from windscout.cli import main
-from windscout.cli_fly import MISSION_LOG_FILE, SUMMARY_FILE
 from windscout.errors import WindscoutError
 from windscout.flight.mission_fly import backend_scenario, mission_files, wind_level
 from windscout.flight.rotorpy_backend import flight_wind
+from windscout.flight.run import MISSION_LOG_FILE, SUMMARY_FILE
 from windscout.mission.wind import Wind
 from windscout.physics.vehicle import load_vehicle
 
@@ -54,7 +54,7 @@ def _run(monkeypatch, capsys, *args: str) -> tuple[int, str, str]:
 def test_flown_beside_predicted_per_sortie_and_leg(planned, monkeypatch, capsys):
     root, field, mission = planned
     out, doc_file, score_file = root / "fly", root / "fly.json", root / "score.json"
-    code, text, _ = _run(monkeypatch, capsys, "fly", "--mission", str(mission), "--field",
+    code, text, _ = _run(monkeypatch, capsys, "fly", "mission", str(mission), "--field",
                          str(field), "--wind", WIND, "--backend", "rotorpy", "--max-legs",
                          str(MAX_LEGS), "--out", str(out), "--json", str(doc_file))
     assert code == 0, text
@@ -96,25 +96,32 @@ def test_flown_beside_predicted_per_sortie_and_leg(planned, monkeypatch, capsys)
 def test_bad_input_exits_2_with_one_line(planned, monkeypatch, capsys):
     root, field, mission = planned
     common = ("--field", str(field), "--out", str(root / "never"))
-    cases = {
-        "no such file": ("--mission", str(root / "nothing.plan"), "--wind", WIND, *common),
-        "not a QGroundControl plan": ("--mission", str(field), "--wind", WIND, *common),
-        "speed 45 m/s outside": ("--mission", str(mission), "--wind", "45@270", *common),
-        "direction 400 outside 0-360": ("--mission", str(mission), "--wind", "6@400",
-                                        *common),
-        "unknown flight backend 'warp'": ("--mission", str(mission), "--wind", WIND,
-                                          "--backend", "warp", *common),
-        "flies on rotorpy only": ("--mission", str(mission), "--wind", WIND, "--backend",
-                                  "grid", *common),
-        "needs --field": ("--mission", str(mission), "--wind", WIND, "--backend", "rotorpy",
-                          "--out", str(root / "never")),
+    cases = {  # the mission, then its options
+        "no such file": (str(root / "nothing.plan"), "--wind", WIND, *common),
+        "not a QGroundControl plan": (str(field), "--wind", WIND, *common),
+        "speed 45 m/s outside": (str(mission), "--wind", "45@270", *common),
+        "direction 400 outside 0-360": (str(mission), "--wind", "6@400", *common),
+        "unknown flight backend 'warp'": (str(mission), "--wind", WIND, "--backend", "warp",
+                                          *common),
+        "flies on rotorpy only": (str(mission), "--wind", WIND, "--backend", "grid", *common),
+        "Missing option '--field'": (str(mission), "--wind", WIND, "--backend", "rotorpy",
+                                     "--out", str(root / "never")),
     }
-    for message, args in cases.items():
-        code, out, err = _run(monkeypatch, capsys, "fly", "--backend", "rotorpy", *args)
+    for message, (path, *args) in cases.items():
+        code, out, err = _run(monkeypatch, capsys, "fly", "mission", path, "--backend",
+                              "rotorpy", *args)
         assert code == 2, (message, out, err)
         lines = [line for line in err.splitlines() if line.strip()]
         assert len(lines) == 1 and lines[0].startswith("error: "), (message, err)
         assert message in lines[0], (message, lines[0])
+    # the old spelling still runs, after one line of warning: its own refusal of a missing field
+    code, out, err = _run(monkeypatch, capsys, "fly", "--backend", "rotorpy", "--mission",
+                          str(mission), "--wind", WIND, "--out", str(root / "never"))
+    warning, error = err.splitlines()
+    assert code == 2 and warning.startswith("warning: `windscout fly --mission DIR` is "
+                                            "deprecated"), err
+    assert "use `windscout fly mission DIR`" in warning
+    assert error.startswith("error: --mission needs --field"), err
     assert not (root / "never").exists()
 
 

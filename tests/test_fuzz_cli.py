@@ -5,11 +5,16 @@ right answer.
 
 Classes (one test function each; `CASES_PER_CLASS` counts them):
 
-1. `S@D` winds: `--wind` and `--wind-margin` of plan, score and fly --mission;
-2. mission files read by score and fly --mission (.plan and .waypoints);
+1. `S@D` winds: `--wind` and `--wind-margin` of plan, score and fly mission;
+2. mission files read by score and fly mission (.plan and .waypoints);
 3. GeoJSON fields read by plan (and the antimeridian, planned as anywhere else);
-4. fly's backend: `--backend`, `--option`, and `--recover`'s journal;
+4. fly's backend: `--backend`, `--option`, and `fly recover`'s journal;
 5. calibrate's recipe.
+
+`fly`'s cases run through its subcommands (`fly agent`, `fly mission`, `fly recover`) and
+through the old spellings they replace (`fly SCENARIO --agent RUN`, `fly --mission DIR`, `fly
+--recover --out DIR`), which for one release still run and first print one line of
+deprecation warning on stderr (`_refused` expects that line exactly for an old spelling).
 
 Cases that would hang or exhaust memory if their bound regressed run in a child interpreter
 with an address-space limit (RLIMIT_AS) and a timeout (`_bounded`), so a regression fails
@@ -45,9 +50,21 @@ CHILD_TIMEOUT_S = 120.0  # the child's import (a few seconds) and its cases toge
 WIND = "5@250"
 
 
-def _one_line_error(code: int, err: str, needles: tuple[str, ...], seconds: float) -> None:
+FLY_SUBCOMMANDS = ("agent", "mission", "recover")
+
+
+def _old_fly_spelling(args) -> bool:
+    """Whether `args` are one of fly's old spellings (which warn first)."""
+    return len(args) > 1 and args[0] == "fly" and args[1] not in FLY_SUBCOMMANDS
+
+
+def _one_line_error(code: int, err: str, needles: tuple[str, ...], seconds: float,
+                    warned: bool = False) -> None:
     assert seconds < CASE_S, f"{seconds:.1f} s"
     assert code == 2, err
+    if warned:  # an old spelling: one line of deprecation warning, then the error's line
+        warning, _, err = err.partition("\n")
+        assert warning.startswith("warning: `windscout fly ") and "deprecated" in warning, err
     assert "Traceback" not in err, err
     assert err.startswith("error: ") and err.count("\n") == 1, err
     for needle in needles:
@@ -59,7 +76,8 @@ def _refused(*args, needles: tuple[str, ...] = ()) -> str:
     needle, no traceback, within CASE_S."""
     start = time.monotonic()
     result = cli(*(str(a) for a in args))
-    _one_line_error(result.returncode, result.stderr, needles, time.monotonic() - start)
+    _one_line_error(result.returncode, result.stderr, needles, time.monotonic() - start,
+                    warned=_old_fly_spelling([str(a) for a in args]))
     return result.stderr
 
 
@@ -158,14 +176,17 @@ SUM_CASES = {("30@250", "10.0001@0"): "plans for 40.0001 m/s, above 40",
 WIND_COMMANDS = {
     "plan": lambda f, m, o: ["plan", f, "--out", o],
     "score": lambda f, m, o: ["score", m / "mission-sortie-1.plan", "--field", f],
-    "fly": lambda f, m, o: ["fly", "--mission", m, "--field", f, "--backend", "rotorpy",
+    "fly": lambda f, m, o: ["fly", "mission", m, "--field", f, "--backend", "rotorpy",
                             "--out", o],
+    "fly-old": lambda f, m, o: ["fly", "--mission", m, "--field", f, "--backend", "rotorpy",
+                                "--out", o],
 }
-# score and fly --mission read --wind with plan's parser: each of its refusals once there
+# score and fly mission read --wind with plan's parser: each of its refusals once there
 EVERY_REFUSAL = (".@90", "8@1e", "8@250/e", "inf@5", "8@@9", "٣@x", "1e999@9", "-1@5", "8@361",
                  "8@90/0")
 S_AT_D = ([("wind", "plan", t, n) for t, n in WIND_CASES.items()]
-          + [("wind", c, t, WIND_CASES[t]) for c in ("score", "fly") for t in EVERY_REFUSAL]
+          + [("wind", c, t, WIND_CASES[t]) for c in ("score", "fly", "fly-old")
+             for t in EVERY_REFUSAL]
           + [("margin", c, t, n) for c in ("plan", "score") for t, n in MARGIN_CASES.items()]
           + [("sum", c, t, n) for c in ("plan", "score") for t, n in SUM_CASES.items()])
 
@@ -208,7 +229,10 @@ def test_s_at_d_valid_forms_read_as_the_same_wind(mission, field_file, tmp_path)
     for command in ("plan", "score"):
         assert "At most 40 m/s, with --wind-margin's EXTRA added" in _help(command)
     assert "SPEED + EXTRA at most 40 m/s" in _help("plan")
-    assert "SPEED@FROM (m/s, at most 40;" in _help("fly")
+    assert "SPEED@FROM (m/s, at most 40;" in _help("fly", "mission")
+    assert "as for `plan`" in _help("fly", "mission")
+    assert "SPEED@FROM (m/s, at most 40;" in _help("fly", "--mission", "m")  # the old spelling
+    assert "Normalised wind level w/Wmax" in _help("fly", "agent")  # a level, as in evaluate
 
 
 # ---------------------------------------------------------------------------------------------
@@ -366,14 +390,15 @@ def _plan_file(mission: Path, tmp_path: Path, change) -> Path:
 
 
 MISSION_FILES = ([("plan", k) for k in PLAN_CASES] + [("raw", k) for k in RAW_CASES]
-                 + [("wpl", k) for k in WPL_CASES] + [("fly", k) for k in
-                                                      ("no-command", "below-ground", "top-list")])
+                 + [("wpl", k) for k in WPL_CASES]
+                 + [(fly, k) for fly in ("fly", "fly-old")
+                    for k in ("no-command", "below-ground", "top-list")])
 
 
 @pytest.mark.parametrize("kind, case", MISSION_FILES, ids=[f"{k}-{c}" for k, c in MISSION_FILES])
 def test_mission_files_are_refused_with_what_is_wrong(kind, case, mission, field_file,
                                                       tmp_path):
-    if kind in ("plan", "fly") and case in PLAN_CASES:
+    if kind in ("plan", "fly", "fly-old") and case in PLAN_CASES:
         change, needle = PLAN_CASES[case]
         path = _plan_file(mission, tmp_path, change)
     elif case in RAW_CASES:
@@ -386,9 +411,10 @@ def test_mission_files_are_refused_with_what_is_wrong(kind, case, mission, field
         _wpl_change(_wpl_first_waypoint(lines), col, value)(lines)
         path = tmp_path / "bad.waypoints"
         path.write_text("\n".join(lines) + "\n")
-    if kind == "fly":
-        _refused("fly", "--mission", path, "--field", field_file, "--wind", WIND, "--backend",
-                 "rotorpy", "--out", tmp_path / "out", needles=(path.name, needle))
+    if kind in ("fly", "fly-old"):
+        fly = ["fly", "mission"] if kind == "fly" else ["fly", "--mission"]
+        _refused(*fly, path, "--field", field_file, "--wind", WIND, "--backend", "rotorpy",
+                 "--out", tmp_path / "out", needles=(path.name, needle))
         assert not (tmp_path / "out").exists()
     else:
         _refused("score", path, "--field", field_file, "--wind", WIND,
@@ -707,16 +733,23 @@ JOURNAL_CASES = {
     "neither": (_journal_header() + b'{"other": 1}\n', "neither a step nor a flight"),
     "cut-mid-file": (_journal_header() + _step()[:30] + b"\n" + _step(), "line 2 is not"),
 }
-FLY = ([("backend", k) for k in BACKEND_CASES] + [("option", k) for k in OPTION_CASES]
-       + [("journal", k) for k in JOURNAL_CASES] + [("mission-option", "dt_s=abc"),
-                                                    ("mission-backend", "math:pi")])
+FLY = [(spelling, kind, case) for spelling in ("new", "old") for kind, case in (
+    [("backend", k) for k in BACKEND_CASES] + [("option", k) for k in OPTION_CASES]
+    + [("journal", k) for k in JOURNAL_CASES] + [("mission-option", "dt_s=abc"),
+                                                 ("mission-backend", "math:pi")])]
+# each subcommand, and the old spelling it replaces
+FLY_SPELLINGS = {"new": {"agent": ["fly", "agent"], "recover": ["fly", "recover"],
+                         "mission": ["fly", "mission"]},
+                 "old": {"agent": ["fly"], "recover": ["fly", "--recover"],
+                         "mission": ["fly", "--mission"]}}
 
 
-@pytest.mark.parametrize("kind, case", FLY, ids=[f"{k}-{c}" for k, c in FLY])
+@pytest.mark.parametrize("spelling, kind, case", FLY, ids=[f"{s}-{k}-{c}" for s, k, c in FLY])
 def test_fly_backend_options_and_journals_are_refused_at_the_command_line(
-        kind, case, mission, field_file, tmp_path, monkeypatch):
+        spelling, kind, case, mission, field_file, tmp_path, monkeypatch):
     out = tmp_path / "out"
-    agent = ["fly", "planar-5x5", "--agent", tmp_path / "no-agent", "--out", out]
+    fly = FLY_SPELLINGS[spelling]
+    agent = [*fly["agent"], "planar-5x5", "--agent", tmp_path / "no-agent", "--out", out]
     if kind == "backend":
         (tmp_path / "fuzz_raises_on_import.py").write_text("raise ZeroDivisionError('x')\n")
         (tmp_path / "fuzz_exits_on_import.py").write_text("raise SystemExit(3)\n")
@@ -731,21 +764,21 @@ def test_fly_backend_options_and_journals_are_refused_at_the_command_line(
     elif kind == "journal":
         data, needle = JOURNAL_CASES[case]
         (tmp_path / "out.journal.jsonl").write_bytes(data)
-        _refused("fly", "--recover", "--out", out, needles=("out.journal.jsonl", needle))
+        _refused(*fly["recover"], "--out", out, needles=("out.journal.jsonl", needle))
         assert (tmp_path / "out.journal.jsonl").read_bytes() == data  # kept as it was
     else:
         flag = "--option" if kind == "mission-option" else "--backend"
         backend = ["--backend", "rotorpy"] if flag == "--option" else []
-        _refused("fly", "--mission", mission, "--field", field_file, "--wind", WIND, *backend,
+        _refused(*fly["mission"], mission, "--field", field_file, "--wind", WIND, *backend,
                  flag, case, "--out", out, needles=("dt_s must be a number" if flag == "--option"
-                                      else "pi is a float, not a class",))
+                                                    else "pi is a float, not a class",))
     assert not out.exists()
 
 
 def test_a_journal_cut_short_keeps_its_whole_lines_and_says_so(tmp_path):
     journal = tmp_path / "out.journal.jsonl"
     journal.write_bytes(_journal_header() + _step(step=1) + _step(step=2)[:25])
-    stdout = _ran("fly", "--recover", "--out", tmp_path / "out")
+    stdout = _ran("fly", "recover", "--out", tmp_path / "out")
     assert "recovered 1 steps" in stdout
     assert "last line was cut short (25 bytes" in " ".join(stdout.split())
     import pandas as pd

@@ -2,6 +2,7 @@
 
 Every error raised at a boundary (config files, CLI arguments, data files, save files) is a
 `WindscoutError`: the CLI prints its one-line message and exits with code 2, never a traceback.
+`Terminated` is SIGTERM as an exception (the CLI's one handler raises it; exit code 143).
 """
 
 from __future__ import annotations
@@ -26,3 +27,9 @@ class InvalidActionError(WindscoutError):
 class ResetNeededError(WindscoutError):
     """`step` was called with no episode running: before the first `reset`, or after the
     episode ended (terminated or truncated); call `reset` first."""
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt (not an Exception,
+    so no `except Exception` swallows it); the CLI installs the one handler that raises it
+    (`cli.root.sigterm_raises`) around every command."""

@@ -118,7 +118,7 @@ def _frame(records: pd.DataFrame, chunks: list[dict[str, np.ndarray]]) -> pd.Dat
     return pd.concat([records, new], ignore_index=True) if len(records) else new
 
 
-def _check_out(out: Path | None, resume: bool, *started: str) -> None:
+def check_out(out: Path | None, resume: bool, *started: str) -> None:
     """Refuse to overwrite a run in `out` without `resume`, and to resume one that has not
     started (none of the files `started`, relative to `out`, exists)."""
     if out is not None and (out / AGENT_FILE).exists() and not resume:
@@ -174,7 +174,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     n_found = found_sets(cfg, settings.state)
     plan = training_plan(cfg, settings, model)
     total = settings.episodes
-    _check_out(out, resume, AGENT_FILE)
+    check_out(out, resume, AGENT_FILE)
     if resume:
         agent, rng_state, records = _resume(out, cfg, settings)
     else:
@@ -261,7 +261,7 @@ def _train_restarts(cfg: ScenarioConfig, settings: TrainSettings, out: Path | No
     """`settings.restarts` independent runs (each in out/restart-k, resumable on its own);
     the one whose greedy flight scores best (`greedy_score`) becomes the run: its agent and
     records are written to `out` like a single run's, and out/restarts.json says which."""
-    _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
+    check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
     n, total = settings.restarts, settings.restarts * settings.episodes
     runs, scores = [], []
     for k in range(n):

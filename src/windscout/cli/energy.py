@@ -1,31 +1,51 @@
-"""`windscout energy fit` and `windscout energy check`: a vehicle's energy model from its own
-flight logs, and how far a profile's predictions are from measured flights (registered by
-`windscout.cli`).
+"""The energy commands: `windscout energy fit` and `windscout energy check` (a vehicle's
+energy model from its own flight logs, and how far a profile's predictions are from measured
+flights) and `windscout calibrate` (registered by `windscout.cli.root`).
 
     windscout energy fit flights.parquet --out my-m100.yaml            fit every term
     windscout energy check flights.parquet --vehicle dji-m100 --json check.json
+    windscout calibrate --backend rotorpy planar-5x5 --out my-quad.yaml
+    windscout calibrate --backend rotorpy planar-5x5 --out q.yaml --speeds 10,22 --levels 0,1
 
-Both read the M100 data set (its combined flights.csv, one CSV per flight beside
-parameters.csv, or a Parquet table), PX4 ULogs (.ulg), ArduPilot DataFlash logs (.bin) and
-MAVLink telemetry logs (.tlog) (`energy.readers`; --format when the suffix does not tell) and
-split each flight into phases from its position and velocity (`energy.phases`); a log that
-cannot be used (a ground test, cut off before landing, not a multirotor; for `fit`, no
-current) is listed as skipped with its reason, and what a reader noticed (a battery rate too
-low for a phase, an energy counter against ∫V·I) is printed per flight. Exit codes: 0 when it
-ran; 2 on a file that is not a readable log, or when `fit` has no flight left.
+`energy fit` and `energy check` read the M100 data set (its combined flights.csv, one CSV per
+flight beside parameters.csv, or a Parquet table), PX4 ULogs (.ulg), ArduPilot DataFlash logs
+(.bin) and MAVLink telemetry logs (.tlog) (`energy.readers`; --format when the suffix does
+not tell) and split each flight into phases from its position and velocity
+(`energy.phases`); a log that cannot be used (a ground test, cut off before landing, not a
+multirotor; for `fit`, no current) is listed as skipped with its reason, and what a reader
+noticed (a battery rate too low for a phase, an energy counter against ∫V·I) is printed per
+flight. Exit codes: 0 when it ran; 2 on a file that is not a readable log, or when `fit` has
+no flight left.
+
+`calibrate` is here, not with `fly`, because its product is a vehicle profile fitted exactly
+as `energy fit` fits one (and printed with the same tables): it flies a calibration flight on
+a 6-DoF quadrotor (`flight.calibrate`: a climb, rest-to-rest legs out and back at each of
+`--speeds` along `--headings` directions, a descent, once per wind level of `--levels` in
+the scenario's wind) and fits those flights' logs, so a rotorpy profile and a real drone's
+are the same model fitted the same way. The profile is a `physics.vehicle.VehicleProfile`
+file (`load_vehicle("my-quad.yaml")`), the format `plan --vehicle` reads.
 """
 
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.table import Table
 
-from windscout import cli_options as opts
-from windscout.errors import WindscoutError
+from windscout.cli.common import (
+    JsonOption,
+    ScenarioArg,
+    SetOption,
+    choices,
+    console,
+    scenario_from_cli,
+)
+from windscout.config import check_seed
+from windscout.errors import ConfigError, WindscoutError
 
 energy_app = typer.Typer(
     help="Fit a vehicle's energy model to its flight logs, and check a profile's predictions "
@@ -69,16 +89,16 @@ def _read(logs: list[Path], fmt: str | None, payload_g, wind, need_power: bool =
     from windscout.energy.check import prepare
     from windscout.energy.readers import read_logs
 
-    with opts.console.status(f"reading {len(logs)} log{'s' * (len(logs) != 1)} ..."):
+    with console.status(f"reading {len(logs)} log{'s' * (len(logs) != 1)} ..."):
         flights, infos = read_logs(logs, fmt)
         planned, skipped = prepare(flights, payload_g, wind, need_power)
-    opts.console.print(f"read {len(flights)} flights from {', '.join(str(p) for p in logs)}: "
-                       f"{len(planned)} used, {len(skipped)} skipped", highlight=False)
+    console.print(f"read {len(flights)} flights from {', '.join(str(p) for p in logs)}: "
+                  f"{len(planned)} used, {len(skipped)} skipped", highlight=False)
     for s in skipped:
-        opts.console.print(f"  skipped flight {s.flight}: {s.reason}", highlight=False)
+        console.print(f"  skipped flight {s.flight}: {s.reason}", highlight=False)
     for log in flights:
         for note in log.meta.notes:
-            opts.console.print(f"  flight {log.flight}: {note}", highlight=False)
+            console.print(f"  flight {log.flight}: {note}", highlight=False)
     return planned, skipped, infos
 
 
@@ -146,7 +166,7 @@ def fit_cmd(
     payload_g: PayloadOpt = None,
     wind: WindOpt = None,
     fmt: FormatOpt = None,
-    json_: opts.JsonOption = None,
+    json_: JsonOption = None,
 ) -> None:
     """Split each flight into phases (take-off, climb, stops, legs, descent, landing), fit
     every term of the energy model (hover and cruise power against airspeed, acceleration,
@@ -194,26 +214,26 @@ def fit_cmd(
                         ("cruise_speed_mps", cruise_speed), ("max_airspeed_mps", max_airspeed)):
         if value is not None:
             given[term] = f"given to energy fit ({value:g})"
-    with opts.console.status("fitting ..."):
+    with console.status("fitting ..."):
         result = fit_profile(planned, label, mass, battery, base_profile, cruise_speed,
                              max_airspeed, description=description or
                              f"Fitted on {len(planned)} flights.", source=source, given=given)
     profile = result.profile.model_copy(update={"logs": used})
     checked = [check_flight(profile, f) for f in planned]
     phases = phase_table(checked)
-    opts.console.print(phase_view(phases, f"{label}: predicted against measured per phase "
-                                            "(the flights it was fitted on)"))
+    console.print(phase_view(phases, f"{label}: predicted against measured per phase "
+                                     "(the flights it was fitted on)"))
     print_terms(profile, result)
     overall = summary(checked)
-    opts.console.print(summary_line(overall, "flights fitted"), highlight=False)
+    console.print(summary_line(overall, "flights fitted"), highlight=False)
     write_text(out, vehicle_to_yaml(profile))
-    opts.console.print(f"wrote {out}", highlight=False)
+    console.print(f"wrote {out}", highlight=False)
     if json_ is not None:
         doc = {"profile": str(out), **fit_document(profile, result, phases, checked),
                "skipped": [{"flight": s.flight, "source": s.source, "reason": s.reason}
                            for s in skipped]}
         write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")
-        opts.console.print(f"wrote {json_}", highlight=False)
+        console.print(f"wrote {json_}", highlight=False)
 
 
 def print_terms(profile, result, what: str = "logs") -> None:
@@ -224,11 +244,11 @@ def print_terms(profile, result, what: str = "logs") -> None:
         terms.add_column(col, justify="left" if col in ("term", "source") else "right")
     for term, value in profile.terms.items():
         terms.add_row(term, f"{value:.6g}", _unit(term), profile.sources.get(term, ""))
-    opts.console.print(terms)
+    console.print(terms)
     for term, why in result.unpinned.items():
-        opts.console.print(f"not pinned by these {what}: {term}: {why}", highlight=False)
+        console.print(f"not pinned by these {what}: {term}: {why}", highlight=False)
     for note in result.notes:
-        opts.console.print(f"note: {note}", highlight=False)
+        console.print(f"note: {note}", highlight=False)
 
 
 def fit_document(profile, result, phases: list[dict], checked) -> dict:
@@ -257,7 +277,7 @@ def check_cmd(
     payload_g: PayloadOpt = None,
     wind: WindOpt = None,
     fmt: FormatOpt = None,
-    json_: opts.JsonOption = None,
+    json_: JsonOption = None,
 ) -> None:
     """Predict each flight's energy from what a planner knows before take-off (the route of
     its stops, the commanded speed, payload and the flight's wind) and set it beside the
@@ -281,25 +301,137 @@ def check_cmd(
                       f"{c.predicted_wh:.2f}",
                       f"{100 * c.error:+.1f}" if c.measured else "—")
     if len(checked) <= 40:
-        opts.console.print(table)
+        console.print(table)
     phases = phase_table(checked)
     if checked:
-        opts.console.print(phase_view(phases, f"{profile.name}: per phase, all flights"))
+        console.print(phase_view(phases, f"{profile.name}: per phase, all flights"))
     overall = summary(checked)
-    opts.console.print(summary_line(overall, "all flights"), highlight=False)
+    console.print(summary_line(overall, "all flights"), highlight=False)
     routes = _by_route(checked)
     if len(routes) > 1:
         for route, s in routes.items():
-            opts.console.print(summary_line(s, f"route {route}"), highlight=False)
+            console.print(summary_line(s, f"route {route}"), highlight=False)
     if json_ is not None:
         doc = {"vehicle": profile.name, "flights": [flight_record(c) for c in checked],
                "skipped": [{"flight": s.flight, "source": s.source, "reason": s.reason}
                            for s in skipped],
                "summary": overall, "summary_by_route": routes, "phases": phases}
         write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")
-        opts.console.print(f"wrote {json_}", highlight=False)
+        console.print(f"wrote {json_}", highlight=False)
+
+
+CALIBRATION_BACKENDS = ("rotorpy",)
+
+
+def _numbers(text: str, option: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise ConfigError(f"{option} {text!r}: give comma-separated numbers, e.g. 0,0.5,1"
+                          ) from None
+    if not values:
+        raise ConfigError(f"{option} is empty; give comma-separated numbers")
+    twice = next((v for k, v in enumerate(values) if v in values[:k]), None)
+    if twice is not None:
+        raise ConfigError(f"{option} {text!r}: {twice:g} is given twice (a value given twice "
+                          "flies the same legs twice); give distinct values")
+    return values
+
+
+def _levels(text: str) -> tuple[float, ...]:
+    from windscout.config import check_wind_level
+
+    return tuple(check_wind_level(lv, "--levels") for lv in _numbers(text, "--levels"))
+
+
+def calibrate_cmd(
+    scenario: ScenarioArg,
+    out: Annotated[Path, typer.Option(help="The vehicle profile YAML to write.")],
+    backend: Annotated[str, typer.Option(metavar=choices(CALIBRATION_BACKENDS),
+                                         help="The flight backend that flies the legs.")] = (
+        "rotorpy"),
+    speeds: Annotated[str, typer.Option(
+        help="Ground speeds of the legs (m/s), comma-separated and distinct; up to 8.")
+    ] = "10,16,22",
+    headings: Annotated[int, typer.Option(
+        help="Directions of the legs, evenly over 180° (each flown out and back); 1-36.")] = 4,
+    levels: Annotated[str, typer.Option(help="Wind levels w/Wmax, comma-separated and "
+                                        "distinct: a flight each; up to 8.")] = "0,0.5,1",
+    altitude: Annotated[float, typer.Option(help="Altitude of the legs (m).")] = 30.0,
+    climb_speed: Annotated[float, typer.Option(
+        "--climb-speed", help="Vertical speed of the climb (m/s).")] = 5.0,
+    descent_speed: Annotated[float, typer.Option(
+        "--descent-speed", help="Vertical speed of the descent (m/s).")] = 3.0,
+    cruise_s: Annotated[float, typer.Option(
+        "--cruise-s", help="Seconds at full speed in each leg (up to 120; over all legs, up "
+                           "to 3600). A calibration flies at most 600 legs (LEVELS x (2 x "
+                           "SPEEDS x HEADINGS + 4)).")] = 5.0,
+    seed: Annotated[int, typer.Option(help="Seed of gusts (gusty scenarios).")] = 0,
+    name: Annotated[str | None, typer.Option(help="Profile name (default rotorpy-paper-quad).")
+                    ] = None,
+    json_: JsonOption = None,
+    set_: SetOption = None,
+) -> None:
+    """Fly the calibration flight (a climb, rest-to-rest legs at SPEEDS x HEADINGS, a
+    descent) at each wind level, fit every term of the energy model to the flights (energy
+    fit's model: power against airspeed, acceleration, stops, climb, descent, take-off and
+    landing), print the fit per phase and write the vehicle profile."""
+    if backend not in CALIBRATION_BACKENDS:  # before the imports: rotorpy takes seconds
+        raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
+                          f"'{backend}'")
+    wind_levels = _levels(levels)
+    leg_speeds = _numbers(speeds, "--speeds")
+    check_seed(seed)
+    cfg = scenario_from_cli(scenario, set_)
+    from windscout.energy.check import check_flight, phase_table, prepare, summary
+    from windscout.files import write_text
+    from windscout.flight.calibrate import (
+        PROFILE_NAME,
+        calibrated_profile,
+        calibration_flight,
+        check_recipe,
+    )
+    from windscout.physics.vehicle import vehicle_to_yaml
+
+    check_recipe(leg_speeds, headings, wind_levels, altitude, climb_speed, descent_speed,
+                 cruise_s, max_speed_mps=60.0)
+    n = 2 * len(leg_speeds) * headings
+    start = time.perf_counter()
+    logs = []
+    with console.status("") as status:
+        for level in wind_levels:
+            done = [0]
+
+            def progress(what: str, level=level, done=done) -> None:
+                done[0] += 1
+                status.update(f"wind level {level:g}: {what} ({done[0]} of {n + 4} legs)")
+
+            logs.append(calibration_flight(
+                cfg, level, leg_speeds, headings, altitude, climb_speed, descent_speed,
+                cruise_s, seed, progress))
+    seconds = time.perf_counter() - start
+    result = calibrated_profile(cfg, logs, name or PROFILE_NAME, scenario)
+    profile = result.profile
+    planned, _ = prepare(logs)
+    checked = [check_flight(profile, f) for f in planned]
+    phases = phase_table(checked)
+    console.print(phase_view(phases, f"{profile.name}: predicted against flown per phase "
+                                     "(the calibration flights)"))
+    print_terms(profile, result, "flights")
+    sim_s = sum(float(log.time_s[-1]) for log in logs)
+    console.print(summary_line(summary(checked), "calibration flights"), highlight=False)
+    console.print(f"{len(logs)} flights, {len(logs) * (n + 4)} legs, {sim_s:.0f} s of "
+                  f"flight in {seconds:.0f} s on {backend}", highlight=False)
+    write_text(out, vehicle_to_yaml(profile))
+    console.print(f"wrote {out}", highlight=False)
+    if json_ is not None:
+        record = {"scenario": cfg.name, "backend": backend, "seconds": seconds,
+                  "profile": str(out), **fit_document(profile, result, phases, checked)}
+        write_text(json_, json.dumps(record, indent=2, allow_nan=False) + "\n")
+        console.print(f"wrote {json_}", highlight=False)
 
 
 def register(app: typer.Typer) -> None:
-    """Add the `energy` group to the `windscout` app."""
+    """Add calibrate and the `energy` group (fit, check) to the `windscout` app."""
+    app.command("calibrate")(calibrate_cmd)
     app.add_typer(energy_app, name="energy")

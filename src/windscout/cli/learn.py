@@ -1,4 +1,5 @@
-"""The learning commands of the `windscout` CLI (registered by `windscout.cli`).
+"""The grid world's learning and planning commands: train, evaluate, coverage, compare and
+optimum (registered by `windscout.cli.root`).
 
     windscout train planar-5x5 --algo q --episodes 5000 --out runs/q      two-phase, all winds
     windscout train planar-5x5 --algo sarsa --wind 1 --out runs/s1        one wind level
@@ -7,8 +8,21 @@
     windscout coverage planar-5x5 --wind 1                                the sweep, best axis
     windscout coverage planar-5x5 --planner greedy                        the greedy baseline
     windscout compare planar-5x5 --wind -1 --json cmp.json                RL against the sweep
+    windscout optimum planar-5x5                         the exact optimum at the five winds
+    windscout optimum planar-5x5 --wind 1 --json f.json  one wind, the flight as JSON
+    windscout optimum exploration-630 --ceiling          most goals on one battery (CP-SAT)
 
-Bad input raises `WindscoutError`, which the CLI's main prints as one line (exit code 2).
+`optimum` is here because it is the clairvoyant reference every other table of this group
+prints beside its flights (the "gap %" column), and it writes the same rollout document.
+Above the exact search's state cap the optimum is CP-SAT's (solver "cp-sat", not proven,
+with a lower bound of the grid problem; `planners.cpsat`). `--ceiling` reports the most
+goals one battery can find (a clairvoyant flight) with its bound; its `--json` records carry
+`planners.cpsat.CEILING_KEYS` instead.
+
+`--json` writes `rollouts_document` (`world.rollout`) from every command; optimum's records
+also carry the optimum's `proven`, `lower_bound`, `solver` and `seconds`
+(`planners.optimum.EXTRA_KEYS`: pop them before `Rollout.from_dict`). Bad input raises
+`WindscoutError`, which the CLI's main prints as one line (exit code 2).
 """
 
 from __future__ import annotations
@@ -22,17 +36,21 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from windscout.agents.settings import ALGORITHMS, CHOICES, TrainSettings
-from windscout.cli_options import (
+from windscout.cli.common import (
     JsonOption,
     ScenarioArg,
     SetOption,
     WindOption,
+    agent_file,
+    check_wind,
     choices,
     console,
+    rollout_table,
     run_identity,
     scenario_from_cli,
 )
 from windscout.config import (
+    PAPER_WIND_LEVELS,
     ScenarioConfig,
     check_layout,
     check_seed,
@@ -42,7 +60,6 @@ from windscout.config import (
 from windscout.errors import ConfigError
 from windscout.files import out_lock
 
-_scenario = scenario_from_cli
 # compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
 # and should have converged there
 COMPARE_EPISODES = 3000
@@ -131,31 +148,6 @@ def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float
     console.print(f"wrote {path}")
 
 
-# The columns of every flight table; "gap %" is the energy above the optimum's at that wind
-# ("—" where the flight did not find every goal or no optimum is computable).
-TABLE_COLUMNS = ("planner", "wind", "found", "1 battery", "energy %", "gap %", "steps",
-                 "time s", "return", "error m", "end", "plan")
-
-
-def _rollout_table(title: str, rows: list[tuple[Any, str]],
-                   optima: dict[float, Any] | None = None) -> Table:
-    """One row per (rollout, plan label): the label says what a baseline chose."""
-    from windscout.planners.optimum import gap_pct
-
-    optima = optima or {}
-    table = Table(title=title)
-    for col in TABLE_COLUMNS:
-        table.add_column(col, justify="left" if col == "plan" else "right")
-    for r, plan in rows:
-        err = "" if r.geolocation_error_m is None else f"{r.geolocation_error_m:.2f}"
-        gap = gap_pct(r, optima.get(float(r.wind_level)))
-        table.add_row(r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
-                      f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}",
-                      "—" if gap is None else f"{gap:+.1f}", str(r.steps),
-                      f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination, plan)
-    return table
-
-
 def _beside(rl: list, baselines: list, rl_label: str,
             optima: dict[float, Any] | None = None) -> list[tuple[Any, str]]:
     """Table rows wind by wind: each RL flight, the baseline flown at its wind, and the
@@ -170,11 +162,6 @@ def _beside(rl: list, baselines: list, rl_label: str,
             proof = "proven" if opt.proven else f"not proven, bound {opt.lower_bound:.1f} %"
             rows.append((opt.rollout, f"{opt.solver}, {proof}, {opt.seconds:.2f} s"))
     return rows
-
-
-def _check_wind(wind: float | None) -> None:
-    if wind is not None:
-        check_wind_level(wind)
 
 
 def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
@@ -224,8 +211,8 @@ def train_cmd(
     continues a stopped run."""
     from windscout.agents.tabular import found_sets
 
-    _check_wind(wind)
-    cfg = _scenario(scenario, set_)
+    check_wind(wind)
+    cfg = scenario_from_cli(scenario, set_)
     settings = _train_settings(out, resume, {
         "algo": algo, "episodes": episodes, "wind": wind, "seed": seed, "layout": layout,
         "engine": engine,
@@ -245,12 +232,12 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
     """The lock of the run folder `out`, checked before any work: refuse a second run into
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
-    from windscout.agents.training import AGENT_FILE, _check_out
+    from windscout.agents.training import AGENT_FILE, check_out
 
     identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
 
     def check(previous: dict | None) -> None:
-        _check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
+        check_out(out, resume, AGENT_FILE, f"restart-0/{AGENT_FILE}")
         if (resume and previous and previous.get("run") not in (None, identity)
                 and _holds(out / AGENT_FILE, identity)):
             # the checkpoint is this run's but another run wrote here last: a mixed folder
@@ -307,20 +294,6 @@ def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> N
         console.print(f"wrote {out / name}")
 
 
-def _agent_file(path: Path) -> Path:
-    """The agent file `path` names: that file, or the agent.npz of a run folder."""
-    from windscout.agents.training import AGENT_FILE
-
-    if path.is_file():
-        return path
-    if not path.is_dir():
-        raise ConfigError(f"{path} does not exist; give the --out folder of `windscout train`")
-    if not (path / AGENT_FILE).exists():
-        raise ConfigError(f"{path} holds no {AGENT_FILE}; give the --out folder of "
-                          "`windscout train`")
-    return path / AGENT_FILE
-
-
 def evaluate_cmd(
     run: Annotated[Path, typer.Argument(help="The --out folder of `windscout train` (or its "
                                         "agent.npz).")],
@@ -355,10 +328,10 @@ def evaluate_cmd(
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
 
-    _check_wind(wind)
+    check_wind(wind)
     check_ties(ties)
     check_seed(tie_seed, "--tie-seed")
-    path = _agent_file(run)
+    path = agent_file(run)
     saved = load_agent(path)
     check_layout(saved.cfg, layout)
     levels = [wind] if wind is not None else list(
@@ -371,9 +344,9 @@ def evaluate_cmd(
     done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
     if ties == "random":
         done += f", greedy ties at random (seed {tie_seed})"
-    console.print(_rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
-                                 f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
-                                 optima))
+    console.print(rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
+                                f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
+                                optima))
     if json_ is not None:
         _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps,
                         optima=optima)
@@ -399,15 +372,15 @@ def coverage_cmd(
     print beside the result and go into the --json metadata ("baselines")."""
     from windscout.viz import write_paths_figure
 
-    _check_wind(wind)
-    cfg = _scenario(scenario, set_)
+    check_wind(wind)
+    cfg = scenario_from_cli(scenario, set_)
     check_layout(cfg, layout)
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     ro = base.rollout
     optima = _optima(cfg, [wind], layout)
     rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in optima.values() if o is not None]
-    console.print(_rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
-                                 rows, optima))
+    console.print(rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
+                                rows, optima))
     if json_ is not None:
         _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=optima)
     if png is not None:
@@ -453,14 +426,14 @@ def compare_cmd(
     from windscout.agents.training import AGENT_FILE, train
     from windscout.viz import write_paths_figure
 
-    _check_wind(wind)
-    cfg = _scenario(scenario, set_)
+    check_wind(wind)
+    cfg = scenario_from_cli(scenario, set_)
     check_layout(cfg, layout)
     # the baseline first: its choices (planner, axis, layer, overlap) are refused before any
     # agent is trained or loaded
     bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     if agent is not None:
-        path = _agent_file(agent)
+        path = agent_file(agent)
         trained = load_agent(path).agent
     else:
         settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
@@ -478,9 +451,9 @@ def compare_cmd(
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
     optima = _optima(cfg, [wind], layout)
-    console.print(_rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
-                                 f"{layout}", _beside([rl], bases, "greedy on Q", optima),
-                                 optima))
+    console.print(rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
+                                f"{layout}", _beside([rl], bases, "greedy on Q", optima),
+                                optima))
     png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
@@ -488,9 +461,92 @@ def compare_cmd(
                         optima=optima)
 
 
+def optimum_cmd(
+    scenario: ScenarioArg,
+    wind: WindOption = None,
+    layout: Annotated[int, typer.Option(help="Goal layout index.")] = 0,
+    time_limit: Annotated[float, typer.Option(
+        "--time-limit", min=0.0, help="Seconds each wind level's search may take.")] = 60.0,
+    json_: JsonOption = None,
+    png: Annotated[Path | None, typer.Option(help="Also draw the plans as PNG.")] = None,
+    ceiling: Annotated[bool, typer.Option(
+        "--ceiling", help="The most goals one battery can find instead (CP-SAT).")] = False,
+    set_: SetOption = None,
+) -> None:
+    """The least battery energy that finds every goal with the goals known (the
+    clairvoyant reference), under the environment's rules, at --wind or at each of the five
+    paper levels. Every plan is replayed through the environment."""
+    from windscout.agents.evaluate import json_safe
+    from windscout.files import write_text
+    from windscout.planners.optimum import solve_optimum
+    from windscout.world.model import SurveyModel
+    from windscout.world.rollout import rollouts_document
+
+    if wind is not None:
+        check_wind_level(wind)
+    cfg = scenario_from_cli(scenario, set_)
+    check_layout(cfg, layout)
+    model = SurveyModel(cfg)
+    winds = PAPER_WIND_LEVELS if wind is None else (wind,)
+    if ceiling:
+        _ceiling(model, cfg.name, winds, layout, time_limit, json_)
+        return
+    found = [solve_optimum(model, w, layout, time_limit_s=time_limit) for w in winds]
+    table = Table(title=f"optimum with known goals on {cfg.name}, layout {layout}")
+    for col in ("wind", "energy %", "goals", "steps", "recharges", "proven", "bound %",
+                "solver", "seconds"):
+        table.add_column(col, justify="right")
+    for o in found:
+        ro = o.rollout
+        table.add_row(f"{ro.wind_level:+g}", f"{ro.energy:.3f}", f"{ro.detected}/{ro.goals}",
+                      str(ro.steps), str(ro.recharges), "yes" if o.proven else "no",
+                      f"{o.lower_bound:.3f}", o.solver, f"{o.seconds:.2f}")
+    console.print(table)
+    for o in found:
+        if o.relaxed_energy is not None:
+            console.print(f"w {o.rollout.wind_level:+g}: without the pruning rule the optimum "
+                          f"is {o.relaxed_energy:.3f} % (it flies a (cell, action) twice)")
+        if o.note:
+            console.print(f"w {o.rollout.wind_level:+g}: not proven: {o.note}")
+    rollouts = [o.rollout for o in found]
+    if json_ is not None:
+        doc = rollouts_document(rollouts, scenario=cfg.name, layout=layout)
+        doc["rollouts"] = [o.record() for o in found]
+        write_text(json_, json.dumps(json_safe(doc), indent=2) + "\n")
+        console.print(f"wrote {json_}")
+    if png is not None:
+        from windscout.viz import write_paths_figure
+
+        console.print(f"wrote {write_paths_figure(png, cfg, rollouts, cfg.name)}")
+
+
+def _ceiling(model, name: str, winds, layout: int, time_limit: float,
+             json_: Path | None) -> None:
+    from windscout.agents.evaluate import json_safe
+    from windscout.files import write_text
+    from windscout.planners.cpsat import solve_ceiling
+    from windscout.world.rollout import rollouts_document
+
+    found = [solve_ceiling(model, w, layout, time_limit_s=time_limit) for w in winds]
+    table = Table(title=f"most goals on one battery on {name}, layout {layout} (goals known)")
+    for col in ("wind", "goals found", "energy %", "proven", "bound", "solver", "seconds"):
+        table.add_column(col, justify="right")
+    for c in found:
+        table.add_row(f"{c.rollout.wind_level:+g}", f"{c.found}/{c.goals}", f"{c.energy:.3f}",
+                      "yes" if c.proven else "no", str(c.upper_bound), c.solver,
+                      f"{c.seconds:.2f}")
+    console.print(table)
+    if json_ is not None:
+        doc = rollouts_document([c.rollout for c in found], scenario=name, layout=layout)
+        doc["rollouts"] = [c.record() for c in found]
+        write_text(json_, json.dumps(json_safe(doc), indent=2) + "\n")
+        console.print(f"wrote {json_}")
+
+
 def register(app: typer.Typer) -> None:
-    """Add train, evaluate, coverage and compare to the `windscout` app."""
+    """Add train, evaluate, coverage, compare and optimum to the `windscout` app."""
     app.command("train")(train_cmd)
     app.command("evaluate")(evaluate_cmd)
     app.command("coverage")(coverage_cmd)
     app.command("compare")(compare_cmd)
+    app.command("optimum")(optimum_cmd)

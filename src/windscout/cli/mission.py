@@ -1,4 +1,5 @@
-"""The mission commands of the `windscout` CLI (registered by `windscout.cli`).
+"""The mission commands of the `windscout` CLI: plan and score (registered by
+`windscout.cli.root`; the work is `windscout.mission.service`'s, this module parses and prints).
 
     windscout plan FIELD.geojson --wind 6@250 --out runs/mission       plan, split, write files
     windscout plan FIELD.geojson --wind 8@250 --wind-margin 2@20 --out DIR   robust sorties
@@ -21,7 +22,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from windscout import cli_options as opts
+from windscout.cli.common import JsonOption, console
 from windscout.mission.wind import MAX_WIND_MPS
 
 FieldArg = Annotated[Path, typer.Argument(
@@ -103,62 +104,48 @@ def plan_cmd(
     """Plan a survey of a field in the wind: lanes at the heading the energy model finds
     cheapest, split into sorties that each come home with the reserve, each leg's point of
     no return, and files for QGroundControl, MAVLink tools and GIS."""
-    from windscout.files import check_replaceable
     from windscout.mission.decompose import cells_document
-    from windscout.mission.field import load_field
-    from windscout.mission.plan import plan_mission, write_mission_folder
-    from windscout.mission.wind import WindCase, parse_margin, parse_wind
-    from windscout.physics.vehicle import load_vehicle
+    from windscout.mission.service import counted, plan_survey
 
-    winds = WindCase(parse_wind(wind), parse_margin(wind_margin))
-    profile = load_vehicle(vehicle)
-    check_replaceable(out)  # before planning: never plan and then refuse to write
-    area = load_field(field, home)
-    planned = plan_mission(area, profile, winds, altitude, overlap, front_overlap, planner,
-                           agent, speed, payload_g / 1000.0, camera=camera, gsd_cm=gsd,
-                           lanes=lanes)
+    survey = plan_survey(field, wind, out, vehicle, planner, agent, camera, altitude, gsd,
+                         overlap, front_overlap, wind_margin, speed, payload_g, home, lanes)
+    planned, area, profile, winds = survey.planned, survey.area, survey.profile, survey.winds
     cells = planned.decomposition
-    how = (f"lanes {planned.lane_heading_deg:.0f}°" if planned.pattern is not None
-           else f"{_count(len(cells.cells), 'cell')}" if cells is not None
-           else f"agent on {planned.notes['scenario']}")
-    title = (f"{area.name}: {_count(planned.report['sorties'], 'sortie')}, wind "
-             f"{winds.wind.label()}, {profile.name}, {how}, {planned.altitude_m:g} m")
-    written = write_mission_folder(out, planned, str(field), title)
     _print_report(planned.report, f"mission over {area.name} ({profile.name} at "
                   f"{planned.model.speed_mps:g} m/s, wind {winds.wind.label()}, margin "
                   f"{winds.margin.label()})")
     _print_camera(planned)
     if planned.pattern is not None:
-        opts.console.print(
+        console.print(
             f"lanes along {planned.lane_heading_deg:.1f}° (compass), {planned.spacing_m:.1f} m "
             f"apart at {planned.altitude_m:.1f} m, photo every {planned.trigger_m:.1f} m; best "
             f"of {planned.candidates} patterns", highlight=False)
     elif cells is not None:
         doc = cells_document(cells, planned.single_heading_wh)
         headings = ", ".join(f"{c['lane_heading_deg']:.0f}°" for c in doc["cells"])
-        opts.console.print(
-            f"{_count(len(cells.cells), 'cell')}, lanes along {headings} (compass, in flight "
+        console.print(
+            f"{counted(len(cells.cells), 'cell')}, lanes along {headings} (compass, in flight "
             f"order), {planned.spacing_m:.1f} m apart at {planned.altitude_m:.1f} m, photo "
             f"every {planned.trigger_m:.1f} m: {planned.report['energy_wh']:.2f} Wh against "
             f"{planned.single_heading_wh:.2f} Wh at one heading; best of "
             f"{planned.candidates} patterns", highlight=False)
     else:
         n = planned.notes
-        opts.console.print(
+        console.print(
             f"agent {n['agent']} on {n['scenario']} at level {n['wind_level']:+g}, grid turned "
             f"{n['grid_turn_deg']:.0f}° and scaled to cells of {n['cell_m'][0]:.1f} x "
             f"{n['cell_m'][1]:.1f} m, {n['cells_flown']} cells flown, {n['moves_masked']} "
             f"moves off the field masked; coverage {100 * n['coverage']:.1f} % of the field "
             f"(best-sweep: {100 * n['best_sweep_coverage']:.1f} %, "
             f"{n['best_sweep_energy_wh']:.1f} Wh)", highlight=False)
-    opts.console.print(f"wrote {len(written)} files to {out} (open mission.plan or "
-                       "mission-sortie-N.plan in QGroundControl: Plan > Open)", highlight=False)
+    console.print(f"wrote {len(survey.written)} files to {out} (open mission.plan or "
+                  "mission-sortie-N.plan in QGroundControl: Plan > Open)", highlight=False)
 
 
 def _print_camera(planned) -> None:
     g, v = planned.geometry, planned.speed
     across, along = g.footprint_m
-    opts.console.print(
+    console.print(
         f"camera {g.camera.name} ({g.camera_source}): GSD {100 * g.gsd_m:.2f} cm/px at "
         f"{g.altitude_m:.1f} m, footprint {across:.1f} x {along:.1f} m, {planned.photos} "
         f"photos; survey speed {v.speed_mps:g} m/s ({v.capped_by})", highlight=False)
@@ -185,84 +172,29 @@ def score_cmd(
                         "vehicle's.")] = None,
     payload_g: PayloadOpt = 0.0,
     camera: ScoreCameraOpt = None,
-    json_: opts.JsonOption = None,
+    json_: JsonOption = None,
 ) -> None:
     """Predict a mission's energy and time with windscout's model: each sortie as written
     (or split by the battery with --split), its overrun where the battery cannot fly it,
     each leg's point of no return, and the share of the field the camera covers."""
     from windscout.files import write_text
-    from windscout.mission.field import load_field
-    from windscout.mission.plan import score_mission
-    from windscout.mission.wind import WindCase, parse_margin, parse_wind
-    from windscout.physics.vehicle import load_vehicle
+    from windscout.mission.service import score_survey
 
-    margin_text, margin_source = _margin_of(mission, wind_margin)
-    winds = WindCase(parse_wind(wind), parse_margin(margin_text, (
-        "--wind-margin" if margin_source == "--wind-margin" else f"{margin_source} wind_margin")))
-    profile = load_vehicle(vehicle)
-    area = load_field(field, home=_home_of(mission))
-    cam, camera_source = _camera_of(mission, camera, profile)
-    doc = score_mission(mission, area, profile, winds, split, speed, payload_g / 1000.0, cam)
-    doc["field"] = str(field)
-    doc["wind_margin_source"] = margin_source
-    doc["camera_source"] = camera_source
+    scored = score_survey(mission, field, wind, vehicle, wind_margin, split, speed, payload_g,
+                          camera)
+    doc, area, profile, winds = scored.doc, scored.area, scored.profile, scored.winds
+    margin_source = scored.margin_source
     _print_report(doc, f"{mission.name} over {area.name} ({profile.name} at "
                   f"{doc['speed_mps']:g} m/s, wind {winds.wind.label()}, margin "
                   f"{winds.margin.label()} from {margin_source})")
     if json_ is not None:
         write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")
-        opts.console.print(f"wrote {json_}")
-
-
-def _margin_of(mission: Path, given: str | None) -> tuple[str | None, str]:
-    """The margin to score with and where it came from: --wind-margin, else the summary.json
-    `windscout plan` wrote beside the mission file, else none."""
-    from windscout.errors import WindscoutError
-    from windscout.mission.plan import SUMMARY
-
-    if given is not None:
-        return given, "--wind-margin"
-    summary = mission.parent / SUMMARY
-    if summary.is_file():
-        try:
-            margin = json.loads(summary.read_text()).get("wind_margin")
-        except (OSError, ValueError, AttributeError):
-            raise WindscoutError(f"{summary}: not the summary.json of a windscout mission; "
-                                 "give --wind-margin") from None
-        if margin is not None:
-            if not isinstance(margin, str):
-                raise WindscoutError(f"{summary}: wind_margin {margin!r} is not EXTRA@DEGREES; "
-                                     "give --wind-margin")
-            return margin, str(summary)
-    return None, "none"
-
-
-def _camera_of(mission: Path, given: str | None, vehicle):
-    """The camera to count coverage with and where it came from: --camera, else the mission
-    folder's (windscout plan writes camera.yaml beside summary.json, none for the paper's
-    camera), else the vehicle's, else the paper's (`camera.survey_camera`)."""
-    from windscout.mission.camera import load_camera, paper_camera_profile, survey_camera
-    from windscout.mission.plan import CAMERA_FILE, SUMMARY
-
-    if given is not None:
-        return load_camera(given), "--camera"
-    if (mission.parent / SUMMARY).is_file():
-        own = mission.parent / CAMERA_FILE
-        if own.is_file():
-            return load_camera(own), str(own)
-        return paper_camera_profile(), f"{mission.parent / SUMMARY} (no {CAMERA_FILE})"
-    return survey_camera(vehicle)
-
-
-def _home_of(mission: Path) -> str:
-    """The mission's home as 'LAT,LON' (the field file need not have one for scoring)."""
-    from windscout.mission.read import read_mission
-
-    lon, lat, _ = read_mission(mission).home
-    return f"{lat!r},{lon!r}"
+        console.print(f"wrote {json_}")
 
 
 def _print_report(report: dict, title: str) -> None:
+    from windscout.mission.service import counted
+
     table = Table(title=title)
     for col in ("sortie", "waypoints", "distance km", "time min", "energy Wh", "usable Wh",
                 "used %", "worst case Wh", "overrun Wh"):
@@ -275,28 +207,24 @@ def _print_report(report: dict, title: str) -> None:
     table.add_row("all", "", f"{report['distance_m'] / 1000:.2f}",
                   f"{report['flight_time_s'] / 60:.1f}", f"{report['energy_wh']:.2f}", "", "",
                   "", f"{report['overrun_wh']:.2f}", style="bold")
-    opts.console.print(table)
+    console.print(table)
     pnr = [leg for leg in report["legs"] if leg["point_of_no_return"]["on_leg"]]
-    opts.console.print(f"{_count(report['sorties'], 'sortie')}, coverage "
-                       f"{100 * report['coverage']:.1f} % of the field, "
-                       f"{_count(len(report['legs']), 'leg')}, {len(pnr)} with a point of no "
-                       "return on them", highlight=False)
+    console.print(f"{counted(report['sorties'], 'sortie')}, coverage "
+                  f"{100 * report['coverage']:.1f} % of the field, "
+                  f"{counted(len(report['legs']), 'leg')}, {len(pnr)} with a point of no "
+                  "return on them", highlight=False)
     if report["legs_speed_capped"]:
-        opts.console.print(f"{_count(report['legs_speed_capped'], 'leg')} flown slower than "
-                           f"{report['speed_mps']:g} m/s: the wind would need more than the "
-                           "vehicle's maximum airspeed", highlight=False)
+        console.print(f"{counted(report['legs_speed_capped'], 'leg')} flown slower than "
+                      f"{report['speed_mps']:g} m/s: the wind would need more than the "
+                      "vehicle's maximum airspeed", highlight=False)
     if report["overrun_wh"] > 0:
         over = [s for s in report["sortie_figures"] if s["overrun_wh"] > 0]
         for s in over:
             where = s["runs_out"]["reserve_from"]
-            opts.console.print(
+            console.print(
                 f"sortie {s['sortie']} needs {s['overrun_wh']:.2f} Wh more than the usable "
                 f"battery: the reserve is reached on leg {where['leg']} at {where['lat']:.6f}, "
                 f"{where['lon']:.6f}", highlight=False)
-
-
-def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def register(app: typer.Typer) -> None:

@@ -1,0 +1,38 @@
+"""The `windscout` command line, thin: each command parses its arguments, calls the service
+that does the work (in the package of that work) and prints what it returned.
+
+    python -m windscout --help           or the console script `windscout`
+    from windscout.cli import run        run(["plan", "field.geojson", "--wind", "8@250",
+                                               "--out", "runs/m"]) -> exit code
+
+One module per command group; the services they call:
+
+| module           | commands                                   | services                      |
+|------------------|--------------------------------------------|-------------------------------|
+| `root.py`        | the app, `run`/`main`: exit codes, SIGTERM | -                             |
+| `common.py`      | shared options and helpers (all public)    | config                        |
+| `scenarios.py`   | scenarios, show, render, demo              | config, viz, env              |
+| `learn.py`       | train, evaluate, coverage, compare, optimum| agents, planners              |
+| `experiments.py` | experiment, reproduce                      | experiments                   |
+| `mission.py`     | plan, score                                | mission.service               |
+| `energy.py`      | energy fit, energy check, calibrate        | energy, flight.calibrate      |
+| `flight.py`      | fly agent / mission / recover, airsim-fake,| flight.run, flight.airsim_*   |
+|                  | airsim-settings                            |                               |
+
+Where the three that could go elsewhere went, and why: `optimum` is in learn.py, because it
+is the clairvoyant reference every table of that group prints beside its flights (the "gap %"
+column) and writes the same rollout document; `calibrate` is in energy.py, because its
+product is a vehicle profile fitted exactly as `energy fit` fits one, printed with the same
+tables (that it flies rotorpy to get its logs is the service's business, `flight.calibrate`);
+`airsim-fake` and `airsim-settings` are in flight.py, because they exist to serve
+`fly agent --backend airsim`.
+
+Rules: no command module imports another's names (what two share is in `common.py`, public);
+a service never imports `cli`; the one SIGTERM handler is `root.sigterm_raises`, around every
+command. Exit codes: 0 done, 1 failed cells, 2 bad input (one line "error: ..." on stderr),
+3-6 a flight fault (`fly`), 130 Ctrl-C, 143 SIGTERM.
+"""
+
+from windscout.cli.root import app, main, run
+
+__all__ = ["app", "main", "run"]

@@ -1,0 +1,143 @@
+"""The `windscout` command line: the root app, its entry point and its one error and signal
+path.
+
+    windscout scenarios                      list the presets with their sizes
+    windscout show planar-5x5                the resolved config as YAML
+    windscout render planar-5x5 --out DIR    the map and the three camera streams as PNG
+    windscout demo --out DIR                 render a scenario and fly a short random episode
+
+Every command takes `--set key=value` overrides (values are YAML: `--set world.start=[2,2,0]`).
+Bad input gets a one-line error and exit code 2; Ctrl-C (SIGINT) exits 130 and SIGTERM 143,
+with one line, keeping the work already finished (checkpoints, finished cells).
+
+`run(argv)` is the one place that turns what a command raises into an exit code and a line on
+stderr, and the one place a SIGTERM handler is installed (`sigterm_raises`, around every
+command): SIGTERM becomes `errors.Terminated` in the main thread, which a command may catch
+to stop cleanly (`fly agent` writes its log, `flight.run`) and `run` otherwise maps to 143.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Annotated, Any
+
+import typer
+from typer.exceptions import TyperException
+
+from windscout.cli import energy, experiments, flight, learn, mission, scenarios
+from windscout.cli.common import console
+from windscout.errors import Terminated, WindscoutError
+
+app = typer.Typer(
+    help="windscout: energy-aware visual exploration with drones (wind, drag-based energy, "
+    "a camera and detector, RL flight planning). Start with `windscout scenarios`, then "
+    "`windscout render planar-5x5 --out runs/render`.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+STOPPED = ("the work already finished is kept (checkpoints, finished cells); run the same "
+           "command again (train: with --resume) to continue")
+# The command modules in the order their commands are listed in `windscout --help`.
+COMMAND_MODULES = (scenarios, learn, energy, flight, mission, experiments)
+
+
+def _version(given: bool) -> None:
+    if given:
+        from windscout import __version__
+
+        console.print(f"windscout {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True,
+        help="Print the version and exit.")] = False) -> None:
+    """windscout: energy-aware visual exploration with drones (wind, drag-based energy, a
+    camera and detector, RL flight planning). Start with `windscout scenarios`, then
+    `windscout render planar-5x5 --out runs/render`."""
+
+
+for _module in COMMAND_MODULES:
+    _module.register(app)
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated
+
+
+@contextmanager
+def sigterm_raises() -> Iterator[None]:
+    """SIGTERM raises `errors.Terminated` in the main thread while the block runs (the
+    handler before it is put back after)."""
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Run the CLI on `argv` (default: the process's arguments) and return the exit code:
+    0 done, 1 failed cells, 2 bad input (one line on stderr: "error: ..."), 130 Ctrl-C,
+    143 SIGTERM; a command's own codes (`fly`: 3-6) pass through."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    command = typer.main.get_command(app)
+    try:
+        with sigterm_raises():
+            _check_empty_values(args)
+            with command.make_context("windscout", args) as ctx:
+                command.invoke(ctx)
+        return 0
+    except typer.Exit as exc:
+        return exc.exit_code
+    except TyperException as exc:  # click's usage errors, one line instead of a usage box
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            exc.show()
+            return 0
+        ctx = getattr(exc, "ctx", None)
+        where = ctx.command_path if ctx is not None else "windscout"
+        return _error(f"{exc.format_message()} (see `{where} --help`)")
+    except (WindscoutError, OSError, UnicodeDecodeError) as exc:
+        message = str(exc)
+        if not isinstance(exc, WindscoutError):
+            message = f"{type(exc).__name__}: {message}"
+        return _error(message)
+    except (KeyboardInterrupt, typer.Abort):
+        return _error(f"interrupted (Ctrl-C); {STOPPED}", 130)
+    except Terminated:
+        return _error(f"terminated (SIGTERM); {STOPPED}", 143)
+
+
+def _error(message: str, code: int = 2) -> int:
+    console.file.flush()
+    sys.stderr.write(f"error: {' '.join(message.split())}\n")  # one line, never wrapped
+    return code
+
+
+def _check_empty_values(args: list[str]) -> None:
+    """An option given an empty value (`--out ''`, `--json=`) is refused before parsing:
+    an empty path would silently mean the current folder."""
+    for n, arg in enumerate(args):
+        if arg == "--":
+            return
+        name, eq, value = arg.partition("=")
+        if not name.startswith("--"):
+            continue
+        if (eq and not value.strip()) or (not eq and n + 1 < len(args)
+                                           and args[n + 1].strip() == ""
+                                           and not args[n + 1]):
+            raise WindscoutError(f"{name} '': an empty value; give one (see `windscout "
+                                 "--help`)")
+
+
+def main() -> None:
+    sys.exit(run())
+
+
+if __name__ == "__main__":
+    main()
