@@ -5,7 +5,7 @@
 
 For each field (the shipped example field; bench_mission's random field 0 of seed 0,
 `random_fields.py`) and wind: `windscout plan FIELD --wind W --vehicle V --out DIR`, then
-`windscout fly --mission DIR --field FIELD --wind W --backend rotorpy --vehicle V` flying every
+`windscout fly mission DIR --field FIELD --wind W --backend rotorpy --vehicle V` flying every
 sortie whole (every leg, take-off to landing), both through `windscout.cli.main` in this
 process. Printed per sortie: predicted Wh (`score`'s, what the plan split on), flown Wh
 (rotorpy's electrical energy), their ratio, and the energy left on landing beside the
@@ -66,7 +66,7 @@ def main() -> None:
             t0 = time.perf_counter()
             windscout("plan", str(field), "--wind", wind, "--vehicle", args.vehicle,
                       "--out", str(plan_dir))
-            windscout("fly", "--mission", str(plan_dir), "--field", str(field), "--wind", wind,
+            windscout("fly", "mission", str(plan_dir), "--field", str(field), "--wind", wind,
                       "--backend", "rotorpy", "--vehicle", args.vehicle, "--out", str(fly_dir))
             wall = time.perf_counter() - t0
             doc = json.loads((fly_dir / "fly.json").read_text())

@@ -30,7 +30,7 @@ from windscout.cli import learn as learn_commands
 from windscout.config import load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
-from windscout.flight.log import COLUMNS, FlightRecorder
+from windscout.flight.log import COLUMNS, JOURNAL_VERSION, FlightRecorder
 from windscout.flight.pipeline import (
     EXIT_BACKEND_FAILED,
     EXIT_FLIGHT_DIED,
@@ -336,6 +336,37 @@ def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_d
     assert (tmp_path / "out" / "flight_0_w+1.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((tmp_path / "out" / SUMMARY_FILE).read_text())["exit_code"] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.json", "out"]  # no journal
+
+
+def test_the_old_spellings_fly_as_the_subcommands_do_and_warn(run_dir, tmp_path):
+    """`fly SCENARIO --agent RUN` and `fly --recover --out DIR` (kept for one release) run
+    the same flight and recovery as `fly agent` and `fly recover`, after one line of
+    deprecation warning on stderr."""
+    runs = {}
+    for spelling, fly in (("new", ["fly", "agent"]), ("old", ["fly"])):
+        out = tmp_path / spelling
+        result = runner.invoke(_app(), [*fly, "planar-5x5", "--agent", str(run_dir), "--wind",
+                                        "1", "--out", str(out), "--json",
+                                        str(tmp_path / f"{spelling}.json")])
+        assert result.exit_code == 0, result.output
+        warned = result.stderr.splitlines()
+        assert warned == ([] if spelling == "new" else [
+            "warning: `windscout fly SCENARIO --agent RUN` is deprecated and goes in the next "
+            "release; use `windscout fly agent SCENARIO --agent RUN`"]), result.stderr
+        runs[spelling] = (json.loads((tmp_path / f"{spelling}.json").read_text()),
+                          pd.read_parquet(out / LOG_FILE))
+    assert runs["old"][0] == runs["new"][0]
+    timings = ["flight_s", "vision_s", "step_s"]  # wall clock, the rest is the flight
+    pd.testing.assert_frame_equal(runs["old"][1].drop(columns=timings),
+                                  runs["new"][1].drop(columns=timings))
+    killed = tmp_path / "killed"  # a run killed before its first step: a journal's header
+    journal_path(killed).write_text(json.dumps({
+        "windscout_flight_journal": JOURNAL_VERSION, "columns": list(COLUMNS),
+        "meta": {"scenario": "planar-5x5"}}) + "\n")
+    result = runner.invoke(_app(), ["fly", "--recover", "--out", str(killed)])
+    assert result.exit_code == 0 and "recovered 0 steps" in result.output, result.output
+    assert "use `windscout fly recover --out DIR`" in result.stderr
+    assert (killed / LOG_FILE).exists() and not journal_path(killed).exists()
 
 
 def test_fly_refuses_bad_input(run_dir, tmp_path):

@@ -170,7 +170,10 @@ def _cell_progress():
     return manager()
 
 
+COMMANDS = {"experiment": experiment_cmd, "reproduce": reproduce_cmd}
+
+
 def register(app: typer.Typer) -> None:
-    """Add experiment and reproduce to the `windscout` app."""
-    app.command("experiment")(experiment_cmd)
-    app.command("reproduce")(reproduce_cmd)
+    """Add this module's COMMANDS to the `windscout` app."""
+    for name, command in COMMANDS.items():
+        app.command(name)(command)

@@ -52,10 +52,7 @@ from windscout.cli.common import (
     ScenarioArg,
     SetOption,
     WindOption,
-    agent_file,
-    check_wind,
     console,
-    rollout_table,
     scenario_from_cli,
 )
 from windscout.config import check_layout
@@ -67,6 +64,45 @@ SUBCOMMANDS = ("agent", "mission", "recover")
 DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next release; "
               "use `windscout fly {new}`")
 LEGACY_KEY = "windscout.fly.legacy"  # ctx.meta: the arguments of an old spelling
+
+PIPELINE_HELP = """\
+Fly a trained agent's greedy plan through the paper's three processes: the planner
+(this process) chooses each move from the world model's state, the flight process flies
+it through --backend and films its frames into shared memory, the vision process
+segments, geolocates and labels them and sends the detections back to the planner."""
+AGENT_HELP = PIPELINE_HELP + """
+
+At --wind (a normalised level, as in `evaluate`), or at every wind level the agent was
+trained on. Prints evaluate's table with the energy the backend measured beside the
+predicted; --json writes the flights as `evaluate --json` does, with "backend" and
+"measured" (per flight: energy_pct, energy_wh and energy_pct_per_step) added. Exit codes:
+3 flight process died, 4 vision process died, 5 timeout, 6 backend error, 130 Ctrl-C, 143
+SIGTERM; the log up to the last step is kept.
+
+Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
+written): if the planner is killed outright, `windscout fly recover --out OUT` writes
+the steps it finished."""
+LEGACY_HELP = PIPELINE_HELP + """
+
+At --wind, or at every wind level the agent was trained on. Prints evaluate's table with
+the energy the backend measured beside the predicted; --json writes the flights as
+`evaluate --json` does, with "backend" and "measured" (per flight: energy_pct, energy_wh
+and energy_pct_per_step) added. Exit codes: 3 flight process died, 4 vision process died,
+5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM; the log up to the last step is
+kept.
+
+With --mission (and --field, --wind S@D): flies an exported mission's sorties on
+rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, from
+rest to rest (the ramps and settling are in the flown energy, not in the cruise-power
+prediction), in the forecast wind — and prints flown against predicted energy per
+sortie; --json writes the same figures, per sortie and per leg.
+
+Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
+written): if the planner is killed outright, `windscout fly --recover --out OUT`
+writes the steps it finished.
+
+This spelling goes in the next release: use `windscout fly agent`, `fly mission` and
+`fly recover`."""
 
 AgentOutOpt = Annotated[Path, typer.Option(
     "--out", help=f"Folder for {LOG_FILE} (one row per step: pose, wind, predicted and "
@@ -151,7 +187,7 @@ def _legacy_spelling(args: list[str]) -> dict[str, str]:
 def _legacy_command() -> click.Command:
     """`legacy_fly_cmd` as a click command (a one-command Typer app is that command)."""
     legacy = typer.Typer(pretty_exceptions_enable=False, add_completion=False)
-    legacy.command("fly")(legacy_fly_cmd)
+    legacy.command("fly", help=LEGACY_HELP)(legacy_fly_cmd)
     return typer.main.get_command(legacy)
 
 
@@ -182,7 +218,7 @@ def _backend_options(items: list[str] | None) -> dict[str, Any]:
     return options
 
 
-@fly_app.command("agent")
+@fly_app.command("agent", help=AGENT_HELP)
 def agent_cmd(
     scenario: ScenarioArg,
     agent: AgentOpt,
@@ -196,21 +232,7 @@ def agent_cmd(
     json_: JsonOption = None,
     set_: SetOption = None,
 ) -> None:
-    """Fly a trained agent's greedy plan through the paper's three processes: the planner
-    (this process) chooses each move from the world model's state, the flight process flies
-    it through --backend and films its frames into shared memory, the vision process
-    segments, geolocates and labels them and sends the detections back to the planner.
-
-    At --wind (a normalised level, as in `evaluate`), or at every wind level the agent was
-    trained on. Prints evaluate's table with the energy the backend measured beside the
-    predicted; --json writes the flights as `evaluate --json` does, with "backend" and
-    "measured" (per flight: energy_pct, energy_wh and energy_pct_per_step) added. Exit codes:
-    3 flight process died, 4 vision process died, 5 timeout, 6 backend error, 130 Ctrl-C, 143
-    SIGTERM; the log up to the last step is kept.
-
-    Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
-    written): if the planner is killed outright, `windscout fly recover --out OUT` writes
-    the steps it finished."""
+    """`windscout fly agent` (its help: AGENT_HELP)."""
     from windscout.files import check_replaceable
 
     check_replaceable(out)  # before flying: never fly and then refuse to write, or delete
@@ -306,30 +328,7 @@ def legacy_fly_cmd(
     json_: JsonOption = None,
     set_: SetOption = None,
 ) -> None:
-    """Fly a trained agent's greedy plan through the paper's three processes: the planner
-    (this process) chooses each move from the world model's state, the flight process flies
-    it through --backend and films its frames into shared memory, the vision process
-    segments, geolocates and labels them and sends the detections back to the planner.
-
-    At --wind, or at every wind level the agent was trained on. Prints evaluate's table with
-    the energy the backend measured beside the predicted; --json writes the flights as
-    `evaluate --json` does, with "backend" and "measured" (per flight: energy_pct, energy_wh
-    and energy_pct_per_step) added. Exit codes: 3 flight process died, 4 vision process died,
-    5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM; the log up to the last step is
-    kept.
-
-    With --mission (and --field, --wind S@D): flies an exported mission's sorties on
-    rotorpy — take off at home, each leg to its end at the vehicle's cruise speed, from
-    rest to rest (the ramps and settling are in the flown energy, not in the cruise-power
-    prediction), in the forecast wind — and prints flown against predicted energy per
-    sortie; --json writes the same figures, per sortie and per leg.
-
-    Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
-    written): if the planner is killed outright, `windscout fly --recover --out OUT`
-    writes the steps it finished.
-
-    This spelling goes in the next release: use `windscout fly agent`, `fly mission` and
-    `fly recover`."""
+    """The old spellings of `windscout fly` (its help: LEGACY_HELP)."""
     from windscout.files import check_replaceable
 
     check_replaceable(out)  # before flying: never fly and then refuse to write, or delete
@@ -375,6 +374,7 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     """`windscout fly agent` (see agent_cmd): the options checked, the run flown by
     `flight.run`, its table printed."""
     from windscout.agents.evaluate import json_safe
+    from windscout.cli.common import agent_file, check_wind, rollout_table
     from windscout.files import write_text
     from windscout.flight.backend import check_backend
     from windscout.flight.run import agent_flight, fly_agent_run

@@ -543,10 +543,11 @@ def _ceiling(model, name: str, winds, layout: int, time_limit: float,
         console.print(f"wrote {json_}")
 
 
+COMMANDS = {"train": train_cmd, "evaluate": evaluate_cmd, "coverage": coverage_cmd,
+            "compare": compare_cmd, "optimum": optimum_cmd}
+
+
 def register(app: typer.Typer) -> None:
-    """Add train, evaluate, coverage, compare and optimum to the `windscout` app."""
-    app.command("train")(train_cmd)
-    app.command("evaluate")(evaluate_cmd)
-    app.command("coverage")(coverage_cmd)
-    app.command("compare")(compare_cmd)
-    app.command("optimum")(optimum_cmd)
+    """Add this module's COMMANDS to the `windscout` app."""
+    for name, command in COMMANDS.items():
+        app.command(name)(command)

@@ -227,7 +227,10 @@ def _print_report(report: dict, title: str) -> None:
                 f"{where['lon']:.6f}", highlight=False)
 
 
+COMMANDS = {"plan": plan_cmd, "score": score_cmd}
+
+
 def register(app: typer.Typer) -> None:
-    """Add plan and score to the `windscout` app."""
-    app.command("plan")(plan_cmd)
-    app.command("score")(score_cmd)
+    """Add this module's COMMANDS to the `windscout` app."""
+    for name, command in COMMANDS.items():
+        app.command(name)(command)

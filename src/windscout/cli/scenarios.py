@@ -151,9 +151,11 @@ def demo_cmd(
     console.print(f"wrote {write_gif(out / 'flight.gif', frames)}")
 
 
+COMMANDS = {"scenarios": scenarios_cmd, "show": show_cmd, "render": render_cmd,
+            "demo": demo_cmd}
+
+
 def register(app: typer.Typer) -> None:
-    """Add scenarios, show, render and demo to the `windscout` app."""
-    app.command("scenarios")(scenarios_cmd)
-    app.command("show")(show_cmd)
-    app.command("render")(render_cmd)
-    app.command("demo")(demo_cmd)
+    """Add this module's COMMANDS to the `windscout` app."""
+    for name, command in COMMANDS.items():
+        app.command(name)(command)

@@ -26,7 +26,7 @@ each line written to the file with one `write` system call: a planner killed out
 a power cut is another matter: the lines are not fsynced one by one, only when a flight
 ends). `FlightRecorder.from_journal` reads it back (a last line cut short by the crash is
 dropped), the same rows, flights and measured energy, so the Parquet log can be written from
-it: `windscout fly --recover --out DIR` does. Format: a first line
+it: `windscout fly recover --out DIR` does (`flight.run.recover_run`). Format: a first line
 `{"windscout_flight_journal": 1, "columns": [...], "meta": {...}}`, then `{"step": {row}}`
 and `{"flight": rollout, "measured": {...}}` lines (NaN written as JSON's NaN).
 """
