@@ -60,7 +60,6 @@ from windscout.errors import ConfigError
 from windscout.flight.run import LOG_FILE, MISSION_LOG_FILE, SUMMARY_FILE
 from windscout.mission.wind import MAX_WIND_MPS
 
-SUBCOMMANDS = ("agent", "mission", "recover")
 DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next release; "
               "use `windscout fly {new}`")
 LEGACY_KEY = "windscout.fly.legacy"  # ctx.meta: the arguments of an old spelling
