@@ -17,26 +17,6 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "windscout"
 
-# TEMPORARY: today's crossings inside cli*.py, experiments/ and flight/, fixed by the
-# cli/analyses/backend branches (the lead empties this set after merging them). Each entry is
-# (file under src/windscout, "module.name" it reaches). Nothing outside those three places may
-# be listed here.
-EXPECTED_UNTIL_THE_CLI_ANALYSES_BACKEND_BRANCHES = {
-    ("cli_fly.py", "windscout.cli_learn._agent_file"),
-    ("cli_fly.py", "windscout.cli_learn._check_wind"),
-    ("cli_fly.py", "windscout.cli_learn._rollout_table"),
-    ("cli_fly.py", "windscout.cli_learn._scenario"),
-    ("cli_fly.py", "windscout.cli_mission._home_of"),
-    # config's old private spellings: import check_level, ConfigModel, read_yaml instead
-    ("experiments/spec.py", "windscout.config._check_level"),
-    ("experiments/spec.py", "windscout.config._Model"),
-    ("experiments/spec.py", "windscout.config._read_yaml"),
-    # the private module viz._pyplot: `from windscout.viz import pyplot` instead
-    ("experiments/figures.py", "windscout.viz._pyplot.pyplot"),
-    ("experiments/paper.py", "windscout.viz._pyplot.pyplot"),
-    ("flight/log.py", "windscout.viz._pyplot.pyplot"),
-}
-OTHER_BRANCHES = ("cli", "experiments/", "flight/")
 
 
 def _private(name: str) -> bool:
@@ -135,14 +115,9 @@ def all_crossings() -> set[tuple[str, str]]:
 
 
 def test_no_private_name_crosses_a_module_boundary():
-    new = all_crossings() - EXPECTED_UNTIL_THE_CLI_ANALYSES_BACKEND_BRANCHES
+    new = all_crossings()
     assert not new, ("private names used across modules; give each a public name where its "
                      "users are: " + ", ".join(f"{f}: {n}" for f, n in sorted(new)))
-
-
-def test_the_temporary_list_holds_only_the_other_branches_files():
-    for file, _ in EXPECTED_UNTIL_THE_CLI_ANALYSES_BACKEND_BRANCHES:
-        assert file.startswith(OTHER_BRANCHES), file
 
 
 @pytest.mark.parametrize("code, found", [

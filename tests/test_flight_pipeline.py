@@ -25,13 +25,12 @@ from typer.testing import CliRunner
 
 from windscout.agents.evaluate import evaluate, rollout
 from windscout.agents.training import TrainSettings, train
-from windscout.cli_fly import LOG_FILE, SUMMARY_FILE, journal_path
-from windscout.cli_fly import register as register_fly
-from windscout.cli_learn import register as register_learn
+from windscout.cli import flight as fly_commands
+from windscout.cli import learn as learn_commands
 from windscout.config import load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
-from windscout.flight.log import COLUMNS, FlightRecorder
+from windscout.flight.log import COLUMNS, JOURNAL_VERSION, FlightRecorder
 from windscout.flight.messages import Leg, send
 from windscout.flight.pipeline import (
     EXIT_BACKEND_FAILED,
@@ -45,6 +44,7 @@ from windscout.flight.pipeline import (
     FlightPipeline,
 )
 from windscout.flight.planner import PipelineEnv, fly_agent
+from windscout.flight.run import LOG_FILE, SUMMARY_FILE, journal_path
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import Rollout
 
@@ -311,8 +311,8 @@ def test_3d_plans_fly_as_through_the_env():
 
 def _app() -> typer.Typer:
     app = typer.Typer(pretty_exceptions_enable=False)
-    register_learn(app)
-    register_fly(app)
+    learn_commands.register(app)
+    fly_commands.register(app)
     return app
 
 
@@ -321,8 +321,8 @@ EVALUATE_KEYS = {"rollouts", "scenario", "wind", "layout", "agent", "baselines",
 
 
 def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_dir, tmp_path):
-    fly = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "1",
-                                 "--out", str(tmp_path / "out"),
+    fly = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
+                                 "--wind", "1", "--out", str(tmp_path / "out"),
                                  "--json", str(tmp_path / "f.json")])
     assert fly.exit_code == 0, fly.output
     flown = json.loads((tmp_path / "f.json").read_text())
@@ -339,25 +339,59 @@ def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_d
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.json", "out"]  # no journal
 
 
+def test_the_old_spellings_fly_as_the_subcommands_do_and_warn(run_dir, tmp_path):
+    """`fly SCENARIO --agent RUN` and `fly --recover --out DIR` (kept for one release) run
+    the same flight and recovery as `fly agent` and `fly recover`, after one line of
+    deprecation warning on stderr."""
+    runs = {}
+    for spelling, fly in (("new", ["fly", "agent"]), ("old", ["fly"])):
+        out = tmp_path / spelling
+        result = runner.invoke(_app(), [*fly, "planar-5x5", "--agent", str(run_dir), "--wind",
+                                        "1", "--out", str(out), "--json",
+                                        str(tmp_path / f"{spelling}.json")])
+        assert result.exit_code == 0, result.output
+        warned = result.stderr.splitlines()
+        assert warned == ([] if spelling == "new" else [
+            "warning: `windscout fly SCENARIO --agent RUN` is deprecated and goes in the next "
+            "release; use `windscout fly agent SCENARIO --agent RUN`"]), result.stderr
+        runs[spelling] = (json.loads((tmp_path / f"{spelling}.json").read_text()),
+                          pd.read_parquet(out / LOG_FILE))
+    assert runs["old"][0] == runs["new"][0]
+    timings = ["flight_s", "vision_s", "step_s"]  # wall clock, the rest is the flight
+    pd.testing.assert_frame_equal(runs["old"][1].drop(columns=timings),
+                                  runs["new"][1].drop(columns=timings))
+    killed = tmp_path / "killed"  # a run killed before its first step: a journal's header
+    journal_path(killed).write_text(json.dumps({
+        "windscout_flight_journal": JOURNAL_VERSION, "columns": list(COLUMNS),
+        "meta": {"scenario": "planar-5x5"}}) + "\n")
+    result = runner.invoke(_app(), ["fly", "--recover", "--out", str(killed)])
+    assert result.exit_code == 0 and "recovered 0 steps" in result.output, result.output
+    assert "use `windscout fly recover --out DIR`" in result.stderr
+    assert (killed / LOG_FILE).exists() and not journal_path(killed).exists()
+
+
 def test_fly_refuses_bad_input(run_dir, tmp_path):
     app = _app()
+    agent = ["fly", "agent", "planar-5x5", "--agent", str(run_dir)]
     for args, words in ((["--backend", "nope"], "unknown flight backend"),
                         (["--backend", "no.such.module:X"], "cannot import"),
                         (["--option", "bad"], "name=value"),
                         (["--layout", "-1"], "--layout")):
-        result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
-                                     "0", "--out", str(tmp_path / "o"), *args])
+        result = runner.invoke(app, [*agent, "--wind", "0", "--out", str(tmp_path / "o"),
+                                     *args])
         assert isinstance(result.exception, ConfigError), (args, result.output)
         assert words in str(result.exception)
-    result = runner.invoke(app, ["fly", "exploration-630", "--agent", str(run_dir),
+    result = runner.invoke(app, ["fly", "agent", "exploration-630", "--agent", str(run_dir),
                                  "--out", str(tmp_path / "o")])
     assert isinstance(result.exception, ConfigError) and "Q-table" in str(result.exception)
     assert _segments() == [] and list(tmp_path.iterdir()) == []
     journal_path(tmp_path / "o").write_text("")  # a run into o was killed
-    result = runner.invoke(app, ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "0",
-                                 "--out", str(tmp_path / "o")])
-    assert isinstance(result.exception, ConfigError) and "--recover" in str(result.exception)
-    for args in (["planar-5x5"], ["--agent", str(run_dir)]):
+    result = runner.invoke(app, [*agent, "--wind", "0", "--out", str(tmp_path / "o")])
+    assert isinstance(result.exception, ConfigError)
+    assert f"`windscout fly recover --out {tmp_path / 'o'}`" in str(result.exception)
+    for args in (["planar-5x5"], ["--agent", str(run_dir)]):  # recover takes only --out
+        result = runner.invoke(app, ["fly", "recover", "--out", str(tmp_path / "o"), *args])
+        assert result.exit_code == 2 and not (tmp_path / "o").exists(), result.output
         result = runner.invoke(app, ["fly", "--recover", "--out", str(tmp_path / "o"), *args])
         assert isinstance(result.exception, ConfigError) and "only --out" in str(
             result.exception)
@@ -420,8 +454,8 @@ def test_a_hanging_backend_times_out(planar, agent):
 
 def test_a_failing_backend_and_the_cli_exit_code(run_dir, tmp_path):
     out = tmp_path / "out"
-    result = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir), "--wind",
-                                    "0", "--backend", "tests.flight_backends:Fail",
+    result = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
+                                    "--wind", "0", "--backend", "tests.flight_backends:Fail",
                                     "--option", "fail_at=3", "--out", str(out)])
     assert result.exit_code == EXIT_BACKEND_FAILED, result.output
     assert "the simulator went away" in result.output
@@ -448,7 +482,7 @@ def _fly_process(run_dir: Path, out: Path, legs: Path):
     """`windscout fly` in a forked process (the imports are done already) on the slowed grid
     backend, a line in `legs` per leg flown."""
     proc = mp.get_context("fork").Process(target=_fly_cli, args=([
-        "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
+        "agent", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--backend",
         "tests.flight_backends:Slow", "--option", "leg_s=0.15", "--option",
         f"legs_file={legs}", "--out", str(out)],))
     proc.start()
@@ -535,13 +569,13 @@ def test_a_killed_planner_stops_its_children_and_keeps_every_step(planar, agent,
     expected = evaluate(agent, planar, 0.0, 0)
     assert flown >= 2 and kept["cell"].tolist() == expected.path[:flown]
     assert kept["step"].tolist() == list(range(1, flown + 1))
-    result = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    result = runner.invoke(_app(), ["fly", "recover", "--out", str(out)])
     assert result.exit_code == 0, result.output
     pd.testing.assert_frame_equal(pd.read_parquet(out / LOG_FILE), kept)
     summary = json.loads((out / SUMMARY_FILE).read_text())
     assert summary["recovered"] and summary["steps"] == flown and summary["flights"] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["legs", "out"]
-    again = runner.invoke(_app(), ["fly", "--recover", "--out", str(out)])
+    again = runner.invoke(_app(), ["fly", "recover", "--out", str(out)])
     assert isinstance(again.exception, ConfigError) and "no flight journal" in str(
         again.exception)
 
@@ -567,7 +601,7 @@ def test_the_next_fly_removes_the_segments_of_a_run_killed_with_its_children(run
     other = shared_memory.SharedMemory(f"not-{SHM_PREFIX}{proc.pid}-{os.urandom(4).hex()}",
                                        create=True, size=64)  # another program's
     try:
-        result = runner.invoke(_app(), ["fly", "planar-5x5", "--agent", str(run_dir),
+        result = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
                                         "--wind", "0", "--out", str(tmp_path / "next")])
         assert result.exit_code == 0, result.output
         assert _segments(proc.pid) == []
@@ -583,7 +617,7 @@ def test_fly_out_never_replaces_a_folder_windscout_did_not_write(run_dir, tmp_pa
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.txt").write_text("three years")
-    args = ["fly", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--out"]
+    args = ["fly", "agent", "planar-5x5", "--agent", str(run_dir), "--wind", "0", "--out"]
     result = runner.invoke(_app(), [*args, str(mine)])
     assert isinstance(result.exception, ConfigError)
     assert "thesis.txt" in str(result.exception)

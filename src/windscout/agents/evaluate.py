@@ -24,7 +24,6 @@ from windscout.agents.tabular import TIES, TabularAgent
 from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError
-from windscout.files import json_safe as json_safe  # re-exported: cli*.py, experiments/store.py
 from windscout.world import (
     EpisodeState,
     FlightLog,

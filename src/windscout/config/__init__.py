@@ -73,12 +73,6 @@ from windscout.config.yaml_io import (
     scenario_to_yaml,
 )
 
-# The old private spellings experiments/spec.py still imports; the analyses branch moves it to
-# the public names (check_level, ConfigModel, read_yaml), then these three go.
-_check_level = check_level
-_Model = ConfigModel
-_read_yaml = read_yaml
-
 __all__ = [
     "FULL_BATTERY_PCT", "LAYOUT_LIMIT", "MAX_CELLS", "MAX_FRAME_PX", "MAX_SIDE_PX",
     "MAX_WIND_LEVEL", "MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_VALUES",

@@ -23,7 +23,7 @@ from windscout.world.grid import ACTION_DELTAS
 def pyplot():
     """`viz`'s pyplot (Agg), imported when a figure is drawn: `reproduce` reads `REUSE`,
     `EXTRAS` and the stamp here, and queues its cells, before matplotlib loads."""
-    from windscout.viz._pyplot import pyplot as agg_pyplot
+    from windscout.viz import pyplot as agg_pyplot
 
     return agg_pyplot()
 

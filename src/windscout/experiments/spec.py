@@ -26,15 +26,15 @@ from pydantic import (
 
 from windscout.agents.tabular import ALGORITHMS, TIES
 from windscout.config import (
+    ConfigModel,
     EpisodesOrNull,
-    _check_level,
-    _Model,
-    _read_yaml,
+    check_level,
     check_wind_level,
     format_validation_error,
     load_scenario,
     preset_names,
     read_text_file,
+    read_yaml,
     rule,
     scenario_to_yaml,
 )
@@ -43,7 +43,7 @@ from windscout.errors import ConfigError
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # a folder name: no path, no dot-dot
 
 
-class _Spec(_Model):
+class _Spec(ConfigModel):
     """Every part of an experiment file: as every config section, unknown keys, NaN/inf and
     true/false for numbers are refused."""
 
@@ -71,7 +71,7 @@ class Variant(_Spec):
     def _winds(cls, v: list[float | None] | None) -> list[float | None] | None:
         for level in v or ():
             if level is not None:
-                _check_level(level)
+                check_level(level)
         if v is not None and not v:
             raise ValueError("needs at least one wind level (or leave winds out)")
         return v
@@ -141,7 +141,7 @@ class ExperimentConfig(_Spec):
             raise ValueError("needs at least one wind level (or null for all winds)")
         for level in v:
             if level is not None:
-                _check_level(level)
+                check_level(level)
         return v
 
     def seed_list(self, quick: bool = False) -> list[int]:
@@ -315,14 +315,14 @@ def load_experiment(name_or_path: str | Path) -> ExperimentConfig:
     text_name = str(name_or_path)
     if text_name in shipped_experiments():
         path = resources.files("windscout") / "experiments" / f"{text_name}.yaml"
-        data, source = _read_yaml(path.read_text(), f"experiment {text_name}"), text_name
+        data, source = read_yaml(path.read_text(), f"experiment {text_name}"), text_name
     else:
         path = Path(text_name)
         if not path.is_file():
             raise ConfigError(
                 f"unknown experiment '{text_name}'; shipped: {', '.join(shipped_experiments())} "
                 f"(or give a path to a .yaml file)")
-        data = _read_yaml(read_text_file(path, "experiment file"), text_name)
+        data = read_yaml(read_text_file(path, "experiment file"), text_name)
         source = text_name
         data = _scenario_beside(data, path)
     try:

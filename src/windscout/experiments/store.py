@@ -47,11 +47,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from windscout.agents.evaluate import json_safe
 from windscout.agents.io import SavedAgent, agent_bytes, load_agent
 from windscout.config import ScenarioConfig, parse_yaml, validate_scenario
 from windscout.errors import DataFileError, WindscoutError
-from windscout.files import atomic_write, write_text
+from windscout.files import atomic_write, json_safe, write_text
 from windscout.world.rollout import Rollout, rollouts_document
 
 if TYPE_CHECKING:

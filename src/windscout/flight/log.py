@@ -26,7 +26,7 @@ each line written to the file with one `write` system call: a planner killed out
 a power cut is another matter: the lines are not fsynced one by one, only when a flight
 ends). `FlightRecorder.from_journal` reads it back (a last line cut short by the crash is
 dropped), the same rows, flights and measured energy, so the Parquet log can be written from
-it: `windscout fly --recover --out DIR` does. Format: a first line
+it: `windscout fly recover --out DIR` does (`flight.run.recover_run`). Format: a first line
 `{"windscout_flight_journal": 1, "columns": [...], "meta": {...}}`, then `{"step": {row}}`
 and `{"flight": rollout, "measured": {...}}` lines (NaN written as JSON's NaN).
 """
@@ -316,8 +316,7 @@ def flight_figure(path: str | Path, cfg: ScenarioConfig, flight: Rollout, steps:
     """One flight: its path over the field (the house map, `viz.draw_map`, with the positions
     the backend measured at the end of each leg) and the energy of every leg, predicted by the
     world model beside the backend's measurement. PNG at `path`."""
-    from windscout.viz import battery_scale, draw_map
-    from windscout.viz._pyplot import pyplot
+    from windscout.viz import battery_scale, draw_map, pyplot
 
     plt = pyplot()
     fig, (ax_map, ax_energy) = plt.subplots(1, 2, figsize=(11.5, 5.0), constrained_layout=True,
