@@ -97,7 +97,7 @@ prediction), in the forecast wind — and prints flown against predicted energy 
 sortie; --json writes the same figures, per sortie and per leg.
 
 Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
-written): if the planner is killed outright, `windscout fly --recover --out OUT`
+written): if the planner is killed outright, `windscout fly recover --out OUT`
 writes the steps it finished.
 
 This spelling goes in the next release: use `windscout fly agent`, `fly mission` and

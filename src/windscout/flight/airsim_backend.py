@@ -72,7 +72,7 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 2. Start the Unreal map with AirSim (e.g. `./Blocks.sh -windowed`); its RPC server listens on
    port 41451. Put the balls (meshes named e.g. Ball_0, Ball_1, ...) where the scenario's
    layout has them, in metres from the spawn point.
-3. `windscout fly planar-5x5 --agent RUN --backend airsim --option host=127.0.0.1 --out DIR`
+3. `windscout fly agent planar-5x5 --agent RUN --backend airsim --option host=127.0.0.1 --out DIR`
    (options as `make_backend` keys above; `--option ball_mesh="Ball_.*"` to recolour the
    segmentation).
 """

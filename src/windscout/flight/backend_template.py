@@ -1,7 +1,7 @@
 """A template for your own flight backend: the smallest real one, to copy and change.
 
-    windscout fly planar-5x5 --agent runs/q --backend windscout.flight.backend_template:PointBackend
-    windscout fly planar-5x5 --agent runs/q --backend mypackage.drones:MyBackend --option calm=true
+    windscout fly agent planar-5x5 --agent runs/q --backend windscout.flight.backend_template:PointBackend
+    windscout fly agent planar-5x5 --agent runs/q --backend mypackage.drones:MyBackend --option calm=true
 
 `PointBackend` is a kinematic point: it flies each leg in straight lines from where it is
 through the frame points, at the commanded speed, with no dynamics (it is at each point
@@ -30,7 +30,7 @@ To make it yours, copy this file into your package and change the four places ma
 Optional, with defaults in `FlightBackend`: `iter_leg` (yield each capture as it is taken,
 into the arrays `frame_buffers()` gives, so vision reads a frame while you film the next),
 `camera_rotation(telemetry)` (a body-fixed camera's rotation; the default None is a
-gimbal-stabilised nadir camera), `telemetry()` (the state now, for `fly --mission`).
+gimbal-stabilised nadir camera), `telemetry()` (the state now, for `fly mission`).
 tests/test_backend_template.py flies this class through the pipeline; do the same with yours.
 """
 

@@ -117,7 +117,7 @@ def mission_files(path: Path) -> list[Path]:
     if path.is_file():
         return [path]
     if not path.is_dir():
-        raise WindscoutError(f"--mission {path}: no such file or folder; give a .plan or "
+        raise WindscoutError(f"fly mission {path}: no such file or folder; give a .plan or "
                              ".waypoints file or a `windscout plan` --out folder")
     numbered = sorted((int(m[1]), p) for p in path.iterdir()
                        if (m := _SORTIE_FILE.match(p.name)) and m[2] == "plan")
@@ -125,7 +125,7 @@ def mission_files(path: Path) -> list[Path]:
         return [p for _, p in numbered]
     if (path / "mission.plan").is_file():
         return [path / "mission.plan"]
-    raise WindscoutError(f"--mission {path}: the folder has no mission-sortie-N.plan or "
+    raise WindscoutError(f"fly mission {path}: the folder has no mission-sortie-N.plan or "
                          "mission.plan; give the --out folder of `windscout plan`")
 
 
@@ -159,7 +159,7 @@ def check_mission_backend(name: str, options: dict[str, Any] | None = None) -> N
 
     check_backend(name, options)
     if name not in MISSION_BACKENDS:
-        raise ConfigError(f"--backend {name}: --mission flies on {', '.join(MISSION_BACKENDS)} "
+        raise ConfigError(f"--backend {name}: fly mission flies on {', '.join(MISSION_BACKENDS)} "
                           "only (grid flies cell moves; airsim's energy is the model's own "
                           "estimate, nothing to check the prediction against)")
 

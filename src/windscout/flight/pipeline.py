@@ -35,7 +35,7 @@ longer than its timeout, is reported to the planner. The planner raises `FlightF
 `exit_code` says what happened (`EXIT_CODES`); Ctrl-C (SIGINT) reaches only the planner (the
 children ignore it) and stops everything the same way (exit code 130; `windscout fly` treats
 SIGTERM alike, 143). A planner killed outright (SIGKILL) keeps the steps it finished in its
-journal (`flight.log`, `windscout fly --recover`); the children still stop and unlink the
+journal (`flight.log`, `windscout fly recover`); the children still stop and unlink the
 segment.
 
 Speed. Every waiting process waits on one `select.poll` registered once (`Waiter`);

@@ -1,4 +1,4 @@
-"""The files `plan`, `score` and `fly --mission` read from the user (GeoJSON fields, .plan and
+"""The files `plan`, `score` and `fly mission` read from the user (GeoJSON fields, .plan and
 .waypoints missions): read whole only when small enough, JSON parsed only when it nests no
 deeper than a field or a mission ever does. Each reader raises its own error class.
 """

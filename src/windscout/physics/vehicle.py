@@ -1,6 +1,6 @@
 """Vehicle profiles: the one flight-energy model of a real drone, in time, read from YAML.
 
-`windscout plan`, `score`, `fly --mission`, `calibrate` and `energy fit` / `energy check` all
+`windscout plan`, `score`, `fly mission`, `calibrate` and `energy fit` / `energy check` all
 read this model; nothing else states what a real drone spends.
 
 **The model.** A flight is a sequence of rest-to-rest legs between stops (every waypoint is a
