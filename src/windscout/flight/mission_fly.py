@@ -40,7 +40,7 @@ from windscout.config import ScenarioConfig, load_scenario
 from windscout.errors import ConfigError, WindscoutError
 from windscout.mission.field import Field
 from windscout.mission.wind import Wind, WindCase
-from windscout.physics.frames import grid_direction_deg
+from windscout.physics.frames import grid_from_vector
 from windscout.physics.vehicle import VehicleProfile
 
 BASE_SCENARIO = "planar-5x5"
@@ -133,11 +133,11 @@ def backend_scenario(vehicle: VehicleProfile, wind: Wind, base: str = BASE_SCENA
                      ) -> ScenarioConfig:
     """The scenario a backend flies the mission in: `base` with the forecast wind at level 1
     (see the module text), the vehicle's cruise speed and battery."""
-    speed = float(np.hypot(*wind.vector_mps))
+    speed, direction = grid_from_vector(wind.vector_mps)
     overrides: dict[str, Any] = {
         "wind.kind": "constant" if wind.height_m is None else "shear",
         "wind.max_mps": speed if wind_level(wind) > 0 else 1.0,  # calm: level 0
-        "wind.direction_deg": grid_direction_deg(wind.vector_mps),
+        "wind.direction_deg": direction,
         "uav.ground_speed_mps": vehicle.cruise_speed_mps,
         "power.battery_wh": vehicle.battery_wh,
     }

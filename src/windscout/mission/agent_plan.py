@@ -35,6 +35,7 @@ from windscout.config import PAPER_WIND_LEVELS
 from windscout.mission.camera import SurveyGeometry
 from windscout.mission.field import FieldError, point_blocked
 from windscout.mission.sorties import FlightModel
+from windscout.physics.frames import grid_turn
 
 
 def agent_path(model: FlightModel, run: str | Path, geometry: SurveyGeometry
@@ -56,13 +57,11 @@ def agent_path(model: FlightModel, run: str | Path, geometry: SurveyGeometry
         raise FieldError(f"wind {speed:g} m/s is above the agent's scenario Wmax "
                          f"{cfg.wind.max_mps:g} m/s; use --planner best-sweep")
     level = min(PAPER_WIND_LEVELS, key=lambda v: (abs(v - ratio), -v))
-    toward = wind.vector_mps
-    turn_rad = ((math.atan2(toward[1], toward[0]) if speed > 0 else 0.0)
-                - math.radians(cfg.wind.direction_deg))
+    turn = grid_turn(wind.vector_mps, cfg.wind.direction_deg)
     field = model.field
     agent_grid = Grid.from_config(cfg.world)
     nx, ny, _ = agent_grid.shape
-    area = affinity.rotate(field.area, -turn_rad, origin=(0, 0), use_radians=True)
+    area = affinity.rotate(field.area, -turn.rad, origin=(0, 0), use_radians=True)
     x0, y0, x1, y1 = area.bounds
     cell = ((x1 - x0) / nx, (y1 - y0) / ny)
     footprint = geometry.footprint_m[0]
@@ -70,16 +69,14 @@ def agent_path(model: FlightModel, run: str | Path, geometry: SurveyGeometry
         need = geometry.altitude_m * max(cell) / footprint
         raise FieldError(
             f"the field spans {x1 - x0:.0f} x {y1 - y0:.0f} m along the agent's grid (turned "
-            f"{math.degrees(turn_rad) % 360:.0f}° with the wind): its {nx} x {ny} cells of "
+            f"{turn.deg:.0f}° with the wind): its {nx} x {ny} cells of "
             f"scenario '{cfg.name}' would be {cell[0]:.1f} x {cell[1]:.1f} m, larger than the "
             f"{geometry.camera.name} camera's footprint ({footprint:.1f} m across the track at "
             f"{geometry.altitude_m:.1f} m), so its photos would leave gaps; fly at least "
             f"{math.ceil(need)} m, train on a finer scenario or use --planner best-sweep")
     scale_z = geometry.altitude_m / agent_grid.altitudes_m[0]
     grid = Grid(agent_grid.shape, cell, tuple(z * scale_z for z in agent_grid.altitudes_m))
-    c, s = math.cos(turn_rad), math.sin(turn_rad)
-    rot = np.array([[c, -s], [s, c]])
-    xy = (grid.centres_m[:, :2] + np.array([x0, y0])) @ rot.T
+    xy = (grid.centres_m[:, :2] + np.array([x0, y0])) @ turn.matrix.T
     z = grid.centres_m[:, 2]
 
     tables = SurveyModel(cfg).tables(float(level), 0, live=False)
@@ -109,7 +106,7 @@ def agent_path(model: FlightModel, run: str | Path, geometry: SurveyGeometry
     pts.append(ret[1:])
     cams.extend([False] * (len(ret) - 1))
     info = {"agent": str(run), "scenario": cfg.name, "wind_level": level,
-            "grid_turn_deg": round(math.degrees(turn_rad) % 360.0, 3),
+            "grid_turn_deg": round(turn.deg, 3),
             "cell_m": [round(cell[0], 3), round(cell[1], 3)],
             "layers_m": [round(v, 3) for v in grid.altitudes_m],
             "start_cell": list(agent_grid.cell(start)),

@@ -39,6 +39,7 @@ from shapely import affinity
 from windscout.errors import WindscoutError
 from windscout.mission.field import Field, segments_clear
 from windscout.mission.sorties import CUT_TOLERANCE_WH, FlightModel, Sortie, split_sorties
+from windscout.physics.frames import wind_axis_deg
 from windscout.vision.camera import PinholeCamera
 
 HEADING_STEP_DEG = 5.0
@@ -244,8 +245,9 @@ def candidate_angles(field: Field, wind_vector: np.ndarray, step_deg: float | No
     angles = [*first, *np.arange(0.0, 180.0, step)]
     angles += list(field.edge_headings_deg()[:edges])
     angles += min_width_angles_deg(field)
-    if np.hypot(*wind_vector) > 0:
-        angles.append(math.degrees(math.atan2(wind_vector[1], wind_vector[0])) % 180.0)
+    axis = wind_axis_deg(wind_vector)
+    if axis is not None:
+        angles.append(axis)
     out: list[float] = []
     for a in angles:
         if all(min(abs(a - b), 180 - abs(a - b)) > apart_deg for b in out):

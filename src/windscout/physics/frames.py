@@ -12,12 +12,31 @@ Three ways to say which way the air moves, one frame underneath (x east, y north
 
 Headings of the vehicle (compass, clockwise from north: the direction it flies toward) use the
 same frame: `compass_deg` and `unit_from_compass`.
+
+Every conversion between these conventions is written here and called elsewhere (the grid's
+wind fields, the map's wind arrow, the mission's forecast, the agent's grid laid over a field,
+a sweep's wind axis, a mission flown on a backend); tests/test_frames.py checks the round
+trips and that the modules which convert winds hold no trigonometry of their own. The
+expressions are those the callers had (numpy's `np.radians`/`np.cos` where they used numpy,
+`math` where they used `math`), so each result is the same float it was.
+
+| from → to | function |
+|---|---|
+| level → vector | `vector_from_level` (`physics.wind.wind_vector` reads it) |
+| level → unit vector of its direction | `level_unit` (a negative level blows the other way) |
+| math angles → unit vectors | `units_from_angles` (a gust field's modes) |
+| vector → grid direction, Wmax at level 1 | `grid_direction_deg`, `grid_from_vector` |
+| vector → the axis it blows along | `wind_axis_deg` (a sweep's candidate lane direction) |
+| grid direction → vector's direction | `grid_turn` (the turn that lays a grid along a forecast) |
+| S@D → vector | `parse_speed_at`, then `vector_from_met` / `vectors_from_met` |
+| vector → S@D | `met_from_vector`, then `format_speed_at` |
 """
 
 from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,15 +49,64 @@ _SPEED_AT = re.compile(rf"^\s*({_NUMBER})\s*@\s*({_NUMBER})\s*(?:/\s*({_NUMBER})
 
 def vector_from_level(level: float, max_mps: float, direction_deg: float) -> np.ndarray:
     """(2,) m/s of a grid level: level·Wmax along the math angle `direction_deg`."""
-    a = math.radians(direction_deg)
     speed = level * max_mps
-    return np.array([speed * math.cos(a), speed * math.sin(a)])
+    a = np.radians(direction_deg)
+    return np.array([speed * np.cos(a), speed * np.sin(a)])
+
+
+def level_unit(level: float, direction_deg: float) -> np.ndarray:
+    """(2,) the unit vector a grid wind of signed `level` (or speed) blows along: the math
+    angle `direction_deg`, turned half a circle for a negative level."""
+    a = np.radians(direction_deg) + (np.pi if level < 0 else 0.0)
+    return np.array([np.cos(a), np.sin(a)])
+
+
+def units_from_angles(angles_rad: np.ndarray) -> np.ndarray:
+    """(n, 2) unit vectors along math angles (rad, counter-clockwise from east)."""
+    return np.stack([np.cos(angles_rad), np.sin(angles_rad)], 1)
 
 
 def grid_direction_deg(vector_mps: np.ndarray) -> float:
     """The math angle (deg ccw from east, [0, 360)) a vector blows toward; 0 for calm air."""
     vx, vy = (float(v) for v in np.asarray(vector_mps, float)[:2])
     return math.degrees(math.atan2(vy, vx)) % 360.0 if math.hypot(vx, vy) > 0 else 0.0
+
+
+def grid_from_vector(vector_mps: np.ndarray) -> tuple[float, float]:
+    """(speed m/s, direction deg) of a vector in the grid's convention: the `wind.max_mps`
+    and `wind.direction_deg` that give it at level 1 (speed 0 and direction 0 in calm air)."""
+    return float(np.hypot(*vector_mps)), grid_direction_deg(vector_mps)
+
+
+def wind_axis_deg(vector_mps: np.ndarray) -> float | None:
+    """The axis a wind blows along (deg ccw from east, [0, 180)); None in calm air."""
+    if np.hypot(*vector_mps) > 0:
+        return math.degrees(math.atan2(vector_mps[1], vector_mps[0])) % 180.0
+    return None
+
+
+@dataclass(frozen=True)
+class GridTurn:
+    """A counter-clockwise turn of a grid: `rad`, `deg` in [0, 360) and its (2, 2) `matrix`
+    (grid coordinates @ matrix.T are the turned ones)."""
+
+    rad: float
+
+    @property
+    def deg(self) -> float:
+        return math.degrees(self.rad) % 360.0
+
+    @property
+    def matrix(self) -> np.ndarray:
+        c, s = math.cos(self.rad), math.sin(self.rad)
+        return np.array([[c, -s], [s, c]])
+
+
+def grid_turn(vector_mps: np.ndarray, direction_deg: float) -> GridTurn:
+    """The turn that makes a grid's wind direction (`direction_deg`, math angle toward) point
+    where `vector_mps` blows; in calm air, the turn that brings it to east."""
+    toward = math.atan2(vector_mps[1], vector_mps[0]) if np.hypot(*vector_mps) > 0 else 0.0
+    return GridTurn(toward - math.radians(direction_deg))
 
 
 def vector_from_met(speed_mps: float, from_deg: float) -> np.ndarray:

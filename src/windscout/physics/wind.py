@@ -16,6 +16,7 @@ import numpy as np
 
 from windscout.config import WindConfig
 from windscout.errors import DataFileError
+from windscout.physics.frames import units_from_angles, vector_from_level
 
 
 class WindField(Protocol):
@@ -128,11 +129,11 @@ class GustWind:
         n = self.n_modes
         angle = rng.uniform(0, 2 * np.pi, n)
         wavelength = self.length_m * rng.uniform(0.5, 1.5, n)
-        k = (2 * np.pi / wavelength)[:, None] * np.stack([np.cos(angle), np.sin(angle)], 1)
+        k = (2 * np.pi / wavelength)[:, None] * units_from_angles(angle)
         omega = 2 * np.pi / (self.period_s * rng.uniform(0.5, 1.5, n))
         phase = rng.uniform(0, 2 * np.pi, n)
         gust_dir = rng.uniform(0, 2 * np.pi, n)
-        direction = np.stack([np.cos(gust_dir), np.sin(gust_dir)], 1)
+        direction = units_from_angles(gust_dir)
         object.__setattr__(self, "_modes", (k, omega, phase, direction))
 
     def velocity(self, positions_m: np.ndarray, t_s: float = 0.0) -> np.ndarray:
@@ -144,10 +145,9 @@ class GustWind:
 
 
 def wind_vector(cfg: WindConfig, level: float) -> tuple[float, float]:
-    """The mean wind vector (m/s) of a normalised level."""
-    speed = level * cfg.max_mps
-    a = np.radians(cfg.direction_deg)
-    return (float(speed * np.cos(a)), float(speed * np.sin(a)))
+    """The mean wind vector (m/s) of a normalised level (`physics.frames.vector_from_level`)."""
+    vx, vy = vector_from_level(level, cfg.max_mps, cfg.direction_deg)
+    return (float(vx), float(vy))
 
 
 def make_wind(cfg: WindConfig, level: float, rng: np.random.Generator | None = None) -> WindField:

@@ -30,6 +30,7 @@ from matplotlib.patheffects import Normal, Stroke
 
 from windscout.config import FULL_BATTERY_PCT, ScenarioConfig
 from windscout.files import write_figure, write_png_and_svg
+from windscout.physics.frames import level_unit
 from windscout.vision import Balls
 from windscout.viz._pyplot import pyplot
 from windscout.world.goals import goal_layout
@@ -157,10 +158,10 @@ def _draw_wind(ax, cfg: ScenarioConfig, wind_level: float) -> None:
         ax.text(0.86, 0.08, "no wind", transform=ax.transAxes, ha="center", fontsize=7,
                 zorder=9, bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
         return
-    a = np.radians(cfg.wind.direction_deg) + (np.pi if speed_mps < 0 else 0.0)
+    ux, uy = level_unit(speed_mps, cfg.wind.direction_deg)
     length = 0.12 * min(1.0, abs(wind_level)) + 0.04
-    x0, y0 = 0.86 - 0.5 * length * np.cos(a), 0.08 - 0.5 * length * np.sin(a)
-    ax.annotate("", xy=(x0 + length * np.cos(a), y0 + length * np.sin(a)), xytext=(x0, y0),
+    x0, y0 = 0.86 - 0.5 * length * ux, 0.08 - 0.5 * length * uy
+    ax.annotate("", xy=(x0 + length * ux, y0 + length * uy), xytext=(x0, y0),
                 xycoords="axes fraction", textcoords="axes fraction",
                 arrowprops={"arrowstyle": "-|>", "lw": 2, "color": "k"}, zorder=9)
     ax.text(0.86, 0.15, f"wind {abs(speed_mps):.0f} m/s", transform=ax.transAxes, ha="center",
