@@ -215,3 +215,18 @@ def test_gusty_winds_are_refused_with_a_clear_error():
     with pytest.raises(ConfigError, match="steady winds only"):
         gym.make_vec("windscout/planar-5x5-v0", num_envs=2,
                      overrides={"wind.kind": "gusts"})
+
+
+def test_a_layout_option_then_autoresets_on_a_layout_that_never_moves():
+    # Random balls that never relocate: a reset to layout 2 by option, then autoresets go
+    # back to layout 0, whose tables the vector env had dropped (it once kept flying layout
+    # 2's detections while reporting layout 0).
+    vec, ref = _pair("windscout/planar-5x5-v0", 2, {"goals.layout": "random",
+                                                     "goals.cells": None, "goals.count": 3})
+    got, want = vec.reset(seed=1, options={"layout": 2}), ref.reset(seed=1, options={"layout": 2})
+    _same((got[0], 0, 0, 0, got[1]), (want[0], 0, 0, 0, want[1]), "reset")
+    rng = np.random.default_rng(1)
+    for t in range(60):
+        a = np.argmax(vec.unwrapped.action_masks() * (1 + rng.random((2, 8))), axis=1)
+        _same(vec.step(a), ref.step(a), t)
+    assert vec.unwrapped._episode.min() >= 1 and set(vec.unwrapped._layout.tolist()) == {0}

@@ -18,6 +18,7 @@ from windscout.config import (
 )
 from windscout.errors import ResetNeededError, WindscoutError
 from windscout.physics import ConstantWind, make_wind
+from windscout.world import episode as episodes
 from windscout.world.dynamics import (
     IS_TERMINAL,
     NAMES,
@@ -27,6 +28,7 @@ from windscout.world.dynamics import (
     initial_state,
     step,
 )
+from windscout.world.episode import WIND_DRAWS, layout_period, wind_draws
 from windscout.world.model import SurveyModel
 from windscout.world.rollout import geolocation_errors_m
 
@@ -35,7 +37,6 @@ _INFO_NAMES = (None,) + NAMES[1:]  # info["termination"] by code: None while run
 _TRUNCATED = int(Termination.truncated)
 _UNSET = object()  # an option not given
 _EPISODES_KEPT = 16  # (wind level, layout) pairs whose tables a reset keeps at hand
-WIND_DRAWS = 64  # wind levels drawn at a time (the vector env draws the same blocks)
 
 
 def _view(owner: str, name: str, doc: str) -> property:
@@ -106,7 +107,7 @@ class SurveyEnv(gym.Env):
     level drawn from `wind.levels` with the environment's generator. The goal layout is
     `options["layout"]` if given, else layout ⌊episode / goals.relocate_every⌋, where the
     episode count restarts at 0 on every seeded reset (so the same seed gives the same
-    episode, relocation included).
+    episode, relocation included). These draws are `windscout.world.episode.draw_episode`'s.
 
     ## Episode End
     Termination: `info["termination"]` is one of "all_found", "battery_empty", "left_domain",
@@ -177,10 +178,12 @@ class SurveyEnv(gym.Env):
         self._gusts = self.cfg.wind.kind == "gusts"
         # (level, layout, live) -> tables, _episode_obs, _episode_info: what a reset looks up
         self._episodes: dict[tuple, tuple] = {}
-        # The wind levels drawn ahead (_draw_level), from generator _draws_of.
-        self._draws: list[int] = []
+        # The wind levels drawn ahead (_ready_draws), from generator _draws_of; one lane of
+        # world.episode.draw_episode's blocks.
+        self._every = layout_period(self.cfg)
+        self._draws = np.zeros((1, WIND_DRAWS), np.int64)
         self._draws_of: np.random.Generator | None = None
-        self._next_draw = 0
+        self._next_draw = np.full(1, WIND_DRAWS, np.int64)
 
     # -- episode ---------------------------------------------------------------------------
 
@@ -200,10 +203,15 @@ class SurveyEnv(gym.Env):
             layout = options.get("layout", _UNSET)
             if level is not None:
                 level = check_wind_level(level, "options['wind']")
-        if level is None:  # the config's levels are checked when it loads
-            level = self.cfg.wind.levels[self._draw_level()]
+        draw = level is None  # the config's levels are checked when it loads
+        if draw:
+            self._ready_draws()
+        k, drawn_layout, _ = episodes.draw_episode(self._draws, self._next_draw, 0,
+                                                   self.episode, self._every, draw)
+        if draw:
+            level = self.cfg.wind.levels[k]
         if layout is _UNSET:
-            layout = self.model.layout_index(self.episode)
+            layout = drawn_layout
         else:
             layout = check_layout(self.cfg, layout, "options['layout']")
         live = not self.perception_cache
@@ -235,23 +243,17 @@ class SurveyEnv(gym.Env):
         return (self._obs(), t.reward, IS_TERMINAL[ended], ended == _TRUNCATED,
                 self._info(t.cost, t.new_detections, t.recharged, _INFO_NAMES[ended]))
 
-    def _draw_level(self) -> int:
-        """The index of this episode's wind level in `wind.levels`: `integers(len(levels))`
-        from the env's generator, taken from a block of `WIND_DRAWS` drawn at once (numpy
-        gives the same stream either way, so the episodes are those of one draw per reset;
-        one scalar draw costs more than the rest of a reset). The block is drawn again when
-        the generator changes (a seeded reset makes a new one). Gusts draw one at a time:
-        their seeds come from the same generator, in between."""
+    def _ready_draws(self) -> None:
+        """A block of wind draws with one left for this reset (`world.episode`): the next
+        `WIND_DRAWS` from the env's generator when the block is used up or the generator
+        changed (a seeded reset makes a new one). Gusts draw blocks of one: their seeds come
+        from the same generator, in between."""
         rng = self.np_random
-        if self._gusts:
-            return int(rng.integers(len(self.cfg.wind.levels)))
-        if rng is not self._draws_of or self._next_draw == WIND_DRAWS:
-            self._draws = rng.integers(len(self.cfg.wind.levels), size=WIND_DRAWS).tolist()
+        if rng is not self._draws_of or self._next_draw[0] == self._draws.shape[1]:
+            size = 1 if self._gusts else WIND_DRAWS
+            self._draws = wind_draws(rng, len(self.cfg.wind.levels), size)[None]
             self._draws_of = rng
-            self._next_draw = 0
-        k = self._draws[self._next_draw]
-        self._next_draw += 1
-        return k
+            self._next_draw[0] = 0
 
     # -- public views of the episode --------------------------------------------------------
 

@@ -40,16 +40,14 @@ The arrays are new at every call (the env keeps no view of them to write into la
 seeds), as `SyncVectorEnv` does. Lane i is then bit for bit `gymnasium.make(id)` reset with
 seed s + i and stepped with the same actions, autoresets included (an autoreset is a reset
 without a seed: the lane's episode count and generator go on, so the wind draws and goal
-relocations of later episodes are those of the single env). Resets draw like
-`SurveyEnv.reset`: the wind level, when the scenario draws one, is `integers(len(levels))`
-from the lane's own `numpy.random.Generator` seeded as Gymnasium seeds a single env; the
-lane draws these in blocks of `WIND_DRAWS`, as the single env does (numpy gives the same
-stream either way; the test checks it), so resets inside the compiled loop need no Python.
+relocations of later episodes are those of the single env). Resets draw as
+`SurveyEnv.reset` does, through the same function, `world.episode.draw_episode` (compiled
+inside the loop for autoresets): the wind level, when the scenario draws one, is
+`integers(len(levels))` from the lane's own `numpy.random.Generator` seeded as Gymnasium
+seeds a single env, drawn in blocks of `WIND_DRAWS`; the goal layout is the episode's.
 `options` (`wind`, `layout`) apply to that reset only, as on the single env, and
-`reset_mask` resets only some lanes.
-These draws restate `SurveyEnv.reset`'s (not a rule of the world, but its randomness): a
-change there must be made here too, and tests/test_vector_env.py, which compares every lane
-with a single env, says when they part.
+`reset_mask` resets only some lanes. tests/test_vector_env.py compares every lane with a
+single env.
 
 ## Shared tables
 All lanes read one set of tables: the cost table of each wind level and, per goal layout,
@@ -88,11 +86,12 @@ from windscout.config import (
     check_wind_level,
     load_scenario,
 )
-from windscout.env.survey import WIND_DRAWS
 from windscout.errors import ConfigError, InvalidActionError, ResetNeededError, WindscoutError
 from windscout.physics import ConstantWind
-from windscout.world.compiled import compiled_step, mask_bits
+from windscout.world import episode as episodes
+from windscout.world.compiled import RUNNING, TERMINAL, TRUNCATED, compiled_step, mask_bits
 from windscout.world.dynamics import invalid_action_message
+from windscout.world.episode import WIND_DRAWS, layout_period, wind_draws
 from windscout.world.model import SurveyModel
 
 TOUCHED = 64  # cells a lane remembers flying from; a longer episode restores all its bits
@@ -148,15 +147,14 @@ class SurveyVectorEnv(VectorEnv):
             self._add_level(check_wind_level(level, "wind.levels"))
         first = self._tables(self._levels[0], 0)
         self._first = first
-        every = self.cfg.goals.relocate_every
-        self._every = 0 if every is None or self.cfg.goals.layout == "fixed" else int(every)
+        self._every = layout_period(self.cfg)
         self._base_bits = mask_bits(first.base_mask)
         self._world = (first.next_cell, first.distance_m, first.charger, first.reward_values,
                        first.match_radius_m * first.match_radius_m, first.unlimited,
                        -1 if first.max_steps is None else first.max_steps,
                        first.ground_speed_mps, first.full_battery_pct, self._base_bits,
                        first.start, np.ascontiguousarray(g.cells, np.int64),
-                       np.ascontiguousarray(g.centres_m, np.float64))
+                       np.ascontiguousarray(g.centres_m, np.float64), TERMINAL)
 
         # Per lane: the generator and its block of wind draws, and the episode state.
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -270,23 +268,18 @@ class SurveyVectorEnv(VectorEnv):
                 if seeds[i] is not None:
                     self._episode[i] = -1  # a seeded reset starts a new run
             self._episode[i] += 1
-            if level_idx is not None:
-                self._level[i] = level_idx
-            elif self._draw:
-                self._level[i] = self._draws[i, self._next_draw[i]]
-                self._next_draw[i] += 1
-                if self._next_draw[i] == WIND_DRAWS:
-                    self._refill_lane(i)
-            else:
-                self._level[i] = 0
-            self._layout[i] = (int(layout) if layout is not None
-                               else self.model.layout_index(int(self._episode[i])))
+            k, drawn_layout, drawn_out = episodes.draw_episode(
+                self._draws, self._next_draw, i, int(self._episode[i]), self._every,
+                self._draw and level_idx is None)
+            self._level[i] = k if level_idx is None else level_idx
+            if drawn_out:
+                self._refill_lane(i)
+            self._layout[i] = int(layout) if layout is not None else drawn_layout
         self._load_layouts(self._layout[lanes].tolist())
 
     def _refill_lane(self, i: int) -> None:
         if self._draw:
-            self._draws[i] = self._rngs[i].integers(len(self.cfg.wind.levels),
-                                                    size=WIND_DRAWS)
+            self._draws[i] = wind_draws(self._rngs[i], len(self.cfg.wind.levels))
         self._next_draw[i] = 0
 
     def _refill(self) -> None:
@@ -462,7 +455,7 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
     costs, wind_index, wind_value, wind_here = level_arrays
     det_offsets, det_positions, n_goals = detections
     (next_cell, distance, charger, rewards, r2, unlimited, max_steps, ground_speed, full,
-     base_bits, start, cells, centres) = world
+     base_bits, start, cells, centres, terminal) = world
     n, n_actions = o_mask.shape
     n_touched = touched.shape[1]
     for i in range(n):
@@ -471,8 +464,8 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
                 a = actions[i]
                 if a < 0 or a >= n_actions or not (bits[i, cell[i]] >> a) & 1:
                     return i
-        elif every > 0 and not preset:
-            lay = (episode[i] + 1) // every
+        elif not preset:  # layout 0 too: a reset option may have left it unloaded
+            lay = episodes.layout_of(episode[i] + 1, every)
             if lay >= slot_of_layout.shape[0] or slot_of_layout[lay] < 0:
                 return -2 - lay
     for i in range(n):
@@ -487,14 +480,11 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
                     bits[i, c] = base_bits[c]
             if not preset:  # SurveyEnv.reset without a seed: the next episode of the run
                 episode[i] += 1
-                if draw:
-                    level[i] = draws[i, next_draw[i]]
-                    next_draw[i] += 1
-                    if next_draw[i] == draws.shape[1]:
-                        drawn_out[0] = True
-                else:
-                    level[i] = 0  # the scenario's one level
-                lay = episode[i] // every if every > 0 else 0
+                k, lay, used_up = episodes.draw_episode(draws, next_draw, i, episode[i], every,
+                                                        draw)
+                level[i] = k
+                if used_up:
+                    drawn_out[0] = True
                 layout[i] = lay
                 slot[i] = slot_of_layout[lay]
             cell[i] = start
@@ -502,7 +492,7 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
             flight[i] = 0.0
             n_labels[i] = 0
             steps[i] = 0
-            code = 0
+            code = RUNNING
             o_f[_REWARD, i] = 0.0
             o_f[_ENERGY, i] = 0.0
             o_i[_NEW, i] = 0
@@ -531,8 +521,8 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
         else:
             continue
         # -- the lane's observation and info (SurveyEnv._obs, SurveyEnv._info) --
-        terminated = 1 <= code <= 4
-        truncated = code == 5
+        terminated = terminal[code]  # world.dynamics.Termination's
+        truncated = code == TRUNCATED
         o_b[_TERMINATED, i] = terminated
         o_b[_TRUNCATED, i] = truncated
         pending[i] = terminated or truncated

@@ -8,7 +8,7 @@ episode loop, and a batched environment can call it per lane.
 
 The valid actions of a cell are the bits of one int64 (bit a = action a is valid); labels
 are the rows [0, n_labels) of a (max labels, 2) array. Termination codes are the values of
-`dynamics.Termination`.
+`dynamics.Termination`; `TERMINAL[code]` says which end the MDP (Gymnasium's `terminated`).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ BATTERY_EMPTY = int(Termination.battery_empty)
 LEFT_DOMAIN = int(Termination.left_domain)
 NO_VALID_ACTIONS = int(Termination.no_valid_actions)
 TRUNCATED = int(Termination.truncated)
+TERMINAL = np.array([t.terminal for t in Termination])  # TERMINAL[code]: an end of the MDP
 
 
 def step_arrays(tables: WorldTables) -> tuple:

@@ -22,6 +22,7 @@ from windscout.physics import (
 )
 from windscout.vision import ColourDetector, NumpyRenderer, Palette, PinholeCamera
 from windscout.world.dynamics import WorldTables
+from windscout.world.episode import layout_of, layout_period
 from windscout.world.goals import goal_layout
 from windscout.world.grid import DOWN, UP, Grid
 from windscout.world.perception import MovePerception, MovePoses
@@ -217,9 +218,9 @@ class SurveyModel:
         return found
 
     def layout_index(self, episode: int | np.ndarray) -> int | np.ndarray:
-        """The goal layout of episode `episode` (elementwise for an array of episodes)."""
-        every = self.cfg.goals.relocate_every
-        return 0 if every is None or self.cfg.goals.layout == "fixed" else episode // every
+        """The goal layout of episode `episode` (elementwise for an array of episodes):
+        `world.episode.layout_of`."""
+        return layout_of(episode, layout_period(self.cfg))
 
 
 def build_tables(model: SurveyModel, wind_level: float, layout: int, *,
