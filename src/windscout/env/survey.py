@@ -181,9 +181,9 @@ class SurveyEnv(gym.Env):
         # The wind levels drawn ahead (_ready_draws), from generator _draws_of; one lane of
         # world.episode.draw_episode's blocks.
         self._every = layout_period(self.cfg)
-        self._draws = np.zeros((1, WIND_DRAWS), np.int64)
+        self._draws: list[list[int]] = [[]]  # lists: read faster than arrays, one at a time
         self._draws_of: np.random.Generator | None = None
-        self._next_draw = np.full(1, WIND_DRAWS, np.int64)
+        self._next_draw = [0]
 
     # -- episode ---------------------------------------------------------------------------
 
@@ -249,9 +249,9 @@ class SurveyEnv(gym.Env):
         changed (a seeded reset makes a new one). Gusts draw blocks of one: their seeds come
         from the same generator, in between."""
         rng = self.np_random
-        if rng is not self._draws_of or self._next_draw[0] == self._draws.shape[1]:
+        if rng is not self._draws_of or self._next_draw[0] == len(self._draws[0]):
             size = 1 if self._gusts else WIND_DRAWS
-            self._draws = wind_draws(rng, len(self.cfg.wind.levels), size)[None]
+            self._draws = [wind_draws(rng, len(self.cfg.wind.levels), size).tolist()]
             self._draws_of = rng
             self._next_draw[0] = 0
 

@@ -63,9 +63,11 @@ def draw_episode(draws, next_draw, lane, episode, every, draw):
     k = 0
     drawn_out = False
     if draw:
-        k = draws[lane, next_draw[lane]]
-        next_draw[lane] += 1
-        drawn_out = next_draw[lane] == draws.shape[1]
+        row = draws[lane]  # one lane's block (a list of them works the same in Python)
+        at = next_draw[lane]
+        k = row[at]
+        next_draw[lane] = at + 1
+        drawn_out = at + 1 == len(row)
     return k, layout_of(episode, every), drawn_out
 
 
