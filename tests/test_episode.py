@@ -82,6 +82,10 @@ def _fake_draws(monkeypatch, calls):
 
 
 def test_both_envs_follow_worlds_draw_function(monkeypatch):
+    # The Python resets read world.episode.draw_episode when they run; the compiled loop
+    # binds the same function when it compiles (not a patched one).
+    assert vector_module.draw_episode is episode.draw_episode
+    assert vector_module.layout_of is episode.layout_of
     cfg = load_scenario("planar-5x5", RELOCATING)
     assert cfg.wind.level is None and len(cfg.wind.levels) == 5  # the scenario draws winds
     calls: list = []

@@ -91,7 +91,13 @@ from windscout.physics import ConstantWind
 from windscout.world import episode as episodes
 from windscout.world.compiled import RUNNING, TERMINAL, TRUNCATED, compiled_step, mask_bits
 from windscout.world.dynamics import invalid_action_message
-from windscout.world.episode import WIND_DRAWS, layout_period, wind_draws
+from windscout.world.episode import (  # the compiled loop's: bound when it compiles
+    WIND_DRAWS,
+    draw_episode,
+    layout_of,
+    layout_period,
+    wind_draws,
+)
 from windscout.world.model import SurveyModel
 
 TOUCHED = 64  # cells a lane remembers flying from; a longer episode restores all its bits
@@ -465,7 +471,7 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
                 if a < 0 or a >= n_actions or not (bits[i, cell[i]] >> a) & 1:
                     return i
         elif not preset:  # layout 0 too: a reset option may have left it unloaded
-            lay = episodes.layout_of(episode[i] + 1, every)
+            lay = layout_of(episode[i] + 1, every)
             if lay >= slot_of_layout.shape[0] or slot_of_layout[lay] < 0:
                 return -2 - lay
     for i in range(n):
@@ -480,8 +486,7 @@ def _batch_step(actions, reset, preset, step_others, draw, every, level_arrays, 
                     bits[i, c] = base_bits[c]
             if not preset:  # SurveyEnv.reset without a seed: the next episode of the run
                 episode[i] += 1
-                k, lay, used_up = episodes.draw_episode(draws, next_draw, i, episode[i], every,
-                                                        draw)
+                k, lay, used_up = draw_episode(draws, next_draw, i, episode[i], every, draw)
                 level[i] = k
                 if used_up:
                     drawn_out[0] = True

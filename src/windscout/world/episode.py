@@ -13,12 +13,14 @@ A reset of the survey (`SurveyEnv.reset`, and every lane of `SurveyVectorEnv`) s
   with `every` = `goals.relocate_every` (`layout_period`); 0, layout 0 for every episode,
   where the layout never moves (`goals.layout: fixed`, or no `relocate_every`).
 
-`draw_episode` states both, over a (lanes, block) array of drawn k and each lane's place in
-it: the single env is one lane, the vector env's Python resets (seeds, options) and its
-compiled autoresets (inside `env.vector`'s numba loop) are many. The functions are plain
-Python and, through numba's `register_jitable`, the same source compiled where a numba
-function calls them: the reference and the fast path cannot part (tests/test_episode.py
-still compares them).
+`draw_episode` states both, over each lane's block of drawn k (rows of an array, or lists)
+and its place in it: the single env is one lane; the vector env's Python resets (seeds,
+options) and its compiled autoresets (inside `env.vector`'s numba loop) are many. The
+functions are plain Python and, through numba's `register_jitable`, the same source compiled
+where a numba function calls them: the reference and the fast path cannot part
+(tests/test_episode.py still compares them). numba's cache does not see a change here: clear
+the `__pycache__` of env/vector.py after editing this file, as after editing
+`world.compiled.compiled_step`.
 
 The draws are the world's randomness, not its rules: `world.dynamics.step` never draws.
 """
