@@ -1,7 +1,9 @@
 """A template for your own flight backend: the smallest real one, to copy and change.
 
-    windscout fly agent planar-5x5 --agent runs/q --backend windscout.flight.backend_template:PointBackend
-    windscout fly agent planar-5x5 --agent runs/q --backend mypackage.drones:MyBackend --option calm=true
+    windscout fly agent planar-5x5 --agent runs/q \
+        --backend windscout.flight.backend_template:PointBackend
+    windscout fly agent planar-5x5 --agent runs/q --backend mypackage.drones:MyBackend \
+        --option calm=true
 
 `PointBackend` is a kinematic point: it flies each leg in straight lines from where it is
 through the frame points, at the commanded speed, with no dynamics (it is at each point

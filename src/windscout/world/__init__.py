@@ -24,6 +24,8 @@ What lives where (one job each):
   it takes (`step_arrays`, `mask_bits`).
 - `rollout`: `Rollout`, the one flight record whoever flew it, `fly` (a plan or policy
   through `step`) and `rollouts_document` for JSON.
+- `episode`: a reset's draws, the wind level and goal layout (`draw_episode`, `layout_of`,
+  `wind_draws`), read by the env, the vector env and (compiled) its autoresets.
 
 The modules of this package import each other by module (`windscout.world.dynamics`), never
 through this file; everything outside imports from here.
@@ -42,6 +44,7 @@ from windscout.world.dynamics import (
     invalid_action_message,
     step,
 )
+from windscout.world.episode import WIND_DRAWS, draw_episode, layout_of, wind_draws
 from windscout.world.goals import goal_layout
 from windscout.world.grid import ACTION_DELTAS, ACTION_NAMES, DOWN, UP, Grid
 from windscout.world.labels import LabelSet
@@ -50,6 +53,7 @@ from windscout.world.perception import MovePerception, MovePoses
 from windscout.world.rollout import FlightLog, Rollout, fly, geolocation_errors_m, rollouts_document
 
 __all__ = [
+    "WIND_DRAWS", "draw_episode", "layout_of", "wind_draws",
     "ACTION_DELTAS", "ACTION_NAMES", "DOWN", "IS_TERMINAL", "NAMES", "UP", "EpisodeState",
     "FlightLog", "Grid", "LabelSet", "MovePerception", "MovePoses", "Rollout", "SurveyModel",
     "Termination", "Transition", "WorldTables", "action_index", "build_power_model",
