@@ -56,12 +56,17 @@ def main() -> None:
     parser.add_argument("--base", default=None,
                         help="a profile whose terms a fold's flights cannot pin are kept "
                              "(none by default: the whole data set pins every term)")
+    parser.add_argument("--tip-speed", type=float, default=None,
+                        help="the rotor tip speed in hover (m/s) the folds are fitted at "
+                             "(default: --base's, else the shipped dji-m100's)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     for path in args.log:
         if not path.exists():
             sys.exit(f"error: {path}: no such file; give --log PATH of the M100 data")
     base = load_vehicle(args.base) if args.base else None
+    tip = args.tip_speed if args.tip_speed is not None else \
+        (base or load_vehicle("dji-m100")).tip_speed_mps
     t0 = time.perf_counter()
     logs, _ = read_logs(args.log)
     planned, skipped = prepare(logs)
@@ -71,7 +76,7 @@ def main() -> None:
     t1 = time.perf_counter()
     for train, test in (("A", "B"), ("B", "A")):
         profile = fit_profile(folds[train], f"fold-{train}", MASS_KG, BATTERY_WH, base=base,
-                              cruise_speed_mps=12.0).profile
+                              cruise_speed_mps=12.0, tip_speed_mps=tip).profile
         checked = [c for c in (check_flight(profile, f) for f in folds[test]) if complete_r1(c)]
         checked_all.extend(checked)
         rows.append({"fit_on": train, "checked_on": test, **summary(checked),

@@ -40,7 +40,7 @@ TRUTH_TERMS = {
     "accel_mps2": 2.0, "jerk_mps3": 2.5, "stop_wh_per_mps": 0.05, "dwell_s": 5.0,
     "yaw_s_per_90deg": 3.0, "climb_speed_mps": 2.9, "climb_power_w": 551.0,
     "descent_speed_mps": 2.5, "descent_power_w": 456.0, "approach_s": 8.0, "takeoff_wh": 0.6,
-    "landing_wh": 0.22}
+    "landing_wh": 0.22, "takeoff_s": 4.35, "landing_s": 4.4, "vertical_accel_mps2": 0.0}
 WIND_MPS = vector_from_met(4.0, 250.0)
 
 

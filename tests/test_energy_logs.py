@@ -24,14 +24,15 @@ from windscout.energy.fit import fit_profile
 from windscout.energy.log import latlon_from_enu, local_enu
 from windscout.energy.mavlink import UINT16_MAX, battery_status_volts
 from windscout.energy.readers import read_logs
-from windscout.energy.streams import MIN_BATTERY_HZ
+from windscout.energy.streams import MIN_BATTERY_HZ, PHASE_TERMS
 from windscout.energy.synthetic import BASE_HZ, Recipe, calibration_recipes, fly_recipe
 
 WRITERS = {"m100": (fl.write_m100, ".parquet"), "tlog": (fl.write_tlog, ".tlog"),
            "dataflash": (fl.write_dataflash, ".bin"), "ulog": (fl.write_ulog, ".ulg")}
-SHAPE = ("blade_share", "tip_speed_mps", "induced_velocity_mps", "parasite_w_per_mps3")
-GIVEN = ("mass_kg", "battery_wh", "reserve_fraction", "cruise_speed_mps", "max_airspeed_mps")
+GIVEN = ("mass_kg", "battery_wh", "reserve_fraction", "cruise_speed_mps", "max_airspeed_mps",
+         "tip_speed_mps")
 MASS_KG, BATTERY_WH = fl.TRUTH_TERMS["mass_kg"], fl.TRUTH_TERMS["battery_wh"]
+TIP_MPS = fl.TRUTH_TERMS["tip_speed_mps"]  # given, as a user gives their rotor's (Ω·R)
 
 
 @pytest.fixture(scope="module")
@@ -61,10 +62,11 @@ def tables(written):
     return out
 
 
-def _fit(logs):
+def _fit(logs, tip_speed_mps: float | None = TIP_MPS):
     planned, skipped = prepare(logs, need_power=True)
     assert not skipped
-    return planned, fit_profile(planned, "fitted", MASS_KG, BATTERY_WH)
+    return planned, fit_profile(planned, "fitted", MASS_KG, BATTERY_WH,
+                                tip_speed_mps=tip_speed_mps)
 
 
 def _curve_error(fitted, truth, planned) -> float:
@@ -117,23 +119,21 @@ def test_round_trip_same_phases_and_terms_in_every_format(tables, truth):
         assert [p.kind for p in phases] == [p.kind for p in ref_phases], name
         for p, q in zip(phases, ref_phases):
             assert abs(p.i0 - q.i0) <= 1 and abs(p.i1 - q.i1) <= 1, (name, p.kind, p.i0, q.i0)
+        assert result.unpinned.keys() == fits["ulog"][1].unpinned.keys()
         for term, value in result.profile.terms.items():
-            if term in SHAPE:
-                continue
+            if term in result.unpinned:  # named: one speed's legs do not pin the curve's
+                continue                 # terms one by one (the curve is compared below)
             assert value == pytest.approx(fits["ulog"][1].profile.terms[term], rel=0.01,
                                           abs=1e-9), (name, term)
-        # the curve's four shape terms are not identifiable one by one (see the 2 % test):
-        # the curve they make is compared instead
         v = np.linspace(2.0, 12.0, 21)
         assert np.allclose(result.profile.power_w(v),
                            fits["ulog"][1].profile.power_w(v), rtol=0.01), name
-        assert result.unpinned == fits["ulog"][1].unpinned
     assert ref.n > 0
 
 
 @pytest.fixture(scope="module")
 def calibration(truth, tmp_path_factory):
-    """The README's calibration set (four flights, 4-13 m/s, 12 headings each) as ULogs."""
+    """The README's calibration set (five flights, 4-16 m/s, 12 headings each) as ULogs."""
     folder = tmp_path_factory.mktemp("calibration")
     rng = np.random.default_rng(0)
     paths = [fl.write_ulog(fly_recipe(truth, r, fl.WIND_MPS), folder / f"cal{i}.ulg", rng)
@@ -143,31 +143,37 @@ def calibration(truth, tmp_path_factory):
     return paths, planned, result
 
 
-# Not within 2 %, and why (measured over 6 noise seeds; README "Calibrate windscout"):
-# jerk_mps3 is the 0.8 s constant a/j of t = d/V + V/a + a/j, and each leg's rest-to-rest
-# time is bounded by samples 0.1 s apart (the split extrapolates where the speed leaves zero
-# to the nearest sample): 48 legs leave it within ±8 %. approach_s is the intercept of
-# t = h/v + approach over 8 descents whose ends fall between samples (the model's vertical
-# speed steps; a climb or descent's first and last sample are up to 0.1 s inside it): +1.4 %
-# on average, up to +2.5 %.
-LOOSE = {"jerk_mps3": 0.10, "approach_s": 0.03}
-
-
 def test_calibration_fit_recovers_every_term(calibration, truth):
     """Done when: every term the profile writes is within 2 % of the values the synthetic
-    flights were made with (jerk: see LOOSE; the curve's shape terms: as the curve)."""
+    flights were made with (the rotor's tip speed given, as a user gives it; over 10 noise
+    seeds the worst term is 1.8 %, README "What it recovers")."""
     _, planned, result = calibration
     fitted = result.profile
-    assert not result.unpinned
+    # the synthetic vertical speed changes in a step: no acceleration to measure, and said
+    assert set(result.unpinned) == {"vertical_accel_mps2"}
+    assert "cannot tell the vertical acceleration from instant" in \
+        result.unpinned["vertical_accel_mps2"]
     rows = {}
     for term, want in fl.TRUTH_TERMS.items():
-        if term in GIVEN or term in SHAPE:
+        if term in GIVEN:
             continue
-        rows[term] = fitted.terms[term] / want - 1.0
-    bad = {k: f"{100 * e:+.2f} %" for k, e in rows.items() if abs(e) > LOOSE.get(k, 0.02)}
+        rows[term] = fitted.terms[term] / want - 1.0 if want else fitted.terms[term]
+    assert set(rows) | set(GIVEN) == set(fitted.terms)  # every term the profile writes
+    bad = {k: f"{100 * e:+.2f} %" for k, e in rows.items() if abs(e) > 0.02}
     assert not bad, bad
-    assert _curve_error(fitted, truth, planned) < 0.02
-    assert fitted.cruise_speed_mps == pytest.approx(np.median([4, 7, 10, 13]))
+    assert _curve_error(fitted, truth, planned) < 0.005
+    assert fitted.tip_speed_mps == TIP_MPS
+    assert fitted.cruise_speed_mps == pytest.approx(np.median([4, 7, 10, 13, 16]))
+
+
+def test_fit_without_a_tip_speed_names_it(calibration, truth):
+    """Electrical power cannot tell the tip speed from the blade share: without one given
+    (or a --base), the fit keeps Zeng's and says so; the curve it fits is still the flights'."""
+    _, planned, _ = calibration
+    result = fit_profile(planned, "fitted", MASS_KG, BATTERY_WH)
+    assert set(result.unpinned) == {"tip_speed_mps", "vertical_accel_mps2"}
+    assert "--tip-speed" in result.unpinned["tip_speed_mps"]
+    assert _curve_error(result.profile, truth, planned) < 0.01
 
 
 def test_fit_names_the_terms_a_flight_cannot_pin(truth, tmp_path):
@@ -178,8 +184,9 @@ def test_fit_names_the_terms_a_flight_cannot_pin(truth, tmp_path):
                                  step_m=0.0), fl.WIND_MPS)
     path = fl.write_dataflash(f, tmp_path / "short.bin", np.random.default_rng(1))
     logs, _ = read_logs([path])
-    _, result = _fit(logs)
-    assert {"avionics_w", "yaw_s_per_90deg", "approach_s"} <= set(result.unpinned)
+    _, result = _fit(logs, tip_speed_mps=None)
+    assert {"avionics_w", "yaw_s_per_90deg", "approach_s", "tip_speed_mps"} <= \
+        set(result.unpinned)
     assert "no ground phase" in result.unpinned["avionics_w"]
     out = cli("energy", "fit", str(path), "--out", str(tmp_path / "p.yaml"), "--mass-kg",
               "3.71", "--battery-wh", "99.9")
@@ -193,8 +200,8 @@ def _never_airborne(flight):
     """The flight's record with everything from lift-off to touchdown cut out: armed, the
     motors spooled, and landed again without rising."""
     spool_end = next(t0 for k, t0, _ in flight.phases if k == "takeoff") + \
-        flight.recipe.motors_s[0]
-    touchdown = flight.phases[-1][1] - flight.recipe.motors_s[1]
+        flight.motors_s[0]
+    touchdown = flight.phases[-1][1] - flight.motors_s[1]
     keep = (flight.time_s < spool_end) | (flight.time_s >= touchdown)
     n = int(keep.sum())
     return replace(flight, time_s=np.arange(n) / BASE_HZ, position_m=np.zeros((n, 3)),
@@ -312,13 +319,6 @@ def test_check_predicts_the_flight_it_was_made_with(written, tmp_path):
 
 
 # -- battery rate ----------------------------------------------------------------------------
-
-PHASE_TERMS = {"takeoff": ["takeoff_wh"], "landing": ["landing_wh"], "ground": ["avionics_w"],
-               "stop": ["hover_power_w", "dwell_s", "yaw_s_per_90deg"],
-               "leg": ["accel_mps2", "stop_wh_per_mps"],
-               "climb": ["climb_speed_mps", "climb_power_w"],
-               "descent": ["descent_speed_mps", "descent_power_w", "approach_s"]}
-
 
 def test_battery_rate_floor(truth, tmp_path):
     """The calibration set as tlogs with BATTERY_STATUS at 1 Hz, as a ground station hears it:

@@ -122,6 +122,9 @@ FIT_HELP = {
               "median commanded speed.",
     "max_air": "Fastest airspeed (m/s); default: the base's, else the fastest cruise airspeed "
                "in the logs.",
+    "tip": "The rotors' tip speed in hover (m/s): rpm × π × diameter / 60. Electrical power "
+           "cannot tell it from the blade-profile share, so it is given, not fitted; "
+           "default: the base's, else Zeng et al.'s 120 m/s (named as not pinned).",
 }
 
 
@@ -143,6 +146,8 @@ def fit_cmd(
                                                        help=FIT_HELP["cruise"])] = None,
     max_airspeed: Annotated[float | None, typer.Option("--max-airspeed",
                                                        help=FIT_HELP["max_air"])] = None,
+    tip_speed: Annotated[float | None, typer.Option("--tip-speed", help=FIT_HELP["tip"])
+                         ] = None,
     payload_g: PayloadOpt = None,
     wind: WindOpt = None,
     fmt: FormatOpt = None,
@@ -160,7 +165,8 @@ def fit_cmd(
     from windscout.physics.vehicle import load_vehicle, vehicle_to_yaml
 
     for label, value in (("--mass-kg", mass_kg), ("--battery-wh", battery_wh),
-                         ("--cruise-speed", cruise_speed), ("--max-airspeed", max_airspeed)):
+                         ("--cruise-speed", cruise_speed), ("--max-airspeed", max_airspeed),
+                         ("--tip-speed", tip_speed)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise WindscoutError(f"{label} {value:g}: must be a positive number")
     base_profile = load_vehicle(base) if base is not None else None
@@ -191,13 +197,15 @@ def fit_cmd(
     if battery_wh is None and base_profile is None and info.battery_wh is not None:
         given["battery_wh"] = f"the {info.name} data set's documented battery"
     for term, value in (("mass_kg", mass_kg), ("battery_wh", battery_wh),
-                        ("cruise_speed_mps", cruise_speed), ("max_airspeed_mps", max_airspeed)):
+                        ("cruise_speed_mps", cruise_speed), ("max_airspeed_mps", max_airspeed),
+                        ("tip_speed_mps", tip_speed)):
         if value is not None:
             given[term] = f"given to energy fit ({value:g})"
     with opts.console.status("fitting ..."):
         result = fit_profile(planned, label, mass, battery, base_profile, cruise_speed,
                              max_airspeed, description=description or
-                             f"Fitted on {len(planned)} flights.", source=source, given=given)
+                             f"Fitted on {len(planned)} flights.", source=source, given=given,
+                             tip_speed_mps=tip_speed)
     profile = result.profile.model_copy(update={"logs": used})
     checked = [check_flight(profile, f) for f in planned]
     phases = phase_table(checked)

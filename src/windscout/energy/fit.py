@@ -8,13 +8,19 @@ fitted on the quantities its prediction uses. In order:
    from each edge left out).
 2. `hover_power_w` — the duration-weighted mean power of the stops of at least `MIN_STOP_S`,
    each brought to `mass_kg` by the payload rule of `physics.vehicle` ((m/m0)^1.5).
-3. The level-flight power curve (`blade_share`, `tip_speed_mps`, `induced_velocity_mps`,
+3. The level-flight power curve (`blade_share`, `induced_velocity_mps`,
    `parasite_w_per_mps3`) — Zeng's eq. 12 anchored on that hover power, fitted by bounded
    least squares of the relative error to each leg's mean power over its cruise (the samples
    within `CRUISE_BAND` of its cruise speed) against the airspeed there (ground velocity minus
-   the flight's wind), each at its payload.
+   the flight's wind), each at its payload. The rotor's tip speed `tip_speed_mps` (Ω·R in
+   hover) is given, not fitted (`tip_speed_mps=`, else the base profile's, else Zeng's Table
+   I): electrical power over airspeed cannot tell it from the blade-profile share (fitted
+   together, 0.1 % noise on power moves them 40 % and 12 % while the curve stays put); at a
+   given tip speed the other three are pinned.
 4. `accel_mps2`, `jerk_mps3` — t = d/V + V/a + a/j over the legs (`rest_to_rest`: lower
-   where a leg is too short to reach V), V the commanded speed; `dwell_s`,
+   where a leg is too short to reach V), V the commanded speed, then refined on the times
+   between each leg's rise and fall through `CROSSING_MPS` (the model's time less twice its
+   time from rest to that speed: no extrapolation to rest, which noise moves most); `dwell_s`,
    `yaw_s_per_90deg` — t = dwell + yaw·ψ/90 over the stops, ψ the heading change into the
    next leg (bounded least squares).
 5. `climb_speed_mps`, `vertical_accel_mps2` — t = h/v + v/a over the climbs (v the logs'
@@ -37,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
 
+from windscout.energy.phases import crossing_time_s
 from windscout.energy.route import PlannedFlight, predict, yaw_into_legs_deg
 from windscout.errors import WindscoutError
 from windscout.physics.vehicle import (
@@ -48,13 +55,22 @@ from windscout.physics.vehicle import (
 )
 
 GROUND_EDGE_S = 1.0
-MIN_STOP_S = 0.5
-CRUISE_BAND = 0.1
-MIN_CURVE_SPAN_MPS = 3.0  # the power curve needs cruise airspeeds spread this wide
+# a hover is a stop of at least this long: a shorter one is the braking into it and the start
+# of the next leg (the M100's 1-2 s corner stops draw 548 W against its 448 W hover)
+MIN_STOP_S = 2.0
+CRUISE_BAND = 0.05
+MIN_CURVE_SPAN_MPS = 3.0
+# accel and jerk from the legs' speed crossings of these levels (m/s), each at most this
+# share of the leg's peak, where at least MIN_CROSSING_ROWS (leg, level) pairs have them
+CROSSING_MPS = (0.3, 0.6, 1.0)
+CROSSING_SHARE = 0.4
+MIN_CROSSING_ROWS = 8  # the power curve needs cruise airspeeds spread this wide
 # Zeng, Xu & Zhang 2019, Table I: the curve's shape where the flights cannot pin it.
 ZENG_SHAPE = {"blade_share": 79.8563 / (79.8563 + 88.6279), "tip_speed_mps": 120.0,
               "induced_velocity_mps": 4.03,
               "parasite_w_per_mps3": 0.5 * 0.6 * 1.225 * 0.05 * 0.503}
+CURVE_SE_MAX = 0.01  # a curve term fitted looser than this (one standard error) is named
+FITTED_SHAPE = ("blade_share", "induced_velocity_mps", "parasite_w_per_mps3")  # at a tip speed
 CURVE_BOUNDS = {"blade_share": (0.01, 0.95), "tip_speed_mps": (30.0, 300.0),
                 "induced_velocity_mps": (1.0, 30.0), "parasite_w_per_mps3": (0.0, 1.0)}
 
@@ -78,9 +94,10 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
                 base: VehicleProfile | None = None, cruise_speed_mps: float | None = None,
                 max_airspeed_mps: float | None = None, reserve_fraction: float | None = None,
                 description: str = "", source: str = "",
-                given: dict[str, str] | None = None) -> FitResult:
+                given: dict[str, str] | None = None, tip_speed_mps: float | None = None
+                ) -> FitResult:
     """Fit every term of the `zeng` model to `flights` (see the module text); `given`: where
-    the mass, battery and speeds given as arguments come from (term -> source)."""
+    the mass, battery, speeds and tip speed given as arguments come from (term -> source)."""
     given = given or {}
     if not flights:
         raise WindscoutError("no flight to fit: every log was skipped")
@@ -169,11 +186,20 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
             power.append(float(np.mean(log.power_w[p.i0:p.i1 + 1][band])))
             scale.append((m0 + f.payload_kg) / m0)
     curve_terms = list(ZENG_SHAPE)
-    if len(air) >= 4 and max(air) - min(air) >= MIN_CURVE_SPAN_MPS:
+    curve_pinned = len(air) >= 4 and max(air) - min(air) >= MIN_CURVE_SPAN_MPS
+    if tip_speed_mps is not None:
+        values["tip_speed_mps"] = float(tip_speed_mps)
+        sources["tip_speed_mps"] = given.get("tip_speed_mps", "given (the rotor's tip speed "
+                                             "in hover, Ω·R)")
+    elif curve_pinned:
+        keep("tip_speed_mps", "electrical power over airspeed cannot tell the rotor's tip "
+             "speed from its blade-profile share (give --tip-speed: Ω·R in hover)",
+             ZENG_SHAPE["tip_speed_mps"])
+    if curve_pinned:
         start_hover = (values["hover_power_w"] if not hover_from_curve
                        else float(np.min(power)) if base is None else base.hover_power_w)
-        fitted = _fit_curve(np.array(air), np.array(power), np.array(scale), start_hover, pa,
-                            base, fit_hover=hover_from_curve)
+        fitted, se = _fit_curve(np.array(air), np.array(power), np.array(scale), start_hover,
+                                pa, base, values["tip_speed_mps"], fit_hover=hover_from_curve)
         what = ("anchored on hover" if not hover_from_curve else
                 f"with hover as P(0) (no stop of {MIN_STOP_S:g} s to measure it on)")
         for k, v in fitted.items():
@@ -181,12 +207,19 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
             sources[k] = (f"{tag}: Zeng eq. 12 {what}, least squares over {len(air)} legs' "
                           f"cruise power at {min(air):.1f}-{max(air):.1f} m/s airspeed")
         max_flown = max(air)
-        at_bound = [k for k in curve_terms if min(abs(values[k] - b) for b in CURVE_BOUNDS[k])
+        for k in FITTED_SHAPE:  # fitted, but too loosely to stand for the vehicle on its own
+            rel = se[k] / max(abs(values[k]), 1e-12)
+            if rel > CURVE_SE_MAX:
+                unpinned[k] = (f"fitted to ±{100 * rel:.0f} % (one standard error): the legs' "
+                               f"airspeeds ({min(air):.1f}-{max(air):.1f} m/s) do not separate "
+                               "it from the curve's other terms; the curve P(V) they make is "
+                               "what these flights pin")
+        at_bound = [k for k in FITTED_SHAPE if min(abs(values[k] - b) for b in CURVE_BOUNDS[k])
                     <= 1e-6 * max(1.0, abs(values[k]))]
-        notes.append("the power curve's shape terms (" + ", ".join(curve_terms) + ") are not "
-                     "identifiable one by one from electrical power: the curve P(V) is what "
-                     "the flights pin" + (f"; {', '.join(at_bound)} at a bound of its range"
-                                          if at_bound else ""))
+        if at_bound:
+            notes.append(f"the power curve's {', '.join(at_bound)} at a bound of its range "
+                         f"(at a tip speed of {values['tip_speed_mps']:g} m/s): the curve "
+                         "P(V) is what the flights pin")
     else:
         why = (f"{len(air)} legs with a steady cruise, airspeeds "
                f"{(max(air) - min(air)) if air else 0:.1f} m/s apart (need 4 over "
@@ -194,7 +227,8 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
         if hover_from_curve:
             keep("hover_power_w", f"no stop of at least {MIN_STOP_S:g} s, and {why}")
         for k in curve_terms:
-            keep(k, why, ZENG_SHAPE[k])
+            if k not in values:
+                keep(k, why, ZENG_SHAPE[k])
         max_flown = max(air) if air else None
     if values["hover_power_w"] <= pa:
         raise WindscoutError(f"energy fit: hover power {values['hover_power_w']:.1f} W is not "
@@ -202,6 +236,7 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
 
     # 4. accel from the legs' times, dwell and yaw from the stops' times
     legs_rows, stop_rows = [], []  # (d, V, t) per leg; (psi, t) per stop
+    cross_rows = []  # (d, V, level, t) per leg and level: the time between its crossings
     for f in flights:
         ph, yaw = f.phases, yaw_into_legs_deg(f.route_m)
         # phases: takeoff, motion0, stop1, motion1, stop2, ..., motionK, landing
@@ -213,12 +248,24 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
             if motion.kind == "leg":
                 d = float(np.hypot(*(f.route_m[i + 1, :2] - f.route_m[i, :2])))
                 legs_rows.append((d, _peak(f, i), motion.duration_s))
+                v = _peak(f, i)
+                cross_rows.extend((d, v, level, t) for level, t in
+                                  _crossings(f.fp.log, motion, v))
     leg_speeds = np.array([r[1] for r in legs_rows])
     if legs_rows and np.ptp(leg_speeds) >= 1.0:
         values["accel_mps2"], values["jerk_mps3"] = _fit_accel(legs_rows)
         sources["accel_mps2"] = sources["jerk_mps3"] = (
             f"{tag}: t = d/V + V/a + a/j over {len(legs_rows)} rest-to-rest legs at "
             f"{leg_speeds.min():g}-{leg_speeds.max():g} m/s")
+        if len(cross_rows) >= MIN_CROSSING_ROWS:
+            values["accel_mps2"], values["jerk_mps3"] = _fit_crossings(
+                cross_rows, values["accel_mps2"], values["jerk_mps3"])
+            levels = sorted({r[2] for r in cross_rows})
+            sources["accel_mps2"] = sources["jerk_mps3"] = (
+                f"{tag}: the times between each leg's crossings of "
+                f"{'/'.join(f'{x:g}' for x in levels)} m/s (t = d/V + V/a + a/j less twice "
+                f"the time from rest to that speed) over {len(legs_rows)} rest-to-rest "
+                f"legs at {leg_speeds.min():g}-{leg_speeds.max():g} m/s")
     elif legs_rows:  # one speed: V/a and a/j are one constant; the acceleration takes it
         d, v, t = (np.array(c, float) for c in zip(*legs_rows))
         values["accel_mps2"] = float(least_squares(
@@ -247,9 +294,11 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
         keep("yaw_s_per_90deg", "no stop in the logs", 0.0)
 
     # 5. vertical speeds and acceleration (and the final approach of descents to the ground)
+    sample_s = float(np.median(np.concatenate([np.diff(f.fp.log.time_s) for f in flights])))
     climb_set = _commanded(flights, "climb_speed_mps")
     descent_set = _commanded(flights, "descent_speed_mps")
     h, t, _ = _vertical(flights, "climb")
+    c = math.inf  # the climbs' time over h/v (v/a), where the logs pin it
     if climb_set is not None and len(h):
         values["climb_speed_mps"] = climb_set
         sources["climb_speed_mps"] = "the logs' commanded climb speed"
@@ -270,6 +319,11 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
     else:
         keep("climb_speed_mps", "no climb in the logs")
         keep("vertical_accel_mps2", "no climb in the logs", 0.0)
+    if c < 2.0 * sample_s:  # v/a within a sample at either end: not measurable
+        del values["vertical_accel_mps2"]
+        keep("vertical_accel_mps2", f"the climbs take {c:.2f} s over h/v, within a position "
+             f"sample ({sample_s:.2f} s) at either end: the logs cannot tell the vertical "
+             "acceleration from instant", 0.0)
     h, t, ground = _vertical(flights, "descent")
     if len(h):
         a_v = values["vertical_accel_mps2"]
@@ -353,9 +407,9 @@ def _profile(values, sources, name, description, source, cruise, max_air, max_fl
     return vehicle_from_dict(doc, f"fitted profile {name}")
 
 
-def _curve(params: np.ndarray, air: np.ndarray, scale: np.ndarray, hover: float, pa: float
-           ) -> np.ndarray:
-    beta, tip, v0, c = params
+def _curve(params: np.ndarray, tip: float, air: np.ndarray, scale: np.ndarray, hover: float,
+           pa: float) -> np.ndarray:
+    beta, v0, c = params
     rotor = hover - pa
     p0, pi = beta * rotor, (1.0 - beta) * rotor
     u2, v02 = tip**2 * scale, v0**2 * scale
@@ -364,11 +418,12 @@ def _curve(params: np.ndarray, air: np.ndarray, scale: np.ndarray, hover: float,
     return pa + scale**1.5 * (blade + induced) + c * air**3
 
 
-def _fit_curve(air, power, scale, hover, pa, base, fit_hover: bool = False
+def _fit_curve(air, power, scale, hover, pa, base, tip: float, fit_hover: bool = False
                ) -> dict[str, float]:
-    """The curve's shape terms (and, `fit_hover`, its hover power P(0) too, from `hover`)
-    by bounded least squares of the relative error."""
-    names = list(ZENG_SHAPE)
+    """The curve's shape terms at tip speed `tip` (and, `fit_hover`, its hover power P(0)
+    too, from `hover`) by bounded least squares of the relative error, and each one's
+    standard error."""
+    names = list(FITTED_SHAPE)
     start = [base.terms.get(k, ZENG_SHAPE[k]) if base is not None else ZENG_SHAPE[k]
              for k in names]
     lo = [CURVE_BOUNDS[k][0] for k in names]
@@ -382,12 +437,21 @@ def _fit_curve(air, power, scale, hover, pa, base, fit_hover: bool = False
     start = np.clip(start, lo + 1e-9, np.where(np.isfinite(hi), hi - 1e-9, np.inf))
 
     def residual(x: np.ndarray) -> np.ndarray:
-        p_hover = x[4] if fit_hover else hover
-        return (_curve(x[:4], air, scale, p_hover, pa) - power) / power
+        p_hover = x[3] if fit_hover else hover
+        return (_curve(x[:3], tip, air, scale, p_hover, pa) - power) / power
 
     sol = least_squares(residual, start, bounds=(lo, hi),
                         x_scale=np.maximum(np.abs(start), 1e-3))
-    return {k: float(v) for k, v in zip(names, sol.x)}
+    out = {k: float(v) for k, v in zip(names, sol.x)}
+    # each term's standard error, from the residuals' spread and the Jacobian at the fit
+    dof = len(air) - len(names)
+    jtj = sol.jac.T @ sol.jac
+    if dof > 0 and np.linalg.matrix_rank(jtj) == len(names):
+        cov = np.linalg.inv(jtj) * float(np.sum(sol.fun**2)) / dof
+        se = {k: float(np.sqrt(max(cov[i, i], 0.0))) for i, k in enumerate(names)}
+    else:
+        se = {k: math.inf for k in names}
+    return out, se
 
 
 def _fit_accel(rows) -> tuple[float, float]:
@@ -409,6 +473,52 @@ def _fit_accel(rows) -> tuple[float, float]:
         return float(least_squares(lambda x: rest_to_rest(d, v, x[0])[1] - t, [a],
                                    bounds=([1e-3], [np.inf])).x[0]), 0.0
     return a, j
+
+
+def _crossings(log, leg, peak_mps: float) -> list[tuple[float, float]]:
+    """(level, time s) for each of CROSSING_MPS at most CROSSING_SHARE of the leg's peak:
+    the time between where its ground speed first rises through the level and last falls
+    through it (linear between samples), where it stays above the level in between."""
+    speed = np.hypot(log.velocity_mps[:, 0], log.velocity_mps[:, 1])
+    t = log.time_s
+    lo, hi = leg.i0, leg.i1
+    out = []
+    for level in CROSSING_MPS:
+        if level > CROSSING_SHARE * peak_mps:
+            continue
+        above = np.flatnonzero(speed[lo:hi + 1] >= level) + lo
+        if len(above) < 2 or above[0] == lo or above[-1] == hi \
+                or len(above) != above[-1] - above[0] + 1:
+            continue
+        r, f = int(above[0]), int(above[-1])
+        rise = crossing_time_s(t[r - 1:r + 2], speed[r - 1:r + 2], level)
+        fall = crossing_time_s(t[f - 1:f + 2], speed[f - 1:f + 2], level)
+        out.append((level, float(fall - rise)))
+    return out
+
+
+def _from_rest_s(level: np.ndarray, a: float, j: float) -> np.ndarray:
+    """Time from rest to `level` m/s on the model's jerk-limited speed change
+    (`physics.vehicle.rest_to_rest`): ∝ √level while the acceleration builds up, linear
+    after."""
+    c = a / j
+    built = a * c / 2.0  # the speed when the acceleration reaches a
+    return np.where(level <= built, np.sqrt(2.0 * level / j), c + (level - built) / a)
+
+
+def _fit_crossings(rows, a0: float, j0: float) -> tuple[float, float]:
+    """(a, j) by least squares of the times between the legs' speed crossings (`_crossings`):
+    t = d/V + V/a + a/j − 2·(time from rest to the level). No extrapolation to rest: the
+    crossings of a steep part of the speed profile are what noise moves least."""
+    d, v, level, t = (np.array(c, float) for c in zip(*rows))
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        return rest_to_rest(d, v, x[0], x[1])[1] - 2.0 * _from_rest_s(level, x[0], x[1]) - t
+
+    j0 = j0 if j0 > 0 else a0 / 0.1
+    sol = least_squares(residual, [a0, j0], bounds=([1e-3, 1e-3], [np.inf, np.inf]),
+                        x_scale=[a0, j0])
+    return float(sol.x[0]), float(sol.x[1])
 
 
 def _vertical(flights: list[PlannedFlight], kind: str

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -129,6 +130,27 @@ class FlightLog:
         if i1 <= i0:
             return 0.0
         return float(np.trapezoid(self.power_w[i0:i1 + 1], self.time_s[i0:i1 + 1]) / 3600.0)
+
+    def energy_between_wh(self, t0_s: float, t1_s: float) -> float:
+        """∫ power dt (Wh) from time t0 to t1 (s, between samples too), the power linear
+        between samples as in the trapezoid rule (`energy_wh` on sample times)."""
+        return self._energy_to_wh(t1_s) - self._energy_to_wh(t0_s)
+
+    @cached_property
+    def _cumulative_wh(self) -> np.ndarray:
+        t, p = self.time_s, self.power_w
+        steps = 0.5 * (p[1:] + p[:-1]) * np.diff(t) / 3600.0
+        return np.concatenate([[0.0], np.cumsum(steps)])
+
+    def _energy_to_wh(self, t_s: float) -> float:
+        t, p = self.time_s, self.power_w
+        if self.n < 2:
+            return 0.0
+        t_s = min(max(float(t_s), float(t[0])), float(t[-1]))
+        k = int(np.clip(np.searchsorted(t, t_s, side="right") - 1, 0, self.n - 2))
+        dt, span = t_s - float(t[k]), float(t[k + 1] - t[k])
+        slope = (float(p[k + 1]) - float(p[k])) / span
+        return float(self._cumulative_wh[k]) + (float(p[k]) * dt + 0.5 * slope * dt * dt) / 3600.0
 
 
 @dataclass(frozen=True)

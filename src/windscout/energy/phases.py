@@ -54,7 +54,15 @@ VERTICAL_MPS = 0.5
 MIN_VERTICAL_M = 2.0
 MIN_AIRBORNE_M = 2.0  # a flight climbs at least this far above the ground
 GROUND_WINDOW_S = 3.0
+# take-off's and landing's height crossings: a line through the heights this near in time
+# and height (a height's noise moves one sample's crossing far in a slow final approach)
+LEVEL_WINDOW_S, LEVEL_BAND_M = 1.0, 0.5
 KINDS = ("ground", "takeoff", "climb", "stop", "leg", "descent", "landing")
+
+
+# a phase as the split finds it: kind, first and last sample, start and end time (s; None:
+# a stop's, taken from its neighbours)
+Bound = tuple[str, int, int, float | None, float | None]
 
 
 class PhaseError(WindscoutError):
@@ -186,26 +194,72 @@ def split_phases(log: FlightLog) -> FlightPhases:
         down_i += 1
     if down_i <= up_i:
         raise PhaseError("airborne for less than one sample")
+    up_t = _level_s(t, z, up_i, ground0 + LIFT_M)
+    down_t = _level_s(t, z, down_i, ground1 + LIFT_M)
     v = log.velocity_mps
     vh = median_filter(np.hypot(v[:, 0], v[:, 1]), w, mode="nearest")
     vz = median_filter(v[:, 2], w, mode="nearest")
     legs = _legs(log, vh, vz, up_i, down_i)
-    bounds: list[tuple[str, int, int]] = [("takeoff", s_on, up_i)]
+    bounds: list[Bound] = [("takeoff", s_on, up_i, float(t[s_on]), up_t)]
     gaps = [(prev_end, start) for prev_end, start in
-            zip([up_i] + [b for _, b in legs], [a for a, _ in legs] + [down_i])]
+            zip([up_i] + [leg[1] for leg in legs], [leg[0] for leg in legs] + [down_i])]
     for k, (a, b) in enumerate(gaps):
         first, last = k == 0, k == len(gaps) - 1
-        bounds.extend(_gap(zs, vz, a, b, first, last))
+        bounds.extend(_gap(t, zs, vz, a, b, first, last))
         if k < len(legs):
             bounds.append(("leg", *legs[k]))
-    bounds.append(("landing", down_i, s_off))
+    bounds.append(("landing", down_i, s_off, down_t, float(t[s_off])))
     if s_on > 0:
-        bounds.insert(0, ("ground", 0, s_on))
+        bounds.insert(0, ("ground", 0, s_on, float(t[0]), float(t[s_on])))
     if s_off < n - 1:
-        bounds.append(("ground", s_off, n - 1))
-    phases = [_phase(log, kind, a, b, vh) for kind, a, b in bounds
-              if b > a or kind in ("stop", "takeoff", "landing")]
+        bounds.append(("ground", s_off, n - 1, float(t[s_off]), float(t[n - 1])))
+    kept = [b for b in bounds if b[2] > b[1] or b[0] in ("stop", "takeoff", "landing")]
+    phases = [_phase(log, kind, a, b, ta, tb, vh) for kind, a, b, ta, tb in _times(kept)]
     return FlightPhases(log, _merge_empty(phases), ground0, ground1)
+
+
+def _times(bounds: list[Bound]) -> list[tuple[str, int, int, float, float]]:
+    """Every phase's start and end time: its own where it has them (motions, take-off,
+    landing, ground), a stop's from its neighbours; where a stop's neighbours overlap (a
+    motion's rest extrapolated past the next one's) both meet half-way and the stop is
+    empty. Consecutive phases share their boundary time, as they share its sample."""
+    out = [list(b) for b in bounds]
+    for k, b in enumerate(out):
+        if b[3] is None:  # a stop, or the first climb that starts where take-off ends
+            b[3] = out[k - 1][4]
+        if b[4] is None:  # a stop (empty before a motion that starts where it does), or
+            # the last descent, which ends where landing starts
+            later = [c[3] for c in out[k + 1:] if c[3] is not None]
+            b[4] = (out[k + 1][3] if out[k + 1][3] is not None else b[3]) \
+                if b[0] == "stop" else later[0]
+    for k, b in enumerate(out):
+        if b[0] == "stop" and b[3] is not None and b[4] is not None and b[3] > b[4]:
+            mid = 0.5 * (b[3] + b[4])
+            b[3] = b[4] = mid
+            if k > 0:
+                out[k - 1][4] = mid
+            if k + 1 < len(out):
+                out[k + 1][3] = mid
+    for k in range(1, len(out)):  # a motion's time never before the one before it ends
+        out[k][3] = max(out[k][3], out[k - 1][3])
+        out[k - 1][4] = out[k][3]
+    return [(b[0], b[1], b[2], float(b[3]), float(max(b[4], b[3]))) for b in out]
+
+
+def _level_s(t: np.ndarray, z: np.ndarray, i: int, level: float) -> float:
+    """The time (s) the height crosses `level` near sample i (the sample nearest to that
+    crossing): where the line fitted to the heights within LEVEL_WINDOW_S of it and
+    LEVEL_BAND_M of the level meets the level (a height's noise moves one sample's crossing
+    far when the vehicle is slow, as in a final approach), t[i] where that line is flat or
+    meets it outside the window."""
+    pick = (np.abs(t - t[i]) <= LEVEL_WINDOW_S) & (np.abs(z - level) <= LEVEL_BAND_M)
+    if pick.sum() < 3:
+        return float(t[i])
+    slope, icpt = np.polyfit(t[pick] - t[i], z[pick], 1)
+    if abs(slope) < 1e-6:
+        return float(t[i])
+    at = (level - icpt) / slope
+    return float(t[i] + at) if abs(at) <= LEVEL_WINDOW_S else float(t[i])
 
 
 def _ground(z: np.ndarray, t: np.ndarray, i: int, before: bool) -> float:
@@ -218,8 +272,9 @@ def _ground(z: np.ndarray, t: np.ndarray, i: int, before: bool) -> float:
 
 
 def _legs(log: FlightLog, vh: np.ndarray, vz: np.ndarray, lo: int, hi: int
-          ) -> list[tuple[int, int]]:
-    """(i0, i1) sample bounds of the legs in lo..hi (see the module text)."""
+          ) -> list[tuple[int, int, float, float]]:
+    """(i0, i1, t0, t1): the sample bounds of the legs in lo..hi and the times they leave
+    and reach rest (see the module text)."""
     t, xy = log.time_s, log.position_m[:, :2]
     still = np.abs(vz) <= VERTICAL_MPS
     runs = []
@@ -241,52 +296,90 @@ def _legs(log: FlightLog, vh: np.ndarray, vz: np.ndarray, lo: int, hi: int
             b += 1
         # then back to where the speed leaves zero (a jerk-limited start spends ~0.5 s under
         # 0.3 m/s, which would be counted as the stop's), unless it moves vertically there
-        a = _rest_edge(t, vh, still, a, floor_l, -1)
-        b = _rest_edge(t, vh, still, b, floor_r, +1)
-        run[0], run[1] = a, b
+        a, ta = _rest_edge(t, vh, still, a, floor_l, -1)
+        b, tb = _rest_edge(t, vh, still, b, floor_r, +1)
+        run[:] = [a, b, ta, tb]
     for k in range(1, len(runs)):  # two legs that meet at the slowest sample share it
-        runs[k][0] = max(runs[k][0], runs[k - 1][1])
-    return [(a, b) for a, b in runs]
+        if runs[k][0] <= runs[k - 1][1]:
+            runs[k][0] = runs[k - 1][1]
+            runs[k][2] = runs[k - 1][3] = float(t[runs[k][0]])
+    return [(a, b, ta, tb) for a, b, ta, tb in runs]
 
 
-def _crossing_s(t: np.ndarray, vh: np.ndarray, i: int, step: int, level: float) -> float | None:
-    """The time (s, linear between samples) the speed crosses `level` going from sample i
-    outward (step -1: back in time), or None when it does not within the run."""
+def _crossing_s(t: np.ndarray, vh: np.ndarray, i: int, step: int, level: float,
+                curved: bool = True) -> float | None:
+    """The time (s) the speed crosses `level` going from sample i outward (step -1: back in
+    time), or None when it does not within the run: on the parabola through three samples
+    (`crossing_time_s`: a jerk-limited start), or `curved` False on the line between two (a
+    constant-acceleration ramp)."""
     j = i
     while 0 <= j + step < len(vh) and vh[j] > level:
         j += step
     if vh[j] > level or vh[j - step] <= level:
         return None
-    frac = (vh[j - step] - level) / (vh[j - step] - vh[j])
-    return float(t[j - step] + frac * (t[j] - t[j - step]))
+    lo, hi = sorted((j, j - step))  # the samples below and above the level, in time order
+    k0, k1 = max(lo - (step > 0), 0), min(hi + (step < 0), len(vh) - 1)
+    if k1 - k0 != 2 or not curved:  # at the record's edge, or a ramp: between the two
+        k0, k1 = lo, hi
+    return crossing_time_s(t[k0:k1 + 1], vh[k0:k1 + 1], level)
+
+
+def crossing_time_s(t: np.ndarray, v: np.ndarray, level: float) -> float:
+    """Where the speed through two or three samples crosses `level`, between the first two
+    where they straddle it, else the last two: on the parabola through them (the speed is a
+    parabola in time while the acceleration builds up, so a straight line between two
+    samples would put the crossing early on the rise and late on the fall), on the line
+    where the parabola has no root there."""
+    i = 0 if (v[0] - level) * (v[1] - level) <= 0 and v[0] != v[1] else 1
+    lin = t[i] + (level - v[i]) / (v[i + 1] - v[i]) * (t[i + 1] - t[i])
+    if len(t) < 3:
+        return float(lin)
+    x = t - t[1]
+    c2, c1, c0 = np.polyfit(x, v - level, 2)
+    if abs(c2) < 1e-12:
+        return float(lin)
+    disc = c1 * c1 - 4.0 * c2 * c0
+    if disc < 0:
+        return float(lin)
+    roots = (-c1 + np.array([-1.0, 1.0]) * math.sqrt(disc)) / (2.0 * c2) + t[1]
+    inside = roots[(roots >= t[i]) & (roots <= t[i + 1])]
+    return float(inside[0]) if len(inside) == 1 else float(lin)
 
 
 def _rest_edge(t: np.ndarray, vh: np.ndarray, still: np.ndarray, i: int, floor: int,
-               step: int) -> int:
-    """The sample, from a leg's last sample above REST_MPS (i) outward to `floor`, nearest to
-    where the speed leaves rest: extrapolated from where it crosses REST_MPS and
-    REST_MPS / 2 as a jerk-limited start (speed ∝ time², `physics.vehicle.rest_to_rest`);
-    not into samples moving vertically (a climb drifting sideways stays a climb)."""
+               step: int) -> tuple[int, float]:
+    """(sample, time): where the speed leaves rest, from a leg's last sample above REST_MPS
+    (i) outward to `floor` — extrapolated from where it crosses REST_MPS and REST_MPS / 2 as
+    a jerk-limited start (speed ∝ time², `physics.vehicle.rest_to_rest`) — and the sample
+    nearest to it; not into samples moving vertically (a climb drifting sideways stays a
+    climb: there the edge is that sample and its time)."""
     t_hi = _crossing_s(t, vh, i, step, REST_MPS)
     t_lo = _crossing_s(t, vh, i, step, REST_MPS / 2.0)
     if t_hi is None or t_lo is None:
-        return i
+        return i, float(t[i])
     t0 = t_lo - (t_hi - t_lo) / (math.sqrt(2.0) - 1.0)
     j = i
-    while j != floor and still[j + step] and abs(t[j + step] - t0) < abs(t[j] - t0):
+    while j != floor and abs(t[j + step] - t0) < abs(t[j] - t0):
+        if not still[j + step]:
+            return j, float(t[j])  # a vertical motion there: never past this sample
         j += step
-    return j
+    if j == floor and (t0 - t[j]) * step > 0:  # the rest lies past the slowest sample
+        return j, float(t[j])
+    half = 0.5 * abs(float(t[j] - t[j - step]))
+    return j, float(min(max(t0, t[j] - half), t[j] + half))
 
 
-def _gap(zs: np.ndarray, vz: np.ndarray, a: int, b: int, first: bool, last: bool
-         ) -> list[tuple[str, int, int]]:
+def _gap(t: np.ndarray, zs: np.ndarray, vz: np.ndarray, a: int, b: int, first: bool,
+         last: bool) -> list[Bound]:
     """The climbs and descents and the stops between two legs (samples a..b): each run of
     vertical speed beyond VERTICAL_MPS one way that changes the height by more than
     MIN_VERTICAL_M (runs of one sign with only a short pause between them are one), stops in
     the rest. The first climb of the flight starts at `a` (where take-off ends), the last
-    descent ends at `b` (where landing starts)."""
+    descent ends at `b` (where landing starts). A climb or descent starts and ends where its
+    vertical speed leaves and reaches rest (`_vertical_rest_s`); stops take their times from
+    their neighbours."""
     if b <= a:
-        return [("stop", a, b)]
+        return [("stop", a, b, None, None)]
     sign = np.sign(vz[a:b + 1]) * (np.abs(vz[a:b + 1]) > VERTICAL_MPS)
     runs: list[list[int]] = []  # [sign, start, end]
     for s_ in (1.0, -1.0):
@@ -302,20 +395,40 @@ def _gap(zs: np.ndarray, vz: np.ndarray, a: int, b: int, first: bool, last: bool
             merged.append(list(r))
     moves = [r for r in merged if abs(float(zs[r[2]] - zs[r[1]])) > MIN_VERTICAL_M]
     if not moves:
-        return [("stop", a, b)]
+        return [("stop", a, b, None, None)]
     if first and moves[0][0] > 0:
         moves[0][1] = a
     if last and moves[-1][0] < 0:
         moves[-1][2] = b
-    out: list[tuple[str, int, int]] = []
+    out: list[Bound] = []
     cur = a
-    for sgn, v0, v1 in moves:
+    for k, (sgn, v0, v1) in enumerate(moves):
         v0 = max(v0, cur)
-        out.append(("stop", cur, v0))
-        out.append(("climb" if sgn > 0 else "descent", v0, v1))
+        first_climb = first and k == 0 and v0 == a
+        last_descent = last and k == len(moves) - 1 and v1 == b
+        t0 = None if first_climb else _vertical_rest_s(t, sgn * vz, v0, -1, t[cur])
+        t1 = None if last_descent else _vertical_rest_s(t, sgn * vz, v1, +1, t[b])
+        out.append(("stop", cur, v0, None, None))
+        out.append(("climb" if sgn > 0 else "descent", v0, v1, t0, t1))
         cur = v1
-    out.append(("stop", cur, b))
+    out.append(("stop", cur, b, None, None))
     return out
+
+
+def _vertical_rest_s(t: np.ndarray, speed: np.ndarray, i: int, step: int, limit: float
+                     ) -> float:
+    """Where a climb or descent whose edge sample is i leaves (step -1) or reaches (+1)
+    rest: extrapolated from where its vertical speed (`speed`, positive along the motion)
+    crosses VERTICAL_MPS and half of it as the model's constant-acceleration ramp
+    (`physics.vehicle.rest_to_rest`), never past `limit` (the sample time of the gap's
+    edge) nor inside sample i."""
+    t_hi = _crossing_s(t, speed, i, step, VERTICAL_MPS, curved=False)
+    t_lo = _crossing_s(t, speed, i, step, VERTICAL_MPS / 2.0, curved=False)
+    if t_hi is None or t_lo is None:
+        return float(t[i])
+    rest = 2.0 * t_lo - t_hi
+    lo, hi = sorted((float(t[i]), float(limit)))
+    return float(min(max(rest, lo), hi))
 
 
 def _merge_empty(phases: list[Phase]) -> list[Phase]:
@@ -333,9 +446,9 @@ def _merge_empty(phases: list[Phase]) -> list[Phase]:
     return out
 
 
-def _phase(log: FlightLog, kind: str, a: int, b: int, vh: np.ndarray) -> Phase:
+def _phase(log: FlightLog, kind: str, a: int, b: int, ta: float, tb: float, vh: np.ndarray
+           ) -> Phase:
     p = log.position_m
-    t = log.time_s
     start, end = p[a].copy(), p[b].copy()
     d = end[:2] - start[:2]
     dist = float(np.hypot(*d))
@@ -347,7 +460,7 @@ def _phase(log: FlightLog, kind: str, a: int, b: int, vh: np.ndarray) -> Phase:
         cruise = float(np.median(speed[fast]))
     if kind == "stop" and log.yaw_deg is not None and b > a:
         yaw = float((log.yaw_deg[b] - log.yaw_deg[a] + 180.0) % 360.0 - 180.0)
-    return Phase(kind=kind, i0=a, i1=b, t0_s=float(t[a]), t1_s=float(t[b]),
-                 energy_wh=log.energy_wh(a, b), start_m=start, end_m=end, distance_m=dist,
+    return Phase(kind=kind, i0=a, i1=b, t0_s=ta, t1_s=tb,
+                 energy_wh=log.energy_between_wh(ta, tb), start_m=start, end_m=end, distance_m=dist,
                  height_m=float(end[2] - start[2]), heading_deg=heading, cruise_mps=cruise,
                  yaw_deg=yaw)

@@ -20,15 +20,22 @@ from windscout.energy.log import FlightLog, FlightMeta
 from windscout.errors import DataFileError
 
 # The lowest battery-message rate (Hz) at which each phase's energy terms are still fitted
-# within 2 % of the values the synthetic calibration set was flown with (4 flights, battery
-# downsampled in tlogs to 10, 5, 2, 1, 0.5, 0.2 Hz, worst of 3 noise seeds; the times come
-# from the position stream and do not depend on it). Take-off (takeoff_wh) and landing last a
-# few seconds; the ground phase's avionics draw is small against the current noise; a leg's
-# acceleration energy (stop_wh_per_mps) is spent in seconds (its power curve alone holds to
-# 1 Hz: 1.2 %); stops, climbs and descents are averaged over their length.
+# within 2 % of the values the synthetic calibration set was flown with (five flights, battery
+# in tlogs at 10, 5, 2, 1, 0.5, 0.2 Hz, worst of 3 noise seeds: benchmarks/
+# bench_battery_rate.py; the times come from the position stream and do not depend on it).
+# Take-off (takeoff_wh) and landing last a few seconds; the ground phase's avionics draw is
+# small against the current noise; a leg's acceleration energy (stop_wh_per_mps) is spent in
+# seconds (its power curve alone holds to 0.5 Hz: 1.5 %); stops, climbs and descents are
+# averaged over their length (climbs measured to 0.2 Hz at 1.7 %, stated at 0.5 Hz for margin).
 # (tests/test_energy_logs.py::test_battery_rate_floor checks the 1 Hz row.)
-MIN_BATTERY_HZ = {"takeoff": 10.0, "landing": 10.0, "ground": 5.0, "leg": 5.0, "climb": 1.0,
+MIN_BATTERY_HZ = {"takeoff": 10.0, "landing": 10.0, "ground": 5.0, "leg": 2.0, "climb": 0.5,
                   "stop": 0.5, "descent": 0.5}
+# the terms each phase's battery floor protects (benchmarks/bench_battery_rate.py measures it)
+PHASE_TERMS = {"takeoff": ("takeoff_wh",), "landing": ("landing_wh",), "ground": ("avionics_w",),
+               "stop": ("hover_power_w", "dwell_s", "yaw_s_per_90deg"),
+               "leg": ("accel_mps2", "stop_wh_per_mps"),
+               "climb": ("climb_speed_mps", "climb_power_w"),
+               "descent": ("descent_speed_mps", "descent_power_w", "approach_s")}
 RATE_SLACK = 0.95  # a stream's median interval jitters: 9.9 Hz is a 10 Hz stream
 # PX4 and MAVLink say "current unknown" with -1 (A or cA); a monitor without a current sensor
 # may also report exactly 0 throughout.

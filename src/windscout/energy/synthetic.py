@@ -121,16 +121,18 @@ def _n(seconds: float, dt: float) -> int:
 
 
 def _speed_change(v_peak: float, a: float, j: float, dt: float) -> np.ndarray:
-    """Speeds (m/s) at BASE_HZ of a jerk-limited change from rest to v_peak: jerk up for a/j,
-    constant acceleration, jerk down for a/j (`rest_to_rest`'s V/a + a/j in all)."""
+    """Speeds (m/s) at BASE_HZ, at the middle of each step, of a jerk-limited change from
+    rest to v_peak: jerk up for a/j, constant acceleration, jerk down for a/j
+    (`rest_to_rest`'s V/a + a/j in all), the exact profile at those times."""
     tau = a / j if j > 0 else 0.0
     total = v_peak / a + tau
     t = (np.arange(_n(total, dt)) + 0.5) * dt
     if tau <= 0 or v_peak / a < tau:  # too slow for the full acceleration: plain ramp
         return np.minimum(a * t, v_peak)
-    acc = np.where(t < tau, j * t, np.where(t > total - tau, j * (total - t), a))
-    speed = np.cumsum(acc) * dt
-    return speed * (v_peak / speed[-1])
+    built = a * tau / 2.0
+    return np.where(t < tau, j * t * t / 2.0,
+                    np.where(t > total - tau, v_peak - j * (total - t) ** 2 / 2.0,
+                             built + a * (t - tau)))
 
 
 def fly_recipe(profile: VehicleProfile, recipe: Recipe, wind_mps) -> SyntheticFlight:
@@ -154,7 +156,11 @@ def fly_recipe(profile: VehicleProfile, recipe: Recipe, wind_mps) -> SyntheticFl
     tr.add("ground", np.zeros((n, 3)), np.full(n, pa), armed=False)
     # take-off: spool, then rise TAKEOFF_M at the climb speed; costs takeoff_wh in all
     vc, vd = profile.climb_speed_mps, profile.descent_speed_mps
-    n_rise, n_spool = _n(TAKEOFF_M / vc, dt), _n(recipe.motors_s[0], dt)
+    spool_s = (profile.takeoff_s - TAKEOFF_M / vc if profile.takeoff_s > 0
+               else recipe.motors_s[0])
+    if spool_s <= 0:
+        raise ValueError("takeoff_s too short for the first metre at the climb speed")
+    n_rise, n_spool = _n(TAKEOFF_M / vc, dt), _n(spool_s, dt)
     rise_j = climb_p * n_rise * dt
     spool_w = (profile.takeoff_wh * scale * 3600.0 - rise_j) / (n_spool * dt)
     if spool_w <= pa:
@@ -164,6 +170,7 @@ def fly_recipe(profile: VehicleProfile, recipe: Recipe, wind_mps) -> SyntheticFl
            np.full(n_rise, climb_p))
     z = TAKEOFF_M
     last_heading: float | None = None
+    m = 0  # the idle samples after touching down
     for i, move in enumerate(moves):
         dist = float(np.hypot(*move[:2]))
         landing = route[i + 1, 2] <= 0
@@ -208,7 +215,12 @@ def fly_recipe(profile: VehicleProfile, recipe: Recipe, wind_mps) -> SyntheticFl
                 v_app = slow_h / (k * dt)
                 tr.add("descent", np.tile([0.0, 0.0, -v_app], (k, 1)), np.full(k, descent_p))
                 k = _n(TAKEOFF_M / v_app, dt)
-                m = _n(recipe.motors_s[1], dt)
+                idle_s = (profile.landing_s - k * dt if profile.landing_s > 0
+                          else recipe.motors_s[1])
+                if idle_s <= 0:
+                    raise ValueError("landing_s too short for the last metre at the approach "
+                                     "speed")
+                m = _n(idle_s, dt)
                 land_w = profile.landing_wh * scale * 3600.0 / ((k + m) * dt)
                 vel = np.vstack([np.tile([0.0, 0.0, -TAKEOFF_M / (k * dt)], (k, 1)),
                                  np.zeros((m, 3))])
@@ -240,7 +252,7 @@ def fly_recipe(profile: VehicleProfile, recipe: Recipe, wind_mps) -> SyntheticFl
     return SyntheticFlight(profile=profile, recipe=recipe, wind_mps=w, time_s=t,
                            position_m=pos, velocity_mps=vel, power_w=power,
                            yaw_deg=tr.column(2) % 360.0, armed=tr.column(3),
-                           phases=tr.phases)
+                           phases=tr.phases, motors_s=(n_spool * dt, m * dt))
 
 
 @dataclass(frozen=True)
@@ -259,7 +271,8 @@ class Stream:
 class SyntheticFlight:
     """A flown recipe at BASE_HZ, noise-free: time (s from the record's start), position
     (east, north, up m from the take-off point), ground velocity, total electrical power (W),
-    heading, motors armed; `phases` the segments flown (kind, t0 s, t1 s)."""
+    heading, motors armed; `phases` the segments flown (kind, t0 s, t1 s); `motors_s` the
+    spool-up before lifting and the idle after touching down (s)."""
 
     profile: VehicleProfile
     recipe: Recipe
@@ -271,6 +284,7 @@ class SyntheticFlight:
     yaw_deg: np.ndarray
     armed: np.ndarray
     phases: list[tuple[str, float, float]]
+    motors_s: tuple[float, float] = (0.0, 0.0)  # spooled before lifting, idle after landing
     origin: tuple[float, float, float] = ORIGIN
 
     @property
@@ -353,8 +367,8 @@ class SyntheticFlight:
                 float(self.time_s[on[-1]] + 1.0 / BASE_HZ) + self.recipe.boot_s)
 
 
-def calibration_recipes(altitudes_m=(20.0, 30.0, 40.0, 50.0),
-                        speeds_mps=(4.0, 7.0, 10.0, 13.0), payload_g: float = 0.0
+def calibration_recipes(altitudes_m=(20.0, 30.0, 40.0, 50.0, 60.0),
+                        speeds_mps=(4.0, 7.0, 10.0, 13.0, 16.0), payload_g: float = 0.0
                         ) -> list[Recipe]:
     """The README's calibration set: one flight per speed, each at its own altitude (so the
     descents to the ground start at several heights and the final approach is pinned), legs

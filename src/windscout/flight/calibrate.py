@@ -151,13 +151,15 @@ def calibrated_profile(cfg: ScenarioConfig, logs: list[FlightLog], name: str = P
     """Fit the vehicle model to the calibration flights: `energy.fit.fit_profile` on them,
     the rotorpy vehicle's mass, the scenario's battery and ground speed (the cruise speed),
     the fastest calibration airspeed as the maximum."""
-    from windscout.flight.quadrotor import paper_quad_params
+    from windscout.flight.quadrotor import hover_rotor_speed, paper_quad_params
 
     planned, skipped = prepare(logs)
     if skipped:
         raise ConfigError(f"calibration flight {skipped[0].flight} could not be split into "
                           f"phases: {skipped[0].reason}")
-    mass = mass_kg if mass_kg is not None else float(paper_quad_params()["mass"])
+    params = paper_quad_params()
+    mass = mass_kg if mass_kg is not None else float(params["mass"])
+    tip = hover_rotor_speed(params) * float(params["rotor_radius"])
     levels = ", ".join(log.flight.removeprefix("level-") for log in logs)
     source = (f"windscout calibrate --backend rotorpy {scenario or cfg.name}: calibration "
               f"flights of the rotorpy {VEHICLE_NAME} (flight/quadrotor.py) at wind levels "
@@ -166,7 +168,9 @@ def calibrated_profile(cfg: ScenarioConfig, logs: list[FlightLog], name: str = P
         planned, name, mass, cfg.power.battery_wh, cruise_speed_mps=cfg.uav.ground_speed_mps,
         description=f"The rotorpy {VEHICLE_NAME} quadrotor, calibrated in flight "
                     "(windscout calibrate).",
-        source=source,
+        source=source, tip_speed_mps=tip,
         given={"mass_kg": "the rotorpy vehicle's mass (flight/quadrotor.py)",
+               "tip_speed_mps": "the rotorpy vehicle's rotors: hover rotor speed × radius "
+                                "(flight/quadrotor.py)",
                "battery_wh": "the scenario's power.battery_wh",
                "cruise_speed_mps": "the scenario's uav.ground_speed_mps"})

@@ -127,96 +127,101 @@ terms:
     unit: m/s
     source: given to energy fit (12)
   max_airspeed_mps:
-    value: 17.41
+    value: 17.26
     unit: m/s
     source: 'the fastest cruise airspeed in the logs (a lower bound: the model is not extrapolated beyond
       it)'
   hover_power_w:
-    value: 454.21633380853376
+    value: 452.17491474279836
     unit: W
-    source: 'energy fit on 100 flights: mean power over 29 stops (33 s) at 3.71 kg'
+    source: 'energy fit on 100 flights: mean power over 1 stops (7 s) at 3.71 kg'
   avionics_w:
     value: 1.5021128554955645
     unit: W
     source: 'energy fit on 100 flights: mean power over 4061 s on the ground with the motors off'
   blade_share:
-    value: 0.34151527475798393
+    value: 0.5609286696987303
     unit: '1'
-    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 310 legs'' cruise
-      power at 0.9-17.4 m/s airspeed'
+    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 307 legs'' cruise
+      power at 0.9-17.3 m/s airspeed'
   tip_speed_mps:
-    value: 30.000000002599446
+    value: 82.0
     unit: m/s
-    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 310 legs'' cruise
-      power at 0.9-17.4 m/s airspeed'
+    source: 'given to energy fit (82): the M100''s 13-inch (0.330 m) rotors at about 4700 rpm in hover
+      (9.1 N each at a 13x4.5 propeller''s thrust coefficient C_T ~ 0.1: n = sqrt(T / (C_T rho D^4)));
+      the curve P(V) the flights pin moves under 1 W at 30-120 m/s'
   induced_velocity_mps:
-    value: 8.856881328524125
+    value: 9.425210106451614
     unit: m/s
-    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 310 legs'' cruise
-      power at 0.9-17.4 m/s airspeed'
+    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 307 legs'' cruise
+      power at 0.9-17.3 m/s airspeed'
   parasite_w_per_mps3:
-    value: 0.02781730937165337
+    value: 0.04130666902011484
     unit: W/(m/s)^3
-    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 310 legs'' cruise
-      power at 0.9-17.4 m/s airspeed'
+    source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 307 legs'' cruise
+      power at 0.9-17.3 m/s airspeed'
   accel_mps2:
-    value: 2.086548277696733
+    value: 2.2969299405021575
     unit: m/s^2
-    source: 'energy fit on 100 flights: t = d/V + V/a + a/j over 310 rest-to-rest legs at 4-12 m/s'
+    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.3/0.6/1 m/s (t =
+      d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs at 4-12
+      m/s'
   jerk_mps3:
-    value: 1.366494887613708
+    value: 1.7330989296675636
     unit: m/s^3
-    source: 'energy fit on 100 flights: t = d/V + V/a + a/j over 310 rest-to-rest legs at 4-12 m/s'
+    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.3/0.6/1 m/s (t =
+      d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs at 4-12
+      m/s'
   stop_wh_per_mps:
-    value: 0.008246785419395606
+    value: 0.017053835906097558
     unit: Wh/(m/s)
     source: 'energy fit on 100 flights: predicted = measured over 310 phases'
   dwell_s:
-    value: 0.13171497584541017
+    value: 0.032850839744491135
     unit: s
     source: 'energy fit on 100 flights: t = dwell + yaw·ψ/90 over 414 stops yawing 0-179°'
   yaw_s_per_90deg:
-    value: 0.0
+    value: 0.043318295155824665
     unit: s/90deg
     source: 'energy fit on 100 flights: t = dwell + yaw·ψ/90 over 414 stops yawing 0-179°'
   climb_speed_mps:
-    value: 3.0642958748227427
+    value: 3.0675234588857547
     unit: m/s
     source: 'energy fit on 100 flights: t = h/v + v/a over 100 climbs of 4-103 m'
   vertical_accel_mps2:
-    value: 1.9475503442236293
+    value: 1.6888271814631661
     unit: m/s^2
     source: 'energy fit on 100 flights: t = h/v + v/a over 100 climbs of 4-103 m'
   climb_power_w:
-    value: 546.0106510282042
+    value: 545.2395742017187
     unit: W
     source: 'energy fit on 100 flights: predicted = measured over 100 phases'
   descent_speed_mps:
-    value: 2.5741828969996674
+    value: 2.5756100668673123
     unit: m/s
     source: 'energy fit on 100 flights: t = h/v + v/a (+ approach to the ground) over 104 descents'
   descent_power_w:
-    value: 455.9884740274174
+    value: 455.7942310010327
     unit: W
     source: 'energy fit on 100 flights: predicted = measured over 104 phases'
   approach_s:
-    value: 10.64084851775995
+    value: 10.563952110212536
     unit: s
     source: 'energy fit on 100 flights: t = h/v + v/a + approach over 100 descents to the ground from
       3-106 m'
   takeoff_wh:
-    value: 0.5774780466238563
+    value: 0.5714700278556765
     unit: Wh
     source: 'energy fit on 100 flights: predicted = measured over 100 phases'
   takeoff_s:
-    value: 5.2456000000000005
+    value: 5.21400469907867
     unit: s
     source: 'energy fit on 100 flights: mean time of 100 takeoffs'
   landing_wh:
-    value: 0.2088815412379735
+    value: 0.20584185278392195
     unit: Wh
     source: 'energy fit on 100 flights: predicted = measured over 100 phases'
   landing_s:
-    value: 1.9890000000000003
+    value: 1.9692005941677044
     unit: s
     source: 'energy fit on 100 flights: mean time of 100 landings'
