@@ -62,7 +62,7 @@ CRUISE_BAND = 0.05
 MIN_CURVE_SPAN_MPS = 3.0
 # accel and jerk from the legs' speed crossings of these levels (m/s), each at most this
 # share of the leg's peak, where at least MIN_CROSSING_ROWS (leg, level) pairs have them
-CROSSING_MPS = (0.3, 0.6, 1.0)
+CROSSING_MPS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
 CROSSING_SHARE = 0.4
 MIN_CROSSING_ROWS = 8  # the power curve needs cruise airspeeds spread this wide
 # Zeng, Xu & Zhang 2019, Table I: the curve's shape where the flights cannot pin it.

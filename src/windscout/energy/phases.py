@@ -200,7 +200,11 @@ def split_phases(log: FlightLog) -> FlightPhases:
     vh = median_filter(np.hypot(v[:, 0], v[:, 1]), w, mode="nearest")
     vz = median_filter(v[:, 2], w, mode="nearest")
     legs = _legs(log, vh, vz, up_i, down_i)
-    bounds: list[Bound] = [("takeoff", s_on, up_i, float(t[s_on]), up_t)]
+    # the motors start and stop somewhere between the last sample off and the first on:
+    # half-way is where they do on average
+    on_t = 0.5 * float(t[s_on - 1] + t[s_on]) if s_on > 0 else float(t[s_on])
+    off_t = 0.5 * float(t[s_off] + t[s_off + 1])
+    bounds: list[Bound] = [("takeoff", s_on, up_i, on_t, up_t)]
     gaps = [(prev_end, start) for prev_end, start in
             zip([up_i] + [leg[1] for leg in legs], [leg[0] for leg in legs] + [down_i])]
     for k, (a, b) in enumerate(gaps):
@@ -208,11 +212,11 @@ def split_phases(log: FlightLog) -> FlightPhases:
         bounds.extend(_gap(t, zs, vz, a, b, first, last))
         if k < len(legs):
             bounds.append(("leg", *legs[k]))
-    bounds.append(("landing", down_i, s_off, down_t, float(t[s_off])))
+    bounds.append(("landing", down_i, s_off, down_t, off_t))
     if s_on > 0:
-        bounds.insert(0, ("ground", 0, s_on, float(t[0]), float(t[s_on])))
+        bounds.insert(0, ("ground", 0, s_on, float(t[0]), on_t))
     if s_off < n - 1:
-        bounds.append(("ground", s_off, n - 1, float(t[s_off]), float(t[n - 1])))
+        bounds.append(("ground", s_off, n - 1, off_t, float(t[n - 1])))
     kept = [b for b in bounds if b[2] > b[1] or b[0] in ("stop", "takeoff", "landing")]
     phases = [_phase(log, kind, a, b, ta, tb, vh) for kind, a, b, ta, tb in _times(kept)]
     return FlightPhases(log, _merge_empty(phases), ground0, ground1)

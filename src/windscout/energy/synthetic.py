@@ -65,7 +65,7 @@ class Recipe:
     step_m: float = 10.0
     step_after: int = 4
     payload_g: float = 0.0
-    ground_s: float = 20.0
+    ground_s: float = 20.04  # off the streams' sample grid, as a real log's motors start
     motors_s: tuple[float, float] = (4.0, 2.0)  # spool-up before lifting, idle after landing
     approach_from_m: float = 5.0
     boot_s: float = 12.0  # the flight controller's clock at the record's first sample
