@@ -161,19 +161,19 @@ terms:
     source: 'energy fit on 100 flights: Zeng eq. 12 anchored on hover, least squares over 307 legs'' cruise
       power at 0.9-17.3 m/s airspeed'
   accel_mps2:
-    value: 2.2969299405021575
+    value: 2.2708303154397083
     unit: m/s^2
-    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.3/0.6/1 m/s (t =
-      d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs at 4-12
-      m/s'
+    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.2/0.3/0.4/0.5/0.6/0.8/1
+      m/s (t = d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs
+      at 4-12 m/s'
   jerk_mps3:
-    value: 1.7330989296675636
+    value: 1.6060404304500995
     unit: m/s^3
-    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.3/0.6/1 m/s (t =
-      d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs at 4-12
-      m/s'
+    source: 'energy fit on 100 flights: the times between each leg''s crossings of 0.2/0.3/0.4/0.5/0.6/0.8/1
+      m/s (t = d/V + V/a + a/j less twice the time from rest to that speed) over 310 rest-to-rest legs
+      at 4-12 m/s'
   stop_wh_per_mps:
-    value: 0.017053835906097558
+    value: 0.015007126075598122
     unit: Wh/(m/s)
     source: 'energy fit on 100 flights: predicted = measured over 310 phases'
   dwell_s:
@@ -210,18 +210,18 @@ terms:
     source: 'energy fit on 100 flights: t = h/v + v/a + approach over 100 descents to the ground from
       3-106 m'
   takeoff_wh:
-    value: 0.5714700278556765
+    value: 0.5765688323191712
     unit: Wh
     source: 'energy fit on 100 flights: predicted = measured over 100 phases'
   takeoff_s:
-    value: 5.21400469907867
+    value: 5.293904699078667
     unit: s
     source: 'energy fit on 100 flights: mean time of 100 takeoffs'
   landing_wh:
-    value: 0.20584185278392195
+    value: 0.20890482028922724
     unit: Wh
     source: 'energy fit on 100 flights: predicted = measured over 100 phases'
   landing_s:
-    value: 1.9692005941677044
+    value: 2.0501005941677044
     unit: s
     source: 'energy fit on 100 flights: mean time of 100 landings'
