@@ -23,13 +23,13 @@ from windscout.errors import DataFileError
 # within 2 % of the values the synthetic calibration set was flown with (five flights, battery
 # in tlogs at 10, 5, 2, 1, 0.5, 0.2 Hz, worst of 3 noise seeds: benchmarks/
 # bench_battery_rate.py; the times come from the position stream and do not depend on it).
-# Take-off (takeoff_wh) and landing last a few seconds; the ground phase's avionics draw is
-# small against the current noise; a leg's acceleration energy (stop_wh_per_mps) is spent in
-# seconds (its power curve alone holds to 0.5 Hz: 1.5 %); stops, climbs and descents are
-# averaged over their length (climbs measured to 0.2 Hz at 1.7 %, stated at 0.5 Hz for margin).
+# Take-off (takeoff_wh) lasts a few seconds, landing's is a slow metre; the ground phase's
+# avionics draw is small against the current noise (2.03 % at 5 Hz); a leg's acceleration
+# energy (stop_wh_per_mps) is spent in seconds (its power curve alone holds to 0.5 Hz:
+# 1.6 %); stops, climbs and descents are averaged over their length.
 # (tests/test_energy_logs.py::test_battery_rate_floor checks the 1 Hz row.)
-MIN_BATTERY_HZ = {"takeoff": 10.0, "landing": 10.0, "ground": 5.0, "leg": 2.0, "climb": 0.5,
-                  "stop": 0.5, "descent": 0.5}
+MIN_BATTERY_HZ = {"takeoff": 10.0, "landing": 2.0, "ground": 10.0, "leg": 2.0, "climb": 0.5,
+                  "stop": 0.5, "descent": 0.2}
 # the terms each phase's battery floor protects (benchmarks/bench_battery_rate.py measures it)
 PHASE_TERMS = {"takeoff": ("takeoff_wh",), "landing": ("landing_wh",), "ground": ("avionics_w",),
                "stop": ("hover_power_w", "dwell_s", "yaw_s_per_90deg"),
