@@ -92,10 +92,7 @@ class CellPlanner:
         self.model = model
         self.field = model.field
         # the order search ranks in the forecast wind (the split checks every case)
-        self.forecast = FlightModel(model.vehicle, model.field, WindCase(model.winds.wind),
-                                    model.speed_mps, model.payload_kg)
-        for name in ("_nodes", "_node_edges", "_node_paths", "_routes", "_seen"):  # share them
-            self.forecast.__dict__[name] = getattr(model, name)
+        self.forecast = model.in_winds(WindCase(model.winds.wind))
         self.altitude_m = altitude_m
         self.spacing_m = spacing_m
         self.footprint_m = footprint_m

@@ -95,6 +95,17 @@ class FlightModel:
         self._wind_cache: dict[float, np.ndarray] = {}
         self.m = len(winds.cases)
 
+    # the routing caches around the no-fly areas: the field's alone, not the wind's
+    ROUTING_CACHES = ("_nodes", "_node_edges", "_node_paths", "_routes", "_seen")
+
+    def in_winds(self, winds: WindCase) -> FlightModel:
+        """The same vehicle, field, speed and payload in other wind cases, sharing this
+        model's routing around the no-fly areas (which depends on the field alone)."""
+        other = FlightModel(self.vehicle, self.field, winds, self.speed_mps, self.payload_kg)
+        for name in self.ROUTING_CACHES:
+            other.__dict__[name] = getattr(self, name)
+        return other
+
     def wind_at(self, z_m: float) -> np.ndarray:
         """(m, 2) the wind cases at height z_m (m/s)."""
         key = round(float(z_m), 3)

@@ -359,7 +359,7 @@ def _route(tables: WorldTables, src: int, dst: int, used: set) -> list[int] | No
     """The least-energy actions from `src` to `dst` that fly no pair in `used`."""
     if src == dst:
         return []
-    nxt, costs = tables._lists[0], tables._lists[1]
+    nxt, costs = tables.lists[0], tables.lists[1]
     mask = tables.base_mask
     best = {src: 0.0}
     prev: dict[int, tuple[int, int]] = {}

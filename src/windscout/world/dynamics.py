@@ -223,9 +223,11 @@ class WorldTables:
         return float(self.cost_at(cell, action, flight_time_s))
 
     @cached_property
-    def _lists(self) -> tuple[list, list | None, list, bytes]:
-        # The hot path indexes Python lists: several times faster than numpy scalars. The last
-        # item is a row of the mask with no valid action, as bytes (rule 8 compares with it).
+    def lists(self) -> tuple[list, list | None, list, bytes]:
+        """`next_cell`, `costs` (None when they change with time) and `distance_m` as
+        Python lists, and a row of the mask with no valid action as bytes (rule 8 compares
+        with it): the hot path of `step` and the CP-SAT model index lists, several times
+        faster than numpy scalars."""
         costs = None if self.costs is None else self.costs.tolist()
         return (self.next_cell.tolist(), costs, self.distance_m.tolist(),
                 bytes(self.next_cell.shape[1]))
@@ -312,7 +314,7 @@ def step(tables: WorldTables, state: EpisodeState, action: int) -> Transition:
         raise ResetNeededError(f"the episode ended ({state.termination.name}); call reset() "
                                "before the next step")
     cell = state.cell
-    next_cell, costs, distance, no_action = tables._lists
+    next_cell, costs, distance, no_action = tables.lists
     n_actions = len(no_action)
     flat = state.flat_mask
     k = cell * n_actions + a
