@@ -69,11 +69,12 @@ WindOpt = Annotated[str | None, typer.Option(
 def _wind(text: str | None):
     if text is None:
         return None
+    from windscout.mission.wind import MAX_WIND_MPS
     from windscout.physics.frames import parse_speed_at, vector_from_met
 
     speed, frm, _ = parse_speed_at(text, "--wind", third=False)
-    if not 0 <= speed <= 40:
-        raise WindscoutError(f"--wind '{text}': speed {speed:g} m/s outside 0..40")
+    if not 0 <= speed <= MAX_WIND_MPS:
+        raise WindscoutError(f"--wind '{text}': speed {speed:g} m/s outside 0..{MAX_WIND_MPS:g}")
     return vector_from_met(speed, frm)
 
 
