@@ -23,6 +23,8 @@ MODEL = SurveyModel(CFG)
 START = MODEL.grid.index(CFG.world.start)
 NE = 1  # the move from the start onto the ball's row (SPEC §1)
 WIND = 1.0
+# a leg's wall-clock limit: generous, the first leg compiles the renderer on a cold cache
+LEG_TIMEOUT_S = 300.0
 
 
 def _leg() -> np.ndarray:
@@ -35,7 +37,8 @@ def test_the_factory_makes_the_template_with_the_base_class_defaults():
     start = backend.take_off(MODEL.grid.centres_m[START])
     assert start.energy_pct == 0.0 and start.time_s == 0.0
     assert backend.camera_rotation(start) is None and backend.telemetry() is None
-    streamed = list(backend.iter_leg(_leg(), CFG.uav.ground_speed_mps, ("segmentation",), 5.0))
+    streamed = list(backend.iter_leg(_leg(), CFG.uav.ground_speed_mps, ("segmentation",),
+                                     LEG_TIMEOUT_S))
     assert len(streamed) == len(_leg())
     backend.close()
 
@@ -46,8 +49,8 @@ def test_one_leg_charges_the_world_models_cost_and_films_the_grids_frames():
     grid = GridBackend(CFG, wind_level=WIND)
     for backend in (point, grid):
         backend.take_off(MODEL.grid.centres_m[START])
-    flown = point.fly_leg(_leg(), speed, ("segmentation", "depth"), 5.0)
-    expected = grid.fly_leg(_leg(), speed, ("segmentation", "depth"), 5.0)
+    flown = point.fly_leg(_leg(), speed, ("segmentation", "depth"), LEG_TIMEOUT_S)
+    expected = grid.fly_leg(_leg(), speed, ("segmentation", "depth"), LEG_TIMEOUT_S)
     end = flown[-1].telemetry
     # the straight pieces of a move cost what the move costs (the same rule, summed)
     np.testing.assert_allclose(end.energy_pct, MODEL.cost_table(WIND)[START, NE], rtol=1e-9)
@@ -80,5 +83,5 @@ def test_its_options_are_checked_before_it_flies():
         check_backend(SPEC, {"speed": 3})
     calm = make_backend(SPEC, CFG, wind_level=WIND, calm=True)
     calm.take_off(MODEL.grid.centres_m[START])
-    end = calm.fly_leg(_leg(), CFG.uav.ground_speed_mps, (), 5.0)[-1].telemetry
+    end = calm.fly_leg(_leg(), CFG.uav.ground_speed_mps, (), LEG_TIMEOUT_S)[-1].telemetry
     np.testing.assert_allclose(end.energy_pct, MODEL.cost_table(0.0)[START, NE], rtol=1e-9)

@@ -94,7 +94,8 @@ class GridTurn:
 
     @property
     def deg(self) -> float:
-        return math.degrees(self.rad) % 360.0
+        deg = math.degrees(self.rad) % 360.0
+        return deg if deg < 360.0 else 0.0  # a turn a hair below 0 rounds to 360.0
 
     @property
     def matrix(self) -> np.ndarray:
