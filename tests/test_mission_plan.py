@@ -15,6 +15,7 @@ from pyproj import Geod
 from shapely.geometry import LineString
 
 from tests.mission_fields import EXAMPLE, run_main, small_field
+from windscout.energy.route import yaw_into_legs_deg
 from windscout.errors import WindscoutError
 from windscout.mission import sweep
 from windscout.mission.field import load_field
@@ -193,8 +194,10 @@ def test_score_of_another_tools_mission_is_the_vehicle_model(header, tmp_path):
     track = np.array([[*xy[0], 0.0], [*xy[1], 30.0], *[[*p, 30.0] for p in xy[2:]],
                       [*xy[0], 30.0], [*xy[0], 0.0]])
     default = load_vehicle()  # score's default: the M100 fitted on real flights
-    assert default.yaw_s_per_90deg == 0  # its flights yaw within their braking: no yaw term
-    legs = default.legs(track[:-1], track[1:], parse_wind("6@200").vector_mps)
+    # each heading change is yawed at the stop before its leg (from the last horizontal
+    # heading; none into the first leg or a vertical one)
+    legs = default.legs(track[:-1], track[1:], parse_wind("6@200").vector_mps,
+                        yaw_deg=yaw_into_legs_deg(track))
     assert doc["sorties"] == 1
     assert doc["energy_wh"] == pytest.approx(legs.energy_wh.sum(), rel=1e-6)
     assert doc["flight_time_s"] == pytest.approx(legs.time_s.sum(), abs=1e-3)

@@ -88,6 +88,12 @@ def _same_float(a: float, b: float | None) -> bool:
     return np.float32(a) == np.float32(b)
 
 
+def _c_round(x: float) -> int:
+    """C's round(), half away from zero, as MAVSDK's importer rounds degrees x 1e7 (Python's
+    round() goes to even: 519852418.5 -> ...418 where MAVSDK reads ...419)."""
+    return int(math.copysign(math.floor(abs(x) + 0.5), x))
+
+
 def _check_items(got, items, coordinate_tol: int):
     """MAVSDK's items against the file's: command, frame, params 1-4, x/y (1e7 degrees,
     or the raw number in MAV_FRAME_MISSION) and z."""
@@ -100,8 +106,8 @@ def _check_items(got, items, coordinate_tol: int):
         if it["frame"] == FRAME_MISSION:
             assert (g.x, g.y) == (int(p[4]), int(p[5]))
         else:
-            assert abs(g.x - round(p[4] * 1e7)) <= coordinate_tol
-            assert abs(g.y - round(p[5] * 1e7)) <= coordinate_tol
+            assert abs(g.x - _c_round(p[4] * 1e7)) <= coordinate_tol
+            assert abs(g.y - _c_round(p[5] * 1e7)) <= coordinate_tol
         assert _same_float(g.z, p[6])
 
 
