@@ -87,15 +87,14 @@ def wind_axis_deg(vector_mps: np.ndarray) -> float | None:
 
 @dataclass(frozen=True)
 class GridTurn:
-    """A counter-clockwise turn of a grid: `rad`, `deg` in [0, 360) and its (2, 2) `matrix`
+    """A counter-clockwise turn of a grid: `rad`, `deg` in [0, 360] and its (2, 2) `matrix`
     (grid coordinates @ matrix.T are the turned ones)."""
 
     rad: float
 
     @property
     def deg(self) -> float:
-        deg = math.degrees(self.rad) % 360.0
-        return deg if deg < 360.0 else 0.0  # a turn a hair below 0 rounds to 360.0
+        return math.degrees(self.rad) % 360.0  # 360.0 where a turn a hair below 0 rounds up
 
     @property
     def matrix(self) -> np.ndarray:
