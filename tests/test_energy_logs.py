@@ -21,8 +21,9 @@ from tests import flight_logs as fl
 from tests.cli_run import cli
 from windscout.energy.check import NO_CURRENT, prepare
 from windscout.energy.fit import fit_profile
-from windscout.energy.log import latlon_from_enu, local_enu
+from windscout.energy.log import FlightLog, latlon_from_enu, local_enu
 from windscout.energy.mavlink import UINT16_MAX, battery_status_volts
+from windscout.energy.phases import _times
 from windscout.energy.readers import read_logs
 from windscout.energy.streams import MIN_BATTERY_HZ, PHASE_TERMS
 from windscout.energy.synthetic import BASE_HZ, Recipe, calibration_recipes, fly_recipe
@@ -367,3 +368,32 @@ def test_latlon_from_enu_inverts_local_enu(lat0, lon0, east, north):
     lat, lon = latlon_from_enu(np.array([east]), np.array([north]), lat0, lon0)
     e, n = local_enu(lat, lon, lat0, lon0)
     assert e[0] == pytest.approx(east, abs=1e-6) and n[0] == pytest.approx(north, abs=1e-6)
+
+
+def test_a_missing_power_sample_spoils_only_the_phases_around_it():
+    """Phase energies integrate between sub-sample times; a NaN power sample makes the
+    energy of what spans it NaN, as the trapezoid over its samples would, and no other."""
+    n = 11
+    power = np.full(n, 3600.0)
+    power[5] = np.nan
+    log = FlightLog(source="x", flight="1", format="m100", time_s=np.arange(n, dtype=float),
+                    position_m=np.zeros((n, 3)), velocity_mps=np.zeros((n, 3)), power_w=power)
+    assert log.energy_between_wh(0.0, 3.0) == pytest.approx(log.energy_wh(0, 3)) == 3.0
+    assert log.energy_between_wh(0.5, 2.5) == pytest.approx(2.0)
+    assert log.energy_between_wh(6.0, 10.0) == pytest.approx(4.0)  # after it: measured
+    assert np.isnan(log.energy_between_wh(3.0, 7.0))
+    assert np.isnan(log.energy_between_wh(4.5, 4.9))  # inside the step it spoils
+
+
+def test_an_empty_stop_beside_take_off_or_landing_takes_no_time():
+    """A leg that starts at take-off's last sample (drifting sideways through the first
+    metre): the stop between them is empty in samples and in time, so the phases still add
+    up to the flight (the stop is dropped)."""
+    bounds = [("ground", 0, 5, 0.0, 9.5), ("takeoff", 5, 10, 9.5, 9.8),
+              ("stop", 10, 10, None, None), ("leg", 10, 40, 10.05, 20.0),
+              ("stop", 40, 50, None, None), ("leg", 50, 60, 25.0, 28.5),
+              ("stop", 60, 60, None, None), ("landing", 60, 70, 29.0, 31.0)]
+    times = _times(bounds)
+    assert [t[3] for t in times[1:]] == [t[4] for t in times[:-1]]  # each starts where the
+    assert times[2][3] == times[2][4] == 9.8 and times[3][3] == 9.8  # last ended
+    assert times[6][3] == times[6][4] == 29.0 and times[5][4] == 29.0

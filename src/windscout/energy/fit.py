@@ -59,12 +59,12 @@ GROUND_EDGE_S = 1.0
 # of the next leg (the M100's 1-2 s corner stops draw 548 W against its 448 W hover)
 MIN_STOP_S = 2.0
 CRUISE_BAND = 0.05
-MIN_CURVE_SPAN_MPS = 3.0
+MIN_CURVE_SPAN_MPS = 3.0  # the power curve needs cruise airspeeds spread this wide
 # accel and jerk from the legs' speed crossings of these levels (m/s), each at most this
 # share of the leg's peak, where at least MIN_CROSSING_ROWS (leg, level) pairs have them
 CROSSING_MPS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
 CROSSING_SHARE = 0.4
-MIN_CROSSING_ROWS = 8  # the power curve needs cruise airspeeds spread this wide
+MIN_CROSSING_ROWS = 8
 # Zeng, Xu & Zhang 2019, Table I: the curve's shape where the flights cannot pin it.
 ZENG_SHAPE = {"blade_share": 79.8563 / (79.8563 + 88.6279), "tip_speed_mps": 120.0,
               "induced_velocity_mps": 4.03,
@@ -207,15 +207,17 @@ def fit_profile(flights: list[PlannedFlight], name: str, mass_kg: float, battery
             sources[k] = (f"{tag}: Zeng eq. 12 {what}, least squares over {len(air)} legs' "
                           f"cruise power at {min(air):.1f}-{max(air):.1f} m/s airspeed")
         max_flown = max(air)
-        for k in FITTED_SHAPE:  # fitted, but too loosely to stand for the vehicle on its own
-            rel = se[k] / max(abs(values[k]), 1e-12)
-            if rel > CURVE_SE_MAX:
-                unpinned[k] = (f"fitted to ±{100 * rel:.0f} % (one standard error): the legs' "
-                               f"airspeeds ({min(air):.1f}-{max(air):.1f} m/s) do not separate "
-                               "it from the curve's other terms; the curve P(V) they make is "
-                               "what these flights pin")
         at_bound = [k for k in FITTED_SHAPE if min(abs(values[k] - b) for b in CURVE_BOUNDS[k])
                     <= 1e-6 * max(1.0, abs(values[k]))]
+        for k in FITTED_SHAPE:  # fitted, but too loosely to stand for the vehicle on its own
+            rel = se[k] / max(abs(values[k]), 1e-12)
+            if k in at_bound or rel <= CURVE_SE_MAX:
+                continue
+            how = (f"too few legs ({len(air)}) to estimate its error" if not math.isfinite(rel)
+                   else f"fitted to ±{100 * rel:.0f} % (one standard error)")
+            unpinned[k] = (f"{how}: the legs' airspeeds ({min(air):.1f}-{max(air):.1f} m/s) "
+                           "do not separate it from the curve's other terms; the curve P(V) "
+                           "they make is what these flights pin")
         if at_bound:
             notes.append(f"the power curve's {', '.join(at_bound)} at a bound of its range "
                          f"(at a tip speed of {values['tip_speed_mps']:g} m/s): the curve "

@@ -133,24 +133,35 @@ class FlightLog:
 
     def energy_between_wh(self, t0_s: float, t1_s: float) -> float:
         """∫ power dt (Wh) from time t0 to t1 (s, between samples too), the power linear
-        between samples as in the trapezoid rule (`energy_wh` on sample times)."""
-        return self._energy_to_wh(t1_s) - self._energy_to_wh(t0_s)
+        between samples as in the trapezoid rule (`energy_wh` on sample times); NaN where a
+        sample power in between is missing (NaN), as the trapezoid over them would be."""
+        e0, bad0 = self._energy_to_wh(t0_s)
+        e1, bad1 = self._energy_to_wh(t1_s)
+        return e1 - e0 if bad1 == bad0 else math.nan
 
     @cached_property
-    def _cumulative_wh(self) -> np.ndarray:
+    def _cumulative_wh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The energy to each sample (Wh, the NaN steps left out) and the NaN steps so far."""
         t, p = self.time_s, self.power_w
         steps = 0.5 * (p[1:] + p[:-1]) * np.diff(t) / 3600.0
-        return np.concatenate([[0.0], np.cumsum(steps)])
+        bad = ~np.isfinite(steps)
+        return (np.concatenate([[0.0], np.cumsum(np.where(bad, 0.0, steps))]),
+                np.concatenate([[0], np.cumsum(bad)]))
 
-    def _energy_to_wh(self, t_s: float) -> float:
+    def _energy_to_wh(self, t_s: float) -> tuple[float, int]:
+        """(energy from the record's start to time t_s, the NaN steps before it; NaN energy
+        where t_s falls inside a NaN step)."""
         t, p = self.time_s, self.power_w
         if self.n < 2:
-            return 0.0
+            return 0.0, 0
         t_s = min(max(float(t_s), float(t[0])), float(t[-1]))
         k = int(np.clip(np.searchsorted(t, t_s, side="right") - 1, 0, self.n - 2))
         dt, span = t_s - float(t[k]), float(t[k + 1] - t[k])
-        slope = (float(p[k + 1]) - float(p[k])) / span
-        return float(self._cumulative_wh[k]) + (float(p[k]) * dt + 0.5 * slope * dt * dt) / 3600.0
+        energy, bad = self._cumulative_wh
+        part = (float(p[k]) * dt + 0.5 * (float(p[k + 1]) - float(p[k])) / span * dt * dt)
+        if dt > 0 and not math.isfinite(part):
+            return math.nan, int(bad[k])
+        return float(energy[k]) + (part / 3600.0 if dt > 0 else 0.0), int(bad[k])
 
 
 @dataclass(frozen=True)

@@ -228,6 +228,14 @@ def _times(bounds: list[Bound]) -> list[tuple[str, int, int, float, float]]:
     motion's rest extrapolated past the next one's) both meet half-way and the stop is
     empty. Consecutive phases share their boundary time, as they share its sample."""
     out = [list(b) for b in bounds]
+    for k, b in enumerate(out):  # the stop right after take-off or right before landing:
+        # empty in time too where it is in samples (`_merge_empty` drops it), the motion
+        # beside it starting where take-off ends or ending where landing starts
+        if b[0] == "stop" and b[1] == b[2] and 0 < k < len(out) - 1:
+            if out[k - 1][0] == "takeoff":
+                out[k + 1][3] = None
+            elif out[k + 1][0] == "landing":
+                out[k - 1][4] = None
     for k, b in enumerate(out):
         if b[3] is None:  # a stop, or the first climb that starts where take-off ends
             b[3] = out[k - 1][4]

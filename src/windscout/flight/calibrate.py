@@ -161,7 +161,8 @@ def calibrated_profile(cfg: ScenarioConfig, logs: list[FlightLog], name: str = P
                           f"phases: {skipped[0].reason}")
     params = paper_quad_params()
     mass = mass_kg if mass_kg is not None else float(params["mass"])
-    tip = hover_rotor_speed(params) * float(params["rotor_radius"])
+    # the tip speed in hover at the profile's mass (Zeng's U at m0)
+    tip = hover_rotor_speed(dict(params, mass=mass)) * float(params["rotor_radius"])
     levels = ", ".join(log.flight.removeprefix("level-") for log in logs)
     source = (f"windscout calibrate --backend rotorpy {scenario or cfg.name}: calibration "
               f"flights of the rotorpy {VEHICLE_NAME} (flight/quadrotor.py) at wind levels "
