@@ -29,6 +29,8 @@ SMALLEST = {
     "bench_energy": (["--log", *(str(ROOT / "tests" / "data" / "m100" / f) for f in
                                  ("8.csv", "flights.csv", "extract.parquet")),
                       "--base", "dji-m100"], []),
+    "bench_battery_rate": (["--rates", "10", "--seeds", "1"], []),
+    "bench_fit_recovery": (["--seeds", "1"], []),
 }
 
 

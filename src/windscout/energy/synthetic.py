@@ -6,9 +6,10 @@ the flight was made with.
 kinematics and power are the model's (`physics.vehicle`):
 
 - **ground** (motors off) at `avionics_w`, `Recipe.ground_s` before and after;
-- **take-off**: the motors spool up on the ground for `Recipe.motors_s[0]`, then the vehicle rises
-  `TAKEOFF_M` at the climb speed; the power is set so that the segment costs `takeoff_wh`
-  (motors on to `TAKEOFF_M` up);
+- **take-off**: the motors spool up on the ground, then the vehicle rises `TAKEOFF_M` at the
+  climb speed, `takeoff_s` in all (`Recipe.motors_s[0]` of spool-up where the profile has no
+  `takeoff_s`); the power is set so that the segment costs `takeoff_wh` (motors on to
+  `TAKEOFF_M` up);
 - **climb** / **descent** at `climb_speed_mps` / `descent_speed_mps` and their powers (the
   model has no vertical acceleration: the vertical speed steps); the last descent ends with the
   final approach, the slower descent from `Recipe.approach_from_m` that adds `approach_s`;
@@ -17,8 +18,9 @@ kinematics and power are the model's (`physics.vehicle`):
   `jerk_mps3`); the power follows the airspeed, P(|v(t) − w|), and the acceleration and braking
   (where the speed is under `RAMP_SHARE` of its peak) carry the rest of the model's leg energy,
   P(|V·u − w|)·t + `stop_wh_per_mps`·V, in proportion to |acceleration|;
-- **landing**: the last `TAKEOFF_M` at the approach speed, then `Recipe.motors_s[1]` on the
-  ground with the motors running; the power is set so that it costs `landing_wh`.
+- **landing**: the last `TAKEOFF_M` at the approach speed, then on the ground with the motors
+  running, `landing_s` in all (`Recipe.motors_s[1]` of idle where the profile has no
+  `landing_s`); the power is set so that it costs `landing_wh`.
 
 Rotor powers scale with the payload as the model says (`VehicleProfile.rotor_power_w`).
 
@@ -66,7 +68,8 @@ class Recipe:
     step_after: int = 4
     payload_g: float = 0.0
     ground_s: float = 20.04  # off the streams' sample grid, as a real log's motors start
-    motors_s: tuple[float, float] = (4.0, 2.0)  # spool-up before lifting, idle after landing
+    # spool-up before lifting, idle after landing, where the profile has no takeoff_s/landing_s
+    motors_s: tuple[float, float] = (4.0, 2.0)
     approach_from_m: float = 5.0
     boot_s: float = 12.0  # the flight controller's clock at the record's first sample
 
