@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -181,10 +182,12 @@ def test_quick_reproduction_end_to_end(tmp_path):
     _check_report(md, html, tmp_path)
     claims = [line for line in first.splitlines() if line.startswith("| 4.")]
     assert claims == [line for line in md.read_text().splitlines() if line.startswith("| 4.")]
-    readme = (tmp_path / "readme.md").read_text()  # the README block is the report's tally
+    readme = (tmp_path / "readme.md").read_text()  # the README block: the tally in words
+    counts = [int(n) for n in re.findall(r"(\d+) (?:holds?|are|is)\b", readme)]
+    assert readme.count("Of the paper's 35 claims, ") == 1 and sum(counts) == len(BY_ID)
+    results = tmp_path / "docs" / "results.md"  # each claim, then every row, beside it
     tally = [line for line in claims if line.split(" | ")[0][2:] in BY_ID]
-    assert len(tally) >= 24 and all(line in readme for line in tally)
-    results = tmp_path / "docs" / "results.md"  # every row, claim by claim, beside it
+    assert len(tally) >= 24 and all(line in results.read_text() for line in tally)
     rows = [line for line in claims if line not in tally]
     assert all(line.split(" | ")[0] + " |" in results.read_text() for line in rows)
     # written again from the finished store: neither file changes

@@ -171,6 +171,24 @@ def tally_text(tallied: list[Tallied]) -> str:
         f"{n} {v}" for v, n in counts.items())
 
 
+# Each verdict as the README's sentence says it: (one claim, several claims).
+VERDICT_WORDS = {"holds": ("holds", "hold"),
+                 "contradicted": ("is contradicted", "are contradicted"),
+                 "inconclusive": ("is inconclusive", "are inconclusive"),
+                 "by design": ("holds by design", "hold by design")}
+
+
+def tally_words(tallied: list[Tallied]) -> str:
+    """The tally as a sentence: "Of the paper's 35 claims, 13 hold, 9 are contradicted, 11
+    are inconclusive and 2 hold by design" (the verdicts in `VERDICTS` order)."""
+    parts = []
+    for verdict, n in tally_counts(tallied).items():
+        one, many = VERDICT_WORDS.get(verdict, (f"is {verdict}", f"are {verdict}"))
+        parts.append(f"{n} {one if n == 1 else many}")
+    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    return f"Of the paper's {len(tallied)} claims, {listed}"
+
+
 def tally_table(tallied: list[Tallied]) -> list[str]:
     """The Markdown table of the claims: the quote, the headline row and its verdict."""
     lines = ["| claim | § | the paper says | paper | headline row: ours | test (from) | "

@@ -315,16 +315,18 @@ def write_results(readme: Path, claims: list, design_of: dict[str, str], quick: 
     `RESULTS_FILE` beside it (each claim with its rows), from the rows alone: nothing in
     either depends on when or where the run was made, so writing them again from the same
     store changes neither file."""
-    from windscout.experiments.claims import results_markdown, tally, tally_table, tally_text
+    from windscout.experiments.claims import results_markdown, tally, tally_words
 
     tallied = tally(claims)
     warn = [QUICK_WARNING, ""] if quick else []
     design_line = "Design: " + "; ".join(f"{k}: {v}" for k, v in design_of.items()) + "."
+    link = RESULTS_FILE.as_posix()
     block = "\n".join([
-        README_BEGIN, "", *warn, f"{tally_text(tallied)} ({'quick' if quick else 'full'} "
-        "run; a claim's verdict is its headline row's). Every row, claim by claim, with the "
-        f"context beside it: [{RESULTS_FILE.as_posix()}]({RESULTS_FILE.as_posix()}).", "",
-        design_line, "", *tally_table(tallied), "", README_END])
+        README_BEGIN, "", *warn, f"{tally_words(tallied)} ({'quick' if quick else 'full'} "
+        "run of `windscout reproduce`; each claim's verdict comes from the 95 % confidence "
+        "interval of its headline row). Each claim with the paper's words, our measurement "
+        f"and its test, then every row beside its context: [{link}]({link}).", "",
+        README_END])
     results = write_text(readme.parent / RESULTS_FILE, results_markdown(
         tallied, [*warn, f"{'Quick' if quick else 'Full'} run of `windscout reproduce`. "
                   + design_line, "", STATS_TEXT]))
