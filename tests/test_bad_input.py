@@ -773,11 +773,11 @@ def test_wind_defaults_agree_across_commands(capsys):
 
 
 # ---------------------------------------------------------------------------------------------
-# A new user's first hour: the README's experiment file, and what `analysis: none` prints
+# A new user's first hour: the docs' experiment file, and what `analysis: none` prints
 
 
-def test_the_readmes_experiment_file_is_valid(tmp_path):
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
+def test_the_docs_experiment_file_is_valid(tmp_path):
+    readme = (Path(__file__).parents[1] / "docs" / "reproduction.md").read_text()
     block = readme[readme.index("```yaml\nname: mine") + len("```yaml\n"):]
     (tmp_path / "mine.yaml").write_text(block[:block.index("```")])
     exp = load_experiment(tmp_path / "mine.yaml")

@@ -1,6 +1,6 @@
 """A synthetic calibration flight, flown with a vehicle profile's own energy model: the flight
-the README's recipe asks for, with every term known, so a fit can be compared with the values
-the flight was made with.
+the calibration recipe (docs/vehicles-and-energy.md) asks for, with every term known, so a
+fit can be compared with the values the flight was made with.
 
 `fly_recipe(profile, recipe, wind_mps)` flies, at `BASE_HZ`, a sequence of segments whose
 kinematics and power are the model's (`physics.vehicle`):
@@ -55,9 +55,9 @@ ORIGIN = (47.397742, 8.545594, 488.0)
 
 @dataclass(frozen=True)
 class Recipe:
-    """A calibration flight (README: "Calibrate windscout to your drone"): take off, climb to
-    `altitude_m`, fly `leg_m` legs along `headings_deg` at `speed_mps` with a stop (and yaw)
-    between legs, climb `step_m` and descend it again after `step_after` legs, descend and
+    """A calibration flight (docs/vehicles-and-energy.md, "Calibrate windscout to your drone"): take
+    off, climb to `altitude_m`, fly `leg_m` legs along `headings_deg` at `speed_mps` with a stop
+    (and yaw) between legs, climb `step_m` and descend it again after `step_after` legs, descend and
     land. Times in s."""
 
     speed_mps: float = 8.0
@@ -373,10 +373,10 @@ class SyntheticFlight:
 def calibration_recipes(altitudes_m=(20.0, 30.0, 40.0, 50.0, 60.0),
                         speeds_mps=(4.0, 7.0, 10.0, 13.0, 16.0), payload_g: float = 0.0
                         ) -> list[Recipe]:
-    """The README's calibration set: one flight per speed, each at its own altitude (so the
-    descents to the ground start at several heights and the final approach is pinned), legs
-    of `LEG_S_PER_SPEED` seconds' worth at their speed, at least 120 m (a fast leg spends
-    V/a + a/j accelerating and as long braking: 7 s at 13 m/s for an M100; the power curve is
+    """The calibration set of docs/vehicles-and-energy.md: one flight per speed, each at its own
+    altitude (so the descents to the ground start at several heights and the final approach is
+    pinned), legs of `LEG_S_PER_SPEED` seconds' worth at their speed, at least 120 m (a fast leg
+    spends V/a + a/j accelerating and as long braking: 7 s at 13 m/s for an M100; the power curve is
     fitted on the steady cruise between)."""
     return [Recipe(speed_mps=s, altitude_m=a, payload_g=payload_g,
                    leg_m=max(120.0, LEG_S_PER_SPEED * s), headings_deg=HEADINGS_12)

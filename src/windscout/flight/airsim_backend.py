@@ -61,7 +61,7 @@ Options (`make_backend("airsim", cfg, wind_level, layout, **options)`, or `winds
   `windscout airsim-fake SCENARIO` serves the fake on its own (port 41451) for runs from
   another terminal.
 
-Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
+Against a real AirSim/Colosseum instance (see docs/missions-and-flight.md, "Flying in AirSim"):
 
 1. settings.json (Documents/AirSim/settings.json, or `-settings=...` on the command line):
    `windscout airsim-settings SCENARIO --out settings.json` writes it (`airsim_settings`): a
