@@ -33,3 +33,20 @@ def cli(*args: str) -> subprocess.CompletedProcess:
             code = 1
     return subprocess.CompletedProcess(["windscout", *args], code, out.getvalue(),
                                        err.getvalue())
+
+
+def table_rows(output: str) -> list[dict[str, str]]:
+    """The rows of the first rich table in `output` as {header: cell} (a table printed wide
+    enough that no cell wraps: one line per row)."""
+    lines = output.splitlines()
+    head = next(n for n, line in enumerate(lines) if line.lstrip().startswith("┃"))
+    header = [c.strip() for c in lines[head].strip().strip("┃").split("┃")]
+    rows = []
+    for line in lines[head + 1:]:
+        text = line.strip()
+        if text.startswith("└"):
+            break
+        if text.startswith("│"):
+            cells = [c.strip() for c in text.strip("│").split("│")]
+            rows.append(dict(zip(header, cells, strict=True)))
+    return rows

@@ -13,7 +13,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from tests.cli_run import cli
+from tests.cli_run import cli, table_rows
 from windscout.agents.io import load_agent
 from windscout.agents.settings import TrainSettings
 from windscout.cli.learn import register, train_cmd
@@ -95,6 +95,22 @@ def test_evaluate_prints_every_wind(app, run_dir, tmp_path):
     assert data["agent"] == str(run_dir / "agent.npz")
     assert (data["scenario"], data["wind"], data["layout"]) == ("planar-5x5", None, 0)
     assert "all_found" in result.output and "xwouldcost" in _flat(result.output)
+
+
+def test_evaluate_without_baselines_still_shows_the_gap(app, run_dir, tmp_path):
+    """--no-baselines drops the rows beside, not the gap % column: every all_found flight
+    has its gap to the optimum (planar-5x5 has one at every wind), in the table and --json
+    (which holds no optimum flights then)."""
+    result = runner.invoke(app, ["evaluate", str(run_dir), "--no-baselines", "--json",
+                                 str(tmp_path / "e.json")], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    rows = table_rows(result.output)
+    assert [r["planner"] for r in rows] == ["rl"] * 5
+    assert all(r["end"] == "all_found" and r["gap %"] != "—" for r in rows), result.output
+    data = _document(tmp_path / "e.json")
+    assert len(data["rollouts"]) == 5 and data["optimum"] == [] and data["baselines"] == []
+    assert all(g is not None and g >= 0 for g in data["gap_pct"])
+    assert [f"{g:+.1f}" for g in data["gap_pct"]] == [r["gap %"] for r in rows]
 
 
 def test_coverage_command(app, tmp_path):

@@ -23,6 +23,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
+from tests.cli_run import table_rows
 from windscout.agents.evaluate import evaluate, rollout
 from windscout.agents.training import TrainSettings, train
 from windscout.cli import flight as fly_commands
@@ -119,10 +120,11 @@ def test_grid_flight_is_evaluate_bit_for_bit(planar, agent, pipe):
         assert steps["new_labels"].tolist() == flight.detections
         assert (steps["vision_new"] == steps["new_labels"]).all()  # vision labels agree
         assert steps["predicted_total_pct"].iloc[-1] == flight.energy
-        # the grid measures the world model's cost (a move that empties the battery reports
-        # only what was left, so it is the one leg where predicted and flown may differ)
-        legs = steps[(steps["frames"] > 0) & (steps["termination"] != "battery_empty")]
+        # the grid draws what the world model draws, every leg (the move that empties the
+        # battery only what was left), so no flight measures more than its battery
+        legs = steps[steps["frames"] > 0]
         np.testing.assert_allclose(legs["measured_pct"], legs["predicted_pct"], rtol=1e-12)
+        assert recorder.measured[n]["energy_pct"] == flight.energy
         assert (legs["frames"] == planar.camera.frames_per_move).all()
         flown = legs[["flown_x_m", "flown_y_m", "flown_z_m"]].to_numpy()
         np.testing.assert_array_equal(flown, legs[["x_m", "y_m", "z_m"]].to_numpy())
@@ -282,6 +284,9 @@ def test_any_plan_flies_as_through_the_env(planar, pipe, seed, wind):
     live = PipelineEnv(planar, pipe, recorder)
     assert rollout(live, policy(), wind, 0, policy="random").as_dict() == expected.as_dict()
     assert len(recorder.rows) == expected.steps
+    # the grid backend draws what the world model draws, an emptied battery included
+    recorder.finish(expected)
+    assert recorder.measured[0]["energy_pct"] == expected.energy <= 100.0
 
 
 def test_3d_plans_fly_as_through_the_env():
@@ -337,6 +342,29 @@ def test_fly_json_is_evaluate_json_with_the_measured_energy(planar, agent, run_d
     assert (tmp_path / "out" / "flight_0_w+1.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((tmp_path / "out" / SUMMARY_FILE).read_text())["exit_code"] == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.json", "out"]  # no journal
+
+
+def test_grid_flown_energy_is_the_predicted_and_the_gap_is_shown(planar, agent, run_dir,
+                                                                 tmp_path):
+    """`fly agent --backend grid` at every wind (this agent ends battery_empty at two of
+    them): each row's flown % is its energy %, at most 100, and every all_found row shows its
+    gap % to the optimum (planar-5x5 has one at every wind); --json carries the same."""
+    fly = runner.invoke(_app(), ["fly", "agent", "planar-5x5", "--agent", str(run_dir),
+                                 "--out", str(tmp_path / "out"), "--json",
+                                 str(tmp_path / "f.json")], env={"COLUMNS": "200"})
+    assert fly.exit_code == 0, fly.output
+    rows = table_rows(fly.output)
+    assert {r["end"] for r in rows} == {"battery_empty", "all_found"}, fly.output
+    for row in rows:
+        assert row["flown %"] == row["energy %"] and float(row["flown %"]) <= 100.0, row
+        assert (row["gap %"] != "—") == (row["end"] == "all_found"), row
+    assert "flown % = energy %" in fly.output and "no optimum" not in fly.output
+    doc = json.loads((tmp_path / "f.json").read_text())
+    for record, measured, gap in zip(doc["rollouts"], doc["measured"], doc["gap_pct"],
+                                     strict=True):
+        assert measured["energy_pct"] == record["energy"] <= 100.0
+        assert (gap is not None) == (record["termination"] == "all_found")
+    assert "5 figures" in fly.output
 
 
 def test_the_old_spellings_fly_as_the_subcommands_do_and_warn(run_dir, tmp_path):

@@ -16,6 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.cli_run import cli, table_rows
 from tests.mission_fields import run_main, small_field
 from windscout.cli import main
 from windscout.errors import WindscoutError
@@ -65,13 +66,25 @@ def test_flown_beside_predicted_per_sortie_and_leg(planned, monkeypatch, capsys)
     # The prediction is `windscout score`'s, for the same file and vehicle, leg by leg.
     sortie_files = sorted(mission.glob("mission-sortie-*.plan"))
     assert [s["file"] for s in doc["sorties"]] == [p.name for p in sortie_files]
-    assert run_main("score", str(sortie_files[0]), "--field", str(field), "--wind", WIND,
-                    "--vehicle", "rotorpy-paper-quad", "--json", str(score_file)) == 0
+    scored = cli("score", str(sortie_files[0]), "--field", str(field), "--wind", WIND,
+                 "--vehicle", "rotorpy-paper-quad", "--json", str(score_file))
+    assert scored.returncode == 0, scored.stderr
     score = json.loads(score_file.read_text())
+    # Printed per sortie (one here): score's own energy Wh for the file, the prediction and
+    # the flight over the legs flown, their ratio, and where the numbers come from.
+    [row] = table_rows(text)
+    assert row["score Wh"] == table_rows(scored.stdout)[0]["energy Wh"]
+    assert row["legs flown"] == f"{MAX_LEGS}/{doc['sorties'][0]['legs_total']}"
+    assert row["flown/predicted"] == f"{doc['sorties'][0]['flown_over_predicted']:.3f}"
+    words = " ".join(text.split())
+    assert (f"score Wh: `windscout score FILE --field {field} --wind {WIND} --vehicle "
+            "rotorpy-paper-quad`'s energy Wh for the sortie") in words
+    assert ("flown/predicted: predicted is the rotorpy-paper-quad profile's energy model, "
+            "flown what rotorpy measured, rotorpy's electrical energy") in words
     first = doc["sorties"][0]
     assert first["legs_total"] == len([g for g in score["legs"] if g["sortie"] == 1])
     assert first["legs_flown"] == MAX_LEGS == len(first["legs"])
-    assert first["sortie_predicted_wh"] == pytest.approx(score["sortie_figures"][0]["energy_wh"])
+    assert first["sortie_predicted_wh"] == score["sortie_figures"][0]["energy_wh"]  # score's rule
     for flown, scored in zip(first["legs"], score["legs"], strict=False):
         assert flown["predicted_wh"] == pytest.approx(scored["energy_wh"], abs=1e-6)
         assert flown["kind"] == scored["kind"]

@@ -779,7 +779,7 @@ def test_a_journal_cut_short_keeps_its_whole_lines_and_says_so(tmp_path):
     journal = tmp_path / "out.journal.jsonl"
     journal.write_bytes(_journal_header() + _step(step=1) + _step(step=2)[:25])
     stdout = _ran("fly", "recover", "--out", tmp_path / "out")
-    assert "recovered 1 steps" in stdout
+    assert "recovered 1 step (0 finished flights)" in stdout
     assert "last line was cut short (25 bytes" in " ".join(stdout.split())
     import pandas as pd
 

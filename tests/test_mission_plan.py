@@ -14,6 +14,7 @@ from pymavlink import mavwp
 from pyproj import Geod
 from shapely.geometry import LineString
 
+from tests.cli_run import cli, table_rows
 from tests.mission_fields import EXAMPLE, run_main, small_field
 from windscout.energy.route import yaw_into_legs_deg
 from windscout.errors import WindscoutError
@@ -311,3 +312,21 @@ def test_best_sweep_is_no_dearer_than_the_least_width_lanes(tmp_path, wind):
     cheapest = min(theirs, key=lambda d: d["energy_wh"])
     assert ours["energy_wh"] <= cheapest["energy_wh"] + 1e-6
     assert ours["coverage"] >= cheapest["coverage"] - 0.01
+
+
+def test_plan_and_score_count_one_sortie_in_the_singular(tmp_path):
+    """A field one battery flies: "1 sortie", never "1 sorties"; and energy % is the share
+    of the whole battery (as evaluate's and fly's), the same in plan and score."""
+    field = small_field(tmp_path / "field.geojson", 80.0, 50.0, (0.0, -40.0))
+    plan = cli("plan", str(field), "--wind", "6@270", "--altitude", "10", "--camera", "paper",
+               "--out", str(tmp_path / "m"))
+    assert plan.returncode == 0, plan.stderr
+    assert "1 sortie, " in plan.stdout and "1 sorties" not in plan.stdout, plan.stdout
+    score = cli("score", str(tmp_path / "m" / "mission-sortie-1.plan"), "--field", str(field),
+                "--wind", "6@270", "--json", str(tmp_path / "s.json"))
+    assert score.returncode == 0 and "1 sortie, " in score.stdout, score.stdout
+    doc = json.loads((tmp_path / "s.json").read_text())
+    for out in (plan.stdout, score.stdout):
+        [row, total] = table_rows(out)
+        assert row["energy %"] == f"{100 * doc['energy_wh'] / doc['battery_wh']:.1f}", out
+        assert f"the share of the {doc['battery_wh']:g} Wh battery" in out

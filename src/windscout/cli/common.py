@@ -52,10 +52,16 @@ AddressOption = Annotated[str | None, typer.Option(
     "default 6379); without it a local Ray instance is started, never one found by chance.")]
 RAY_CONNECT_S = 5.0  # how long --address may take to answer before it is an error
 
-# The columns of every flight table; "gap %" is the energy above the optimum's at that wind
-# ("—" where the flight did not find every goal or no optimum is computable).
+# The columns of every flight table. "energy %" is the share of the battery the flight drew
+# by the world model (`world.dynamics.step`: a move that empties the battery draws what was
+# left, so one battery gives at most 100; with recharges the sum over every battery); fly's
+# tables add "flown %" after it (FLOWN_COLUMN): what the backend measured, in the same unit.
+# "gap %" is the energy above the optimum's at that wind ("—" where the flight did not end
+# all_found, or no optimum is computable there: `optima_at` prints why). "plan" says what a
+# baseline chose (left out of a table where no row has a label).
 TABLE_COLUMNS = ("planner", "wind", "found", "1 battery", "energy %", "gap %", "steps",
                  "time s", "return", "error m", "end", "plan")
+FLOWN_COLUMN = "flown %"
 
 
 def choices(values) -> str:
@@ -124,19 +130,53 @@ def agent_file(path: Path) -> Path:
 
 
 def rollout_table(title: str, rows: list[tuple[Any, str]],
-                  optima: dict[float, Any] | None = None) -> Table:
-    """One row per (rollout, plan label): the label says what a baseline chose."""
+                  optima: dict[float, Any] | None = None,
+                  flown: list[float] | None = None) -> Table:
+    """One row per (rollout, plan label): the label says what a baseline chose. `optima`
+    (`optima_at`'s, by wind) give the gap % column; `flown` (fly's tables), per row the
+    energy % the backend measured, a FLOWN_COLUMN after "energy %"."""
     from windscout.planners.optimum import gap_pct
 
     optima = optima or {}
+    columns = list(TABLE_COLUMNS)
+    if not any(plan for _, plan in rows):
+        columns.remove("plan")
+    if flown is not None:
+        columns.insert(columns.index("energy %") + 1, FLOWN_COLUMN)
     table = Table(title=title)
-    for col in TABLE_COLUMNS:
+    for col in columns:
         table.add_column(col, justify="left" if col == "plan" else "right")
-    for r, plan in rows:
+    for n, (r, plan) in enumerate(rows):
         err = "" if r.geolocation_error_m is None else f"{r.geolocation_error_m:.2f}"
         gap = gap_pct(r, optima.get(float(r.wind_level)))
-        table.add_row(r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
-                      f"{r.detected_one_battery}/{r.goals}", f"{r.energy:.1f}",
-                      "—" if gap is None else f"{gap:+.1f}", str(r.steps),
-                      f"{r.flight_time_s:.0f}", f"{r.return_:+.1f}", err, r.termination, plan)
+        energy = [f"{r.energy:.1f}"] + ([] if flown is None else [f"{flown[n]:.1f}"])
+        cells = [r.policy, f"{r.wind_level:+g}", f"{r.detected}/{r.goals}",
+                 f"{r.detected_one_battery}/{r.goals}", *energy,
+                 "—" if gap is None else f"{gap:+.1f}", str(r.steps), f"{r.flight_time_s:.0f}",
+                 f"{r.return_:+.1f}", err, r.termination, plan]
+        table.add_row(*cells[:len(columns)])
     return table
+
+
+def optima_at(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float, Any]:
+    """The optimum at each wind (`planners.optimum.optimum_or_reason`), for a table's gap %
+    column, with a spinner while it solves (CP-SAT may take seconds a wind); None where none
+    is computable, and why printed once per reason: "no optimum at wind +1: ..."."""
+    from windscout.planners.optimum import optimum_or_reason
+    from windscout.world.model import SurveyModel
+
+    model = SurveyModel(cfg)
+    found: dict[float, Any] = {}
+    reasons: dict[str, list[float]] = {}
+    with console.status("") as status:
+        for n, w in enumerate(winds):
+            status.update(f"solving the optimum at wind {w:+g} ({n + 1} of {len(winds)}) "
+                          "for the gap % column")
+            opt, why = optimum_or_reason(model, w, layout)
+            if opt is None:
+                reasons.setdefault(why, []).append(w)
+            found[float(w)] = opt
+    for why, at in reasons.items():
+        console.print(f"no optimum at wind{'s' if len(at) > 1 else ''} "
+                      f"{', '.join(f'{w:+g}' for w in at)}: {why}", highlight=False)
+    return found

@@ -372,10 +372,12 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
                json_: Path | None, set_: list[str] | None) -> None:
     """`windscout fly agent` (see agent_cmd): the options checked, the run flown by
     `flight.run`, its table printed."""
-    from windscout.cli.common import agent_file, check_wind, rollout_table
+    from windscout.cli.common import agent_file, check_wind, optima_at, rollout_table
     from windscout.files import json_safe, write_text
     from windscout.flight.backend import check_backend
-    from windscout.flight.run import agent_flight, fly_agent_run
+    from windscout.flight.run import agent_flight, energy_note, fly_agent_run
+    from windscout.mission.service import counted
+    from windscout.planners.optimum import gap_pct
     from windscout.world.rollout import rollouts_document
 
     check_wind(wind)
@@ -392,16 +394,20 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
                   f"journalled to {flight.journal})")
     run = fly_agent_run(flight)
     flights, measured, fault = run.recorder.flights, run.recorder.measured, run.fault
+    best = optima_at(cfg, sorted({r.wind_level for r in flights}), layout) if flights else {}
     if flights:
-        rows = [(r, f"flown {m['energy_pct']:.1f} %") for r, m in zip(flights, measured)]
-        console.print(rollout_table(f"{algo} on {cfg.name} flown by {backend}, layout "
-                                    f"{layout}", rows))
-    console.print(f"wrote {out / LOG_FILE} ({len(run.steps)} steps), {out / SUMMARY_FILE} and "
-                  f"{len(flights)} figure(s) in {out}")
+        console.print(rollout_table(
+            f"{algo} on {cfg.name} flown by {backend}, layout {layout}",
+            [(r, "") for r in flights], best,
+            flown=[m["energy_pct"] for m in measured]))
+        console.print(energy_note(cfg, backend), highlight=False)
+    console.print(f"wrote {out / LOG_FILE} ({counted(len(run.steps), 'step')}), "
+                  f"{out / SUMMARY_FILE} and {counted(len(flights), 'figure')} in {out}")
     if json_ is not None:
         doc = rollouts_document(flights, scenario=cfg.name, wind=wind, layout=layout,
                                 agent=str(path), baselines=[], optimum=[],
-                                gap_pct=[None] * len(flights), backend=backend,
+                                gap_pct=[gap_pct(r, best.get(float(r.wind_level)))
+                                         for r in flights], backend=backend,
                                 measured=measured)
         write_text(json_, json.dumps(json_safe(doc), indent=2) + "\n")
         console.print(f"wrote {json_}")
@@ -413,14 +419,15 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
 def _recover(out: Path) -> None:
     """`windscout fly recover --out OUT` (see recover_cmd)."""
     from windscout.flight.run import journal_path, recover_run
+    from windscout.mission.service import counted
 
     run = recover_run(out)
     if run.no_figures is not None:
         console.print(f"no figures: {run.no_figures}")
     recorder = run.recorder
-    console.print(f"recovered {len(recorder.rows)} steps ({len(recorder.flights)} finished "
-                  f"flight(s)) from {journal_path(out)} into {out / LOG_FILE} and "
-                  f"{out / SUMMARY_FILE}")
+    console.print(f"recovered {counted(len(recorder.rows), 'step')} ("
+                  f"{counted(len(recorder.flights), 'finished flight')}) from "
+                  f"{journal_path(out)} into {out / LOG_FILE} and {out / SUMMARY_FILE}")
     if recorder.cut_short:
         console.print(f"its last line was cut short ({recorder.cut_short} bytes without their "
                       "newline: the run was killed while writing it) and is left out; every "
@@ -432,16 +439,17 @@ def _fly_mission(mission: Path, field: Path, wind: str, backend: str, vehicle: s
                  json_: Path | None) -> None:
     """`windscout fly mission` (see mission_cmd and `windscout.flight.mission_fly`)."""
     from windscout.files import write_text
-    from windscout.flight.run import fly_mission_run, mission_flight
+    from windscout.flight.run import fly_mission_run, mission_energy_note, mission_flight
+    from windscout.mission.service import counted
     from windscout.mission.wind import WindCase, parse_wind
 
     winds = WindCase(parse_wind(wind))
     plan = mission_flight(mission, field, winds, backend, _backend_options(option), vehicle)
     profile = plan.profile
     scope = "every leg" if max_legs is None else f"the first {max_legs} legs of each sortie"
-    console.print(f"flying {len(plan.files)} mission file(s) from {mission} on {backend} "
-                  f"({profile.name}, wind "
-                  f"{winds.wind.label()}): {scope}", highlight=False)
+    console.print(f"flying {counted(len(plan.files), 'mission file')} from {mission} on "
+                  f"{backend} ({profile.name}, wind {winds.wind.label()}): {scope}",
+                  highlight=False)
 
     def progress(leg) -> None:
         console.print(f"  sortie {leg.sortie} leg {leg.leg} ({leg.kind}, "
@@ -452,6 +460,8 @@ def _fly_mission(mission: Path, field: Path, wind: str, backend: str, vehicle: s
     doc = flown.doc
     console.print(_sortie_table(doc, f"{mission.name} flown by {backend} ({profile.name}, "
                                      f"wind {winds.wind.label()}; {scope})"))
+    for line in mission_energy_note(plan, field, wind, vehicle):
+        console.print(line, highlight=False)
     console.print(_phase_table(doc))
     for s in doc["sorties"]:
         if s["reserve_left_wh"] is not None:
@@ -471,14 +481,14 @@ def _sortie_table(doc: dict, title: str):
 
     table = Table(title=title)
     for col in ("sortie", "file", "legs flown", "predicted Wh", "flown Wh", "flown/predicted",
-                "whole sortie predicted Wh"):
+                "score Wh"):
         table.add_column(col, justify="right")
     for s in doc["sorties"]:
         ratio = s["flown_over_predicted"]
         table.add_row(str(s["sortie"]), s["file"], f"{s['legs_flown']}/{s['legs_total']}",
                       f"{s['predicted_wh']:.3f}", f"{s['flown_wh']:.3f}",
-                      "-" if ratio is None else f"{ratio:.2f}",
-                      f"{s['sortie_predicted_wh']:.3f}")
+                      "-" if ratio is None else f"{ratio:.3f}",
+                      f"{s['sortie_predicted_wh']:.2f}")  # as score prints its energy Wh
     return table
 
 

@@ -45,6 +45,7 @@ from windscout.cli.common import (
     check_wind,
     choices,
     console,
+    optima_at,
     rollout_table,
     run_identity,
     scenario_from_cli,
@@ -105,35 +106,21 @@ def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: st
             for w in winds]
 
 
-def _optima(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float, Any]:
-    """The exact optimum at each wind (planners.optimum), or None with the reason printed."""
-    from windscout.planners.optimum import optimum_or_reason
-    from windscout.world.model import SurveyModel
-
-    model = SurveyModel(cfg)
-    found = {}
-    for w in winds:
-        opt, why = optimum_or_reason(model, w, layout)
-        if opt is None:
-            console.print(f"no optimum at wind {w:+g}: {why}")
-        found[float(w)] = opt
-    return found
-
-
 def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
                     layout: int, agent: Path | None = None, baselines: list | None = None,
-                    optima: dict[float, Any] | None = None) -> None:
+                    optima: dict[float, Any] | None = None, with_optima: bool = True) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
     command has no agent; `wind` null: each record's own wind_level). `baselines` lists the
     choices of each baseline flight and `optimum` each optimum's proof (`rollout`: its index
-    in `rollouts`); `gap_pct` has one entry per flight: energy above the optimum at its wind
-    (null: no optimum, or not every goal found)."""
+    in `rollouts`; none without `with_optima`, the optima only giving the gaps); `gap_pct`
+    has one entry per flight: energy above the optimum at its wind (null: no optimum, or not
+    every goal found)."""
     from windscout.files import json_safe, write_text
     from windscout.planners.optimum import gap_pct
     from windscout.world.rollout import rollouts_document
 
     optima = optima or {}
-    solved = [o for o in optima.values() if o is not None]
+    solved = [o for o in optima.values() if o is not None] if with_optima else []
     flights = list(rollouts) + [b.rollout for b in baselines or []] + [o.rollout for o in solved]
     choices = [{"rollout": len(rollouts) + n, **b.choices} for n, b in enumerate(baselines or [])]
     first = len(flights) - len(solved)
@@ -339,16 +326,16 @@ def evaluate_cmd(
                          tie_seed=tie_seed) for w in levels]
     sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
         baselines) else []
-    optima = _optima(saved.cfg, levels, layout) if baselines else {}
+    best = optima_at(saved.cfg, levels, layout)  # the gap % column, with or without the rows
     done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
     if ties == "random":
         done += f", greedy ties at random (seed {tie_seed})"
+    rows = _beside(rollouts, sweeps, "greedy on Q", best if baselines else None)
     console.print(rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
-                                f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
-                                optima))
+                                f"({done})", rows, best))
     if json_ is not None:
         _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps,
-                        optima=optima)
+                        optima=best, with_optima=baselines)
 
 
 def coverage_cmd(
@@ -376,12 +363,12 @@ def coverage_cmd(
     check_layout(cfg, layout)
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     ro = base.rollout
-    optima = _optima(cfg, [wind], layout)
-    rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in optima.values() if o is not None]
+    best = optima_at(cfg, [wind], layout)
+    rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in best.values() if o is not None]
     console.print(rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
-                                rows, optima))
+                                rows, best))
     if json_ is not None:
-        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=optima)
+        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=best)
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -449,15 +436,14 @@ def compare_cmd(
             trained = train(cfg, settings, folder, resume=again).agent
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
-    optima = _optima(cfg, [wind], layout)
+    best = optima_at(cfg, [wind], layout)
     console.print(rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
-                                f"{layout}", _beside([rl], bases, "greedy on Q", optima),
-                                optima))
+                                f"{layout}", _beside([rl], bases, "greedy on Q", best), best))
     png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
         _write_rollouts(json_, [rl], cfg, wind, layout, agent=path, baselines=bases,
-                        optima=optima)
+                        optima=best)
 
 
 def optimum_cmd(

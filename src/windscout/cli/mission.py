@@ -195,19 +195,24 @@ def score_cmd(
 def _print_report(report: dict, title: str) -> None:
     from windscout.mission.service import counted
 
+    battery = report["battery_wh"]
     table = Table(title=title)
-    for col in ("sortie", "waypoints", "distance km", "time min", "energy Wh", "usable Wh",
-                "used %", "worst case Wh", "overrun Wh"):
+    for col in ("sortie", "waypoints", "distance km", "time min", "energy Wh", "energy %",
+                "usable Wh", "worst case Wh", "overrun Wh"):
         table.add_column(col, justify="right")
     for s in report["sortie_figures"]:
+        # energy %: the share of the whole battery, as evaluate's and fly's energy %
         table.add_row(str(s["sortie"]), str(s["waypoints"]), f"{s['distance_m'] / 1000:.2f}",
                       f"{s['flight_time_s'] / 60:.1f}", f"{s['energy_wh']:.2f}",
-                      f"{s['usable_wh']:.2f}", f"{100 * s['energy_wh'] / s['usable_wh']:.0f}",
+                      f"{100 * s['energy_wh'] / battery:.1f}", f"{s['usable_wh']:.2f}",
                       f"{s['worst_case_wh']:.2f}", f"{s['overrun_wh']:.2f}")
     table.add_row("all", "", f"{report['distance_m'] / 1000:.2f}",
                   f"{report['flight_time_s'] / 60:.1f}", f"{report['energy_wh']:.2f}", "", "",
                   "", f"{report['overrun_wh']:.2f}", style="bold")
     console.print(table)
+    console.print(f"energy %: the share of the {battery:g} Wh battery; usable Wh: what a sortie "
+                  f"may use, {100 * report['usable_wh'] / battery:.0f} % of it (the rest is the "
+                  "reserve)", highlight=False)
     pnr = [leg for leg in report["legs"] if leg["point_of_no_return"]["on_leg"]]
     console.print(f"{counted(report['sorties'], 'sortie')}, coverage "
                   f"{100 * report['coverage']:.1f} % of the field, "

@@ -180,10 +180,13 @@ class FlightBackend(ABC):
     - `telemetry()`: the vehicle's state now (after a leg has settled); the default None
       says the backend reports its state only with its captures.
     `name` names the backend in messages; `OPTIONS` declares its keyword options (a
-    constructor may check them itself, `check_own_options(locals())`)."""
+    constructor may check them itself, `check_own_options(locals())`); `energy_source` says
+    what its `energy_j` is (fly prints it under its table, beside the world model's
+    prediction)."""
 
     name: ClassVar[str] = "custom"
     OPTIONS: ClassVar[dict[str, BackendOption] | None] = None
+    energy_source: ClassVar[str] = "the energy the backend reported (its telemetry's energy_j)"
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

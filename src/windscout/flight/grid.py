@@ -5,17 +5,21 @@ centres (`world.grid.Grid`), its frame points are the poses the pipeline passes 
 `world.perception.MovePoses`), the vehicle is at each point exactly, the frames are rendered
 there by windscout's renderer (`vision.render.NumpyRenderer`, the same one the environment's
 perception uses; its segmentation frames drawn by `flight.segment`, the same frames bit for
-bit in a fraction of the time), and the energy is the world model's cost of the move
-(`WorldTables.move_cost`, battery percent), accumulated the way `world.dynamics.step`
-accumulates it. So `fly --backend grid` gives `evaluate`'s rollout, bit for bit.
+bit in a fraction of the time), and the energy of a move is what `world.dynamics.step` draws
+for it, computed by `step` itself on the backend's own battery: the move's cost
+(`WorldTables.move_cost`, battery percent), except that the move that empties the battery
+draws only what was left (its rule 5: no flight draws more than a battery holds), and the
+charger refills the battery (rule 7). So `fly --backend grid` gives `evaluate`'s rollout, bit
+for bit, and its flown energy is the rollout's energy, move for move.
 
 Telemetry: `time_s` is the flight time (distance / speed, as the world model counts it),
-`energy_pct` the cost so far in battery percent and `energy_j` the same share of the
+`energy_pct` the energy drawn so far in battery percent and `energy_j` the same share of the
 scenario's `power.battery_wh`. The wind is the scenario's field at the point and time.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -27,7 +31,8 @@ from windscout.errors import ConfigError
 from windscout.flight.backend import STREAMS, BackendTimeout, Capture, FlightBackend, Telemetry
 from windscout.physics import WindField
 from windscout.vision import batch
-from windscout.world.dynamics import pct_to_joules
+from windscout.world.dynamics import EpisodeState, pct_to_joules, step
+from windscout.world.labels import LabelSet
 
 _LEVEL_QUAT = np.array([0.0, 0.0, 0.0, 1.0])  # x, y, z, w: level, yaw 0
 _STILL = np.zeros(3)
@@ -39,6 +44,19 @@ _CENTRE_TOLERANCE_M = 1e-6
 _MAX_LEGS = 100_000  # legs whose fixed facts a backend keeps (every move of a large grid)
 
 _LAST_MODEL: list = [None, None]  # (cfg, SurveyModel): a flight process flies one scenario
+_NOTHING = np.zeros((0, 2))
+
+
+class _Unseen:
+    """The perception of the backend's battery state (`GridBackend._draw`): nothing is
+    detected. What a move draws does not depend on what it sees; the planner's own state,
+    with the vision process's detections, decides when the flight ends."""
+
+    def __init__(self, balls) -> None:
+        self.balls = balls
+
+    def move(self, cell: int, action: int) -> np.ndarray:
+        return _NOTHING
 
 
 def _model(cfg: ScenarioConfig):
@@ -58,6 +76,9 @@ class GridBackend(FlightBackend):
     scenario's field at `wind_level`."""
 
     name = "grid"
+    energy_source = ("the grid backend flies world.dynamics.step's moves, so it draws the "
+                     "world model's energy move for move (the move that empties the battery "
+                     "only what was left)")
 
     def __init__(self, cfg: ScenarioConfig, wind_level: float, layout: int = 0,
                  wind: WindField | None = None) -> None:
@@ -72,6 +93,9 @@ class GridBackend(FlightBackend):
         self._cell = -1
         self._time_s = 0.0
         self._energy_pct = 0.0
+        self._battery_pct = self.tables.full_battery_pct
+        self._battery_tables = dataclasses.replace(self.tables, perception=_Unseen(self.balls))
+        self._open = np.ones_like(self.tables.base_mask)  # every move may be flown again
         self._centres = {tuple(c): n for n, c in enumerate(self.tables.grid.centres_m.tolist())}
         self._legs: dict[tuple[int, bytes], tuple] = {}
 
@@ -102,13 +126,15 @@ class GridBackend(FlightBackend):
         self._cell = self._cell_at(position_m)
         self._time_s = 0.0
         self._energy_pct = 0.0
+        self._battery_pct = self.tables.full_battery_pct
         return self._telemetry(self.tables.grid.centres_m[self._cell], 0.0, 0.0)
 
     def fly_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
                 timeout_s: float) -> list[Capture]:
         """One move from the current cell to the cell centre `points_m[-1]`, through the
         frame points `points_m` (k, 3) on the segment between them; one `Capture` per point.
-        The move costs `WorldTables.move_cost` at the flight time before it."""
+        The move draws what `world.dynamics.step` draws (`_draw`) at the flight time before
+        it; a point along the way has drawn its share of the move's cost, up to that."""
         return list(self._captures(points_m, speed_mps, streams, timeout_s))
 
     def iter_leg(self, points_m: np.ndarray, speed_mps: float, streams: Sequence[str],
@@ -139,10 +165,11 @@ class GridBackend(FlightBackend):
         src = self._cell
         dst, action, distance_m, shares, winds = self._leg(src, points)
         cost = self.tables.move_cost(src, action, self._time_s)
+        drawn, battery = self._draw(src, action)
         last = len(points) - 1
         for n, point in enumerate(points):
             at_s = self._time_s + shares[n] * distance_m / speed_mps
-            energy = self._energy_pct + cost if n == last else self._energy_pct + shares[n] * cost
+            energy = self._energy_pct + (drawn if n == last else min(shares[n] * cost, drawn))
             if frame_buffers is None:
                 frames = {s: self._frame(s, point) for s in streams}
             else:
@@ -152,10 +179,23 @@ class GridBackend(FlightBackend):
                                           None if winds is None else winds[n]), frames)
             if time.perf_counter() - started > timeout_s:
                 raise BackendTimeout(f"grid leg took longer than {timeout_s} s")
-        # As world.dynamics.step counts them: time += distance / speed, energy += cost.
+        # As world.dynamics.step counts them: time += distance / speed, energy += what it drew.
         self._time_s += distance_m / speed_mps
-        self._energy_pct += cost
+        self._energy_pct += drawn
+        self._battery_pct = battery
         self._cell = dst
+
+    def _draw(self, src: int, action: int) -> tuple[float, float]:
+        """The battery percent move (src, action) draws and the battery after it:
+        `world.dynamics.step` (the one statement of the battery's rules) on a state holding
+        this backend's battery, cell and flight time."""
+        tables = self._battery_tables
+        state = EpisodeState(src, self._battery_pct, LabelSet(tables.match_radius_m),
+                             self._open, [src], [self._battery_pct],
+                             flight_time_s=self._time_s)
+        drawn = step(tables, state, action).cost
+        self._open[src, action] = 1  # step pruned the move; the backend flies what it is sent
+        return drawn, state.battery
 
     def _leg(self, src: int, points: np.ndarray) -> tuple:
         """What does not change between two flights of the same leg: the cell reached, the

@@ -74,7 +74,8 @@ class FlownLeg:
 @dataclass(frozen=True)
 class FlownSortie:
     """A sortie of `file`: its legs flown (the first `max_legs`, or all), legs_total, and the
-    predicted energy of the whole sortie (`score`'s sortie energy_wh)."""
+    predicted energy of the whole sortie (`windscout score`'s sortie energy_wh, by its own
+    rule, `mission.score.sortie_figures`)."""
 
     sortie: int
     file: str
@@ -174,6 +175,7 @@ def fly_mission(files: list[Path], field: Field, vehicle: VehicleProfile, winds:
 
     from windscout.flight.backend import make_backend
     from windscout.mission.plan import scored_sorties
+    from windscout.mission.score import sortie_figures
     from windscout.mission.sorties import leg_reports
     from windscout.world.dynamics import JOULES_PER_WH
 
@@ -214,8 +216,9 @@ def fly_mission(files: list[Path], field: Field, vehicle: VehicleProfile, winds:
                         progress(leg)
             finally:
                 fly.close()
-            flown.append(FlownSortie(number, path.name, legs, len(reports),
-                                     float(sum(r.energy_wh for r in reports))))
+            # score's figure of the sortie, by score's own rule (`score.sortie_figures`)
+            scored = sortie_figures(model, sortie, number, reports)["energy_wh"]
+            flown.append(FlownSortie(number, path.name, legs, len(reports), scored))
     return MissionFlight(backend, vehicle.name, winds.wind.label(), max_legs, flown,
                          time.perf_counter() - started, vehicle.battery_wh,
                          vehicle.battery_wh - vehicle.usable_wh)

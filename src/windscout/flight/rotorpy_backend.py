@@ -177,6 +177,9 @@ class RotorpyBackend(FlightBackend):
     wind holds the vehicle ~0.4 m downwind of its point), `settle_s` (3)."""
 
     name = "rotorpy"
+    energy_source = ("rotorpy's electrical energy (Σ k_m·ω³ / motor efficiency over its rotor "
+                     "speeds) of its own quadrotor, flying each leg from rest to rest in the "
+                     "wind")
 
     def __init__(self, cfg: ScenarioConfig, wind_level: float, layout: int = 0, *,
                  seed: int = 0, camera: str = "nadir", accel_mps2: float = 8.0,

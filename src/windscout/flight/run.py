@@ -155,6 +155,28 @@ def fly_agent_run(flight: AgentFlight) -> FlownRun:
     return FlownRun(flight.out, recorder, steps, summary, fault)
 
 
+def energy_note(cfg: Any, backend: str) -> str:
+    """The line under `fly agent`'s table: what its "flown %" is beside its "energy %" (the
+    world model's prediction, `world.dynamics.step`'s draw), both in percent of the
+    scenario's battery, and why they differ on `backend` where they do."""
+    from windscout.flight.backend import backend_class
+    from windscout.flight.grid import GridBackend
+
+    cls = backend_class(backend)
+    if issubclass(cls, GridBackend):
+        return f"flown % = energy %, in percent of the battery: {cls.energy_source}"
+    power = cfg.power
+    model = (f"the paper's drag-table cost, relative: a straight cell into the maximum "
+             f"headwind costs {power.headwind_cost:g} % of the battery" if power.model == "paper"
+             else f"Zeng et al.'s rotary-wing power over a {power.battery_wh:g} Wh battery")
+    if cfg.battery.scale_to_sweep:
+        model += ", the battery sized so the calm sweep uses it"
+    return (f"energy % is the world model's prediction ({model}); flown % is what {backend} "
+            f"measured, {cls.energy_source}, in percent of power.battery_wh "
+            f"({power.battery_wh:g} Wh). Where they differ, the backend's vehicle and track are "
+            "not the world model's cost of a move")
+
+
 def write_run(out: Path, cfg: Any, recorder: Any, backend: str, summary: dict) -> Any:
     """The run's folder, written whole: the flight log, a figure per finished flight (when
     `cfg`, the scenario, is given) and the summary. Returns the log's table."""
@@ -243,6 +265,22 @@ def mission_flight(mission: Path, field: Path, winds: Any, backend: str,
     files = mission_files(mission)
     area = load_field(field, home=home_of(files[0]))
     return MissionPlan(mission, field, files, area, profile, winds, backend, options)
+
+
+def mission_energy_note(plan: MissionPlan, field: Path, wind: str,
+                        vehicle: str | None) -> list[str]:
+    """The lines under `fly mission`'s sortie table: the `windscout score` command that
+    prints its score Wh for the same file, and why flown and predicted differ."""
+    from windscout.flight.backend import backend_class
+
+    name = plan.profile.name
+    score = (f"windscout score FILE --field {field} --wind {wind} --vehicle "
+             f"{vehicle if vehicle is not None else name}")
+    return [f"score Wh: `{score}`'s energy Wh for the sortie (FILE: its file); predicted Wh: "
+            "the same model over the legs flown (its --json legs' energy_wh, summed)",
+            f"flown/predicted: predicted is the {name} profile's energy model, flown what "
+            f"{plan.backend} measured, {backend_class(plan.backend).energy_source}; the "
+            "ratio's distance from 1 is what the model misses on this flight"]
 
 
 def fly_mission_run(plan: MissionPlan, max_legs: int | None, out: Path,

@@ -67,22 +67,7 @@ def mission_report(model: FlightModel, sorties: list[Sortie], camera: PinholeCam
     for n, s in enumerate(sorties, start=1):
         legs = leg_reports(model, s, n)
         legs_json.extend(leg_record(model.field, leg) for leg in legs)
-        energy = sum(leg.energy_wh for leg in legs)
-        worst = model.winds.worst_case(lambda w, s=s: model.path_wh_in(s.xyz, w))
-        per_sortie.append({
-            "sortie": n,
-            "energy_wh": round(energy, 6),
-            "worst_case_wh": round(max(worst.energy_wh, energy), 6),
-            "worst_case_wind": worst.wind.label(),
-            "usable_wh": round(usable, 6),
-            "overrun_wh": round(max(0.0, energy - usable), 6),
-            "worst_case_overrun_wh": round(max(0.0, worst.energy_wh - usable), 6),
-            "runs_out": _runs_out(model.field, legs, usable, model.vehicle.battery_wh),
-            "distance_m": round(sum(leg.distance_m for leg in legs), 3),
-            "flight_time_s": round(sum(leg.time_s for leg in legs), 3),
-            "legs_speed_capped": sum(1 for leg in legs if leg.capped),
-            "waypoints": int(len(s.xyz)),
-        })
+        per_sortie.append(sortie_figures(model, s, n, legs))
     return {
         "energy_wh": round(sum(s["energy_wh"] for s in per_sortie), 6),
         "flight_time_s": round(sum(s["flight_time_s"] for s in per_sortie), 3),
@@ -100,6 +85,30 @@ def mission_report(model: FlightModel, sorties: list[Sortie], camera: PinholeCam
         "wind_margin": model.winds.margin.label(),
         "sortie_figures": per_sortie,
         "legs": legs_json,
+    }
+
+
+def sortie_figures(model: FlightModel, sortie: Sortie, number: int,
+                   legs: list[LegReport]) -> dict:
+    """One sortie's figures, as `mission_report`'s `sortie_figures` lists them (`legs`: its
+    `leg_reports`): `energy_wh` (forecast wind, the sum of its legs'), the worst case over
+    the margin's winds, overrun, where the battery runs out, distance, time, waypoints."""
+    usable = model.vehicle.usable_wh
+    energy = sum(leg.energy_wh for leg in legs)
+    worst = model.winds.worst_case(lambda w: model.path_wh_in(sortie.xyz, w))
+    return {
+        "sortie": number,
+        "energy_wh": round(energy, 6),
+        "worst_case_wh": round(max(worst.energy_wh, energy), 6),
+        "worst_case_wind": worst.wind.label(),
+        "usable_wh": round(usable, 6),
+        "overrun_wh": round(max(0.0, energy - usable), 6),
+        "worst_case_overrun_wh": round(max(0.0, worst.energy_wh - usable), 6),
+        "runs_out": _runs_out(model.field, legs, usable, model.vehicle.battery_wh),
+        "distance_m": round(sum(leg.distance_m for leg in legs), 3),
+        "flight_time_s": round(sum(leg.time_s for leg in legs), 3),
+        "legs_speed_capped": sum(1 for leg in legs if leg.capped),
+        "waypoints": int(len(sortie.xyz)),
     }
 
 
