@@ -367,6 +367,18 @@ def test_grid_flown_energy_is_the_predicted_and_the_gap_is_shown(planar, agent, 
     assert "5 figures" in fly.output
 
 
+def test_the_note_under_fly_says_what_flown_is_beside_the_prediction(planar):
+    """The grid (and a backend built on it) flies the world model: one number; rotorpy
+    measures its own quadrotor against the paper's relative cost, and the note says so."""
+    from windscout.flight.run import energy_note
+
+    for backend in ("grid", "tests.flight_backends:Slow"):
+        assert energy_note(planar, backend).startswith("flown % = energy %")
+    words = energy_note(planar, "rotorpy")
+    assert "rotorpy's electrical energy" in words and "not a vehicle's watts" in words
+    assert f"power.battery_wh ({planar.power.battery_wh:g} Wh)" in words
+
+
 def test_the_old_spellings_fly_as_the_subcommands_do_and_warn(run_dir, tmp_path):
     """`fly SCENARIO --agent RUN` and `fly --recover --out DIR` (kept for one release) run
     the same flight and recovery as `fly agent` and `fly recover`, after one line of

@@ -89,11 +89,13 @@ def _payload(grams: float | None) -> float | None:
 def _read(logs: list[Path], fmt: str | None, payload_g, wind, need_power: bool = False):
     from windscout.energy.check import prepare
     from windscout.energy.readers import read_logs
+    from windscout.mission.service import counted
 
-    with console.status(f"reading {len(logs)} log{'s' * (len(logs) != 1)} ..."):
+    with console.status(f"reading {counted(len(logs), 'log')} ..."):
         flights, infos = read_logs(logs, fmt)
         planned, skipped = prepare(flights, payload_g, wind, need_power)
-    console.print(f"read {len(flights)} flights from {', '.join(str(p) for p in logs)}: "
+    console.print(f"read {counted(len(flights), 'flight')} from "
+                  f"{', '.join(str(p) for p in logs)}: "
                   f"{len(planned)} used, {len(skipped)} skipped", highlight=False)
     for s in skipped:
         console.print(f"  skipped flight {s.flight}: {s.reason}", highlight=False)
@@ -118,9 +120,11 @@ def phase_view(table_rows: list[dict], title: str) -> Table:
 
 def summary_line(s: dict, what: str) -> str:
     """One line of `energy.check.summary`."""
+    from windscout.mission.service import counted
+
     if not s["n"]:
         return f"{what}: no flight"
-    return (f"{what}: {s['n']} flights, bias {100 * s['bias']:+.2f} %, RMS "
+    return (f"{what}: {counted(s['n'], 'flight')}, bias {100 * s['bias']:+.2f} %, RMS "
             f"{100 * s['rms']:.2f} %, {100 * s['within_5pct']:.0f} % within ±5 %")
 
 
@@ -400,6 +404,7 @@ def calibrate_cmd(
         calibration_flight,
         check_recipe,
     )
+    from windscout.mission.service import counted
     from windscout.physics.vehicle import vehicle_to_yaml
 
     check_recipe(leg_speeds, headings, wind_levels, altitude, climb_speed, descent_speed,
@@ -429,7 +434,8 @@ def calibrate_cmd(
     print_terms(profile, result, "flights")
     sim_s = sum(float(log.time_s[-1]) for log in logs)
     console.print(summary_line(summary(checked), "calibration flights"), highlight=False)
-    console.print(f"{len(logs)} flights, {len(logs) * (n + 4)} legs, {sim_s:.0f} s of "
+    console.print(f"{counted(len(logs), 'flight')}, {counted(len(logs) * (n + 4), 'leg')}, "
+                  f"{sim_s:.0f} s of "
                   f"flight in {seconds:.0f} s on {backend}", highlight=False)
     write_text(out, vehicle_to_yaml(profile))
     console.print(f"wrote {out}", highlight=False)

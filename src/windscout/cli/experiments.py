@@ -142,7 +142,10 @@ def _print_summary(table) -> None:
 
 
 def _print_run(name: str, report) -> None:
-    console.print(f"{name}: {len(report.ran)} cells run, {len(report.skipped)} already done"
+    from windscout.mission.service import counted
+
+    console.print(f"{name}: {counted(len(report.ran), 'cell')} run, "
+                  f"{len(report.skipped)} already done"
                   + (f", [red]{len(report.failed)} failed[/]" if report.failed else ""))
     for label, why in report.rerun.items():
         console.print(f"  run again {label}: {why}")

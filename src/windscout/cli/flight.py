@@ -446,7 +446,8 @@ def _fly_mission(mission: Path, field: Path, wind: str, backend: str, vehicle: s
     winds = WindCase(parse_wind(wind))
     plan = mission_flight(mission, field, winds, backend, _backend_options(option), vehicle)
     profile = plan.profile
-    scope = "every leg" if max_legs is None else f"the first {max_legs} legs of each sortie"
+    scope = ("every leg" if max_legs is None
+             else f"the first {counted(max_legs, 'leg')} of each sortie")
     console.print(f"flying {counted(len(plan.files), 'mission file')} from {mission} on "
                   f"{backend} ({profile.name}, wind {winds.wind.label()}): {scope}",
                   highlight=False)
@@ -468,7 +469,7 @@ def _fly_mission(mission: Path, field: Path, wind: str, backend: str, vehicle: s
             console.print(f"sortie {s['sortie']} landed with {s['reserve_left_wh']:.2f} Wh of "
                           f"{doc['battery_wh']:.1f} left (its reserve {doc['reserve_wh']:.2f} Wh)",
                           highlight=False)
-    console.print(f"wrote {out / MISSION_LOG_FILE} ({len(flown.legs)} legs) and "
+    console.print(f"wrote {out / MISSION_LOG_FILE} ({counted(len(flown.legs), 'leg')}) and "
                   f"{out / SUMMARY_FILE} in {flown.flight.wall_s:.0f} s", highlight=False)
     if json_ is not None:
         write_text(json_, json.dumps(doc, indent=2, allow_nan=False) + "\n")

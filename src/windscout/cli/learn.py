@@ -248,6 +248,7 @@ def _holds(path: Path, identity: str) -> bool:
 
 def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
     from windscout.agents.training import CURVE_FILE, train
+    from windscout.mission.service import counted
     from windscout.viz import write_learning_curve
 
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
@@ -270,12 +271,13 @@ def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> N
     rec = result.records
     tail = rec.tail(max(1, len(rec) // 10))
     if result.steps:
-        console.print(f"{result.steps} steps in {result.learn_s:.2f} s "
+        console.print(f"{counted(result.steps, 'step')} in {result.learn_s:.2f} s "
                       f"({result.steps / max(result.learn_s, 1e-9):,.0f} steps/s); world tables "
                       f"and kernel ready in {result.build_s:.2f} s")
     if len(rec):
-        console.print(f"last {len(tail)} episodes: mean return {tail['return'].mean():+.1f}, "
-                      f"mean found {tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
+        console.print(f"last {counted(len(tail), 'episode')}: mean return "
+                      f"{tail['return'].mean():+.1f}, mean found "
+                      f"{tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
     for name in ("episodes.parquet", "agent.npz", "learning_curve.png"):
         console.print(f"wrote {out / name}")
 
@@ -313,6 +315,7 @@ def evaluate_cmd(
     from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
+    from windscout.mission.service import counted
 
     check_wind(wind)
     check_ties(ties)
@@ -327,7 +330,7 @@ def evaluate_cmd(
     sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
         baselines) else []
     best = optima_at(saved.cfg, levels, layout)  # the gap % column, with or without the rows
-    done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
+    done = f"{saved.episodes_done}/{counted(saved.settings.get('episodes'), 'episode')}"
     if ties == "random":
         done += f", greedy ties at random (seed {tie_seed})"
     rows = _beside(rollouts, sweeps, "greedy on Q", best if baselines else None)
@@ -410,6 +413,7 @@ def compare_cmd(
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import AGENT_FILE, train
+    from windscout.mission.service import counted
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -429,7 +433,7 @@ def compare_cmd(
         path = folder / AGENT_FILE
         again = path.exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
-                      f"{wind:+g} ({episodes} episodes) in {folder}")
+                      f"{wind:+g} ({counted(episodes, 'episode')}) in {folder}")
         settings.check_fits(cfg)
         with out_lock(folder, f"compare {scenario}",
                       run_identity("train", scenario_to_yaml(cfg), settings.result_keys())):

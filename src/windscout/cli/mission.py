@@ -119,7 +119,7 @@ def plan_cmd(
         console.print(
             f"lanes along {planned.lane_heading_deg:.1f}° (compass), {planned.spacing_m:.1f} m "
             f"apart at {planned.altitude_m:.1f} m, photo every {planned.trigger_m:.1f} m; best "
-            f"of {planned.candidates} patterns", highlight=False)
+            f"of {counted(planned.candidates, 'pattern')}", highlight=False)
     elif cells is not None:
         doc = cells_document(cells, planned.single_heading_wh)
         headings = ", ".join(f"{c['lane_heading_deg']:.0f}°" for c in doc["cells"])
@@ -128,27 +128,31 @@ def plan_cmd(
             f"order), {planned.spacing_m:.1f} m apart at {planned.altitude_m:.1f} m, photo "
             f"every {planned.trigger_m:.1f} m: {planned.report['energy_wh']:.2f} Wh against "
             f"{planned.single_heading_wh:.2f} Wh at one heading; best of "
-            f"{planned.candidates} patterns", highlight=False)
+            f"{counted(planned.candidates, 'pattern')}", highlight=False)
     else:
         n = planned.notes
         console.print(
             f"agent {n['agent']} on {n['scenario']} at level {n['wind_level']:+g}, grid turned "
             f"{n['grid_turn_deg']:.0f}° and scaled to cells of {n['cell_m'][0]:.1f} x "
-            f"{n['cell_m'][1]:.1f} m, {n['cells_flown']} cells flown, {n['moves_masked']} "
-            f"moves off the field masked; coverage {100 * n['coverage']:.1f} % of the field "
+            f"{n['cell_m'][1]:.1f} m, {counted(n['cells_flown'], 'cell')} flown, "
+            f"{counted(n['moves_masked'], 'move')} off the field masked; coverage "
+            f"{100 * n['coverage']:.1f} % of the field "
             f"(best-sweep: {100 * n['best_sweep_coverage']:.1f} %, "
             f"{n['best_sweep_energy_wh']:.1f} Wh)", highlight=False)
-    console.print(f"wrote {len(survey.written)} files to {out} (open mission.plan or "
+    console.print(f"wrote {counted(len(survey.written), 'file')} to {out} (open mission.plan or "
                   "mission-sortie-N.plan in QGroundControl: Plan > Open)", highlight=False)
 
 
 def _print_camera(planned) -> None:
+    from windscout.mission.service import counted
+
     g, v = planned.geometry, planned.speed
     across, along = g.footprint_m
     console.print(
         f"camera {g.camera.name} ({g.camera_source}): GSD {100 * g.gsd_m:.2f} cm/px at "
-        f"{g.altitude_m:.1f} m, footprint {across:.1f} x {along:.1f} m, {planned.photos} "
-        f"photos; survey speed {v.speed_mps:g} m/s ({v.capped_by})", highlight=False)
+        f"{g.altitude_m:.1f} m, footprint {across:.1f} x {along:.1f} m, "
+        f"{counted(planned.photos, 'photo')}; survey speed {v.speed_mps:g} m/s "
+        f"({v.capped_by})", highlight=False)
 
 
 def score_cmd(

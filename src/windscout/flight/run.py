@@ -166,15 +166,16 @@ def energy_note(cfg: Any, backend: str) -> str:
     if issubclass(cls, GridBackend):
         return f"flown % = energy %, in percent of the battery: {cls.energy_source}"
     power = cfg.power
-    model = (f"the paper's drag-table cost, relative: a straight cell into the maximum "
-             f"headwind costs {power.headwind_cost:g} % of the battery" if power.model == "paper"
+    model = (f"the paper's drag-table cost, relative, not a vehicle's watts: a straight cell "
+             f"into the maximum headwind costs {power.headwind_cost:g} % of the battery"
+             if power.model == "paper"
              else f"Zeng et al.'s rotary-wing power over a {power.battery_wh:g} Wh battery")
     if cfg.battery.scale_to_sweep:
         model += ", the battery sized so the calm sweep uses it"
     return (f"energy % is the world model's prediction ({model}); flown % is what {backend} "
             f"measured, {cls.energy_source}, in percent of power.battery_wh "
-            f"({power.battery_wh:g} Wh). Where they differ, the backend's vehicle and track are "
-            "not the world model's cost of a move")
+            f"({power.battery_wh:g} Wh): they differ by as much as the backend's vehicle and "
+            "the track it flew differ from that model")
 
 
 def write_run(out: Path, cfg: Any, recorder: Any, backend: str, summary: dict) -> Any:
