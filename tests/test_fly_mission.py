@@ -74,11 +74,14 @@ def test_flown_beside_predicted_per_sortie_and_leg(planned, monkeypatch, capsys)
     # the flight over the legs flown, their ratio, and where the numbers come from.
     [row] = table_rows(text)
     assert row["score Wh"] == table_rows(scored.stdout)[0]["energy Wh"]
+    whole = cli("score", str(mission), "--field", str(field), "--wind", WIND, "--vehicle",
+                "rotorpy-paper-quad")  # the folder: its mission.plan, the same sorties
+    assert whole.returncode == 0 and table_rows(whole.stdout)[0]["energy Wh"] == row["score Wh"]
     assert row["legs flown"] == f"{MAX_LEGS}/{doc['sorties'][0]['legs_total']}"
     assert row["flown/predicted"] == f"{doc['sorties'][0]['flown_over_predicted']:.3f}"
     words = " ".join(text.split())
-    assert (f"score Wh: `windscout score FILE --field {field} --wind {WIND} --vehicle "
-            "rotorpy-paper-quad`'s energy Wh for the sortie") in words
+    assert (f"score Wh: `windscout score {mission} --field {field} --wind {WIND} --vehicle "
+            "rotorpy-paper-quad`'s energy Wh for the same sortie") in words
     assert ("flown/predicted: predicted is the rotorpy-paper-quad profile's energy model, "
             "flown what rotorpy measured, rotorpy's electrical energy") in words
     first = doc["sorties"][0]

@@ -39,6 +39,7 @@ import numpy as np
 from windscout.config import ScenarioConfig, load_scenario
 from windscout.errors import ConfigError, WindscoutError
 from windscout.mission.field import Field
+from windscout.mission.plan import WHOLE_PLAN
 from windscout.mission.wind import Wind, WindCase
 from windscout.physics.frames import grid_from_vector
 from windscout.physics.vehicle import VehicleProfile
@@ -124,8 +125,8 @@ def mission_files(path: Path) -> list[Path]:
                        if (m := _SORTIE_FILE.match(p.name)) and m[2] == "plan")
     if numbered:
         return [p for _, p in numbered]
-    if (path / "mission.plan").is_file():
-        return [path / "mission.plan"]
+    if (path / WHOLE_PLAN).is_file():
+        return [path / WHOLE_PLAN]
     raise WindscoutError(f"fly mission {path}: the folder has no mission-sortie-N.plan or "
                          "mission.plan; give the --out folder of `windscout plan`")
 

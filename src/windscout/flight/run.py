@@ -273,12 +273,16 @@ def mission_energy_note(plan: MissionPlan, field: Path, wind: str,
     """The lines under `fly mission`'s sortie table: the `windscout score` command that
     prints its score Wh for the same file, and why flown and predicted differ."""
     from windscout.flight.backend import backend_class
+    from windscout.mission.plan import WHOLE_PLAN
 
     name = plan.profile.name
-    score = (f"windscout score FILE --field {field} --wind {wind} --vehicle "
+    whole = plan.mission.is_dir() and (plan.mission / WHOLE_PLAN).is_file()
+    target = plan.mission if whole or plan.mission.is_file() else "FILE"
+    score = (f"windscout score {target} --field {field} --wind {wind} --vehicle "
              f"{vehicle if vehicle is not None else name}")
-    return [f"score Wh: `{score}`'s energy Wh for the sortie (FILE: its file); predicted Wh: "
-            "the same model over the legs flown (its --json legs' energy_wh, summed)",
+    return [f"score Wh: `{score}`'s energy Wh for the same sortie"
+            f"{' (FILE: its file)' if target == 'FILE' else ''}; predicted Wh: the same model "
+            "over the legs flown (the energy_wh of score --json's legs, summed)",
             f"flown/predicted: predicted is the {name} profile's energy model, flown what "
             f"{plan.backend} measured, {backend_class(plan.backend).energy_source}; the "
             "ratio's distance from 1 is what the model misses on this flight"]

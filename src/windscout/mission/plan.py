@@ -51,6 +51,7 @@ from windscout.physics.vehicle import VehicleProfile, vehicle_to_yaml
 PLANNERS = ("best-sweep", "agent")
 SUMMARY = "summary.json"
 CAMERA_FILE = "camera.yaml"
+WHOLE_PLAN = "mission.plan"  # the whole survey, its sorties in order (beside each sortie's file)
 
 
 @dataclass(frozen=True)
@@ -266,8 +267,8 @@ def _write_all(folder: Path, p: PlannedMission, field_path: str, title: str) -> 
         names.append(f"mission-sortie-{n}.waypoints")
     # The whole survey, sortie after sortie: each ends with a return to launch and the next
     # begins with a take-off (`read.mission_sorties` splits it there again).
-    write_json(folder / "mission.plan", plan_document(field, every, speed, survey))
-    names.insert(0, "mission.plan")
+    write_json(folder / WHOLE_PLAN, plan_document(field, every, speed, survey))
+    names.insert(0, WHOLE_PLAN)
     write_json(folder / "mission.geojson",
                geojson_document(field, p.xyz, p.sorties, p.report))
     names.append("mission.geojson")

@@ -34,6 +34,7 @@ from windscout.mission.field import Field, load_field
 from windscout.mission.plan import (
     CAMERA_FILE,
     SUMMARY,
+    WHOLE_PLAN,
     PlannedMission,
     plan_mission,
     score_mission,
@@ -114,7 +115,11 @@ def score_survey(mission: Path, field: Path, wind: str, vehicle: str | None = No
                  speed_mps: float | None = None, payload_g: float = 0.0,
                  camera: str | None = None) -> Scored:
     """`windscout score MISSION --field FIELD --wind WIND`: the mission's predicted energy,
-    time, coverage and points of no return (see `plan.score_mission`)."""
+    time, coverage and points of no return (see `plan.score_mission`). MISSION is a file, or
+    the --out folder of `windscout plan`, whose WHOLE_PLAN is scored: its sorties numbered as
+    `windscout fly mission` numbers the folder's."""
+    if mission.is_dir() and (mission / WHOLE_PLAN).is_file():
+        mission = mission / WHOLE_PLAN
     margin_text, margin_source = margin_of(mission, wind_margin)
     winds = WindCase(parse_wind(wind), parse_margin(margin_text, (
         MARGIN_OPTION if margin_source == MARGIN_OPTION else f"{margin_source} wind_margin")))
