@@ -118,8 +118,11 @@ def check_backend(backend: str, address: str | None, workers: int | None) -> Non
         if address is not None:
             check_ray_address(address)
         else:
-            console.print(f"starting a local Ray instance ({workers or default_workers()} "
-                          "workers); pass --address HOST:PORT to use a cluster")
+            from windscout.mission.service import counted
+
+            console.print(f"starting a local Ray instance ("
+                          f"{counted(workers or default_workers(), 'worker')}); pass --address "
+                          "HOST:PORT to use a cluster")
 
 
 def _print_summary(table) -> None:
