@@ -45,6 +45,7 @@ from windscout.cli.common import (
     check_wind,
     choices,
     console,
+    optima_at,
     rollout_table,
     run_identity,
     scenario_from_cli,
@@ -105,35 +106,21 @@ def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: st
             for w in winds]
 
 
-def _optima(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float, Any]:
-    """The exact optimum at each wind (planners.optimum), or None with the reason printed."""
-    from windscout.planners.optimum import optimum_or_reason
-    from windscout.world.model import SurveyModel
-
-    model = SurveyModel(cfg)
-    found = {}
-    for w in winds:
-        opt, why = optimum_or_reason(model, w, layout)
-        if opt is None:
-            console.print(f"no optimum at wind {w:+g}: {why}")
-        found[float(w)] = opt
-    return found
-
-
 def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
                     layout: int, agent: Path | None = None, baselines: list | None = None,
-                    optima: dict[float, Any] | None = None) -> None:
+                    optima: dict[float, Any] | None = None, with_optima: bool = True) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
     command has no agent; `wind` null: each record's own wind_level). `baselines` lists the
     choices of each baseline flight and `optimum` each optimum's proof (`rollout`: its index
-    in `rollouts`); `gap_pct` has one entry per flight: energy above the optimum at its wind
-    (null: no optimum, or not every goal found)."""
+    in `rollouts`; none without `with_optima`, the optima only giving the gaps); `gap_pct`
+    has one entry per flight: energy above the optimum at its wind (null: no optimum, or not
+    every goal found)."""
     from windscout.files import json_safe, write_text
     from windscout.planners.optimum import gap_pct
     from windscout.world.rollout import rollouts_document
 
     optima = optima or {}
-    solved = [o for o in optima.values() if o is not None]
+    solved = [o for o in optima.values() if o is not None] if with_optima else []
     flights = list(rollouts) + [b.rollout for b in baselines or []] + [o.rollout for o in solved]
     choices = [{"rollout": len(rollouts) + n, **b.choices} for n, b in enumerate(baselines or [])]
     first = len(flights) - len(solved)
@@ -261,6 +248,7 @@ def _holds(path: Path, identity: str) -> bool:
 
 def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
     from windscout.agents.training import CURVE_FILE, train
+    from windscout.mission.service import counted
     from windscout.viz import write_learning_curve
 
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
@@ -283,12 +271,13 @@ def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> N
     rec = result.records
     tail = rec.tail(max(1, len(rec) // 10))
     if result.steps:
-        console.print(f"{result.steps} steps in {result.learn_s:.2f} s "
+        console.print(f"{counted(result.steps, 'step')} in {result.learn_s:.2f} s "
                       f"({result.steps / max(result.learn_s, 1e-9):,.0f} steps/s); world tables "
                       f"and kernel ready in {result.build_s:.2f} s")
     if len(rec):
-        console.print(f"last {len(tail)} episodes: mean return {tail['return'].mean():+.1f}, "
-                      f"mean found {tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
+        console.print(f"last {counted(len(tail), 'episode')}: mean return "
+                      f"{tail['return'].mean():+.1f}, mean found "
+                      f"{tail['detected'].mean():.2f}/{int(tail['goals'].max())}")
     for name in ("episodes.parquet", "agent.npz", "learning_curve.png"):
         console.print(f"wrote {out / name}")
 
@@ -326,6 +315,7 @@ def evaluate_cmd(
     from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
+    from windscout.mission.service import counted
 
     check_wind(wind)
     check_ties(ties)
@@ -339,16 +329,16 @@ def evaluate_cmd(
                          tie_seed=tie_seed) for w in levels]
     sweeps = _baselines(saved.cfg, levels, layout, "sweep", "best", 0, None, live) if (
         baselines) else []
-    optima = _optima(saved.cfg, levels, layout) if baselines else {}
-    done = f"{saved.episodes_done}/{saved.settings.get('episodes')} episodes"
+    best = optima_at(saved.cfg, levels, layout)  # the gap % column, with or without the rows
+    done = f"{saved.episodes_done}/{counted(saved.settings.get('episodes'), 'episode')}"
     if ties == "random":
         done += f", greedy ties at random (seed {tie_seed})"
+    rows = _beside(rollouts, sweeps, "greedy on Q", best if baselines else None)
     console.print(rollout_table(f"{saved.agent.algo} on {saved.cfg.name}, layout {layout} "
-                                f"({done})", _beside(rollouts, sweeps, "greedy on Q", optima),
-                                optima))
+                                f"({done})", rows, best))
     if json_ is not None:
         _write_rollouts(json_, rollouts, saved.cfg, wind, layout, agent=path, baselines=sweeps,
-                        optima=optima)
+                        optima=best, with_optima=baselines)
 
 
 def coverage_cmd(
@@ -376,12 +366,12 @@ def coverage_cmd(
     check_layout(cfg, layout)
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
     ro = base.rollout
-    optima = _optima(cfg, [wind], layout)
-    rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in optima.values() if o is not None]
+    best = optima_at(cfg, [wind], layout)
+    rows = [(ro, base.label)] + [(o.rollout, o.solver) for o in best.values() if o is not None]
     console.print(rollout_table(f"{ro.policy} on {cfg.name}, wind {wind:+g}, layout {layout}",
-                                rows, optima))
+                                rows, best))
     if json_ is not None:
-        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=optima)
+        _write_rollouts(json_, [], cfg, wind, layout, baselines=[base], optima=best)
     if png is not None:
         console.print(f"wrote {write_paths_figure(png, cfg, [ro], cfg.name)}")
 
@@ -423,6 +413,7 @@ def compare_cmd(
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import AGENT_FILE, train
+    from windscout.mission.service import counted
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -442,22 +433,21 @@ def compare_cmd(
         path = folder / AGENT_FILE
         again = path.exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
-                      f"{wind:+g} ({episodes} episodes) in {folder}")
+                      f"{wind:+g} ({counted(episodes, 'episode')}) in {folder}")
         settings.check_fits(cfg)
         with out_lock(folder, f"compare {scenario}",
                       run_identity("train", scenario_to_yaml(cfg), settings.result_keys())):
             trained = train(cfg, settings, folder, resume=again).agent
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
-    optima = _optima(cfg, [wind], layout)
+    best = optima_at(cfg, [wind], layout)
     console.print(rollout_table(f"RL vs {cov.policy} on {cfg.name}, wind {wind:+g}, layout "
-                                f"{layout}", _beside([rl], bases, "greedy on Q", optima),
-                                optima))
+                                f"{layout}", _beside([rl], bases, "greedy on Q", best), best))
     png = png if png is not None else path.parent / f"compare_w{wind:+g}.png"
     console.print(f"wrote {write_paths_figure(png, cfg, [rl, cov], cfg.name)}")
     if json_ is not None:
         _write_rollouts(json_, [rl], cfg, wind, layout, agent=path, baselines=bases,
-                        optima=optima)
+                        optima=best)
 
 
 def optimum_cmd(
