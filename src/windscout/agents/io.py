@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from windscout.agents.tabular import ALGORITHMS, N_WIND_LEVELS, STATES, TabularAgent
+from windscout.agents.fields import ALGORITHMS, STATES
+from windscout.agents.tabular import N_WIND_LEVELS, TabularAgent
 from windscout.config import ScenarioConfig, parse_yaml, scenario_to_yaml, validate_scenario
 from windscout.errors import ConfigError, DataFileError
 from windscout.files import atomic_write

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from windscout.agents.fields import SCHEDULES
 from windscout.agents.rng import hashed_uniforms
 from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
 
-SCHEDULES = ("two-phase", "episodic", "constant")
 WIND_STREAM = 1  # the counter-based stream that draws each phase-2 episode's wind
 
 

@@ -1,11 +1,11 @@
 """The training settings: one validated model, the one place each default is documented.
 
 `TrainSettings` is everything that decides a training run's result (plus `engine`,
-`checkpoint_every` and `checkpoint_s`, which change how it is computed, not what). The CLI's
-help and option defaults, the experiment cells and the benchmarks read their defaults from
-here. It lives
-apart from `agents/training.py` (which re-exports it) so the CLI can show its help without
-loading the compiled engine.
+`checkpoint_every` and `checkpoint_s`, which change how it is computed, not what). Each
+field's default and description are stated once, as plain data, in `agents/fields.py`, which
+the CLI reads for `train --help` without loading pydantic or numba; the experiment cells and
+the benchmarks read the defaults from here. It lives apart from `agents/training.py` (which
+re-exports it) so a run's settings are checked without loading the compiled engine.
 """
 
 from __future__ import annotations
@@ -15,16 +15,14 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
-from windscout.agents.schedules import SCHEDULES
-from windscout.agents.tabular import ALGORITHMS, STATES, check_algorithm
+from windscout.agents.fields import CHOICES, ENGINES, FOUND_DEFAULTS, SETTINGS, option_help
+from windscout.agents.tabular import ALGORITHMS, check_algorithm
 from windscout.config import SEED_LIMIT, format_validation_error, refuse_bools
 from windscout.errors import ConfigError
 
-ENGINES = ("compiled", "reference")
 # how a run is computed, not what it computes
 NOT_RESULT_KEYS = ("engine", "checkpoint_every", "checkpoint_s")
 
-CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 # Allowed intervals of the bounded numbers: (low, high, low allowed, high allowed).
 _INTERVALS = {"alpha": (0.0, 1.0, False, True), "gamma": (0.0, 1.0, True, True),
               "epsilon": (0.0, 1.0, True, True), "epsilon_init": (0.0, 1.0, False, False),
@@ -38,9 +36,12 @@ _MAXIMA = {"episodes": MAX_EPISODES, "battery_bins": 1000, "restarts": 1000}
 _UNITS = {"episodes": " episodes", "battery_bins": " bins", "restarts": " restarts"}
 # The most Q-table entries (float64) a run may allocate: 2^27 entries are 1 GiB.
 MAX_TABLE_ENTRIES = 2**27
-# The found-set state's own defaults for the settings not given (measured: see its field).
-FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "epsilon_init": 0.5,
-                  "q_init": 300.0, "restarts": 8}
+
+
+def _field(name: str) -> Any:
+    """The pydantic field of the setting `name`: its default and description, from the
+    one table of them (`agents.fields.SETTINGS`)."""
+    return Field(SETTINGS[name].default, description=SETTINGS[name].description)
 
 
 class TrainSettings(BaseModel):
@@ -50,48 +51,24 @@ class TrainSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    algo: str = Field("q", description="the TD learner: q (Q-learning, eq:QQQ), sarsa "
-                      "(eq:sars), expected-sarsa or double-q")
-    episodes: int = Field(1000, description="episodes to train")
-    wind: float | None = Field(None, description="train at this one normalised wind level "
-                               "w/Wmax; none: all of the scenario's levels")
-    layout: int | None = Field(None, description="train on this goal layout only; none: the "
-                               "scenario's relocation")
-    seed: int = Field(0, description="seed of the run (exploration, wind draws, env resets)")
-    alpha: float = Field(0.5, description="learning rate α, in (0, 1]")
-    gamma: float = Field(1.0, description="discount γ, in [0, 1]")
-    schedule: str = Field("two-phase", description="the ε schedule: two-phase (the paper: "
-                          "constant ε per wind level, then all winds with the episodic ε), "
-                          "episodic or constant")
-    epsilon: float = Field(0.1, description="constant ε, in [0, 1]: the constant schedule, "
-                           "and phase 1 of two-phase")
-    epsilon_init: float = Field(
-        0.1, description="ε_init of the episodic ε, in (0, 1): ε_e = "
-        "ε_init^((e/E)/(1−e/E)) over the E episodes it covers (eq:episodic), so ε is "
-        "ε_init⁰ = 1 at e = 0, ε_init at e = E/2 and 0 at e = E; with two-phase, phase 2 "
-        "starts at ε = 1, not at ε_init")
-    phase1_share: float = Field(0.5, description="share of the episodes in phase 1 of "
-                                "two-phase, in [0, 1]")
-    battery_bins: int = Field(1, description="battery bins in the Q-table's state")
-    q_init: float = Field(0.0, description="initial value of every action that stays in the "
-                          "grid (above any return: optimistic, exploring what it has not tried)")
-    state: str = Field("paper", description="the Q-table's state: paper (cell x, y, z and wind, "
-                       "the paper's) or found (also the set of goals found so far, a bitmask "
-                       "of 2^n_goals entries; one goal layout of at most 8 goals). found "
-                       "brings its own defaults for the settings not given: "
-                       + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
-                                   for k, v in FOUND_DEFAULTS.items()))
-    restarts: int = Field(1, description="independent runs of the learner, restart k >= 1 "
-                          "from a seed drawn from seed and k; the run keeps the one whose "
-                          "greedy flight earns the highest return at the training winds (the "
-                          "env's own reward, nothing from the optimum)")
-    engine: str = Field("compiled", description="compiled (numba over the world's tables) or "
-                        "reference (drives the Gymnasium env; the same Q-table, slower)")
-    checkpoint_every: int | None = Field(None, description="checkpoint agent.npz every this "
-                                         "many episodes instead of by time")
-    checkpoint_s: float = Field(30.0, description="checkpoint agent.npz after this many "
-                                "seconds of work since the last (a kill loses at most about "
-                                "this much; a checkpoint costs about 70 ms on exploration-630)")
+    algo: str = _field("algo")
+    episodes: int = _field("episodes")
+    wind: float | None = _field("wind")
+    layout: int | None = _field("layout")
+    seed: int = _field("seed")
+    alpha: float = _field("alpha")
+    gamma: float = _field("gamma")
+    schedule: str = _field("schedule")
+    epsilon: float = _field("epsilon")
+    epsilon_init: float = _field("epsilon_init")
+    phase1_share: float = _field("phase1_share")
+    battery_bins: int = _field("battery_bins")
+    q_init: float = _field("q_init")
+    state: str = _field("state")
+    restarts: int = _field("restarts")
+    engine: str = _field("engine")
+    checkpoint_every: int | None = _field("checkpoint_every")
+    checkpoint_s: float = _field("checkpoint_s")
 
     def __init__(self, **data: Any) -> None:
         if data.get("state") == "found":
@@ -201,12 +178,6 @@ class TrainSettings(BaseModel):
     @classmethod
     def option_help(cls, name: str) -> str:
         """The field's description and default, as a CLI option's help."""
-        text = cls.model_fields[name].description or ""
-        default = cls.default_of(name)
-        shown = "none" if default is None else f"{default:g}" if isinstance(
-            default, float) else str(default)
-        text = text[:1].upper() + text[1:] if text[:1].isascii() else text  # not "Ε_init"
-        return f"{text}. (default: {shown})"
-
+        return option_help(name)
 
 __all__ = ["ALGORITHMS", "ENGINES", "TrainSettings"]

@@ -40,15 +40,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from windscout.agents.fields import ALGORITHMS
 from windscout.agents.rng import SplitMix64
 from windscout.config import FULL_BATTERY_PCT, PAPER_WIND_LEVELS, ScenarioConfig
 from windscout.errors import ConfigError
 from windscout.world import Termination
 
-ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
 N_WIND_LEVELS = len(PAPER_WIND_LEVELS)
-STATES = ("paper", "found")
 # How a greedy choice breaks ties between equal action values: the lowest index (the default,
 # `TabularAgent.greedy_action`) or one of them at random (`agents.evaluate.greedy_choice`).
 TIES = ("first", "random")

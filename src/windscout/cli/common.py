@@ -21,14 +21,16 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from windscout.config import ScenarioConfig, check_wind_level, load_scenario, parse_set_options
 from windscout.errors import ConfigError
+
+if TYPE_CHECKING:
+    from windscout.config import ScenarioConfig
 
 # Piped output (logs, CI) gets 120 columns rather than rich's 80, so tables stay readable.
 console = Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 120)
@@ -96,6 +98,7 @@ def check_ray_address(address: str, timeout_s: float = RAY_CONNECT_S) -> None:
 def scenario_from_cli(name: str, sets: list[str] | None) -> ScenarioConfig:
     """The scenario `name` (preset or YAML path) with the `--set key=value` overrides, its
     data files (drag table, wind grid) loaded once to check them."""
+    from windscout.config import load_scenario, parse_set_options
     from windscout.physics import check_data_files
 
     cfg = load_scenario(name, parse_set_options(sets))
@@ -105,6 +108,8 @@ def scenario_from_cli(name: str, sets: list[str] | None) -> ScenarioConfig:
 
 def check_wind(wind: float | None) -> None:
     """Refuse a --wind level outside the normalised range (None: not given, every level)."""
+    from windscout.config import check_wind_level
+
     if wind is not None:
         check_wind_level(wind)
 

@@ -44,7 +44,6 @@ from windscout.cli.common import (
     console,
     scenario_from_cli,
 )
-from windscout.config import check_seed
 from windscout.errors import ConfigError, WindscoutError
 
 energy_app = typer.Typer(
@@ -385,6 +384,8 @@ def calibrate_cmd(
     descent) at each wind level, fit every term of the energy model to the flights (energy
     fit's model: power against airspeed, acceleration, stops, climb, descent, take-off and
     landing), print the fit per phase and write the vehicle profile."""
+    from windscout.config import check_seed
+
     if backend not in CALIBRATION_BACKENDS:  # before the imports: rotorpy takes seconds
         raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
                           f"'{backend}'")

@@ -27,7 +27,6 @@ from windscout.cli.common import (
     run_identity,
 )
 from windscout.errors import WindscoutError
-from windscout.files import out_lock
 
 
 def experiment_cmd(
@@ -46,6 +45,7 @@ def experiment_cmd(
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
     from windscout.experiments.store import ResultStore
+    from windscout.files import out_lock
 
     exp = load_experiment(file)
     check_backend(backend, address, workers)
@@ -88,6 +88,7 @@ def reproduce_cmd(
     Rerunning resumes: finished cells are not recomputed, and the report is drawn from
     what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
+    from windscout.files import out_lock
 
     check_backend(backend, address, workers)
     with out_lock(out, "reproduce", run_identity("reproduce", quick)), \

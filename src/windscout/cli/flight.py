@@ -55,10 +55,9 @@ from windscout.cli.common import (
     console,
     scenario_from_cli,
 )
-from windscout.config import check_layout
 from windscout.errors import ConfigError
 from windscout.flight.run import LOG_FILE, MISSION_LOG_FILE, SUMMARY_FILE
-from windscout.mission.wind import MAX_WIND_MPS
+from windscout.mission.limits import MAX_WIND_MPS
 
 DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next release; "
               "use `windscout fly {new}`")
@@ -373,6 +372,7 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     """`windscout fly agent` (see agent_cmd): the options checked, the run flown by
     `flight.run`, its table printed."""
     from windscout.cli.common import agent_file, check_wind, rollout_table
+    from windscout.config import check_layout
     from windscout.files import json_safe, write_text
     from windscout.flight.backend import check_backend
     from windscout.flight.run import agent_flight, fly_agent_run
@@ -520,6 +520,7 @@ def airsim_fake_cmd(
     airsim`: the scenario's balls, rendered by windscout's renderer, under a vehicle that
     flies the commanded paths in sim time (AirSim's clock paused and stepped). Ctrl-C stops
     it."""
+    from windscout.config import check_layout
     from windscout.flight.airsim_fake import FakeAirSim
 
     cfg = scenario_from_cli(scenario, set_)

@@ -29,13 +29,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.agents.settings import ALGORITHMS, CHOICES, TrainSettings
+from windscout.agents.fields import ALGORITHMS, CHOICES, default_of, option_help
 from windscout.cli.common import (
     JsonOption,
     ScenarioArg,
@@ -49,16 +49,10 @@ from windscout.cli.common import (
     run_identity,
     scenario_from_cli,
 )
-from windscout.config import (
-    PAPER_WIND_LEVELS,
-    ScenarioConfig,
-    check_layout,
-    check_seed,
-    check_wind_level,
-    scenario_to_yaml,
-)
 from windscout.errors import ConfigError
-from windscout.files import out_lock
+
+if TYPE_CHECKING:
+    from windscout.config import ScenarioConfig
 
 # compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
 # and should have converged there
@@ -88,7 +82,7 @@ def _setting(name: str) -> Any:
     (the option itself defaults to None: not given); options with a set of values list
     them."""
     metavar = choices(_SETTING_CHOICES[name]) if name in _SETTING_CHOICES else None
-    return typer.Option(help=TrainSettings.option_help(name), metavar=metavar)
+    return typer.Option(help=option_help(name), metavar=metavar)
 
 
 def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
@@ -167,6 +161,7 @@ def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
     """TrainSettings from the options given, the checkpoint in `out` (on --resume) for the
     ones not given, and the defaults for the rest."""
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
     from windscout.agents.training import AGENT_FILE
 
     base: dict[str, Any] = {}
@@ -209,6 +204,7 @@ def train_cmd(
     bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
     continues a stopped run."""
     from windscout.agents.tabular import found_sets
+    from windscout.config import check_layout
 
     check_wind(wind)
     cfg = scenario_from_cli(scenario, set_)
@@ -232,6 +228,8 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
     from windscout.agents.training import AGENT_FILE, check_resume
+    from windscout.config import scenario_to_yaml
+    from windscout.files import out_lock
 
     identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
 
@@ -251,6 +249,8 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
 def _holds(path: Path, identity: str) -> bool:
     """Whether the checkpoint `path` (if any) is of the run `identity`."""
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
+    from windscout.config import scenario_to_yaml
 
     if not path.is_file():
         return False
@@ -326,6 +326,7 @@ def evaluate_cmd(
     from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
+    from windscout.config import check_layout, check_seed
 
     check_wind(wind)
     check_ties(ties)
@@ -369,6 +370,7 @@ def coverage_cmd(
     it stops when the battery ends or every goal is found. The sweep and the lawnmower fly
     along --axis (default best: the axis of lower planned energy for this wind); the choices
     print beside the result and go into the --json metadata ("baselines")."""
+    from windscout.config import check_layout
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -401,11 +403,11 @@ def compare_cmd(
         "seed.")] = None,
     algo: Annotated[str, typer.Option(metavar=choices(ALGORITHMS),
                                       help="Algorithm when training first.")]
-    = TrainSettings.default_of("algo"),
+    = default_of("algo"),
     episodes: Annotated[int, typer.Option(help="Episodes when training first.")]
     = COMPARE_EPISODES,
     seed: Annotated[int, typer.Option(help="Seed when training first.")]
-    = TrainSettings.default_of("seed"),
+    = default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
     planner: PlannerOption = None,
     axis: AxisOption = "best",
@@ -422,7 +424,10 @@ def compare_cmd(
     "layout", "agent", "baselines"}. Without --agent it trains one first."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
     from windscout.agents.training import AGENT_FILE, train
+    from windscout.config import check_layout, scenario_to_yaml
+    from windscout.files import out_lock
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -475,6 +480,7 @@ def optimum_cmd(
     """The least battery energy that finds every goal with the goals known (the
     clairvoyant reference), under the environment's rules, at --wind or at each of the five
     paper levels. Every plan is replayed through the environment."""
+    from windscout.config import PAPER_WIND_LEVELS, check_layout, check_wind_level
     from windscout.files import json_safe, write_text
     from windscout.planners.optimum import solve_optimum
     from windscout.world.model import SurveyModel

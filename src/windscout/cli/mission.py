@@ -23,7 +23,7 @@ import typer
 from rich.table import Table
 
 from windscout.cli.common import JsonOption, console
-from windscout.mission.wind import MAX_WIND_MPS
+from windscout.mission.limits import MAX_WIND_MPS
 
 FieldArg = Annotated[Path, typer.Argument(
     help="The field as GeoJSON: Polygon/MultiPolygon features (\"no_fly\": true for areas "

@@ -14,18 +14,10 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from rich.table import Table
 
 from windscout.cli.common import ScenarioArg, SetOption, console, scenario_from_cli
-from windscout.config import (
-    check_seed,
-    check_wind_level,
-    load_scenario,
-    preset_names,
-    scenario_to_yaml,
-)
 
 # render --gif's own training default (not `train`'s): a short run at one wind, episodic ε
 GIF_EPISODES = 300
@@ -33,6 +25,8 @@ GIF_EPISODES = 300
 
 def scenarios_cmd() -> None:
     """List the scenario presets with their sizes."""
+    from windscout.config import load_scenario, preset_names
+
     table = Table(title="windscout scenario presets")
     for col in ("name", "grid", "cells", "actions", "field (m)", "goals", "charger"):
         table.add_column(col, no_wrap=True)
@@ -55,6 +49,8 @@ def scenarios_cmd() -> None:
 
 def show_cmd(scenario: ScenarioArg, set_: SetOption = None) -> None:
     """Print the resolved config (preset + overrides + defaults) as YAML."""
+    from windscout.config import scenario_to_yaml
+
     cfg = scenario_from_cli(scenario, set_)
     sys.stdout.write(scenario_to_yaml(cfg))
 
@@ -73,6 +69,7 @@ def render_cmd(
 ) -> None:
     """Render the map and the segmentation, depth and scene streams (with detection boxes)
     at the start cell and above the first goals; with --gif, an animated greedy flight."""
+    from windscout.config import check_wind_level
     from windscout.viz import flight_gif, render_scenario
 
     check_wind_level(wind)
@@ -110,6 +107,9 @@ def demo_cmd(
 ) -> None:
     """A first look: render a scenario, then fly a short random episode through the
     Gymnasium environment, printing each step and saving the map as PNG and GIF."""
+    import numpy as np
+
+    from windscout.config import check_seed, check_wind_level
     from windscout.env import SurveyEnv
     from windscout.files import write_gif, write_png
     from windscout.viz import render_scenario

@@ -15,12 +15,12 @@ back, in the text cell ids hash.
 from __future__ import annotations
 
 import math
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from windscout.config.presets import preset_file, preset_names
 from windscout.config.schema import ScenarioConfig
 from windscout.errors import ConfigError
 
@@ -141,12 +141,6 @@ def parse_yaml(text: str, source: str) -> Any:
             loader.dispose()
 
 
-def preset_names() -> list[str]:
-    """Names of the scenario presets shipped with windscout."""
-    folder = resources.files("windscout") / "scenarios"
-    return sorted(p.name[: -len(".yaml")] for p in folder.iterdir() if p.name.endswith(".yaml"))
-
-
 def read_text_file(path: Path, what: str) -> str:
     """The UTF-8 text of a YAML input file `path`, size-checked before it is read."""
     size = path.stat().st_size
@@ -177,8 +171,7 @@ def scenario_source(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
     """The raw mapping of a preset name or a YAML path, and a label of where it came from."""
     text_name = str(name_or_path)
     if text_name in preset_names():
-        path = resources.files("windscout") / "scenarios" / f"{text_name}.yaml"
-        return read_yaml(path.read_text(), f"preset {text_name}"), text_name
+        return read_yaml(preset_file(text_name).read_text(), f"preset {text_name}"), text_name
     path = Path(text_name)
     if path.suffix in (".yaml", ".yml") or path.exists():
         if not path.is_file():

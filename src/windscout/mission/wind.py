@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from windscout.errors import WindscoutError
+from windscout.mission.limits import MAX_WIND_MPS
 from windscout.physics.frames import (
     format_speed_at,
     parse_speed_at,
@@ -29,7 +30,6 @@ from windscout.physics.frames import (
 )
 from windscout.physics.wind import ShearWind
 
-MAX_WIND_MPS = 40.0
 # The margin's directions are sampled at most this far apart for planning (deg), its speeds
 # at the forecast, the strongest and evenly between, at most this far apart (m/s).
 MARGIN_STEP_DEG = 5.0
