@@ -11,6 +11,7 @@ two the warm one). The summary table reads only what those runs printed.
 
 | figure | from | reference beside it |
 |---|---|---|
+| `windscout --help`, `plan --help`, errors | bench_cli | a bare Typer app, same commands |
 | perception table per layout | bench_perception | the full-frame reference build |
 | compiled learner | bench_train | the reference (plain Python) engine |
 | train 10k episodes, wall / memory | the CLI itself | the issue's targets |
@@ -36,6 +37,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 BENCHES = {  # name -> extra arguments
+    "bench_cli": [],
     "bench_perception": [],
     "bench_train": [],
     "bench_env": [],
@@ -116,6 +118,14 @@ def row(figure: str, value: float, unit: str, reference: str = "", ref_value: fl
 
 def summary_rows(runs: dict) -> list[dict]:
     rows = []
+    if c := runs.get("bench_cli"):
+        for r in c["rows"]:  # median wall times of fresh processes (issue 27)
+            if r["reference_s"] is None:
+                rows.append(row(r["figure"], r["median_s"], "s", target="reported"))
+            else:
+                rows.append(row(r["figure"], r["median_s"], "s", r["reference"],
+                                r["reference_s"], "<= reference + 0.1 s", r["met"],
+                                lower_is_better=True))
     if p := runs.get("bench_perception"):
         ms = p["batch_median_ms"]
         rows.append(row("perception table, one layout (exploration-630)", ms, "ms",

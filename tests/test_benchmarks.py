@@ -31,6 +31,7 @@ SMALLEST = {
                       "--base", "dji-m100"], []),
     "bench_battery_rate": (["--rates", "10", "--seeds", "1"], []),
     "bench_fit_recovery": (["--seeds", "1"], []),
+    "bench_cli": (["--runs", "1"], []),
 }
 
 

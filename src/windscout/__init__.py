@@ -103,5 +103,5 @@ class _RegisteringLoader:
 
 if "gymnasium" in sys.modules:
     register_envs()
-elif not any(isinstance(finder, _RegisterOnImport) for finder in sys.meta_path):
+elif not any(type(finder).__module__ == __name__ for finder in sys.meta_path):  # reloaded
     sys.meta_path.insert(0, _RegisterOnImport())

@@ -1,7 +1,7 @@
-"""The training settings as plain data: each setting's default and description, and the
-values of the settings that are a choice, stated once.
+"""The training settings as plain data: each setting's type, default and description, and
+the values of the settings that are a choice, stated once.
 
-`TrainSettings` (`agents/settings.py`) builds its validated fields from `SETTINGS`; the CLI
+`TrainSettings` (`agents/settings.py`) is built from `SETTINGS` and adds the rules; the CLI
 reads the same table for `windscout train --help` (`option_help`) and the option defaults
 (`default_of`) without loading pydantic, numpy or numba. The standard library only.
 
@@ -25,6 +25,7 @@ FOUND_DEFAULTS = {"episodes": 200_000, "alpha": 1.0, "schedule": "episodic", "ep
 
 
 class Setting(NamedTuple):
+    type: Any  # the Python type (a union with None: "none" is allowed)
     default: Any
     description: str
 
@@ -33,44 +34,46 @@ def _shown(value: Any) -> str:
     return "none" if value is None else f"{value:g}" if isinstance(value, float) else str(value)
 
 
-SETTINGS = {
-    "algo": Setting("q", "the TD learner: q (Q-learning, the paper's off-policy update), sarsa "
-                    "(SARSA, the paper's on-policy update), expected-sarsa or double-q"),
-    "episodes": Setting(1000, "episodes to train"),
-    "wind": Setting(None, "train at this one normalised wind level w/Wmax; none: all of the "
-                    "scenario's levels"),
-    "layout": Setting(None, "train on this goal layout only; none: the scenario's relocation"),
-    "seed": Setting(0, "seed of the run (exploration, wind draws, env resets)"),
-    "alpha": Setting(0.5, "learning rate α, in (0, 1]"),
-    "gamma": Setting(1.0, "discount γ, in [0, 1]"),
-    "schedule": Setting("two-phase", "the ε schedule: two-phase (the paper: constant ε per "
-                        "wind level, then all winds with the episodic ε), episodic or "
+SETTINGS = {  # name: Setting(type, default, description)
+    "algo": Setting(str, "q", "the TD learner: q (Q-learning, the paper's off-policy update), "
+                    "sarsa (SARSA, the paper's on-policy update), expected-sarsa or double-q"),
+    "episodes": Setting(int, 1000, "episodes to train"),
+    "wind": Setting(float | None, None, "train at this one normalised wind level w/Wmax; none: "
+                    "all of the scenario's levels"),
+    "layout": Setting(int | None, None, "train on this goal layout only; none: the scenario's "
+                      "relocation"),
+    "seed": Setting(int, 0, "seed of the run (exploration, wind draws, env resets)"),
+    "alpha": Setting(float, 0.5, "learning rate α, in (0, 1]"),
+    "gamma": Setting(float, 1.0, "discount γ, in [0, 1]"),
+    "schedule": Setting(str, "two-phase", "the ε schedule: two-phase (the paper: constant ε "
+                        "per wind level, then all winds with the episodic ε), episodic or "
                         "constant"),
-    "epsilon": Setting(0.1, "constant ε, in [0, 1]: the constant schedule, and phase 1 of "
-                       "two-phase"),
+    "epsilon": Setting(float, 0.1, "constant ε, in [0, 1]: the constant schedule, and phase 1 "
+                       "of two-phase"),
     "epsilon_init": Setting(
-        0.1, "ε_init of the episodic ε, in (0, 1): ε_e = ε_init^((e/E)/(1−e/E)) over the E "
-        "episodes it covers (the paper's episodic schedule), so ε is ε_init⁰ = 1 at e = 0, "
-        "ε_init at e = E/2 and 0 at e = E; with two-phase, phase 2 starts at ε = 1, not at "
-        "ε_init"),
-    "phase1_share": Setting(0.5, "share of the episodes in phase 1 of two-phase, in [0, 1]"),
-    "battery_bins": Setting(1, "battery bins in the Q-table's state"),
-    "q_init": Setting(0.0, "initial value of every action that stays in the grid (above any "
-                      "return: optimistic, exploring what it has not tried)"),
-    "state": Setting("paper", "the Q-table's state: paper (cell x, y, z and wind, the "
+        float, 0.1, "ε_init of the episodic ε, in (0, 1): ε_e = ε_init^((e/E)/(1−e/E)) over "
+        "the E episodes it covers (the paper's episodic schedule), so ε is ε_init⁰ = 1 at "
+        "e = 0, ε_init at e = E/2 and 0 at e = E; with two-phase, phase 2 starts at ε = 1, not "
+        "at ε_init"),
+    "phase1_share": Setting(float, 0.5, "share of the episodes in phase 1 of two-phase, in "
+                            "[0, 1]"),
+    "battery_bins": Setting(int, 1, "battery bins in the Q-table's state"),
+    "q_init": Setting(float, 0.0, "initial value of every action that stays in the grid (above "
+                      "any return: optimistic, exploring what it has not tried)"),
+    "state": Setting(str, "paper", "the Q-table's state: paper (cell x, y, z and wind, the "
                      "paper's) or found (also the set of goals found so far, a bitmask of "
                      "2^n_goals entries; one goal layout of at most 8 goals). found brings "
                      "its own defaults for the settings not given: "
                      + ", ".join(f"{k} {_shown(v)}" for k, v in FOUND_DEFAULTS.items())),
-    "restarts": Setting(1, "independent runs of the learner, restart k >= 1 from a seed drawn "
-                        "from seed and k; the run keeps the one whose greedy flight earns the "
-                        "highest return at the training winds (the env's own reward, nothing "
-                        "from the optimum)"),
-    "engine": Setting("compiled", "compiled (numba over the world's tables) or reference "
+    "restarts": Setting(int, 1, "independent runs of the learner, restart k >= 1 from a seed "
+                        "drawn from seed and k; the run keeps the one whose greedy flight earns "
+                        "the highest return at the training winds (the env's own reward, "
+                        "nothing from the optimum)"),
+    "engine": Setting(str, "compiled", "compiled (numba over the world's tables) or reference "
                       "(drives the Gymnasium env; the same Q-table, slower)"),
-    "checkpoint_every": Setting(None, "checkpoint agent.npz every this many episodes instead "
-                                "of by time"),
-    "checkpoint_s": Setting(30.0, "checkpoint agent.npz after this many seconds of work "
+    "checkpoint_every": Setting(int | None, None, "checkpoint agent.npz every this many "
+                                "episodes instead of by time"),
+    "checkpoint_s": Setting(float, 30.0, "checkpoint agent.npz after this many seconds of work "
                             "since the last (a kill loses at most about this much; a "
                             "checkpoint costs about 70 ms on exploration-630)"),
 }

@@ -13,7 +13,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
+from pydantic import (
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    create_model,
+    field_validator,
+)
 
 from windscout.agents.fields import CHOICES, ENGINES, FOUND_DEFAULTS, SETTINGS, option_help
 from windscout.agents.tabular import ALGORITHMS, check_algorithm
@@ -38,37 +45,19 @@ _UNITS = {"episodes": " episodes", "battery_bins": " bins", "restarts": " restar
 MAX_TABLE_ENTRIES = 2**27
 
 
-def _field(name: str) -> Any:
-    """The pydantic field of the setting `name`: its default and description, from the
-    one table of them (`agents.fields.SETTINGS`)."""
-    return Field(SETTINGS[name].default, description=SETTINGS[name].description)
+# One field per setting, from the one table of them (`agents.fields.SETTINGS`: type, default,
+# description); `TrainSettings` adds the rules.
+_Fields = create_model("_Fields", __module__=__name__, **{
+    name: (s.type, Field(s.default, description=s.description)) for name, s in SETTINGS.items()})
 
 
-class TrainSettings(BaseModel):
+class TrainSettings(_Fields):
     """Everything that decides a run's result (except `engine`, `checkpoint_every` and
-    `checkpoint_s`, which change how it is computed, not what). Invalid values raise
-    `ConfigError` with one line naming the field and what is allowed."""
+    `checkpoint_s`, which change how it is computed, not what): the fields of
+    `agents.fields.SETTINGS`. Invalid values raise `ConfigError` with one line naming the
+    field and what is allowed."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    algo: str = _field("algo")
-    episodes: int = _field("episodes")
-    wind: float | None = _field("wind")
-    layout: int | None = _field("layout")
-    seed: int = _field("seed")
-    alpha: float = _field("alpha")
-    gamma: float = _field("gamma")
-    schedule: str = _field("schedule")
-    epsilon: float = _field("epsilon")
-    epsilon_init: float = _field("epsilon_init")
-    phase1_share: float = _field("phase1_share")
-    battery_bins: int = _field("battery_bins")
-    q_init: float = _field("q_init")
-    state: str = _field("state")
-    restarts: int = _field("restarts")
-    engine: str = _field("engine")
-    checkpoint_every: int | None = _field("checkpoint_every")
-    checkpoint_s: float = _field("checkpoint_s")
 
     def __init__(self, **data: Any) -> None:
         if data.get("state") == "found":

@@ -26,8 +26,6 @@ are the same model fitted the same way. The profile is a `physics.vehicle.Vehicl
 file (`load_vehicle("my-quad.yaml")`), the format `plan --vehicle` reads.
 """
 
-from __future__ import annotations
-
 import json
 import time
 from pathlib import Path

@@ -11,8 +11,6 @@ when a cell failed (the others are kept); bad input (a backend, a Ray address th
 answer) is refused before any work, in one line with exit code 2.
 """
 
-from __future__ import annotations
-
 from pathlib import Path
 from typing import Annotated
 

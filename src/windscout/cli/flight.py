@@ -36,16 +36,13 @@ and renders the scenario's balls with windscout's renderer, so the flight runs f
 terminal exactly as against AirSim/Colosseum.
 """
 
-from __future__ import annotations
-
 import json
 import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-import click
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 from windscout.cli.common import (
     JsonOption,
@@ -56,7 +53,7 @@ from windscout.cli.common import (
     scenario_from_cli,
 )
 from windscout.errors import ConfigError
-from windscout.flight.run import LOG_FILE, MISSION_LOG_FILE, SUMMARY_FILE
+from windscout.flight.outputs import LOG_FILE, MISSION_LOG_FILE, SUMMARY_FILE
 from windscout.mission.limits import MAX_WIND_MPS
 
 DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next release; "
@@ -156,13 +153,13 @@ class FlyGroup(TyperGroup):
     neither a subcommand nor --help (a scenario, --mission, --recover, --out ...) runs
     `legacy_fly_cmd` on all of them, after a one-line warning on stderr."""
 
-    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:
         if args and args[0] not in self.commands and args[0] not in ctx.help_option_names:
             ctx.meta[LEGACY_KEY] = list(args)
             return []
         return super().parse_args(ctx, args)
 
-    def invoke(self, ctx: click.Context) -> Any:
+    def invoke(self, ctx: typer.Context) -> Any:
         args = ctx.meta.pop(LEGACY_KEY, None)
         if args is None:
             return super().invoke(ctx)
@@ -182,7 +179,7 @@ def _legacy_spelling(args: list[str]) -> dict[str, str]:
     return {"old": "SCENARIO --agent RUN", "new": "agent SCENARIO --agent RUN"}
 
 
-def _legacy_command() -> click.Command:
+def _legacy_command() -> TyperCommand:
     """`legacy_fly_cmd` as a click command (a one-command Typer app is that command)."""
     legacy = typer.Typer(pretty_exceptions_enable=False, add_completion=False)
     legacy.command("fly", help=LEGACY_HELP)(legacy_fly_cmd)

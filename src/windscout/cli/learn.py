@@ -25,14 +25,11 @@ also carry the optimum's `proven`, `lower_bound`, `solver` and `seconds`
 `WindscoutError`, which the CLI's main prints as one line (exit code 2).
 """
 
-from __future__ import annotations
-
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from windscout.agents.fields import ALGORITHMS, CHOICES, default_of, option_help
@@ -85,7 +82,7 @@ def _setting(name: str) -> Any:
     return typer.Option(help=option_help(name), metavar=metavar)
 
 
-def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
+def _baselines(cfg: "ScenarioConfig", winds: list[float], layout: int, planner: str | None,
                axis: str, layer: int, overlap: float | None, live: bool = True) -> list:
     """The baseline `planner` flown at each wind (`planners.baselines.Baseline`: the flight,
     its choices and their label). Without a planner: the sweep, or the lawnmower when an
@@ -99,7 +96,7 @@ def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: st
             for w in winds]
 
 
-def _optima(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float, Any]:
+def _optima(cfg: "ScenarioConfig", winds: list[float], layout: int) -> dict[float, Any]:
     """The exact optimum at each wind (planners.optimum), or None with the reason printed."""
     from windscout.planners.optimum import optimum_or_reason
     from windscout.world.model import SurveyModel
@@ -114,7 +111,7 @@ def _optima(cfg: ScenarioConfig, winds: list[float], layout: int) -> dict[float,
     return found
 
 
-def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
+def _write_rollouts(path: Path, rollouts: list, cfg: "ScenarioConfig", wind: float | None,
                     layout: int, agent: Path | None = None, baselines: list | None = None,
                     optima: dict[float, Any] | None = None) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
@@ -223,7 +220,7 @@ def train_cmd(
         _train_with_bar(cfg, settings, out, resume)
 
 
-def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume: bool):
+def _train_lock(out: Path, scenario: str, cfg: "ScenarioConfig", settings, resume: bool):
     """The lock of the run folder `out`, checked before any work: refuse a second run into
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
@@ -259,7 +256,9 @@ def _holds(path: Path, identity: str) -> bool:
                                     TrainSettings.from_dict(saved.settings).result_keys())
 
 
-def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
+def _train_with_bar(cfg: "ScenarioConfig", settings, out: Path, resume: bool) -> None:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     from windscout.agents.training import CURVE_FILE, train
     from windscout.viz import write_learning_curve
 

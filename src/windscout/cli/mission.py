@@ -13,8 +13,6 @@ time, coverage and each leg's point of no return. Bad input raises `WindscoutErr
 the CLI's main prints as one line (exit code 2).
 """
 
-from __future__ import annotations
-
 import json
 from pathlib import Path
 from typing import Annotated

@@ -16,8 +16,6 @@ command): SIGTERM becomes `errors.Terminated` in the main thread, which a comman
 to stop cleanly (`fly agent` writes its log, `flight.run`) and `run` otherwise maps to 143.
 """
 
-from __future__ import annotations
-
 import signal
 import sys
 from collections.abc import Iterator

@@ -8,8 +8,6 @@
     windscout demo --out DIR                 render a scenario and fly a short random episode
 """
 
-from __future__ import annotations
-
 import sys
 from pathlib import Path
 from typing import Annotated

@@ -38,10 +38,8 @@ from pathlib import Path
 from typing import Any
 
 from windscout.errors import ConfigError, Terminated
+from windscout.flight.outputs import LOG_FILE, MISSION_LOG_FILE, SUMMARY_FILE
 
-LOG_FILE = "flight.parquet"
-SUMMARY_FILE = "fly.json"
-MISSION_LOG_FILE = "mission-legs.parquet"
 JOURNAL_SUFFIX = ".journal.jsonl"
 MISSION_VEHICLE = {"rotorpy": "rotorpy-paper-quad"}  # a backend's own airframe's profile
 KEPT = "the processes were stopped and the log kept up to the last step"
