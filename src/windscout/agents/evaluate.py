@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from windscout.agents.fields import TIES
 from windscout.agents.rng import SplitMix64, seed_state
-from windscout.agents.tabular import TIES, TabularAgent
+from windscout.agents.tabular import TabularAgent
 from windscout.config import ScenarioConfig, check_wind_level, load_scenario
 from windscout.env.survey import SurveyEnv
 from windscout.errors import ConfigError

@@ -1,5 +1,5 @@
 """The training settings as plain data: each setting's type, default and description, and
-the values of the settings that are a choice, stated once.
+the values of the settings that are a choice (and of evaluation's tie-breaks), stated once.
 
 `TrainSettings` (`agents/settings.py`) is built from `SETTINGS` and adds the rules; the CLI
 reads the same table for `windscout train --help` (`option_help`) and the option defaults
@@ -17,6 +17,10 @@ ALGORITHMS = ("q", "sarsa", "expected-sarsa", "double-q")
 SCHEDULES = ("two-phase", "episodic", "constant")
 STATES = ("paper", "found")
 ENGINES = ("compiled", "reference")
+# How a greedy choice breaks ties between equal action values (evaluate's --ties): the lowest
+# index (the default, `TabularAgent.greedy_action`) or one of them at random
+# (`agents.evaluate.greedy_choice`).
+TIES = ("first", "random")
 # The settings that are one of a set of values (algo: `agents.tabular.check_algorithm`).
 CHOICES = {"schedule": SCHEDULES, "engine": ENGINES, "state": STATES}
 # The found-set state's own defaults for the settings not given (measured: see its field).

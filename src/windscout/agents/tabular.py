@@ -48,9 +48,6 @@ from windscout.world import Termination
 
 ALGO_CODE = {name: code for code, name in enumerate(ALGORITHMS)}
 N_WIND_LEVELS = len(PAPER_WIND_LEVELS)
-# How a greedy choice breaks ties between equal action values: the lowest index (the default,
-# `TabularAgent.greedy_action`) or one of them at random (`agents.evaluate.greedy_choice`).
-TIES = ("first", "random")
 MAX_FOUND_GOALS = 8  # 2^8 found sets: the table grows 256-fold
 
 

@@ -47,6 +47,8 @@ from windscout.cli.common import (
     scenario_from_cli,
 )
 from windscout.errors import ConfigError
+from windscout.planners.names import AXIS_CHOICES
+from windscout.planners.names import PLANNERS as BASELINES
 
 if TYPE_CHECKING:
     from windscout.config import ScenarioConfig
@@ -55,14 +57,13 @@ if TYPE_CHECKING:
 # and should have converged there
 COMPARE_EPISODES = 3000
 
-BASELINES = ("sweep", "lawnmower", "greedy")
 PlannerOption = Annotated[str | None, typer.Option(
     metavar=choices(BASELINES),
     help="Baseline: sweep (every cell centre of a layer), lawnmower (lines spaced by the "
     "camera footprint and --overlap) or greedy (the cheapest unseen cell next). Default: "
     "sweep, or lawnmower when --overlap is given.")]
 AxisOption = Annotated[str, typer.Option(
-    metavar=choices(("x", "y", "best")),
+    metavar=choices(AXIS_CHOICES),
     help="Sweep/lawnmower lines along x, y, or best: the axis the energy model says is "
     "cheaper for this wind.")]
 LayerOption = Annotated[int, typer.Option(help="Altitude layer of the sweep/lawnmower.")]

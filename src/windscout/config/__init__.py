@@ -5,14 +5,15 @@ docs/model.md). A scenario is a `ScenarioConfig`; the four paper scenarios ship 
 in `windscout/scenarios/`, and `load_scenario` resolves a preset name or a path, applies dotted
 overrides (``{"world.start": [2, 2, 0]}``) and validates the result.
 
-Four modules, one job each; import every name from here (`from windscout.config import X`):
+Five modules, one job each; import every name from here (`from windscout.config import X`):
 
 - `schema`: the models (`ScenarioConfig` and its sections, each a `ConfigModel`), their field
   rules and limits, and how a validation error reads (`format_validation_error`).
 - `yaml_io`: the hardened YAML reader (`parse_yaml`, `read_text_file`, `read_yaml`), where a
   scenario comes from (`scenario_source`) and `scenario_to_yaml`.
-- `presets`: the names of the shipped presets (`preset_names`), with the standard library
-  only.
+- `presets` and `limits`: the names of the shipped presets (`preset_names`) and the values
+  every part reads (`PAPER_WIND_LEVELS`, `MAX_WIND_LEVEL`, `SEED_LIMIT`), with the standard
+  library only.
 - `overrides`: what a user changes: `load_scenario`, dotted overrides, `--set` options and the
   checks of values from the command line (`check_seed`, `check_wind_level`, `check_layout`).
 
@@ -33,8 +34,8 @@ _EXPORTS = {
         "check_wind_level", "load_scenario", "parse_set_options",
     ),
     "schema": (
-        "FULL_BATTERY_PCT", "MAX_CELLS", "MAX_FRAME_PX", "MAX_SIDE_PX", "MAX_WIND_LEVEL",
-        "PAPER_WIND_LEVELS", "SEED_LIMIT", "BatteryConfig", "CameraConfig", "CellSize",
+        "FULL_BATTERY_PCT", "MAX_CELLS", "MAX_FRAME_PX", "MAX_SIDE_PX", "BatteryConfig",
+        "CameraConfig", "CellSize",
         "ConfigModel", "DetectorConfig", "EpisodesOrNull", "FramesPerMove", "GoalsConfig",
         "GridSize", "NonNegative", "PerceptionConfig", "Pixels", "Positive", "PowerConfig",
         "RadiusRange", "RewardConfig", "ScenarioConfig", "Seed", "StepLimit", "UAVConfig",
@@ -46,6 +47,7 @@ _EXPORTS = {
         "read_yaml", "scenario_source", "scenario_to_yaml",
     ),
     "presets": ("preset_names",),
+    "limits": ("MAX_WIND_LEVEL", "PAPER_WIND_LEVELS", "SEED_LIMIT"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 

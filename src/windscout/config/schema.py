@@ -31,9 +31,9 @@ from pydantic import (
     model_validator,
 )
 
+from windscout.config.limits import MAX_WIND_LEVEL, PAPER_WIND_LEVELS, SEED_LIMIT
 from windscout.errors import ConfigError
 
-PAPER_WIND_LEVELS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 FULL_BATTERY_PCT = 100.0  # a full battery, in battery percent: the unit of every energy figure
 
 
@@ -54,7 +54,6 @@ def rule(ok: Callable[[Any], bool], text: str) -> AfterValidator:
 MAX_CELLS = 100_000  # cells of the grid (x · y · layers); the largest preset has 2205
 MAX_SIDE_PX = 4096  # camera pixels along each side
 MAX_FRAME_PX = 3840 * 2160  # camera pixels in one frame (4K UHD)
-SEED_LIMIT = 2**64  # seeds are 64-bit generator states: 0 <= seed < 2^64, never taken modulo
 
 
 Positive = Annotated[float, rule(lambda v: v > 0, "must be positive")]
@@ -81,9 +80,6 @@ def _inside(cell: tuple[int, ...], shape: tuple[int, int, int]) -> bool:
 def _allowed(shape: tuple[int, int, int]) -> str:
     nx, ny, nz = shape
     return f"allowed i in 0..{nx - 1}, j in 0..{ny - 1}, k in 0..{nz - 1}"
-
-
-MAX_WIND_LEVEL = 2.0  # |w/Wmax| allowed: the range the physics is tested on (docs/model.md §2)
 
 
 def check_level(level: float) -> None:

@@ -24,7 +24,8 @@ from pydantic import (
     field_validator,
 )
 
-from windscout.agents.tabular import ALGORITHMS, TIES
+from windscout.agents.fields import TIES
+from windscout.agents.tabular import ALGORITHMS
 from windscout.config import (
     ConfigModel,
     EpisodesOrNull,

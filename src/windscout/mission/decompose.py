@@ -73,11 +73,11 @@ from windscout.mission.cells import (
     order_cells,
     order_exact,
 )
+from windscout.mission.limits import LANE_MODES
 from windscout.mission.sorties import FlightModel, Sortie, split_sorties, swath
 from windscout.mission.sweep import SweepPattern, SweepPlan, lanes, split_estimates_wh
 from windscout.physics.frames import compass_deg
 
-LANE_MODES = ("auto", "single")
 # The whole plan sees at least the single-heading plan's coverage less COVERAGE_SLACK of the
 # field.
 COVERAGE_SLACK = 0.005

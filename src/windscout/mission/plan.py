@@ -41,6 +41,7 @@ from windscout.mission.export import (
     write_map,
 )
 from windscout.mission.field import Field
+from windscout.mission.limits import PLANNERS
 from windscout.mission.read import mission_sorties, read_mission
 from windscout.mission.score import coverage, mission_report
 from windscout.mission.sorties import CUT_TOLERANCE_WH, FlightModel, Sortie, split_sorties
@@ -48,7 +49,6 @@ from windscout.mission.sweep import SweepPattern, best_sweep, check_overlap
 from windscout.mission.wind import WindCase
 from windscout.physics.vehicle import VehicleProfile, vehicle_to_yaml
 
-PLANNERS = ("best-sweep", "agent")
 SUMMARY = "summary.json"
 CAMERA_FILE = "camera.yaml"
 

@@ -18,9 +18,9 @@ from typing import Any
 from windscout.errors import ConfigError
 from windscout.planners.coverage import coverage_plan
 from windscout.planners.greedy import GreedyPlanner
+from windscout.planners.names import PLANNERS
 from windscout.world import Rollout, WorldTables, fly
 
-PLANNERS = ("sweep", "lawnmower", "greedy")
 DEFAULT_OVERLAP = 0.6  # the lawnmower's side overlap unless given: mid of the paper's 40–80 %
 
 

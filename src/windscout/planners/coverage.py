@@ -29,11 +29,9 @@ import numpy as np
 
 from windscout.config import ScenarioConfig
 from windscout.errors import ConfigError
+from windscout.planners.names import AXES, AXIS_CHOICES
 from windscout.vision import PinholeCamera
 from windscout.world import ACTION_DELTAS, Grid, Rollout, SurveyModel, WorldTables, fly
-
-AXES = ("x", "y")
-AXIS_CHOICES = (*AXES, "best")
 
 
 def check_axis(axis: str, choices: tuple[str, ...] = AXES) -> None:
