@@ -35,4 +35,10 @@ command. Exit codes: 0 done, 1 failed cells, 2 bad input (one line "error: ..." 
 
 from windscout.cli.root import app, main, run
 
+# `windscout --help` and a usage error answer without numpy, pydantic, numba or gymnasium
+# (tests/test_cli_imports.py, benchmarks/bench_cli.py): the command modules import services
+# inside the commands, take the values their options state from light modules
+# (agents/fields.py, config/limits.py, mission/limits.py, planners/names.py,
+# flight/outputs.py), and have no `from __future__ import annotations` (Typer reads every
+# command's annotations at each start; as strings they would be compiled every time).
 __all__ = ["app", "main", "run"]
