@@ -11,8 +11,6 @@ when a cell failed (the others are kept); bad input (a backend, a Ray address th
 answer) is refused before any work, in one line with exit code 2.
 """
 
-from __future__ import annotations
-
 from pathlib import Path
 from typing import Annotated
 
@@ -27,7 +25,6 @@ from windscout.cli.common import (
     run_identity,
 )
 from windscout.errors import WindscoutError
-from windscout.files import out_lock
 
 
 def experiment_cmd(
@@ -46,6 +43,7 @@ def experiment_cmd(
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
     from windscout.experiments.store import ResultStore
+    from windscout.files import out_lock
 
     exp = load_experiment(file)
     check_backend(backend, address, workers)
@@ -88,6 +86,7 @@ def reproduce_cmd(
     Rerunning resumes: finished cells are not recomputed, and the report is drawn from
     what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
+    from windscout.files import out_lock
 
     check_backend(backend, address, workers)
     with out_lock(out, "reproduce", run_identity("reproduce", quick)), \

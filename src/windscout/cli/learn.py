@@ -25,17 +25,14 @@ also carry the optimum's `proven`, `lower_bound`, `solver` and `seconds`
 `WindscoutError`, which the CLI's main prints as one line (exit code 2).
 """
 
-from __future__ import annotations
-
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from windscout.agents.settings import ALGORITHMS, CHOICES, TrainSettings
+from windscout.agents.fields import ALGORITHMS, CHOICES, default_of, option_help
 from windscout.cli.common import (
     JsonOption,
     ScenarioArg,
@@ -50,29 +47,24 @@ from windscout.cli.common import (
     run_identity,
     scenario_from_cli,
 )
-from windscout.config import (
-    PAPER_WIND_LEVELS,
-    ScenarioConfig,
-    check_layout,
-    check_seed,
-    check_wind_level,
-    scenario_to_yaml,
-)
 from windscout.errors import ConfigError
-from windscout.files import out_lock
+from windscout.planners.names import AXIS_CHOICES
+from windscout.planners.names import PLANNERS as BASELINES
+
+if TYPE_CHECKING:
+    from windscout.config import ScenarioConfig
 
 # compare's own default, on purpose not `train`'s: its agent flies one wind and one layout
 # and should have converged there
 COMPARE_EPISODES = 3000
 
-BASELINES = ("sweep", "lawnmower", "greedy")
 PlannerOption = Annotated[str | None, typer.Option(
     metavar=choices(BASELINES),
     help="Baseline: sweep (every cell centre of a layer), lawnmower (lines spaced by the "
     "camera footprint and --overlap) or greedy (the cheapest unseen cell next). Default: "
     "sweep, or lawnmower when --overlap is given.")]
 AxisOption = Annotated[str, typer.Option(
-    metavar=choices(("x", "y", "best")),
+    metavar=choices(AXIS_CHOICES),
     help="Sweep/lawnmower lines along x, y, or best: the axis the energy model says is "
     "cheaper for this wind.")]
 LayerOption = Annotated[int, typer.Option(help="Altitude layer of the sweep/lawnmower.")]
@@ -89,10 +81,10 @@ def _setting(name: str) -> Any:
     (the option itself defaults to None: not given); options with a set of values list
     them."""
     metavar = choices(_SETTING_CHOICES[name]) if name in _SETTING_CHOICES else None
-    return typer.Option(help=TrainSettings.option_help(name), metavar=metavar)
+    return typer.Option(help=option_help(name), metavar=metavar)
 
 
-def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
+def _baselines(cfg: "ScenarioConfig", winds: list[float], layout: int, planner: str | None,
                axis: str, layer: int, overlap: float | None, live: bool = True) -> list:
     """The baseline `planner` flown at each wind (`planners.baselines.Baseline`: the flight,
     its choices and their label). Without a planner: the sweep, or the lawnmower when an
@@ -106,7 +98,7 @@ def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: st
             for w in winds]
 
 
-def _write_rollouts(path: Path, rollouts: list, cfg: ScenarioConfig, wind: float | None,
+def _write_rollouts(path: Path, rollouts: list, cfg: "ScenarioConfig", wind: float | None,
                     layout: int, agent: Path | None = None, baselines: list | None = None,
                     optima: dict[float, Any] | None = None, with_optima: bool = True) -> None:
     """The flights as `rollouts_document`: the same keys from every command (null where a
@@ -154,6 +146,7 @@ def _train_settings(out: Path, resume: bool, given: dict[str, Any]):
     """TrainSettings from the options given, the checkpoint in `out` (on --resume) for the
     ones not given, and the defaults for the rest."""
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
     from windscout.agents.training import AGENT_FILE
 
     base: dict[str, Any] = {}
@@ -196,6 +189,7 @@ def train_cmd(
     bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
     continues a stopped run."""
     from windscout.agents.tabular import found_sets
+    from windscout.config import check_layout
 
     check_wind(wind)
     cfg = scenario_from_cli(scenario, set_)
@@ -214,11 +208,13 @@ def train_cmd(
         _train_with_bar(cfg, settings, out, resume)
 
 
-def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume: bool):
+def _train_lock(out: Path, scenario: str, cfg: "ScenarioConfig", settings, resume: bool):
     """The lock of the run folder `out`, checked before any work: refuse a second run into
     it, a run over a finished or other run without --resume, and a --resume of a folder
     that another run (another scenario or settings) wrote last."""
     from windscout.agents.training import AGENT_FILE, check_resume
+    from windscout.config import scenario_to_yaml
+    from windscout.files import out_lock
 
     identity = run_identity("train", scenario_to_yaml(cfg), settings.result_keys())
 
@@ -238,6 +234,8 @@ def _train_lock(out: Path, scenario: str, cfg: ScenarioConfig, settings, resume:
 def _holds(path: Path, identity: str) -> bool:
     """Whether the checkpoint `path` (if any) is of the run `identity`."""
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
+    from windscout.config import scenario_to_yaml
 
     if not path.is_file():
         return False
@@ -246,7 +244,9 @@ def _holds(path: Path, identity: str) -> bool:
                                     TrainSettings.from_dict(saved.settings).result_keys())
 
 
-def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
+def _train_with_bar(cfg: "ScenarioConfig", settings, out: Path, resume: bool) -> None:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     from windscout.agents.training import CURVE_FILE, train
     from windscout.mission.service import counted
     from windscout.viz import write_learning_curve
@@ -315,6 +315,7 @@ def evaluate_cmd(
     from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
+    from windscout.config import check_layout, check_seed
     from windscout.mission.service import counted
 
     check_wind(wind)
@@ -359,6 +360,7 @@ def coverage_cmd(
     it stops when the battery ends or every goal is found. The sweep and the lawnmower fly
     along --axis (default best: the axis of lower planned energy for this wind); the choices
     print beside the result and go into the --json metadata ("baselines")."""
+    from windscout.config import check_layout
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -391,11 +393,11 @@ def compare_cmd(
         "seed.")] = None,
     algo: Annotated[str, typer.Option(metavar=choices(ALGORITHMS),
                                       help="Algorithm when training first.")]
-    = TrainSettings.default_of("algo"),
+    = default_of("algo"),
     episodes: Annotated[int, typer.Option(help="Episodes when training first.")]
     = COMPARE_EPISODES,
     seed: Annotated[int, typer.Option(help="Seed when training first.")]
-    = TrainSettings.default_of("seed"),
+    = default_of("seed"),
     layout: Annotated[int, typer.Option(help="Goal layout index (both planners).")] = 0,
     planner: PlannerOption = None,
     axis: AxisOption = "best",
@@ -412,7 +414,10 @@ def compare_cmd(
     "layout", "agent", "baselines"}. Without --agent it trains one first."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
+    from windscout.agents.settings import TrainSettings
     from windscout.agents.training import AGENT_FILE, train
+    from windscout.config import check_layout, scenario_to_yaml
+    from windscout.files import out_lock
     from windscout.mission.service import counted
     from windscout.viz import write_paths_figure
 
@@ -465,6 +470,7 @@ def optimum_cmd(
     """The least battery energy that finds every goal with the goals known (the
     clairvoyant reference), under the environment's rules, at --wind or at each of the five
     paper levels. Every plan is replayed through the environment."""
+    from windscout.config import PAPER_WIND_LEVELS, check_layout, check_wind_level
     from windscout.files import json_safe, write_text
     from windscout.planners.optimum import solve_optimum
     from windscout.world.model import SurveyModel

@@ -13,8 +13,6 @@ time, coverage and each leg's point of no return. Bad input raises `WindscoutErr
 the CLI's main prints as one line (exit code 2).
 """
 
-from __future__ import annotations
-
 import json
 from pathlib import Path
 from typing import Annotated
@@ -23,7 +21,7 @@ import typer
 from rich.table import Table
 
 from windscout.cli.common import JsonOption, console
-from windscout.mission.wind import MAX_WIND_MPS
+from windscout.mission.limits import MAX_WIND_MPS
 
 FieldArg = Annotated[Path, typer.Argument(
     help="The field as GeoJSON: Polygon/MultiPolygon features (\"no_fly\": true for areas "
