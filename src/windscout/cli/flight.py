@@ -184,10 +184,13 @@ def _legacy_spelling(args: list[str]) -> dict[str, str]:
 
 
 def _legacy_command() -> click.Command:
-    """`legacy_fly_cmd` as a click command (a one-command Typer app is that command)."""
+    """`legacy_fly_cmd` as a click command (a one-command Typer app is that command), its
+    help rendered as every other's (`cli.help.teach`)."""
+    from windscout.cli.help import teach
+
     legacy = typer.Typer(pretty_exceptions_enable=False, add_completion=False)
     legacy.command("fly", help=LEGACY_HELP)(legacy_fly_cmd)
-    return typer.main.get_command(legacy)
+    return teach(typer.main.get_command(legacy))
 
 
 fly_app = typer.Typer(

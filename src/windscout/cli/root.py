@@ -18,6 +18,9 @@ to stop cleanly (`fly agent` writes its log, `flight.run`) and `run` otherwise m
 
 from __future__ import annotations
 
+import io
+import os
+import select
 import signal
 import sys
 from collections.abc import Iterator
@@ -29,6 +32,7 @@ from typer.exceptions import TyperException
 
 from windscout.cli import energy, experiments, flight, learn, mission, scenarios
 from windscout.cli.common import console
+from windscout.cli.help import teach
 from windscout.errors import Terminated, WindscoutError
 
 app = typer.Typer(
@@ -39,6 +43,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
+PIPE_CLOSED = 141  # stdout's reader went away (`| head`): 128 + SIGPIPE, as a shell reports it
 STOPPED = ("the work already finished is kept (checkpoints, finished cells); run the same "
            "command again (train: with --resume) to continue")
 # The command modules in the order their commands are listed in `windscout --help`.
@@ -84,9 +89,24 @@ def sigterm_raises() -> Iterator[None]:
 def run(argv: list[str] | None = None) -> int:
     """Run the CLI on `argv` (default: the process's arguments) and return the exit code:
     0 done, 1 failed cells, 2 bad input (one line on stderr: "error: ..."), 130 Ctrl-C,
-    143 SIGTERM; a command's own codes (`fly`: 3-6) pass through."""
+    143 SIGTERM, 141 stdout closed by its reader (`windscout plan --help | head -1`: the rest
+    of the output is dropped quietly); a command's own codes (`fly`: 3-6) pass through."""
     args = list(sys.argv[1:] if argv is None else argv)
-    command = typer.main.get_command(app)
+    stdout = _stdout_file()
+    try:
+        code = _run(args, stdout)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return code
+    except (BrokenPipeError, SystemExit) as exc:  # rich exits 1 on a closed pipe
+        if not _pipe_closed(stdout):
+            if isinstance(exc, SystemExit):
+                raise
+            return _error(f"{type(exc).__name__}: {exc}")
+        return _drop_output()
+
+
+def _run(args: list[str], stdout: tuple | None) -> int:
+    command = teach(typer.main.get_command(app))
     try:
         with sigterm_raises():
             _check_empty_values(args)
@@ -102,6 +122,10 @@ def run(argv: list[str] | None = None) -> int:
         ctx = getattr(exc, "ctx", None)
         where = ctx.command_path if ctx is not None else "windscout"
         return _error(f"{exc.format_message()} (see `{where} --help`)")
+    except BrokenPipeError:
+        if _pipe_closed(stdout):
+            return _drop_output()
+        raise
     except (WindscoutError, OSError, UnicodeDecodeError) as exc:
         message = str(exc)
         if not isinstance(exc, WindscoutError):
@@ -111,6 +135,41 @@ def run(argv: list[str] | None = None) -> int:
         return _error(f"interrupted (Ctrl-C); {STOPPED}", 130)
     except Terminated:
         return _error(f"terminated (SIGTERM); {STOPPED}", 143)
+
+
+def _stdout_file() -> tuple | None:
+    """What stdout is (device, inode), None where it is no file (a test's StringIO)."""
+    try:
+        st = os.fstat(sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        return None
+    return st.st_dev, st.st_ino
+
+
+def _pipe_closed(before: tuple | None) -> bool:
+    """Whether stdout's reader has gone: the pipe reports an error to poll, or rich has
+    already pointed stdout at the null device (its answer to a closed pipe). A broken pipe
+    elsewhere (a flight process, a socket) is not this."""
+    if before is None:
+        return False
+    now = _stdout_file()
+    null = os.stat(os.devnull)
+    if now != before and now == (null.st_dev, null.st_ino):
+        return True
+    if not hasattr(select, "poll"):
+        return True  # no way to ask (Windows): the error came from stdout, most likely
+    poll = select.poll()
+    poll.register(sys.stdout.fileno(), select.POLLOUT)
+    return any(events & (select.POLLERR | select.POLLHUP) for _, events in poll.poll(0))
+
+
+def _drop_output() -> int:
+    """Point stdout at the null device, so what is left in its buffer does not raise again
+    at exit ("Exception ignored ... BrokenPipeError"), and say nothing."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return PIPE_CLOSED
 
 
 def _error(message: str, code: int = 2) -> int:
