@@ -69,9 +69,8 @@ def test_help_has_no_type_on_flags_and_ends_with_an_example(path, columns, monke
     text = _help(path, columns, monkeypatch)
     assert "<bool>" not in text
     assert f"Usage: {_name(path)}" in text
-    if path:  # the root's help is a list of commands and the first steps, not one command
-        words = " ".join(_description(text).split())
-        assert re.search(r"Example: windscout \S", words), words[-300:]
+    words = " ".join(_description(text).split())
+    assert re.search(r"Example: windscout \S+( \S+)*$", words), words[-300:]
 
 
 def test_no_internal_labels_in_help(monkeypatch):
@@ -197,10 +196,13 @@ def test_the_paragraph_check_checks_something(monkeypatch):
     total = sum(_breaks(_help(p, 200, monkeypatch), 200, _literal(p))[1] for p in COMMANDS)
     assert total >= 30, total
 
-    def box(*rows: str) -> str:
-        return "\n".join(["╭" + "─" * 38 + "╮", *(f"│ {r:<36} │" for r in rows), "╰" + "─" * 38 + "╯"])
+    def box(*rows: str) -> str:  # a panel 40 columns wide, its help column at 6
+        edge = "─" * 38
+        return "\n".join([f"╭{edge}╮", *(f"│ {r:<36} │" for r in rows), f"╰{edge}╯"])
 
-    assert not _breaks(box("--x  A paragraph the renderer", "     wrapped, as the terminal", "     needed."), 40, [])[0]
+    wrapped = box("--x  A paragraph the renderer", "     wrapped, as the terminal",
+                  "     needed.")
+    assert not _breaks(wrapped, 40, [])[0]
     assert _breaks(box("--x  A paragraph broken", "     by hand.", "--y  Another."), 40, [])[0]
     assert _breaks(" Train a tabular planner\n (Q-learning) and more.\n", 200, [])[0]
 
@@ -210,11 +212,15 @@ def test_the_paragraph_check_checks_something(monkeypatch):
 
 
 def _example(path: list[str], monkeypatch) -> list[str]:
-    """The example command line that ends `path`'s help at 200 columns, as argv."""
-    lines = [line.strip() for line in _description(_help(path, 200, monkeypatch)).splitlines()
+    """The example command line that ends `path`'s help at 200 columns (its lines joined
+    where one ends in a backslash, as a shell joins them), as argv."""
+    shown = [line.rstrip() for line in _description(_help(path, 200, monkeypatch)).splitlines()
              if line.strip()]
-    assert lines[-2] == "Example:", lines[-3:]
-    return shlex.split(lines[-1])
+    first = max(n for n, line in enumerate(shown) if line.strip() == "Example:") + 1
+    assert all(len(line) < 80 for line in shown[first:]), shown  # unwrapped at 80 columns
+    command = [line.strip() for line in shown[first:]]
+    assert all(line.endswith(" \\") for line in command[:-1]), command
+    return shlex.split(" ".join(line.removesuffix("\\") for line in command))
 
 
 def _parse(argv: list[str]):
@@ -233,17 +239,17 @@ def _parse(argv: list[str]):
 OUTPUTS = ("out", "json_", "json_file", "png", "readme")  # what a command writes
 
 
-@pytest.mark.parametrize("path", LEAVES, ids=_name)
+@pytest.mark.parametrize("path", COMMANDS, ids=_name)
 def test_each_example_parses_and_reads_what_exists(path, monkeypatch):
     """The example runs the command it documents, its options are the command's, and what
     it reads is in the checkout or written by another command's example (e.g. `evaluate
     runs/q` reads what `train`'s example writes)."""
     monkeypatch.chdir(ROOT)
     argv = _example(path, monkeypatch)
-    assert argv[1:1 + len(path)] == path, argv
+    assert argv[1:1 + len(path)] == path, argv  # a group's example runs one of its commands
     ctx = _parse(argv)
     written = set()
-    for other in LEAVES:
+    for other in COMMANDS:
         params = _parse(_example(other, monkeypatch)).params
         written |= {Path(params[k]) for k in OUTPUTS if params.get(k) is not None}
     for key, value in ctx.params.items():

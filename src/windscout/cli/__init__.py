@@ -10,6 +10,7 @@ One module per command group; the services they call:
 | module           | commands                                   | services                      |
 |------------------|--------------------------------------------|-------------------------------|
 | `root.py`        | the app, `run`/`main`: exit codes, SIGTERM | -                             |
+| `help.py`        | how every help renders (`teach`)           | -                             |
 | `common.py`      | shared options and helpers (all public)    | config                        |
 | `scenarios.py`   | scenarios, show, render, demo              | config, viz, env              |
 | `learn.py`       | train, evaluate, coverage, compare, optimum| agents, planners              |
@@ -30,7 +31,19 @@ tables (that it flies rotorpy to get its logs is the service's business, `flight
 Rules: no command module imports another's names (what two share is in `common.py`, public);
 a service never imports `cli`; the one SIGTERM handler is `root.sigterm_raises`, around every
 command. Exit codes: 0 done, 1 failed cells, 2 bad input (one line "error: ..." on stderr),
-3-6 a flight fault (`fly`), 130 Ctrl-C, 143 SIGTERM.
+3-6 a flight fault (`fly`), 130 Ctrl-C, 141 stdout closed by its reader (`| head`: the rest
+is dropped quietly, `root.PIPE_CLOSED`), 143 SIGTERM.
+
+Help: every command's docstring is its `--help`. Its first paragraph is the one line the
+command lists show; the next say what it does and what it writes; the last is one example,
+a command line that runs as written from the checkout, as click's literal paragraph:
+
+    \\b
+    Example:
+        windscout train planar-5x5 --episodes 2000 --out runs/q
+
+`help.teach` reflows the paragraphs to the terminal (tests/test_help_render.py renders every
+help at 80 and 200 columns and parses every example through the command tree).
 """
 
 from windscout.cli.root import app, main, run

@@ -49,15 +49,18 @@ from windscout.errors import ConfigError, WindscoutError
 
 energy_app = typer.Typer(
     help="Fit a vehicle's energy model to its flight logs, and check a profile's predictions "
-         "against measured flights.", no_args_is_help=True)
+         "against measured flights.\n\n`energy fit` writes a vehicle profile (the file "
+         "`plan --vehicle` reads); `energy check` prints how far a profile's predictions are "
+         "from the measured energy, phase by phase.\n\n\b\nExample:\n    windscout energy "
+         "check tests/data/m100/flights.csv --vehicle dji-m100", no_args_is_help=True)
 
 LOG_FILES = ("Flight logs: PX4 ULog (.ulg), ArduPilot DataFlash (.bin), MAVLink telemetry (.tlog); "
              "the M100 data set's flights.csv, per-flight CSVs (beside parameters.csv) or a "
              "Parquet table; a folder of per-flight CSVs.")
 LogsArg = Annotated[list[Path], typer.Argument(help=LOG_FILES)]
 FormatOpt = Annotated[str | None, typer.Option(
-    "--format", help="The logs' format when the suffix does not tell: ulog, dataflash, tlog "
-                     "or m100.")]
+    "--format", metavar=choices(("m100", "ulog", "dataflash", "tlog")),  # readers.FORMATS
+    help="The logs' format when the suffix does not tell.")]  # (a test checks the list)
 PayloadOpt = Annotated[float | None, typer.Option(
     "--payload-g", help="Payload carried (g), for every flight; default: the log's, else 0.")]
 WindOpt = Annotated[str | None, typer.Option(
@@ -174,10 +177,19 @@ def fit_cmd(
     fmt: FormatOpt = None,
     json_: JsonOption = None,
 ) -> None:
-    """Split each flight into phases (take-off, climb, stops, legs, descent, landing), fit
+    """Fit every term of a vehicle's energy model to its flight logs and write the profile.
+
+    Splits each flight into phases (take-off, climb, stops, legs, descent, landing), fits
     every term of the energy model (hover and cruise power against airspeed, acceleration,
-    stops and yaw, climb and descent, take-off and landing), print the fit per phase and write
-    the profile with the logs it came from."""
+    stops and yaw, climb and descent, take-off and landing), prints the fit per phase and the
+    terms, and writes the profile (with the logs it came from) to --out; terms the logs
+    cannot pin down come from --base.
+
+    \b
+    Example:
+        windscout energy fit tests/data/m100/flights.csv --base dji-m100 \\
+            --out runs/m100.yaml
+    """
     import math
 
     from windscout.energy.check import check_flight, phase_table, summary
@@ -288,9 +300,17 @@ def check_cmd(
     fmt: FormatOpt = None,
     json_: JsonOption = None,
 ) -> None:
-    """Predict each flight's energy from what a planner knows before take-off (the route of
-    its stops, the commanded speed, payload and the flight's wind) and set it beside the
-    measured ∫V·I dt, per phase and per flight."""
+    """Check a profile's predictions against measured flights.
+
+    Predicts each flight's energy from what a planner knows before take-off (the route of
+    its stops, the commanded speed, payload and the flight's wind) and sets it beside the
+    measured ∫V·I dt, per flight and per phase, with the bias and RMS over all flights;
+    --json writes the same figures.
+
+    \b
+    Example:
+        windscout energy check tests/data/m100/flights.csv --vehicle dji-m100
+    """
     from windscout.energy.check import check_flight, flight_record, phase_table, summary
     from windscout.files import write_text
     from windscout.physics.vehicle import load_vehicle
@@ -381,10 +401,19 @@ def calibrate_cmd(
     json_: JsonOption = None,
     set_: SetOption = None,
 ) -> None:
-    """Fly the calibration flight (a climb, rest-to-rest legs at SPEEDS x HEADINGS, a
-    descent) at each wind level, fit every term of the energy model to the flights (energy
-    fit's model: power against airspeed, acceleration, stops, climb, descent, take-off and
-    landing), print the fit per phase and write the vehicle profile."""
+    """Fly calibration flights on a simulated quadrotor and fit its vehicle profile.
+
+    At each wind level of --levels, a calibration flight: a climb, rest-to-rest legs out and
+    back at each of --speeds along --headings directions, a descent. Fits every term of the
+    energy model to those flights as `energy fit` does (power against airspeed,
+    acceleration, stops, climb, descent, take-off and landing), shows its progress, prints
+    the fit per phase and writes the vehicle profile to --out (the file `plan --vehicle`
+    reads). The default recipe takes a few minutes.
+
+    \b
+    Example:
+        windscout calibrate planar-5x5 --out runs/my-quad.yaml
+    """
     if backend not in CALIBRATION_BACKENDS:  # before the imports: rotorpy takes seconds
         raise ConfigError(f"calibrate flies on {', '.join(CALIBRATION_BACKENDS)} only, not "
                           f"'{backend}'")

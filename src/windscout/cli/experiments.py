@@ -38,10 +38,17 @@ def experiment_cmd(
     address: AddressOption = None,
     workers: Annotated[int | None, typer.Option(min=1, help="Parallel cells.")] = None,
 ) -> None:
-    """Run one experiment's cells (resuming: finished cells are skipped) into OUT/NAME.
+    """Run one experiment's cells into OUT/NAME, resuming: finished cells are skipped.
 
     FILE is a shipped experiment (planar, sparse, altitude-paths, altitude, exploration) or
-    your own YAML; see "Experiment files" in the README for the keys and an example."""
+    your own YAML; see "Experiment files" in the README for the keys and an example. Writes
+    each cell's rows, agent and flights, results.parquet and the analysis' figures; prints
+    its claims (or a summary). Exit code 1 when a cell failed (the others are kept).
+
+    \b
+    Example:
+        windscout experiment planar --quick
+    """
     from windscout.experiments.analyses.sections import analyse
     from windscout.experiments.runner import run_experiment
     from windscout.experiments.spec import load_experiment
@@ -82,11 +89,17 @@ def reproduce_cmd(
         help="Also write the README's results section (Markdown: the verdict count and the "
         "claim table) to this file.")] = None,
 ) -> None:
-    """Reproduce every result of the paper's section 4 and write report.md and report.html:
-    for each claim the paper's number, ours with a 95 % bootstrap CI over seeds, the test
-    the paper's words make, and the verdict computed from them.
-    Rerunning resumes: finished cells are not recomputed, and the report is drawn from
-    what they saved (agents, flights)."""
+    """Reproduce every result of the paper's section 4 and write report.md and report.html.
+
+    For each claim the paper's number, ours with a 95 % bootstrap CI over seeds, the test
+    the paper's words make, and the verdict computed from them. Rerunning resumes: finished
+    cells are not recomputed, and the report is drawn from what they saved (agents,
+    flights). Exit code 1 when a cell failed.
+
+    \b
+    Example:
+        windscout reproduce --quick --out runs/reproduce-quick
+    """
     from windscout.experiments.reproduce import reproduce as run
 
     check_backend(backend, address, workers)

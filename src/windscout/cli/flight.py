@@ -65,10 +65,12 @@ DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next
 LEGACY_KEY = "windscout.fly.legacy"  # ctx.meta: the arguments of an old spelling
 
 PIPELINE_HELP = """\
-Fly a trained agent's greedy plan through the paper's three processes: the planner
-(this process) chooses each move from the world model's state, the flight process flies
-it through --backend and films its frames into shared memory, the vision process
-segments, geolocates and labels them and sends the detections back to the planner."""
+Fly a trained agent's greedy plan through the paper's three processes.
+
+The planner (this process) chooses each move from the world model's state, the flight
+process flies it through --backend and films its frames into shared memory, the vision
+process segments, geolocates and labels them and sends the detections back to the
+planner."""
 AGENT_HELP = PIPELINE_HELP + """
 
 At --wind (a normalised level, as in `evaluate`), or at every wind level the agent was
@@ -80,7 +82,11 @@ SIGTERM; the log up to the last step is kept.
 
 Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
 written): if the planner is killed outright, `windscout fly recover --out OUT` writes
-the steps it finished."""
+the steps it finished.
+
+\b
+Example:
+    windscout fly agent planar-5x5 --agent runs/q --out runs/fly"""
 LEGACY_HELP = PIPELINE_HELP + """
 
 At --wind, or at every wind level the agent was trained on. Prints evaluate's table with
@@ -101,7 +107,11 @@ written): if the planner is killed outright, `windscout fly recover --out OUT`
 writes the steps it finished.
 
 This spelling goes in the next release: use `windscout fly agent`, `fly mission` and
-`fly recover`."""
+`fly recover`.
+
+\b
+Example:
+    windscout fly agent planar-5x5 --agent runs/q --out runs/fly"""
 
 AgentOutOpt = Annotated[Path, typer.Option(
     "--out", help=f"Folder for {LOG_FILE} (one row per step: pose, wind, predicted and "
@@ -195,12 +205,15 @@ def _legacy_command() -> click.Command:
 
 fly_app = typer.Typer(
     cls=FlyGroup, no_args_is_help=True,
-    help="Fly a plan through a flight backend: a trained agent's greedy plan (fly agent), an "
-         "exported mission (fly mission), or the steps of a killed run from its journal (fly "
-         "recover). Exit codes: 0 done, 2 bad input, 3 flight process died, 4 vision process "
-         "died, 5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM. The old spellings (fly "
-         "SCENARIO --agent RUN, fly --mission DIR, fly --recover --out DIR) still run in this "
-         "release, with a warning.")
+    help="Fly a plan through a flight backend: a trained agent's, an exported mission, or "
+         "the steps of a killed run.\n\n"
+         "`fly agent` flies a trained agent's greedy plan, `fly mission` an exported "
+         "mission's sorties, `fly recover` writes the steps of a killed run from its journal. "
+         "Exit codes: 0 done, 2 bad input, 3 flight process died, 4 vision process died, 5 "
+         "timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM. The old spellings (fly SCENARIO "
+         "--agent RUN, fly --mission DIR, fly --recover --out DIR) still run in this release, "
+         "with a warning.\n\n\b\nExample:\n"
+         "    windscout fly agent planar-5x5 --agent runs/q --out runs/fly")
 
 
 def _backend_options(items: list[str] | None) -> dict[str, Any]:
@@ -254,12 +267,20 @@ def mission_cmd(
     option: BackendOptionOpt = None,
     json_: JsonOption = None,
 ) -> None:
-    """Fly an exported mission's sorties on rotorpy and report the energy flown against
-    `windscout score`'s prediction per sortie and leg: take off at home, each leg to its end
-    at the vehicle's cruise speed, from rest to rest (the ramps and settling are in the
-    flown energy, not in the cruise-power prediction), in the forecast wind (S@D, as in
-    `plan`). Prints flown against predicted energy per sortie and per phase; --json writes
-    the same figures, per sortie and per leg."""
+    """Fly an exported mission's sorties on rotorpy, against `windscout score`'s prediction.
+
+    Takes off at home and flies each leg to its end at the vehicle's cruise speed, from rest
+    to rest (the ramps and settling are in the flown energy, not in the cruise-power
+    prediction), in the forecast wind (S@D, as in `plan`). Prints flown against predicted
+    energy per sortie and per phase; writes the per-leg log and fly.json into --out, and
+    with --json the same figures, per sortie and per leg.
+
+    \b
+    Example:
+        windscout fly mission runs/mission --wind 8@250 --max-legs 3 \\
+            --field src/windscout/data/fields/example.geojson \\
+            --out runs/mission-fly
+    """
     from windscout.files import check_replaceable
 
     check_replaceable(out)  # before flying: never fly and then refuse to write
@@ -268,9 +289,16 @@ def mission_cmd(
 
 @fly_app.command("recover")
 def recover_cmd(out: RecoverOutOpt) -> None:
-    """Write the steps of a `fly agent` run that was killed (kill -9, a crash) from its
-    journal, OUT.journal.jsonl, into --out: the flight log, figures of its finished flights
-    and fly.json. The journal is deleted once they are written."""
+    """Write the steps of a killed `fly agent` run from its journal.
+
+    A run killed outright (kill -9, a crash) leaves its journal, OUT.journal.jsonl, beside
+    its --out folder; this writes its steps into --out: the flight log, figures of its
+    finished flights and fly.json. The journal is deleted once they are written.
+
+    \b
+    Example:
+        windscout fly recover --out runs/fly
+    """
     from windscout.files import check_replaceable
 
     check_replaceable(out)
@@ -519,10 +547,16 @@ def airsim_fake_cmd(
         "(frames off the plan's poses, energy off the grid's).")] = 0.0,
     set_: SetOption = None,
 ) -> None:
-    """Serve a fake AirSim/Colosseum on 127.0.0.1 for `windscout fly agent --backend
-    airsim`: the scenario's balls, rendered by windscout's renderer, under a vehicle that
-    flies the commanded paths in sim time (AirSim's clock paused and stepped). Ctrl-C stops
-    it."""
+    """Serve a fake AirSim/Colosseum on 127.0.0.1 for `fly agent --backend airsim`.
+
+    The scenario's balls, rendered by windscout's renderer, under a vehicle that flies the
+    commanded paths in sim time (AirSim's clock paused and stepped), so a flight runs from
+    another terminal exactly as against AirSim. Writes nothing; Ctrl-C stops it.
+
+    \b
+    Example:
+        windscout airsim-fake planar-5x5 --port 41451
+    """
     from windscout.flight.airsim_fake import FakeAirSim
 
     cfg = scenario_from_cli(scenario, set_)
@@ -546,10 +580,17 @@ def airsim_settings_cmd(
         help="The downward camera's name (the backend's camera_name).")] = "bottom_center",
     set_: SetOption = None,
 ) -> None:
-    """AirSim's settings.json for `windscout fly agent --backend airsim` on SCENARIO: a
-    SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
+    """Write AirSim's settings.json for `fly agent --backend airsim` on SCENARIO.
+
+    A SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
     gimbal-stabilised camera whose Scene, DepthPerspective and Segmentation streams have the
-    scenario's camera size and field of view (docs/model.md §3)."""
+    scenario's camera size and field of view (docs/model.md §3). Printed, or written to
+    --out.
+
+    \b
+    Example:
+        windscout airsim-settings planar-5x5 --out runs/airsim/settings.json
+    """
     from windscout.files import write_text
     from windscout.flight.airsim_backend import airsim_settings
 

@@ -206,8 +206,14 @@ def train_cmd(
 
     Without --wind, the paper's two-phase training: constant epsilon per wind level, then all
     winds with the episodic epsilon, which starts at 1 (see --epsilon-init). Shows a progress
-    bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
-    continues a stopped run."""
+    bar; writes episodes.parquet (one row per episode), agent.npz (the Q-table, which
+    evaluate, fly and plan read) and learning_curve.png into --out, checkpointing as it goes:
+    --resume continues a stopped run.
+
+    \b
+    Example:
+        windscout train planar-5x5 --episodes 2000 --out runs/q
+    """
     from windscout.agents.tabular import found_sets
 
     check_wind(wind)
@@ -306,6 +312,7 @@ def evaluate_cmd(
     = True,
     json_: JsonOption = None,
     ties: Annotated[str, typer.Option(
+        metavar=choices(("first", "random")),  # agents.tabular.TIES (a test checks)
         help="How equal action values are broken: first (the lowest action index, as plan "
         "and fly choose) or random (one of them at random from --tie-seed, as the "
         "reproduction's experiments evaluate).")] = "first",
@@ -316,13 +323,19 @@ def evaluate_cmd(
 
     At --wind, or at every wind level it was trained on; prints return, objects found (in all
     and on one battery), energy, steps, flight time, geolocation error and termination, and
-    beside each wind the sweep along the axis cheaper for it (with the axes' planned costs).
-    With --json the agent's flights first, then the sweeps ("baselines": their choices).
+    beside each wind the sweep along the axis cheaper for it and the exact optimum (the gap
+    to it; --no-baselines leaves both out). With --json the agent's flights first, then the
+    sweeps ("baselines": their choices) and the optima.
 
     The agent picks among the actions the mask allows. With world.mask_leaving false (the
     default, the paper's setting) a move that leaves the grid is allowed and ends the flight
     ("left_domain"; at a corner 8 moves are valid, 5 of them leaving); a scenario with
-    world.mask_leaving: true (--set at train time) masks those moves."""
+    world.mask_leaving: true (--set at train time) masks those moves.
+
+    \b
+    Example:
+        windscout evaluate runs/q --wind 1
+    """
     from windscout.agents.evaluate import check_ties, evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
@@ -368,7 +381,13 @@ def coverage_cmd(
     The same rules as the planners (energy, battery, camera, detector; world.dynamics.step);
     it stops when the battery ends or every goal is found. The sweep and the lawnmower fly
     along --axis (default best: the axis of lower planned energy for this wind); the choices
-    print beside the result and go into the --json metadata ("baselines")."""
+    print beside the result, with the exact optimum, and go into the --json metadata
+    ("baselines"); --png draws the path.
+
+    \b
+    Example:
+        windscout coverage planar-5x5 --wind 1 --png runs/coverage.png
+    """
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
@@ -413,13 +432,19 @@ def compare_cmd(
     overlap: OverlapOption = None,
     set_: SetOption = None,
 ) -> None:
-    """Compare the RL planner with a baseline (default: the sweep along the cheaper axis) on
-    one layout and wind.
+    """Compare the RL planner with a baseline on one layout and wind.
 
-    A table of objects found within one battery, energy, flight time and steps (the
-    baseline's choices beside it), a PNG of both paths over the map with the wind arrow, and
-    with --json the two flights (RL first) as {"rollouts": [...], "scenario", "wind",
-    "layout", "agent", "baselines"}. Without --agent it trains one first."""
+    The baseline is the sweep along the cheaper axis unless --planner says otherwise. Prints
+    a table of objects found within one battery, energy, flight time and steps (the
+    baseline's choices and the exact optimum beside them); writes a PNG of both paths over
+    the map with the wind arrow, and with --json the flights (RL first) as {"rollouts":
+    [...], "scenario", "wind", "layout", "agent", "baselines"}. Without --agent it trains one
+    first (see --out).
+
+    \b
+    Example:
+        windscout compare planar-5x5 --agent runs/q --wind 1
+    """
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
     from windscout.agents.training import AGENT_FILE, train
@@ -469,12 +494,21 @@ def optimum_cmd(
     json_: JsonOption = None,
     png: Annotated[Path | None, typer.Option(help="Also draw the plans as PNG.")] = None,
     ceiling: Annotated[bool, typer.Option(
-        "--ceiling", help="The most goals one battery can find instead (CP-SAT).")] = False,
+        help="The most goals one battery can find instead (CP-SAT).")] = False,
     set_: SetOption = None,
 ) -> None:
-    """The least battery energy that finds every goal with the goals known (the
-    clairvoyant reference), under the environment's rules, at --wind or at each of the five
-    paper levels. Every plan is replayed through the environment."""
+    """The least battery energy that finds every goal, with the goals known.
+
+    The clairvoyant reference the other commands' "gap %" is measured against, under the
+    environment's rules, at --wind or at each of the five paper levels; every plan is
+    replayed through the environment. Exact where the search fits its state cap, else
+    CP-SAT's (not proven, with a lower bound); --ceiling reports the most goals one battery
+    can find instead. Prints a table; --json and --png write the plans.
+
+    \b
+    Example:
+        windscout optimum planar-5x5 --wind 1
+    """
     from windscout.files import json_safe, write_text
     from windscout.planners.optimum import solve_optimum
     from windscout.world.model import SurveyModel

@@ -22,7 +22,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from windscout.cli.common import JsonOption, console
+from windscout.cli.common import JsonOption, choices, console
 from windscout.mission.wind import MAX_WIND_MPS
 
 FieldArg = Annotated[Path, typer.Argument(
@@ -75,6 +75,7 @@ def plan_cmd(
                                       "wrote, which is replaced (anything else is refused).")],
     vehicle: VehicleOpt = None,
     planner: Annotated[str, typer.Option(
+        metavar=choices(("best-sweep", "agent")),  # mission.plan.PLANNERS (a test checks)
         help="best-sweep: the lawnmower at the cheapest heading and start corner; agent: "
              "a trained agent's greedy flight (--agent RUN) on its grid laid over the field.")
     ] = "best-sweep",
@@ -97,13 +98,24 @@ def plan_cmd(
     home: Annotated[str | None, typer.Option(
         help="LAT,LON of the launch point, instead of the field file's home Point.")] = None,
     lanes: Annotated[str, typer.Option(
+        metavar=choices(("auto", "single")),  # mission.decompose.LANE_MODES (a test checks)
         help="best-sweep's lane headings: auto (a field with a notch or no-fly areas is "
              "also planned in cells, each at its own heading, and flown so where that "
              "costs less) or single (one heading for the whole field).")] = "auto",
 ) -> None:
-    """Plan a survey of a field in the wind: lanes at the heading the energy model finds
-    cheapest, split into sorties that each come home with the reserve, each leg's point of
-    no return, and files for QGroundControl, MAVLink tools and GIS."""
+    """Plan a survey of a field in the wind, as files a drone flies.
+
+    Lanes at the heading the energy model finds cheapest, split into sorties that each come
+    home with the battery's reserve, each leg's point of no return. Prints the sorties'
+    distance, time and energy; writes into --out mission.plan (the whole survey),
+    mission-sortie-N.plan and .waypoints (one battery each, for QGroundControl and MAVLink
+    tools), mission.geojson, mission.kml, mission.png and summary.json.
+
+    \b
+    Example:
+        windscout plan src/windscout/data/fields/example.geojson --wind 8@250 \\
+            --out runs/mission
+    """
     from windscout.mission.decompose import cells_document
     from windscout.mission.service import counted, plan_survey
 
@@ -174,9 +186,17 @@ def score_cmd(
     camera: ScoreCameraOpt = None,
     json_: JsonOption = None,
 ) -> None:
-    """Predict a mission's energy and time with windscout's model: each sortie as written
-    (or split by the battery with --split), its overrun where the battery cannot fly it,
-    each leg's point of no return, and the share of the field the camera covers."""
+    """Predict a mission's energy and time with windscout's model.
+
+    Any planner's mission: each sortie as written (or split by the battery with --split),
+    its overrun where the battery cannot fly it, each leg's point of no return, and the
+    share of the field the camera covers. Prints a table; --json writes the figures.
+
+    \b
+    Example:
+        windscout score runs/mission/mission.plan --wind 8@250 \\
+            --field src/windscout/data/fields/example.geojson
+    """
     from windscout.files import write_text
     from windscout.mission.service import score_survey
 

@@ -8,7 +8,13 @@ path.
 
 Every command takes `--set key=value` overrides (values are YAML: `--set world.start=[2,2,0]`).
 Bad input gets a one-line error and exit code 2; Ctrl-C (SIGINT) exits 130 and SIGTERM 143,
-with one line, keeping the work already finished (checkpoints, finished cells).
+with one line, keeping the work already finished (checkpoints, finished cells). Output cut
+off by its reader (`windscout plan --help | head -1`) ends quietly with exit code 141
+(`PIPE_CLOSED`, 128 + SIGPIPE as a shell reports a command the pipe stopped): no traceback,
+no error line, nothing at the interpreter's exit.
+
+Help is rendered through `cli.help.teach` (paragraphs reflowed to the terminal, flags
+without a type, an example ending every command's help): `run` applies it to the tree.
 
 `run(argv)` is the one place that turns what a command raises into an exit code and a line on
 stderr, and the one place a SIGTERM handler is installed (`sigterm_raises`, around every
@@ -35,10 +41,7 @@ from windscout.cli.common import console
 from windscout.cli.help import teach
 from windscout.errors import Terminated, WindscoutError
 
-app = typer.Typer(
-    help="windscout: energy-aware visual exploration with drones (wind, drag-based energy, "
-    "a camera and detector, RL flight planning). Start with `windscout scenarios`, then "
-    "`windscout render planar-5x5 --out runs/render`.",
+app = typer.Typer(  # its help is the callback's docstring (`_options`)
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
@@ -63,8 +66,18 @@ def _options(version: Annotated[bool, typer.Option(
         "--version", callback=_version, is_eager=True,
         help="Print the version and exit.")] = False) -> None:
     """windscout: energy-aware visual exploration with drones (wind, drag-based energy, a
-    camera and detector, RL flight planning). Start with `windscout scenarios`, then
-    `windscout render planar-5x5 --out runs/render`."""
+    camera and detector, RL flight planning).
+
+    Start with `windscout scenarios` (the presets) and `windscout demo` (a first look);
+    `windscout COMMAND --help` says what a command does and writes, with an example. Exit
+    codes: 0 done, 1 failed cells, 2 bad input (one line "error: ..."), 3-6 a flight fault
+    (see `windscout fly --help`), 130 Ctrl-C, 141 output cut off by a closed pipe, 143
+    SIGTERM.
+
+    \b
+    Example:
+        windscout demo planar-5x5 --out runs/demo
+    """
 
 
 for _module in COMMAND_MODULES:

@@ -32,7 +32,15 @@ GIF_EPISODES = 300
 
 
 def scenarios_cmd() -> None:
-    """List the scenario presets with their sizes."""
+    """List the scenario presets with their sizes.
+
+    One row per preset (grid, cells, actions, field size, goals, charger), with what each
+    is for; a preset's name is the SCENARIO argument of every other command. Writes nothing.
+
+    \b
+    Example:
+        windscout scenarios
+    """
     table = Table(title="windscout scenario presets")
     for col in ("name", "grid", "cells", "actions", "field (m)", "goals", "charger"):
         table.add_column(col, no_wrap=True)
@@ -54,7 +62,15 @@ def scenarios_cmd() -> None:
 
 
 def show_cmd(scenario: ScenarioArg, set_: SetOption = None) -> None:
-    """Print the resolved config (preset + overrides + defaults) as YAML."""
+    """Print the resolved config (preset + overrides + defaults) as YAML.
+
+    Every value the commands will use, with the --set overrides applied: save it, edit it
+    and pass the file as SCENARIO. Writes nothing.
+
+    \b
+    Example:
+        windscout show planar-5x5 --set wind.max_mps=10
+    """
     cfg = scenario_from_cli(scenario, set_)
     sys.stdout.write(scenario_to_yaml(cfg))
 
@@ -71,8 +87,16 @@ def render_cmd(
                                           "without --agent.")] = GIF_EPISODES,
     set_: SetOption = None,
 ) -> None:
-    """Render the map and the segmentation, depth and scene streams (with detection boxes)
-    at the start cell and above the first goals; with --gif, an animated greedy flight."""
+    """Render the map and what the camera sees, as PNG.
+
+    Writes into --out the map and the segmentation, depth and scene streams (with the
+    detector's boxes) at the start cell and above the first goals; with --gif also
+    flight.gif, an animated greedy flight (of --agent, or of an agent trained first).
+
+    \b
+    Example:
+        windscout render planar-5x5 --out runs/render
+    """
     from windscout.viz import flight_gif, render_scenario
 
     check_wind_level(wind)
@@ -108,8 +132,16 @@ def demo_cmd(
     steps: Annotated[int, typer.Option(min=1, help="At most this many steps.")] = 30,
     set_: SetOption = None,
 ) -> None:
-    """A first look: render a scenario, then fly a short random episode through the
-    Gymnasium environment, printing each step and saving the map as PNG and GIF."""
+    """A first look: render a scenario, then fly a short random episode.
+
+    The episode runs through the Gymnasium environment; each step is printed (action, cell,
+    energy, battery, goals found, reward), and --out gets the rendered streams,
+    flight.png and flight.gif.
+
+    \b
+    Example:
+        windscout demo planar-5x5 --out runs/demo
+    """
     from windscout.env import SurveyEnv
     from windscout.files import write_gif, write_png
     from windscout.viz import render_scenario
