@@ -277,9 +277,9 @@ def mission_cmd(
 
     \b
     Example:
-        windscout fly mission runs/mission --wind 8@250 --max-legs 3 \\
+        windscout fly mission runs/mission/mission-sortie-1.plan --wind 8@250 \\
             --field src/windscout/data/fields/example.geojson \\
-            --out runs/mission-fly
+            --max-legs 2 --out runs/mission-fly
     """
     from windscout.files import check_replaceable
 
