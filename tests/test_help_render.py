@@ -11,6 +11,7 @@ own line breaks never show. Plus: output cut off by a closed pipe ends quietly.
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import os
 import re
@@ -223,6 +224,13 @@ def _example(path: list[str], monkeypatch) -> list[str]:
     return shlex.split(" ".join(line.removesuffix("\\") for line in command))
 
 
+@functools.cache
+def _examples() -> dict[tuple[str, ...], list[str]]:
+    """Every command's example, by its path."""
+    with pytest.MonkeyPatch.context() as mp:
+        return {tuple(path): _example(path, mp) for path in COMMANDS}
+
+
 def _parse(argv: list[str]):
     """`argv` (windscout ...) through the click tree with every check a run makes before
     the command's body (option names, types, required values): the leaf's context."""
@@ -245,12 +253,12 @@ def test_each_example_parses_and_reads_what_exists(path, monkeypatch):
     it reads is in the checkout or written by another command's example (e.g. `evaluate
     runs/q` reads what `train`'s example writes)."""
     monkeypatch.chdir(ROOT)
-    argv = _example(path, monkeypatch)
+    argv = _examples()[tuple(path)]
     assert argv[1:1 + len(path)] == path, argv  # a group's example runs one of its commands
     ctx = _parse(argv)
     written = set()
-    for other in COMMANDS:
-        params = _parse(_example(other, monkeypatch)).params
+    for other in _examples().values():
+        params = _parse(other).params
         written |= {Path(params[k]) for k in OUTPUTS if params.get(k) is not None}
     for key, value in ctx.params.items():
         values = value if isinstance(value, (list, tuple)) else [value]

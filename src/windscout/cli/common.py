@@ -35,7 +35,8 @@ console = Console(width=None if sys.stdout.isatty() or os.environ.get("COLUMNS")
 
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
+    typer.Option("--set", metavar="KEY=VALUE",
+                 help="Override a config value: --set world.start=[2,2,0] (repeatable)."),
 ]
 ScenarioArg = Annotated[
     str, typer.Argument(help="A preset name (see `windscout scenarios`) or a YAML file.")

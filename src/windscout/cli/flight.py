@@ -159,7 +159,8 @@ SceneOpt = Annotated[bool, typer.Option(help="Also film the scene stream (slower
 LegTimeoutOpt = Annotated[float, typer.Option(min=0.001, help="Seconds a backend may take "
                                               "for one leg before the flight stops.")]
 BackendOptionOpt = Annotated[list[str] | None, typer.Option(
-    "--option", help="A backend option, name=value (YAML value; repeatable).")]
+    "--option", metavar="NAME=VALUE",
+    help="A backend option, name=value (YAML value; repeatable).")]
 
 
 class FlyGroup(TyperGroup):
@@ -350,7 +351,8 @@ def legacy_fly_cmd(
     leg_timeout: Annotated[float, typer.Option(min=0.001, help="Seconds a backend may take "
                                                "for one leg before the flight stops.")] = 60.0,
     option: Annotated[list[str] | None, typer.Option(
-        "--option", help="A backend option, name=value (YAML value; repeatable).")] = None,
+        "--option", metavar="NAME=VALUE",
+        help="A backend option, name=value (YAML value; repeatable).")] = None,
     recover: Annotated[bool, typer.Option(
         "--recover", help="Write the steps of a run that was killed (kill -9, a crash) "
         "from its journal, OUT.journal.jsonl, into --out (the flight log, figures of its "
