@@ -61,10 +61,12 @@ DEPRECATED = ("warning: `windscout fly {old}` is deprecated and goes in the next
 LEGACY_KEY = "windscout.fly.legacy"  # ctx.meta: the arguments of an old spelling
 
 PIPELINE_HELP = """\
-Fly a trained agent's greedy plan through the paper's three processes: the planner
-(this process) chooses each move from the world model's state, the flight process flies
-it through --backend and films its frames into shared memory, the vision process
-segments, geolocates and labels them and sends the detections back to the planner."""
+Fly a trained agent's greedy plan through the paper's three processes.
+
+The planner (this process) chooses each move from the world model's state, the flight
+process flies it through --backend and films its frames into shared memory, the vision
+process segments, geolocates and labels them and sends the detections back to the
+planner."""
 AGENT_HELP = PIPELINE_HELP + """
 
 At --wind (a normalised level, as in `evaluate`), or at every wind level the agent was
@@ -76,7 +78,11 @@ SIGTERM; the log up to the last step is kept.
 
 Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
 written): if the planner is killed outright, `windscout fly recover --out OUT` writes
-the steps it finished."""
+the steps it finished.
+
+\b
+Example:
+    windscout fly agent planar-5x5 --agent runs/q --out runs/fly"""
 LEGACY_HELP = PIPELINE_HELP + """
 
 At --wind, or at every wind level the agent was trained on. Prints evaluate's table with
@@ -97,7 +103,11 @@ written): if the planner is killed outright, `windscout fly recover --out OUT`
 writes the steps it finished.
 
 This spelling goes in the next release: use `windscout fly agent`, `fly mission` and
-`fly recover`."""
+`fly recover`.
+
+\b
+Example:
+    windscout fly agent planar-5x5 --agent runs/q --out runs/fly"""
 
 AgentOutOpt = Annotated[Path, typer.Option(
     "--out", help=f"Folder for {LOG_FILE} (one row per step: pose, wind, predicted and "
@@ -145,7 +155,8 @@ SceneOpt = Annotated[bool, typer.Option(help="Also film the scene stream (slower
 LegTimeoutOpt = Annotated[float, typer.Option(min=0.001, help="Seconds a backend may take "
                                               "for one leg before the flight stops.")]
 BackendOptionOpt = Annotated[list[str] | None, typer.Option(
-    "--option", help="A backend option, name=value (YAML value; repeatable).")]
+    "--option", metavar="NAME=VALUE",
+    help="A backend option, name=value (YAML value; repeatable).")]
 
 
 class FlyGroup(TyperGroup):
@@ -180,20 +191,26 @@ def _legacy_spelling(args: list[str]) -> dict[str, str]:
 
 
 def _legacy_command() -> TyperCommand:
-    """`legacy_fly_cmd` as a click command (a one-command Typer app is that command)."""
+    """`legacy_fly_cmd` as a click command (a one-command Typer app is that command), its
+    help rendered as every other's (`cli.help.teach`)."""
+    from windscout.cli.help import teach
+
     legacy = typer.Typer(pretty_exceptions_enable=False, add_completion=False)
     legacy.command("fly", help=LEGACY_HELP)(legacy_fly_cmd)
-    return typer.main.get_command(legacy)
+    return teach(typer.main.get_command(legacy))
 
 
 fly_app = typer.Typer(
     cls=FlyGroup, no_args_is_help=True,
-    help="Fly a plan through a flight backend: a trained agent's greedy plan (fly agent), an "
-         "exported mission (fly mission), or the steps of a killed run from its journal (fly "
-         "recover). Exit codes: 0 done, 2 bad input, 3 flight process died, 4 vision process "
-         "died, 5 timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM. The old spellings (fly "
-         "SCENARIO --agent RUN, fly --mission DIR, fly --recover --out DIR) still run in this "
-         "release, with a warning.")
+    help="Fly a plan through a flight backend: a trained agent's, an exported mission, or "
+         "the steps of a killed run.\n\n"
+         "`fly agent` flies a trained agent's greedy plan, `fly mission` an exported "
+         "mission's sorties, `fly recover` writes the steps of a killed run from its journal. "
+         "Exit codes: 0 done, 2 bad input, 3 flight process died, 4 vision process died, 5 "
+         "timeout, 6 backend error, 130 Ctrl-C, 143 SIGTERM. The old spellings (fly SCENARIO "
+         "--agent RUN, fly --mission DIR, fly --recover --out DIR) still run in this release, "
+         "with a warning.\n\n\b\nExample:\n"
+         "    windscout fly agent planar-5x5 --agent runs/q --out runs/fly")
 
 
 def _backend_options(items: list[str] | None) -> dict[str, Any]:
@@ -247,12 +264,20 @@ def mission_cmd(
     option: BackendOptionOpt = None,
     json_: JsonOption = None,
 ) -> None:
-    """Fly an exported mission's sorties on rotorpy and report the energy flown against
-    `windscout score`'s prediction per sortie and leg: take off at home, each leg to its end
-    at the vehicle's cruise speed, from rest to rest (the ramps and settling are in the
-    flown energy, not in the cruise-power prediction), in the forecast wind (S@D, as in
-    `plan`). Prints flown against predicted energy per sortie and per phase; --json writes
-    the same figures, per sortie and per leg."""
+    """Fly an exported mission's sorties on rotorpy, against `windscout score`'s prediction.
+
+    Takes off at home and flies each leg to its end at the vehicle's cruise speed, from rest
+    to rest (the ramps and settling are in the flown energy, not in the cruise-power
+    prediction), in the forecast wind (S@D, as in `plan`). Prints flown against predicted
+    energy per sortie and per phase; writes the per-leg log and fly.json into --out, and
+    with --json the same figures, per sortie and per leg.
+
+    \b
+    Example:
+        windscout fly mission runs/mission/mission-sortie-1.plan --wind 8@250 \\
+            --field src/windscout/data/fields/example.geojson \\
+            --max-legs 2 --out runs/mission-fly
+    """
     from windscout.files import check_replaceable
 
     check_replaceable(out)  # before flying: never fly and then refuse to write
@@ -261,9 +286,16 @@ def mission_cmd(
 
 @fly_app.command("recover")
 def recover_cmd(out: RecoverOutOpt) -> None:
-    """Write the steps of a `fly agent` run that was killed (kill -9, a crash) from its
-    journal, OUT.journal.jsonl, into --out: the flight log, figures of its finished flights
-    and fly.json. The journal is deleted once they are written."""
+    """Write the steps of a killed `fly agent` run from its journal.
+
+    A run killed outright (kill -9, a crash) leaves its journal, OUT.journal.jsonl, beside
+    its --out folder; this writes its steps into --out: the flight log, figures of its
+    finished flights and fly.json. The journal is deleted once they are written.
+
+    \b
+    Example:
+        windscout fly recover --out runs/fly
+    """
     from windscout.files import check_replaceable
 
     check_replaceable(out)
@@ -315,7 +347,8 @@ def legacy_fly_cmd(
     leg_timeout: Annotated[float, typer.Option(min=0.001, help="Seconds a backend may take "
                                                "for one leg before the flight stops.")] = 60.0,
     option: Annotated[list[str] | None, typer.Option(
-        "--option", help="A backend option, name=value (YAML value; repeatable).")] = None,
+        "--option", metavar="NAME=VALUE",
+        help="A backend option, name=value (YAML value; repeatable).")] = None,
     recover: Annotated[bool, typer.Option(
         "--recover", help="Write the steps of a run that was killed (kill -9, a crash) "
         "from its journal, OUT.journal.jsonl, into --out (the flight log, figures of its "
@@ -524,10 +557,16 @@ def airsim_fake_cmd(
         "(frames off the plan's poses, energy off the grid's).")] = 0.0,
     set_: SetOption = None,
 ) -> None:
-    """Serve a fake AirSim/Colosseum on 127.0.0.1 for `windscout fly agent --backend
-    airsim`: the scenario's balls, rendered by windscout's renderer, under a vehicle that
-    flies the commanded paths in sim time (AirSim's clock paused and stepped). Ctrl-C stops
-    it."""
+    """Serve a fake AirSim/Colosseum on 127.0.0.1 for `fly agent --backend airsim`.
+
+    The scenario's balls, rendered by windscout's renderer, under a vehicle that flies the
+    commanded paths in sim time (AirSim's clock paused and stepped), so a flight runs from
+    another terminal exactly as against AirSim. Writes nothing; Ctrl-C stops it.
+
+    \b
+    Example:
+        windscout airsim-fake planar-5x5 --port 41451
+    """
     from windscout.config import check_layout
     from windscout.flight.airsim_fake import FakeAirSim
 
@@ -552,10 +591,17 @@ def airsim_settings_cmd(
         help="The downward camera's name (the backend's camera_name).")] = "bottom_center",
     set_: SetOption = None,
 ) -> None:
-    """AirSim's settings.json for `windscout fly agent --backend airsim` on SCENARIO: a
-    SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
+    """Write AirSim's settings.json for `fly agent --backend airsim` on SCENARIO.
+
+    A SimpleFlight multirotor, the steppable clock the backend steps, and a downward,
     gimbal-stabilised camera whose Scene, DepthPerspective and Segmentation streams have the
-    scenario's camera size and field of view (docs/model.md §3)."""
+    scenario's camera size and field of view (docs/model.md §3). Printed, or written to
+    --out.
+
+    \b
+    Example:
+        windscout airsim-settings planar-5x5 --out runs/airsim/settings.json
+    """
     from windscout.files import write_text
     from windscout.flight.airsim_backend import airsim_settings
 
