@@ -274,7 +274,7 @@ def test_every_flag_is_a_pair():
 
 def test_options_with_fixed_values_list_them(monkeypatch):
     """Each option that takes one of a fixed set of values lists the set its checker takes."""
-    from windscout.agents.tabular import TIES
+    from windscout.agents.fields import TIES
     from windscout.cli.common import choices
     from windscout.energy.readers import FORMATS
     from windscout.mission.decompose import LANE_MODES
