@@ -133,22 +133,54 @@ def write_output(path: str | Path, data: bytes, durable: bool = True) -> Path:
         sys.stdout.flush()
         return Path("-")
     path = Path(path)
+    target, mode = _output_target(path, path)
+    return _write_special_or_atomic(target, mode, data, durable, shown=path)
+
+
+def check_output(path: str | Path, option: str = "--json") -> Path:
+    """Refuse (ConfigError, one line), before any work, a path the user named that
+    `write_output` would refuse for what is there (a folder, a socket, a block device, a
+    symbolic link it cannot write through, a file where a folder of the path would be) or
+    whose nearest existing folder cannot be written. Creates nothing, and opens no FIFO (its
+    reader would read an end of file)."""
+    if str(path) == "-":
+        return Path("-")
+    path = Path(path)
+    target, mode = _output_target(path, f"{option} {path}")
+    if mode is None:  # a new file: the nearest folder that exists must take it
+        folder = target.parent
+        while not folder.exists() and folder != folder.parent:
+            folder = folder.parent
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise ConfigError(f"{option} {path}: cannot write in {folder}; choose a folder "
+                              "you can write")
+    return path
+
+
+def _output_target(path: Path, shown: object) -> tuple[Path, int | None]:
+    """Where `write_output` writes for `path` (a symbolic link's target) and what is there
+    (its stat mode, None: nothing); a ConfigError naming `shown` for a path it refuses."""
     if path.is_symlink():
         target = Path(os.path.realpath(path))
         if target.is_symlink() or not target.parent.is_dir():
-            raise ConfigError(f"{path}: a symbolic link to {target}, which cannot be written "
+            raise ConfigError(f"{shown}: a symbolic link to {target}, which cannot be written "
                               "(a loop, or its folder is missing)")
-        return _write_special_or_atomic(target, data, durable, shown=path)
-    return _write_special_or_atomic(path, data, durable, shown=path)
-
-
-def _write_special_or_atomic(path: Path, data: bytes, durable: bool, shown: Path) -> Path:
+        path = target
     try:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
         mode = None
     except OSError as exc:
         raise ConfigError(f"{shown}: cannot write there ({exc.strerror or exc})") from None
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISFIFO(mode)
+                                 or stat.S_ISCHR(mode)):
+        kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file, FIFO or device"
+        raise ConfigError(f"{shown}: is {kind}; give a file name")
+    return path, mode
+
+
+def _write_special_or_atomic(path: Path, mode: int | None, data: bytes, durable: bool,
+                             shown: Path) -> Path:
     if mode is None or stat.S_ISREG(mode):
         atomic_write(path, lambda tmp: tmp.write_bytes(data), durable)
         return shown
@@ -169,18 +201,15 @@ def _write_special_or_atomic(path: Path, data: bytes, durable: bool, shown: Path
         finally:
             os.close(fd)
         return shown
-    if stat.S_ISCHR(mode):
-        try:
-            fd = os.open(path, os.O_WRONLY)
-        except OSError as exc:
-            raise ConfigError(f"{shown}: cannot open the device ({exc.strerror})") from None
-        try:
-            _write_all(fd, data, shown)
-        finally:
-            os.close(fd)
-        return shown
-    kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file, FIFO or device"
-    raise ConfigError(f"{shown}: is {kind}; give a file name")
+    try:  # a character device, the one kind `_output_target` lets through besides
+        fd = os.open(path, os.O_WRONLY)
+    except OSError as exc:
+        raise ConfigError(f"{shown}: cannot open the device ({exc.strerror})") from None
+    try:
+        _write_all(fd, data, shown)
+    finally:
+        os.close(fd)
+    return shown
 
 
 def _write_all(fd: int, data: bytes, shown: Path) -> None:

@@ -160,6 +160,19 @@ def _resume(out: Path, cfg: ScenarioConfig, settings: TrainSettings
         drop=True)
 
 
+def check_trainable(cfg: ScenarioConfig, settings: TrainSettings,
+                    model: SurveyModel | None = None) -> None:
+    """Refuse (ConfigError, one line) settings that cannot train on `cfg`, before any
+    output or allocation: a state the scenario does not fit, a Q-table over the size limit,
+    winds that change with time on the compiled engine. `train` calls it first; a command
+    calls it before it takes its output folder."""
+    found_sets(cfg, settings.state)
+    settings.check_fits(cfg)
+    if settings.engine == "compiled":
+        check_compilable(model if model is not None else SurveyModel(cfg),
+                         training_levels(cfg, settings.wind))
+
+
 def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None = None,
           resume: bool = False, progress: Progress | None = None,
           model: SurveyModel | None = None) -> TrainResult:
@@ -168,6 +181,7 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     may share a `SurveyModel` of `cfg` (and its perception memo) between runs."""
     out = Path(out) if out is not None else None
     model = model if model is not None else SurveyModel(cfg)
+    check_trainable(cfg, settings, model)
     if settings.restarts > 1:
         return _train_restarts(cfg, settings, out, resume, progress, model)
     n_found = found_sets(cfg, settings.state)
@@ -190,7 +204,6 @@ def train(cfg: ScenarioConfig, settings: TrainSettings, out: str | Path | None =
     env = None
     if settings.engine == "compiled" and e < total:
         t0 = time.perf_counter()
-        check_compilable(model, training_levels(cfg, settings.wind))
         _ = model.tables(float(plan.wind_level[e]), int(plan.layout[e])).detection_table
         build_s += time.perf_counter() - t0
         run_compiled(agent, model, int(plan.layout[e]), plan.epsilon[:0],  # compile / load

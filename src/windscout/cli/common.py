@@ -109,6 +109,24 @@ def check_wind(wind: float | None) -> None:
         check_wind_level(wind)
 
 
+def progress_bar():
+    """The bar of a command's work of seconds to minutes on the console: a spinner, what is
+    being done, the bar, done of total and the time so far. Cleared when the work ends (what
+    follows is the result); shown only on a terminal. Call its `refresh()` after setting
+    what starts next, so that it is on screen before that work, not at the next tick."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        SpinnerColumn,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
+    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
+                    MofNCompleteColumn(), TimeElapsedColumn(), console=console, transient=True)
+
+
 def agent_file(path: Path) -> Path:
     """The agent file `path` names: that file, or the agent.npz of a run folder."""
     from windscout.agents.training import AGENT_FILE

@@ -42,6 +42,7 @@ from windscout.cli.common import (
     SetOption,
     choices,
     console,
+    progress_bar,
     scenario_from_cli,
 )
 from windscout.config import check_seed
@@ -101,6 +102,16 @@ def _read(logs: list[Path], fmt: str | None, payload_g, wind, need_power: bool =
         for note in log.meta.notes:
             console.print(f"  flight {log.flight}: {note}", highlight=False)
     return planned, skipped, infos
+
+
+def _check_outputs(out: Path, json_: Path | None) -> None:
+    """Refuse, before any log is read or flight flown, a profile (--out) or --json path that
+    could not be written at the end (`files.check_output`)."""
+    from windscout.files import check_output
+
+    check_output(out, "--out")
+    if json_ is not None:
+        check_output(json_, "--json")
 
 
 def phase_view(table_rows: list[dict], title: str) -> Table:
@@ -185,6 +196,7 @@ def fit_cmd(
     from windscout.files import write_text
     from windscout.physics.vehicle import load_vehicle, vehicle_to_yaml
 
+    _check_outputs(out, json_)
     for label, value in (("--mass-kg", mass_kg), ("--battery-wh", battery_wh),
                          ("--cruise-speed", cruise_speed), ("--max-airspeed", max_airspeed),
                          ("--tip-speed", tip_speed)):
@@ -391,6 +403,7 @@ def calibrate_cmd(
     wind_levels = _levels(levels)
     leg_speeds = _numbers(speeds, "--speeds")
     check_seed(seed)
+    _check_outputs(out, json_)
     cfg = scenario_from_cli(scenario, set_)
     from windscout.energy.check import check_flight, phase_table, prepare, summary
     from windscout.files import write_text
@@ -407,19 +420,23 @@ def calibrate_cmd(
     n = 2 * len(leg_speeds) * headings
     start = time.perf_counter()
     logs = []
-    with console.status("") as status:
+    with progress_bar() as bar:  # the legs of every flight
+        task = bar.add_task(f"starting {backend}", total=len(wind_levels) * (n + 4))
         for level in wind_levels:
-            done = [0]
+            def progress(what: str, level=level) -> None:
+                bar.update(task, advance=1, description=f"wind level {level:g}: {what} flown")
 
-            def progress(what: str, level=level, done=done) -> None:
-                done[0] += 1
-                status.update(f"wind level {level:g}: {what} ({done[0]} of {n + 4} legs)")
-
+            # on screen before the first leg: the backend takes seconds to start
+            bar.update(task, description=f"wind level {level:g}: taking off")
+            bar.refresh()
             logs.append(calibration_flight(
                 cfg, level, leg_speeds, headings, altitude, climb_speed, descent_speed,
                 cruise_s, seed, progress))
-    seconds = time.perf_counter() - start
-    result = calibrated_profile(cfg, logs, name or PROFILE_NAME, scenario)
+        seconds = time.perf_counter() - start
+        bar.update(task, description=f"fitting the profile to {len(logs)} flight"
+                   f"{'s' * (len(logs) != 1)}")
+        bar.refresh()
+        result = calibrated_profile(cfg, logs, name or PROFILE_NAME, scenario)
     profile = result.profile
     planned, _ = prepare(logs)
     checked = [check_flight(profile, f) for f in planned]

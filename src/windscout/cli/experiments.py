@@ -88,8 +88,12 @@ def reproduce_cmd(
     Rerunning resumes: finished cells are not recomputed, and the report is drawn from
     what they saved (agents, flights)."""
     from windscout.experiments.reproduce import reproduce as run
+    from windscout.files import check_output
 
     check_backend(backend, address, workers)
+    for option, path in (("--json", json_file), ("--readme", readme)):
+        if path is not None:  # written at the end: refused now, not after the run
+            check_output(path, option)
     with out_lock(out, "reproduce", run_identity("reproduce", quick)), \
             _cell_progress() as progress:
         md, html, reports, wall = run(out, quick=quick, backend=backend, workers=workers,

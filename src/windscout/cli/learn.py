@@ -45,6 +45,7 @@ from windscout.cli.common import (
     check_wind,
     choices,
     console,
+    progress_bar,
     rollout_table,
     run_identity,
     scenario_from_cli,
@@ -89,6 +90,16 @@ def _setting(name: str) -> Any:
     them."""
     metavar = choices(_SETTING_CHOICES[name]) if name in _SETTING_CHOICES else None
     return typer.Option(help=TrainSettings.option_help(name), metavar=metavar)
+
+
+def _check_outputs(json_: Path | None, png: Path | None) -> None:
+    """Refuse, before any work, a --json or --png path that could not be written at the
+    end (a folder, a file where its folder would go: `files.check_output`)."""
+    from windscout.files import check_output
+
+    for option, path in (("--json", json_), ("--png", png)):
+        if path is not None:
+            check_output(path, option)
 
 
 def _baselines(cfg: ScenarioConfig, winds: list[float], layout: int, planner: str | None,
@@ -208,7 +219,7 @@ def train_cmd(
     winds with the episodic epsilon, which starts at 1 (see --epsilon-init). Shows a progress
     bar; writes DIR/episodes.parquet, DIR/agent.npz and DIR/learning_curve.png; --resume
     continues a stopped run."""
-    from windscout.agents.tabular import found_sets
+    from windscout.agents.training import check_trainable
 
     check_wind(wind)
     cfg = scenario_from_cli(scenario, set_)
@@ -219,8 +230,7 @@ def train_cmd(
         "phase1_share": phase1_share, "alpha": alpha, "gamma": gamma,
         "battery_bins": battery_bins, "q_init": q_init, "state": state, "restarts": restarts,
         "checkpoint_every": checkpoint_every, "checkpoint_s": checkpoint_s})
-    found_sets(cfg, settings.state)  # refuse a scenario the state does not fit, before any output
-    settings.check_fits(cfg)
+    check_trainable(cfg, settings)  # before any output
     if settings.layout is not None:
         check_layout(cfg, settings.layout)
     with _train_lock(out, scenario, cfg, settings, resume):
@@ -259,13 +269,10 @@ def _holds(path: Path, identity: str) -> bool:
                                     TrainSettings.from_dict(saved.settings).result_keys())
 
 
-def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
-    from windscout.agents.training import CURVE_FILE, train
-    from windscout.viz import write_learning_curve
+def _train_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool):
+    """`agents.training.train` into `out` with a progress bar of its episodes."""
+    from windscout.agents.training import train
 
-    winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
-    console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
-                  f"seed {settings.seed}, {settings.engine} engine) into {out}")
     with Progress(
         TextColumn("[bold]episode {task.completed:>6.0f}/{task.total:.0f}"), BarColumn(),
         TextColumn("return {task.fields[ret]:>+8.1f}"), TextColumn("ε {task.fields[eps]:.3f}"),
@@ -278,7 +285,17 @@ def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> N
             bar.update(task, completed=done, ret=float(last["return"]),
                        eps=float(last["epsilon"]), found=f"{last['detected']}/{last['goals']}")
 
-        result = train(cfg, settings, out, resume=resume, progress=progress)
+        return train(cfg, settings, out, resume=resume, progress=progress)
+
+
+def _train_with_bar(cfg: ScenarioConfig, settings, out: Path, resume: bool) -> None:
+    from windscout.agents.training import CURVE_FILE
+    from windscout.viz import write_learning_curve
+
+    winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
+    console.print(f"training {settings.algo} on {cfg.name} ({winds}, {settings.schedule}, "
+                  f"seed {settings.seed}, {settings.engine} engine) into {out}")
+    result = _train_bar(cfg, settings, out, resume)
     write_learning_curve(out / CURVE_FILE, result.records, f"{cfg.name}: {settings.algo}")
     rec = result.records
     tail = rec.tail(max(1, len(rec) // 10))
@@ -372,6 +389,7 @@ def coverage_cmd(
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
+    _check_outputs(json_, png)
     cfg = scenario_from_cli(scenario, set_)
     check_layout(cfg, layout)
     [base] = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
@@ -422,31 +440,34 @@ def compare_cmd(
     "layout", "agent", "baselines"}. Without --agent it trains one first."""
     from windscout.agents.evaluate import evaluate
     from windscout.agents.io import load_agent
-    from windscout.agents.training import AGENT_FILE, train
+    from windscout.agents.training import AGENT_FILE, check_trainable
     from windscout.viz import write_paths_figure
 
     check_wind(wind)
+    _check_outputs(json_, png)
     cfg = scenario_from_cli(scenario, set_)
     check_layout(cfg, layout)
-    # the baseline first: its choices (planner, axis, layer, overlap) are refused before any
+    settings = None
+    if agent is None:  # the training settings, refused before anything is flown or trained
+        settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
+                                 layout=layout)
+        check_trainable(cfg, settings)
+    # the baseline next: its choices (planner, axis, layer, overlap) are refused before any
     # agent is trained or loaded
     bases = _baselines(cfg, [wind], layout, planner, axis, layer, overlap)
-    if agent is not None:
+    if settings is None:
         path = agent_file(agent)
         trained = load_agent(path).agent
     else:
-        settings = TrainSettings(algo=algo, episodes=episodes, wind=wind, seed=seed,
-                                 layout=layout)
         folder = out if out is not None else (
             Path("runs/compare") / f"{cfg.name}_{algo}_w{wind:+g}_layout{layout}_seed{seed}")
         path = folder / AGENT_FILE
         again = path.exists()
         console.print(f"{'loading' if again else 'training'} {algo} on {cfg.name} at wind "
                       f"{wind:+g} ({episodes} episodes) in {folder}")
-        settings.check_fits(cfg)
         with out_lock(folder, f"compare {scenario}",
                       run_identity("train", scenario_to_yaml(cfg), settings.result_keys())):
-            trained = train(cfg, settings, folder, resume=again).agent
+            trained = _train_bar(cfg, settings, folder, again).agent
     rl = evaluate(trained, cfg, wind, layout)
     cov = bases[0].rollout
     optima = _optima(cfg, [wind], layout)
@@ -482,6 +503,7 @@ def optimum_cmd(
 
     if wind is not None:
         check_wind_level(wind)
+    _check_outputs(json_, png)
     cfg = scenario_from_cli(scenario, set_)
     check_layout(cfg, layout)
     model = SurveyModel(cfg)
@@ -489,7 +511,8 @@ def optimum_cmd(
     if ceiling:
         _ceiling(model, cfg.name, winds, layout, time_limit, json_)
         return
-    found = [solve_optimum(model, w, layout, time_limit_s=time_limit) for w in winds]
+    found = _each_wind(winds, "optimum with known goals", lambda w: solve_optimum(
+        model, w, layout, time_limit_s=time_limit))
     table = Table(title=f"optimum with known goals on {cfg.name}, layout {layout}")
     for col in ("wind", "energy %", "goals", "steps", "recharges", "proven", "bound %",
                 "solver", "seconds"):
@@ -518,13 +541,32 @@ def optimum_cmd(
         console.print(f"wrote {write_paths_figure(png, cfg, rollouts, cfg.name)}")
 
 
+def _each_wind(winds, what: str, solve) -> list:
+    """`solve(w)` at each wind of `winds` (each a search of seconds) under a progress bar
+    (`progress_bar`: what is solved at which wind, how many are done, the time so far), on
+    screen before the first search starts."""
+    found = []
+    with progress_bar() as bar:
+        task = bar.add_task(what, total=len(winds))
+        for w in winds:
+            bar.update(task, description=f"{what}: wind {w:+g}")
+            bar.refresh()  # on screen now, not at the next tick
+            found.append(solve(w))
+            bar.advance(task)
+    return found
+
+
 def _ceiling(model, name: str, winds, layout: int, time_limit: float,
              json_: Path | None) -> None:
     from windscout.files import json_safe, write_text
-    from windscout.planners.cpsat import solve_ceiling
     from windscout.world.rollout import rollouts_document
 
-    found = [solve_ceiling(model, w, layout, time_limit_s=time_limit) for w in winds]
+    def solve(w: float):
+        from windscout.planners.cpsat import solve_ceiling  # OR-Tools: under the bar
+
+        return solve_ceiling(model, w, layout, time_limit_s=time_limit)
+
+    found = _each_wind(winds, "most goals on one battery", solve)
     table = Table(title=f"most goals on one battery on {name}, layout {layout} (goals known)")
     for col in ("wind", "goals found", "energy %", "proven", "bound", "solver", "seconds"):
         table.add_column(col, justify="right")

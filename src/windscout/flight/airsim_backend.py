@@ -41,7 +41,9 @@ Timeouts: every RPC has one (rpc-msgpack's timer ticks once a second, so a call 
 that never answers fails after between timeout_s − 1 and timeout_s seconds; timeout_s is a
 whole number >= 2), raising `BackendTimeout`; a leg that does not pass all its frame points
 within its `timeout_s` of wall time (or of sim time) does too. No server: one-line
-`WindscoutError`.
+`WindscoutError` naming what to start; `windscout fly` asks before anything flies
+(`AirSimBackend.check_reachable`: nothing listening at host:port is refused with exit code 2
+and nothing written, as bad input is).
 
 Options (`make_backend("airsim", cfg, wind_level, layout, **options)`, or `windscout fly
 --backend airsim --option name=value`):
@@ -80,6 +82,7 @@ Against a real AirSim/Colosseum instance (see the README's "AirSim" section):
 from __future__ import annotations
 
 import math
+import socket
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -99,6 +102,7 @@ except ImportError as exc:  # pragma: no cover - the extra is installed by `make
     raise WindscoutError("the airsim backend needs the 'fly' extra: pip install "
                          "'windscout[fly]' (cosysairsim)") from exc
 
+HOST, PORT, TIMEOUT_S = "127.0.0.1", 41451, 10.0  # AirSim's RPC server, the RPC timeout
 _IMAGE_TYPES = {"segmentation": airsim.ImageType.Segmentation,
                 "depth": airsim.ImageType.DepthPerspective,
                 "scene": airsim.ImageType.Scene}
@@ -109,6 +113,15 @@ _TAKEOFF_S = 20.0  # AirSim's take-off timeout (s); the climb adds it to distanc
 _NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 _NED_TO_ENU_Q = np.array([math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0])  # as quaternions
 _FLU_TO_FRD_Q = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def _no_server(address: str, within_s: int | None = None) -> str:
+    """The one line of no AirSim server at `address` (none answered within `within_s`)."""
+    where = (f"at {address}" if within_s is None
+             else f"answered at {address} within {within_s} s")
+    return (f"no AirSim server {where}; start AirSim/Colosseum (its RPC port is {PORT}) or "
+            "`windscout airsim-fake SCENARIO` (windscout's stand-in), or point the backend "
+            "at yours (fly --option host=... --option port=...)")
 
 
 def ned_from_world(offset_m: np.ndarray) -> np.ndarray:
@@ -172,7 +185,7 @@ class AirSimBackend(FlightBackend):
                      "set in AirSim (AirSim has no battery API)")
 
     def __init__(self, cfg: ScenarioConfig, wind_level: float, layout: int = 0, *,
-                 host: str = "127.0.0.1", port: int = 41451, timeout_s: float = 10.0,
+                 host: str = HOST, port: int = PORT, timeout_s: float = TIMEOUT_S,
                  vehicle_name: str = "", camera_name: str = "bottom_center",
                  step_s: float = 0.05, origin_m: Sequence[float] | None = None,
                  climb_speed_mps: float = 5.0, capture_radius_m: float | None = None,
@@ -218,6 +231,18 @@ class AirSimBackend(FlightBackend):
                 self._fake.close()
             raise
 
+    @classmethod
+    def check_reachable(cls, options: dict[str, Any]) -> None:
+        """Refuse, before anything flies, a host:port where nothing listens (a TCP connect
+        within timeout_s): the one-line error of no server. `fake` serves its own."""
+        if options.get("fake"):
+            return
+        host, port = options.get("host", HOST), options.get("port", PORT)
+        try:
+            socket.create_connection((host, port), options.get("timeout_s", TIMEOUT_S)).close()
+        except OSError:
+            raise WindscoutError(_no_server(f"{host}:{port}")) from None
+
     def _connect(self, ball_mesh: str | None, ball_segmentation_id: int) -> None:
         vehicle_name = self.vehicle_name
         self._rpc("ping", self.client.ping, connecting=True)
@@ -247,18 +272,12 @@ class AirSimBackend(FlightBackend):
         except rpc_error.TimeoutError:
             self._gone = True
             if connecting:
-                raise WindscoutError(
-                    f"no AirSim server answered at {self.address} within {self.timeout_s} s; "
-                    "start AirSim/Colosseum (its RPC port is 41451) or set the backend's "
-                    "host and port options (fly --option host=... --option port=...)") from None
+                raise WindscoutError(_no_server(self.address, self.timeout_s)) from None
             raise BackendTimeout(f"AirSim at {self.address}: {what} did not answer within "
                                  f"{self.timeout_s} s") from None
         except rpc_error.TransportError:
             self._gone = True
-            raise WindscoutError(
-                f"no AirSim server at {self.address}; start AirSim/Colosseum (its RPC port is "
-                "41451) or set the backend's host and port options (fly --option host=... "
-                "--option port=...)") from None
+            raise WindscoutError(_no_server(self.address)) from None
         except rpc_error.RPCError as exc:
             raise WindscoutError(f"AirSim at {self.address}: {what} failed: "
                                  f"{str(exc).splitlines()[0] if str(exc) else exc!r}") from None

@@ -59,6 +59,8 @@ BACKENDS = {
     "rotorpy": "windscout.flight.rotorpy_backend:RotorpyBackend",
     "airsim": "windscout.flight.airsim_backend:AirSimBackend",
 }
+# The registered backends that fly through a server (`check_reachable` imports only these).
+SERVED = ("airsim",)
 # What a backend must have (the abstract methods of `FlightBackend`).
 BACKEND_METHODS = ("take_off", "fly_leg", "close")
 _A_BACKEND = (f"a backend is a class with the methods {', '.join(BACKEND_METHODS)} "
@@ -179,6 +181,8 @@ class FlightBackend(ABC):
       is a gimbal-stabilised nadir camera.
     - `telemetry()`: the vehicle's state now (after a leg has settled); the default None
       says the backend reports its state only with its captures.
+    - `check_reachable(options)` (a classmethod): refuse, before anything flies, a server
+      the backend flies through that does not answer; the default has none to reach.
     `name` names the backend in messages; `OPTIONS` declares its keyword options (a
     constructor may check them itself, `check_own_options(locals())`)."""
 
@@ -217,6 +221,12 @@ class FlightBackend(ABC):
         """The vehicle's state now; None (the default) when only captures carry it."""
         return None
 
+    @classmethod
+    def check_reachable(cls, options: dict[str, Any]) -> None:
+        """Raise `WindscoutError` (one line naming what to start) when the server this
+        backend would fly through with `options` does not answer; the default: no server."""
+        return None
+
     def check_own_options(self, arguments: dict[str, Any]) -> None:
         """A constructor checks its own keyword `arguments` (its `locals()` on entry)
         against the backend's declared options, the one statement of their rules: `OPTIONS`,
@@ -252,6 +262,15 @@ def check_backend(spec: str, options: dict[str, Any] | None = None) -> None:
         return
     cls = backend_class(spec)
     check_options(spec, options or {}, vars(cls).get("OPTIONS"), cls)
+
+
+def check_reachable(spec: str, options: dict[str, Any] | None = None) -> None:
+    """Refuse (WindscoutError, one line) before anything flies a backend whose server does
+    not answer (its class's `check_reachable`; a registered backend without a server is not
+    imported). Call it after `check_backend`: the options are checked first."""
+    if spec in BACKENDS and spec not in SERVED:
+        return
+    backend_class(spec).check_reachable(options or {})
 
 
 def backend_class(spec: str) -> type[FlightBackend]:

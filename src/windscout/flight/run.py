@@ -92,12 +92,14 @@ def agent_flight(cfg: Any, scenario: str, sets: list[str] | None, agent_path: Pa
                  backend: str, options: dict[str, Any], wind: float | None, layout: int,
                  scene: bool = False, leg_timeout_s: float = 60.0) -> AgentFlight:
     """Check an agent run before anything flies: the agent (`agent_path`, an agent file)
-    fits the scenario `cfg`, no journal of an unfinished run into `out` is there. It flies
-    at `wind`, or at every wind level the agent was trained on; `scene` also films the
-    scene stream."""
+    fits the scenario `cfg`, no journal of an unfinished run into `out` is there, the
+    backend's server answers (`flight.backend.check_reachable`: a WindscoutError, exit code
+    2, and nothing written). It flies at `wind`, or at every wind level the agent was
+    trained on; `scene` also films the scene stream."""
     from windscout.agents.evaluate import check_agent_fits
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
+    from windscout.flight.backend import check_reachable
     from windscout.flight.pipeline import FlightPipeline
 
     saved = load_agent(agent_path)
@@ -111,6 +113,7 @@ def agent_flight(cfg: Any, scenario: str, sets: list[str] | None, agent_path: Pa
                           f"finish; write them into {out} with `windscout fly recover --out "
                           f"{out}` (or delete the file), then fly again")
     pipe = FlightPipeline(cfg, backend, options, streams, leg_timeout_s=leg_timeout_s)
+    check_reachable(backend, options)  # after the options are checked (the pipeline's)
     return AgentFlight(cfg, scenario, list(sets or []), agent_path, saved, backend, layout,
                        levels, pipe, out)
 
