@@ -16,7 +16,7 @@ import pytest
 
 from tests.cli_run import cli
 from windscout.errors import ConfigError
-from windscout.files import write_output, write_text
+from windscout.files import check_output, write_output, write_text
 
 BIG = ["coverage", "exploration-630", "--set", "world.size_cells=[30,30]"]  # JSON > 64 KiB
 
@@ -118,6 +118,29 @@ def test_json_dash_is_standard_output(tmp_path):
     document, _ = json.JSONDecoder().raw_decode(result.stdout[start:])
     assert document["rollouts"][0]["detected"] == document["rollouts"][0]["goals"]
     assert not (tmp_path / "-").exists() and not os.path.exists("-")
+
+
+def test_check_output_refuses_before_any_work_what_write_output_refuses(tmp_path):
+    """The same rule, asked before a run: a folder or socket is refused naming the option;
+    a new path (in new folders), a file, `-`, a FIFO and a device pass, and nothing is made
+    or opened (a FIFO's reader would read an end of file)."""
+    import socket
+
+    with pytest.raises(ConfigError, match=f"^--json {tmp_path}: is a folder"):
+        check_output(tmp_path)
+    sock_path = tmp_path / "s"
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.bind(str(sock_path))
+        with pytest.raises(ConfigError, match="^--png .*: is not a regular file"):
+            check_output(sock_path, "--png")
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    (tmp_path / "old.json").write_text("{}")
+    before = sorted(tmp_path.iterdir())
+    for path in (tmp_path / "a" / "b" / "c.json", tmp_path / "old.json", "-", fifo,
+                 os.devnull):
+        check_output(path)
+    assert sorted(tmp_path.iterdir()) == before and (tmp_path / "old.json").read_text() == "{}"
 
 
 def test_a_folder_or_socket_is_refused(tmp_path):
