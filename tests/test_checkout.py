@@ -107,9 +107,12 @@ exit 0
 
 
 def _make(folder: Path, target: str) -> list[str]:
-    """The lines `make TARGET` prints, with the stub python in a copy of the Makefile."""
+    """The lines `make TARGET` prints, with the stub python in a copy of the Makefile (as
+    from a shell: not as a sub-make of the `make test` that may be running this test)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")}
     out = subprocess.run(["make", target, f"PYTHON={folder / 'python3'}", "WORKERS=3"],
-                         cwd=folder, capture_output=True, text=True, timeout=60, check=True)
+                         cwd=folder, env=env, capture_output=True, text=True, timeout=60,
+                         check=True)
     return out.stdout.splitlines()
 
 
