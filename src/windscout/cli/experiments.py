@@ -99,9 +99,12 @@ def reproduce_cmd(
         windscout reproduce --quick --out runs/reproduce-quick
     """
     from windscout.experiments.reproduce import reproduce as run
-    from windscout.files import out_lock
+    from windscout.files import check_output, out_lock
 
     check_backend(backend, address, workers)
+    for option, path in (("--json", json_file), ("--readme", readme)):
+        if path is not None:  # written at the end: refused now, not after the run
+            check_output(path, option)
     with out_lock(out, "reproduce", run_identity("reproduce", quick)), \
             _cell_progress() as progress:
         md, html, reports, wall = run(out, quick=quick, backend=backend, workers=workers,
