@@ -90,7 +90,7 @@ def _payload(grams: float | None) -> float | None:
 def _read(logs: list[Path], fmt: str | None, payload_g, wind, need_power: bool = False):
     from windscout.energy.check import prepare
     from windscout.energy.readers import read_logs
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     with console.status(f"reading {counted(len(logs), 'log')} ..."):
         flights, infos = read_logs(logs, fmt)
@@ -131,7 +131,7 @@ def phase_view(table_rows: list[dict], title: str) -> Table:
 
 def summary_line(s: dict, what: str) -> str:
     """One line of `energy.check.summary`."""
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     if not s["n"]:
         return f"{what}: no flight"
@@ -445,8 +445,8 @@ def calibrate_cmd(
         calibration_flight,
         check_recipe,
     )
-    from windscout.mission.service import counted
     from windscout.physics.vehicle import vehicle_to_yaml
+    from windscout.text import counted
 
     check_recipe(leg_speeds, headings, wind_levels, altitude, climb_speed, descent_speed,
                  cruise_s, max_speed_mps=60.0)

@@ -38,9 +38,9 @@ def experiment_cmd(
     """Run one experiment's cells into OUT/NAME, resuming: finished cells are skipped.
 
     FILE is a shipped experiment (planar, sparse, altitude-paths, altitude, exploration) or
-    your own YAML; see "Experiment files" in the README for the keys and an example. Writes
-    each cell's rows, agent and flights, results.parquet and the analysis' figures; prints
-    its claims (or a summary). Exit code 1 when a cell failed (the others are kept).
+    your own YAML; see "Experiment files" in docs/reproduction.md for the keys and an
+    example. Writes each cell's rows, agent and flights, results.parquet and the analysis'
+    figures; prints its claims (or a summary). Exit code 1 when a cell failed (the others are kept).
 
     \b
     Example:
@@ -84,8 +84,9 @@ def reproduce_cmd(
         "--json", help="Also write the claim table as JSON to this file (id, section, claim, "
         "paper, ours, ci_low, ci_high, unit, verdict, note per row).")] = None,
     readme: Annotated[Path | None, typer.Option(
-        help="Also write the README's results section (Markdown: the verdict count and the "
-        "claim table) to this file.")] = None,
+        help="Also write the README's results section (the claims tallied in words, with a "
+        "link to docs/results.md beside this file, which holds the claim table) to this "
+        "file.")] = None,
 ) -> None:
     """Reproduce every result of the paper's section 4 and write report.md and report.html.
 
@@ -133,7 +134,7 @@ def check_backend(backend: str, address: str | None, workers: int | None) -> Non
         if address is not None:
             check_ray_address(address)
         else:
-            from windscout.mission.service import counted
+            from windscout.text import counted
 
             console.print(f"starting a local Ray instance ("
                           f"{counted(workers or default_workers(), 'worker')}); pass --address "
@@ -160,7 +161,7 @@ def _print_summary(table) -> None:
 
 
 def _print_run(name: str, report) -> None:
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     console.print(f"{name}: {counted(len(report.ran), 'cell')} run, "
                   f"{len(report.skipped)} already done"

@@ -70,11 +70,12 @@ planner."""
 AGENT_HELP = PIPELINE_HELP + """
 
 At --wind (a normalised level, as in `evaluate`), or at every wind level the agent was
-trained on. Prints evaluate's table with the energy the backend measured beside the
-predicted; --json writes the flights as `evaluate --json` does, with "backend" and
-"measured" (per flight: energy_pct, energy_wh and energy_pct_per_step) added. Exit codes:
-3 flight process died, 4 vision process died, 5 timeout, 6 backend error, 130 Ctrl-C, 143
-SIGTERM; the log up to the last step is kept.
+trained on. Prints evaluate's table with the energy the backend measured (flown %) beside
+the predicted (energy %) and a note on why they differ; --json writes the flights as
+`evaluate --json` does, with "backend" and "measured" (per flight: energy_pct, energy_wh
+and energy_pct_per_step) added. Exit codes: 2 bad input or no server at the backend's
+address (nothing written), 3 flight process died, 4 vision process died, 5 timeout, 6
+backend error, 130 Ctrl-C, 143 SIGTERM; the log up to the last step is kept.
 
 Every step is appended to OUT.journal.jsonl as it is flown (deleted when OUT is
 written): if the planner is killed outright, `windscout fly recover --out OUT` writes
@@ -406,8 +407,8 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
     from windscout.files import json_safe, write_text
     from windscout.flight.backend import check_backend
     from windscout.flight.run import agent_flight, energy_note, fly_agent_run
-    from windscout.mission.service import counted
     from windscout.planners.optimum import gap_pct
+    from windscout.text import counted
     from windscout.world.rollout import rollouts_document
 
     check_wind(wind)
@@ -449,7 +450,7 @@ def _fly_agent(scenario: str, agent: Path, out: Path, backend: str, wind: float 
 def _recover(out: Path) -> None:
     """`windscout fly recover --out OUT` (see recover_cmd)."""
     from windscout.flight.run import journal_path, recover_run
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     run = recover_run(out)
     if run.no_figures is not None:
@@ -470,8 +471,8 @@ def _fly_mission(mission: Path, field: Path, wind: str, backend: str, vehicle: s
     """`windscout fly mission` (see mission_cmd and `windscout.flight.mission_fly`)."""
     from windscout.files import write_text
     from windscout.flight.run import fly_mission_run, mission_energy_note, mission_flight
-    from windscout.mission.service import counted
     from windscout.mission.wind import WindCase, parse_wind
+    from windscout.text import counted
 
     winds = WindCase(parse_wind(wind))
     plan = mission_flight(mission, field, winds, backend, _backend_options(option), vehicle)

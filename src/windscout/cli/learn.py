@@ -283,7 +283,7 @@ def _train_bar(cfg: "ScenarioConfig", settings, out: Path, resume: bool):
 
 def _train_with_bar(cfg: "ScenarioConfig", settings, out: Path, resume: bool) -> None:
     from windscout.agents.training import CURVE_FILE
-    from windscout.mission.service import counted
+    from windscout.text import counted
     from windscout.viz import write_learning_curve
 
     winds = "all winds" if settings.wind is None else f"wind {settings.wind:+g}"
@@ -346,7 +346,7 @@ def evaluate_cmd(
     from windscout.agents.io import load_agent
     from windscout.agents.schedules import training_levels
     from windscout.config import check_layout, check_seed
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     check_wind(wind)
     check_ties(ties)
@@ -461,7 +461,7 @@ def compare_cmd(
     from windscout.agents.training import AGENT_FILE, check_trainable
     from windscout.config import check_layout, scenario_to_yaml
     from windscout.files import out_lock
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     check_wind(wind)
     _check_outputs(json_, png)

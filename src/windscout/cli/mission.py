@@ -115,7 +115,8 @@ def plan_cmd(
             --out runs/mission
     """
     from windscout.mission.decompose import cells_document
-    from windscout.mission.service import counted, plan_survey
+    from windscout.mission.service import plan_survey
+    from windscout.text import counted
 
     survey = plan_survey(field, wind, out, vehicle, planner, agent, camera, altitude, gsd,
                          overlap, front_overlap, wind_margin, speed, payload_g, home, lanes)
@@ -154,7 +155,7 @@ def plan_cmd(
 
 
 def _print_camera(planned) -> None:
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     g, v = planned.geometry, planned.speed
     across, along = g.footprint_m
@@ -215,7 +216,7 @@ def score_cmd(
 
 
 def _print_report(report: dict, title: str) -> None:
-    from windscout.mission.service import counted
+    from windscout.text import counted
 
     battery = report["battery_wh"]
     table = Table(title=title)

@@ -106,7 +106,7 @@ def render_cmd(
             check_agent_fits(learner, cfg)
         else:
             from windscout.agents.training import TrainSettings, train
-            from windscout.mission.service import counted
+            from windscout.text import counted
 
             console.print(f"training a Q-learning agent for {counted(episodes, 'episode')} at "
                           f"w/Wmax {wind:+g} (pass --agent DIR to use yours)")

@@ -42,6 +42,7 @@ from windscout.mission.plan import (
 )
 from windscout.mission.wind import WindCase, parse_margin, parse_wind
 from windscout.physics.vehicle import VehicleProfile, load_vehicle
+from windscout.text import counted
 
 MARGIN_OPTION = "--wind-margin"
 
@@ -68,11 +69,6 @@ class Scored:
     profile: VehicleProfile
     winds: WindCase
     margin_source: str
-
-
-def counted(n: int, noun: str) -> str:
-    """'1 sortie', '3 sorties': a count with its noun."""
-    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def plan_survey(field: Path, wind: str, out: Path, vehicle: str | None = None,
