@@ -5,6 +5,7 @@ warm, with the peak memory of each command's whole process tree.
     python benchmarks/bench_readme.py --no-make        # the command block only (~10 min)
     python benchmarks/bench_readme.py --readme README.md   # also write the table into it
     python benchmarks/bench_readme.py --json           # a last line of JSON
+    python benchmarks/bench_readme.py --no-make --with earlier.log   # make's rows from a run
 
 What it runs, each in a clone of this repository (`git clone`, so only committed files) in a
 temporary folder, with `../shared` beside it pointing at this checkout's `../shared` (the
@@ -13,9 +14,10 @@ flight logs the energy commands read):
   it creates the venv and installs; pip's own download cache is whatever this machine has),
   the second warm (everything installed, numba's cache filled);
 - the README's command block (between `<!-- commands:begin -->` and `<!-- commands:end -->`),
-  line by line, in the clone `make run` set up: pass 1 cold (every numba cache file under
-  src/ deleted before each command, as in a fresh clone), pass 2 warm (`runs/` removed first,
-  the cache kept). A line ending in `&` is a server (`windscout airsim-fake`): it is started,
+  line by line, in the clone `make run` set up, `runs/` removed before each pass (so every
+  command writes its outputs anew, `reproduce --quick` included): pass 1 cold (every numba
+  cache file under src/ deleted before each command, as in a fresh clone), pass 2 warm (the
+  cache kept). A line ending in `&` is a server (`windscout airsim-fake`): it is started,
   waited for until its port answers, and stopped with Ctrl-C (SIGINT) when the pass ends. A
   line whose comment says "not timed here" is skipped (the full reproduction: `make bench`
   times it and samples its memory, `bench_reproduce.py --memory`).
@@ -138,8 +140,7 @@ def run_block(root: Path, lines: list[tuple[str, str]], rows: dict[str, Timed],
               cold: bool) -> None:
     """One pass over the block (cold: the numba cache deleted before each command)."""
     servers = []
-    if not cold:
-        shutil.rmtree(root / "runs", ignore_errors=True)
+    shutil.rmtree(root / "runs", ignore_errors=True)  # each pass writes every output anew
     try:
         for command, comment in lines:
             row = rows.setdefault(command, Timed(command, comment))
@@ -196,6 +197,10 @@ def table(rows: list[Timed]) -> list[str]:
     lines = ["| command | cold | warm |", "|---|---:|---:|"]
     for r in rows:
         shown = re.sub(r"\s+", " ", r.command.replace("|", "\\|"))
+        if r.cold_s is None:  # a server, or a line the README quotes a figure for
+            why = r.writes if NOT_TIMED in r.writes else "a server: stopped after the block"
+            lines.append(f"| `{shown}` | {why} | |")
+            continue
         lines.append(f"| `{shown}` | {_fmt(r.cold_s, r.cold_mb)} | "
                      f"{_fmt(r.warm_s, r.warm_mb)} |")
     return lines
@@ -222,10 +227,19 @@ def main() -> None:
     ap.add_argument("--readme", type=Path, help="write the table into this README")
     ap.add_argument("--json", action="store_true", help="end with a line of JSON")
     ap.add_argument("--keep", action="store_true", help="keep the clones (prints where)")
+    ap.add_argument("--with", dest="earlier", type=Path,
+                    help="an earlier run's --json output: the rows this run skips (--no-make, "
+                    "--no-block) come from it; both skipped: its table again (--readme)")
     args = ap.parse_args()
     lines = block_lines(REPO / "README.md")
     where = machine()
     rows: list[Timed] = []
+    earlier: list[Timed] = []
+    if args.earlier is not None:
+        last = json.loads(args.earlier.read_text().strip().splitlines()[-1])
+        earlier = [Timed(**{**r, "rc": tuple(r["rc"])}) for r in last["rows"]]
+    if args.no_make:
+        rows += [r for r in earlier if r.command.startswith("make ")]
     work = Path(tempfile.mkdtemp(prefix="bench-readme-"))
     print(f"bench_readme on {where}, clones in {work}", file=sys.stderr, flush=True)
     try:
@@ -241,6 +255,8 @@ def main() -> None:
             for cold in (True, False):
                 run_block(root, lines, block, cold)
             rows += list(block.values())
+        else:
+            rows += [r for r in earlier if not r.command.startswith("make ")]
     finally:
         if args.keep:
             print(f"clones kept in {work}", file=sys.stderr)
