@@ -74,6 +74,18 @@ def test_help_has_no_type_on_flags_and_ends_with_an_example(path, columns, monke
     assert re.search(r"Example: windscout \S+( \S+)*$", words), words[-300:]
 
 
+@pytest.mark.parametrize("path", COMMANDS, ids=_name)
+def test_a_help_alone_prints_what_the_parsed_help_prints(path, monkeypatch):
+    """`windscout PATH --help` is rendered without parsing (root._show_help: Typer's parse
+    builds every option's converter first); its text is the one `--help`'s own callback
+    prints after a full parse (`--help` given twice is no help alone, so it is parsed)."""
+    alone = _help(path, 120, monkeypatch)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = run([*path, "--help", "--help"])
+    assert code == 0 and out.getvalue() == alone and alone.strip()
+
+
 def test_no_internal_labels_in_help(monkeypatch):
     """No equation label (eq:QQQ) reaches a reader, in any help (both widths print the same
     words); the `train` options' help is the training settings' descriptions

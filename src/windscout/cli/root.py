@@ -120,6 +120,8 @@ def _run(args: list[str], stdout: tuple | None) -> int:
     command = teach(typer.main.get_command(app))
     try:
         with sigterm_raises():
+            if _show_help(command, args):
+                return 0
             _check_empty_values(args)
             with command.make_context("windscout", args) as ctx:
                 command.invoke(ctx)
@@ -146,6 +148,24 @@ def _run(args: list[str], stdout: tuple | None) -> int:
         return _error(f"interrupted (Ctrl-C); {STOPPED}", 130)
     except Terminated:
         return _error(f"terminated (SIGTERM); {STOPPED}", 143)
+
+
+def _show_help(command: Any, args: list[str]) -> bool:
+    """Print the help `args` ask for when they are command names then `--help` alone
+    (`windscout plan --help`, `windscout fly agent --help`), and say whether they were. It is
+    the help `--help`'s own callback prints, rendered without parsing: Typer's parse builds
+    a value converter for every option of the command first (pydantic), which a help never
+    uses (tests/test_help_render.py: the same text as the parsed path's, every command)."""
+    if not args or args[-1] != "--help":
+        return False
+    ctx = command.context_class(command, info_name="windscout")
+    for name in args[:-1]:
+        sub = getattr(command, "commands", {}).get(name)
+        if sub is None:
+            return False
+        command, ctx = sub, sub.context_class(sub, info_name=name, parent=ctx)
+    typer.echo(ctx.get_help(), color=ctx.color)
+    return True
 
 
 def _stdout_file() -> tuple | None:
